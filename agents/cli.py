@@ -1,0 +1,48 @@
+"""``simplecar``: one console script, one subcommand per tool.
+
+Each subcommand lives in its own module with ``add_arguments(parser)`` and ``run(args)``;
+modules are imported only when their subcommand runs, so ``simplecar response`` never pays
+for importing torch.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+# name -> (module, one-line help)
+SUBCOMMANDS: dict[str, tuple[str, str]] = {
+    "response": ("agents.response", "plot the control law's heading step response per preset"),
+    "train": ("agents.train", "train a PPO agent with stable-baselines3"),
+    "compare": ("agents.compare", "compare the control law and PPO agents on the same episodes"),
+    "record": ("agents.record", "render policy rollouts to MP4"),
+}
+
+
+def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="simplecar", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name, (module, help_) in SUBCOMMANDS.items():
+        p = sub.add_parser(name, help=help_, description=help_)
+        if name == selected:  # only the chosen command's module is imported
+            importlib.import_module(module).add_arguments(p)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    selected = next((a for a in argv if a in SUBCOMMANDS), None)
+    args = build_parser(selected).parse_args(argv)
+    module = importlib.import_module(SUBCOMMANDS[args.command][0])
+    try:
+        result = module.run(args)
+    except (ValueError, FileNotFoundError) as exc:
+        print(f"simplecar {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    return int(result or 0)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,115 @@
+"""An SB3 ``VecEnv`` over the native :class:`~simplecar_env.vector.SimpleCarVectorEnv`.
+
+SB3 cannot drive a Gymnasium ``VectorEnv``: it wants reset to return observations only,
+``done = terminated or truncated``, a list of per-env info dicts, the last observation of a
+finished episode in ``info["terminal_observation"]`` and ``info["TimeLimit.truncated"]`` so
+that timeouts are bootstrapped. This adapter gives it all that from one batched step, using
+the vector env's same-step autoreset. It behaves transition for transition like SB3's
+``DummyVecEnv`` over single ``SimpleCar-v0`` envs with the same seeds.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from gymnasium.vector import AutoresetMode
+from stable_baselines3.common.vec_env.base_vec_env import (
+    VecEnv,
+    VecEnvIndices,
+    VecEnvObs,
+    VecEnvStepReturn,
+)
+
+from simplecar_env.vector import SimpleCarVectorEnv
+
+
+class SimpleCarVecEnv(VecEnv):
+    """``SimpleCarVecEnv(n_envs, **env_kwargs)``: n cars for SB3, in one compiled step.
+
+    ``env_kwargs`` go to :class:`~simplecar_env.vector.SimpleCarVectorEnv` (``config``,
+    ``max_episode_steps``, ``render_mode``, EnvConfig overrides). Per-env infos carry
+    ``distance``, ``force``, ``torque``, ``is_success``, ``out_of_bounds`` and
+    ``TimeLimit.truncated``, plus ``terminal_observation`` when an episode ends; wrap it in
+    ``VecMonitor`` for episode returns and lengths.
+    """
+
+    def __init__(self, n_envs: int, **env_kwargs: Any) -> None:
+        env_kwargs["autoreset_mode"] = AutoresetMode.SAME_STEP
+        self.venv = SimpleCarVectorEnv(num_envs=n_envs, **env_kwargs)
+        super().__init__(n_envs, self.venv.single_observation_space, self.venv.single_action_space)
+        self.metadata = self.venv.metadata
+        self._actions: np.ndarray | None = None
+
+    def reset(self) -> VecEnvObs:
+        options = self._options[0] or None
+        if any(o != self._options[0] for o in self._options):
+            raise ValueError("SimpleCarVecEnv applies one set of reset options to every env")
+        obs, info = self.venv.reset(seed=list(self._seeds), options=options)
+        distances = info["distance"].tolist()
+        self.reset_infos = [{"distance": d, "is_success": False} for d in distances]
+        self._reset_seeds()
+        self._reset_options()
+        return obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = actions
+
+    def step_wait(self) -> VecEnvStepReturn:
+        if self._actions is None:
+            raise RuntimeError("step_wait() called without step_async()")
+        obs, rewards, terminated, truncated, info = self.venv.step(self._actions)
+        self._actions = None
+        dones = terminated | truncated
+        timeouts = truncated & ~terminated
+        infos: list[dict[str, Any]] = [
+            {
+                "distance": d,
+                "force": f,
+                "torque": t,
+                "is_success": s,
+                "out_of_bounds": o,
+                "TimeLimit.truncated": to,
+            }
+            for d, f, t, s, o, to in zip(
+                info["distance"].tolist(),
+                info["force"].tolist(),
+                info["torque"].tolist(),
+                info["is_success"].tolist(),
+                info["out_of_bounds"].tolist(),
+                timeouts.tolist(),
+                strict=False,
+            )
+        ]
+        for i in np.flatnonzero(dones):
+            infos[i]["terminal_observation"] = info["final_obs"][i]
+        return obs, rewards.astype(np.float32), dones, infos
+
+    def close(self) -> None:
+        self.venv.close()
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        """One frame, of car 0 (the native vector env draws one car)."""
+        return [self.venv.render()]
+
+    # -- attribute plumbing: every car shares the one underlying env ------------------------
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        value = getattr(self.venv, attr_name)
+        return [value for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        setattr(self.venv, attr_name, value)
+
+    def env_method(
+        self,
+        method_name: str,
+        *method_args: Any,
+        indices: VecEnvIndices = None,
+        **method_kwargs: Any,
+    ) -> list[Any]:
+        result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
+        return [result for _ in self._get_indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
+        return [False for _ in self._get_indices(indices)]

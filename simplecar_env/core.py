@@ -1,0 +1,408 @@
+"""The task around the dynamics: configuration, observation, reward, termination, sampling.
+
+Shared by :class:`~simplecar_env.env.SimpleCarEnv` (N = 1) and
+:class:`~simplecar_env.vector.SimpleCarVectorEnv` (N cars): both call :func:`transition`,
+:func:`observe` and :func:`sample_episode`, so there is one copy of each. The compiled
+kernels work on preallocated row buffers because a single env step is a few microseconds
+and numpy's per-call overhead would dominate it.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numba
+import numpy as np
+
+from simplecar_env.dynamics import (
+    CAR_PARAM_DIM,
+    OMEGA,
+    P_MAX_FORCE,
+    P_MAX_TORQUE,
+    STATE_DIM,
+    THETA,
+    CarParams,
+    V,
+    X,
+    Y,
+    integrate,
+)
+
+OBS_DIM = 8
+OBS_NAMES = ("x", "y", "cos_theta", "sin_theta", "v", "omega", "goal_dx_body", "goal_dy_body")
+OBS_X, OBS_Y, OBS_COS, OBS_SIN, OBS_V, OBS_OMEGA, OBS_GOAL_DX, OBS_GOAL_DY = range(OBS_DIM)
+
+# Reward terms, in the order of the kernel's output columns. reward = sum of all of them.
+REWARD_TERMS = ("progress", "time", "control", "success", "out_of_bounds")
+(R_PROGRESS, R_TIME, R_CONTROL, R_SUCCESS, R_OUT) = range(len(REWARD_TERMS))
+
+# Layout of the per-step float64 output row the transition kernel writes.
+(
+    O_PROGRESS,
+    O_TIME,
+    O_CONTROL,
+    O_SUCCESS_BONUS,
+    O_OUT_PENALTY,
+    O_REWARD,
+    O_DISTANCE,
+    O_FORCE,
+    O_TORQUE,
+    O_IS_SUCCESS,
+    O_OUT_OF_BOUNDS,
+) = range(11)
+OUT_DIM = 11
+
+# Layout of the packed task-parameter vector: the car's, then these.
+(
+    T_ARENA,
+    T_GOAL_RADIUS,
+    T_PROGRESS_W,
+    T_TIME_PENALTY,
+    T_CONTROL_W,
+    T_SUCCESS_BONUS,
+    T_OUT_PENALTY,
+) = range(CAR_PARAM_DIM, CAR_PARAM_DIM + 7)
+TASK_PARAM_DIM = CAR_PARAM_DIM + 7
+
+
+def _number(name: str, value: Any, *, positive: bool = True, allow_zero: bool = False) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"EnvConfig.{name} must be a number, got {value!r}")
+    if not math.isfinite(value):
+        raise ValueError(f"EnvConfig.{name} must be finite, got {value!r}")
+    if positive and (value < 0 or (value == 0 and not allow_zero)):
+        bound = ">= 0" if allow_zero else "> 0"
+        raise ValueError(f"EnvConfig.{name} must be {bound}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Every constant of SimpleCar-v0. Refuses bad values and unknown keys at construction."""
+
+    car: CarParams = field(default_factory=CarParams)
+    arena_half_size: float = 500.0  # the arena is [-L, L]²; leaving it terminates [cm]
+    spawn_margin: float = 100.0  # starts and goals keep this far inside the walls [cm]
+    goal_radius: float = 20.0  # reached when distance <= this [cm]
+    min_goal_distance: float = 100.0  # sampled goals are at least this far from the start [cm]
+    max_episode_steps: int = 400  # truncation (TimeLimit / the vector env's counter) [steps]
+    progress_weight: float = 0.01  # reward per cm of distance closed [1/cm]
+    time_penalty: float = 0.01  # paid every step [reward/step]
+    control_weight: float = 0.001  # times ‖u‖² of the normalised action [reward/step]
+    success_bonus: float = 10.0  # paid on the step that reaches the goal [reward]
+    out_of_bounds_penalty: float = 10.0  # paid on the step that leaves the arena [reward]
+    screen_size: int = 512  # rgb_array frames are screen_size² pixels, a multiple of 16 [px]
+
+    def __post_init__(self) -> None:
+        if isinstance(self.car, Mapping):
+            object.__setattr__(self, "car", CarParams.from_dict(self.car))
+        if not isinstance(self.car, CarParams):
+            raise ValueError(f"EnvConfig.car must be CarParams or a mapping, got {self.car!r}")
+        for name in ("arena_half_size", "goal_radius", "min_goal_distance"):
+            _number(name, getattr(self, name))
+        for name in (
+            "spawn_margin",
+            "progress_weight",
+            "time_penalty",
+            "control_weight",
+            "success_bonus",
+            "out_of_bounds_penalty",
+        ):
+            _number(name, getattr(self, name), allow_zero=True)
+        for name in ("max_episode_steps", "screen_size"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
+                raise ValueError(f"EnvConfig.{name} must be a positive int, got {value!r}")
+        if self.screen_size % 16:
+            raise ValueError(
+                f"EnvConfig.screen_size must be a multiple of 16 (video codecs), "
+                f"got {self.screen_size}"
+            )
+        inner = self.arena_half_size - self.spawn_margin
+        if inner <= 0:
+            raise ValueError(
+                f"EnvConfig.spawn_margin ({self.spawn_margin}) must be smaller than "
+                f"arena_half_size ({self.arena_half_size})"
+            )
+        if self.min_goal_distance >= 2.0 * math.sqrt(2.0) * inner * 0.9:
+            raise ValueError(
+                f"EnvConfig.min_goal_distance ({self.min_goal_distance}) is too large for a "
+                f"spawn square of half-size {inner}"
+            )
+        if self.goal_radius >= self.min_goal_distance:
+            raise ValueError(
+                f"EnvConfig.goal_radius ({self.goal_radius}) must be smaller than "
+                f"min_goal_distance ({self.min_goal_distance})"
+            )
+
+    # -- derived ------------------------------------------------------------------------
+    @property
+    def position_bound(self) -> float:
+        """|x|, |y| never exceed this: the arena plus one step past the wall [cm]."""
+        return self.arena_half_size + self.car.max_speed * self.car.dt
+
+    @property
+    def goal_offset_bound(self) -> float:
+        """|goal_dx_body|, |goal_dy_body| never exceed this [cm]."""
+        return math.sqrt(2.0) * (self.arena_half_size + self.position_bound)
+
+    def obs_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        c = self.car
+        high = np.array(
+            [
+                self.position_bound,
+                self.position_bound,
+                1.0,
+                1.0,
+                c.max_speed,
+                c.max_turn_rate,
+                self.goal_offset_bound,
+                self.goal_offset_bound,
+            ],
+            dtype=np.float32,
+        )
+        return -high, high
+
+    def as_array(self) -> np.ndarray:
+        """Pack car and task constants for the kernels (layout ``P_*`` then ``T_*``)."""
+        p = np.empty(TASK_PARAM_DIM)
+        p[:CAR_PARAM_DIM] = self.car.as_array()
+        p[T_ARENA] = self.arena_half_size
+        p[T_GOAL_RADIUS] = self.goal_radius
+        p[T_PROGRESS_W] = self.progress_weight
+        p[T_TIME_PENALTY] = self.time_penalty
+        p[T_CONTROL_W] = self.control_weight
+        p[T_SUCCESS_BONUS] = self.success_bonus
+        p[T_OUT_PENALTY] = self.out_of_bounds_penalty
+        return p
+
+    # -- (de)serialisation --------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> EnvConfig:
+        if not isinstance(data, Mapping):
+            raise ValueError(f"an env config must be a mapping, got {type(data).__name__}")
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ValueError(f"unknown EnvConfig key(s) {unknown}; valid keys are {sorted(known)}")
+        return cls(**dict(data))
+
+    @classmethod
+    def from_yaml(cls, path: str | os.PathLike[str]) -> EnvConfig:
+        import yaml
+
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"env config file not found: {path}")
+        with path.open() as fh:
+            data = yaml.safe_load(fh) or {}
+        try:
+            return cls.from_dict(data)
+        except ValueError as exc:
+            raise ValueError(f"{path}: {exc}") from None
+
+    def replace(self, **overrides: Any) -> EnvConfig:
+        """A copy with ``overrides`` applied; ``car`` may be a partial mapping."""
+        data = self.to_dict()
+        car = overrides.pop("car", None)
+        if isinstance(car, CarParams):
+            data["car"] = car.to_dict()
+        elif car is not None:
+            if not isinstance(car, Mapping):
+                raise ValueError(f"EnvConfig.car must be CarParams or a mapping, got {car!r}")
+            CarParams.from_dict(car)  # names an unknown key before merging
+            data["car"].update(car)
+        data.update(overrides)
+        return EnvConfig.from_dict(data)
+
+
+def resolve_config(
+    config: EnvConfig | Mapping[str, Any] | str | os.PathLike[str] | None, **overrides: Any
+) -> EnvConfig:
+    """An :class:`EnvConfig` from a config, mapping, YAML path or None, plus overrides."""
+    if config is None:
+        base = EnvConfig()
+    elif isinstance(config, EnvConfig):
+        base = config
+    elif isinstance(config, Mapping):
+        base = EnvConfig.from_dict(config)
+    elif isinstance(config, (str, os.PathLike)):
+        base = EnvConfig.from_yaml(config)
+    else:
+        raise ValueError(f"config must be an EnvConfig, mapping or YAML path, got {config!r}")
+    return base.replace(**overrides) if overrides else base
+
+
+# ---------------------------------------------------------------------------------------
+# Compiled kernels, row-wise over N cars. `p` is EnvConfig.as_array().
+
+
+@numba.njit(cache=True, inline="always")
+def _observe_row(state, goal, c, s, obs, i):
+    x = state[i, X]
+    y = state[i, Y]
+    dx = goal[i, 0] - x
+    dy = goal[i, 1] - y
+    obs[i, 0] = x
+    obs[i, 1] = y
+    obs[i, 2] = c
+    obs[i, 3] = s
+    obs[i, 4] = state[i, V]
+    obs[i, 5] = state[i, OMEGA]
+    # The goal in the car's frame: R_z(θ)ᵀ (p_d − p).
+    obs[i, 6] = c * dx + s * dy
+    obs[i, 7] = -s * dx + c * dy
+
+
+@numba.njit(cache=True)
+def observe(state, goal, obs):
+    """Write the observation rows for ``state`` (N, 5) and ``goal`` (N, 2) into ``obs``."""
+    for i in range(state.shape[0]):
+        th = state[i, THETA]
+        _observe_row(state, goal, math.cos(th), math.sin(th), obs, i)
+
+
+@numba.njit(cache=True)
+def transition(state, goal, action, p, obs, out):
+    """Step every car in place; write observations into ``obs`` and the rest into ``out``.
+
+    ``action`` (N, 2) is the normalised action, clipped here to [-1, 1] and scaled by the
+    force and torque limits. Returns -1 when all actions are finite, else the index of the
+    first row holding a NaN or inf, in which case nothing has been changed.
+    """
+    n = state.shape[0]
+    for i in range(n):
+        if not (math.isfinite(action[i, 0]) and math.isfinite(action[i, 1])):
+            return i
+    arena = p[T_ARENA]
+    radius = p[T_GOAL_RADIUS]
+    for i in range(n):
+        a_f = min(max(float(action[i, 0]), -1.0), 1.0)
+        a_t = min(max(float(action[i, 1]), -1.0), 1.0)
+        force = a_f * p[P_MAX_FORCE]
+        torque = a_t * p[P_MAX_TORQUE]
+        gx = goal[i, 0]
+        gy = goal[i, 1]
+        d_prev = math.hypot(gx - state[i, X], gy - state[i, Y])
+        x, y, th, v, w, c, s = integrate(
+            state[i, X],
+            state[i, Y],
+            state[i, THETA],
+            state[i, V],
+            state[i, OMEGA],
+            force,
+            torque,
+            p,
+        )
+        state[i, X] = x
+        state[i, Y] = y
+        state[i, THETA] = th
+        state[i, V] = v
+        state[i, OMEGA] = w
+        _observe_row(state, goal, c, s, obs, i)
+        d = math.hypot(gx - x, gy - y)
+        success = d <= radius
+        out_of_bounds = (not success) and (abs(x) > arena or abs(y) > arena)
+        # Potential-based shaping with Φ = −w·d: it rewards closing the distance without
+        # changing which policies are optimal (Ng, Harada & Russell 1999).
+        progress = p[T_PROGRESS_W] * (d_prev - d)
+        time_cost = -p[T_TIME_PENALTY]
+        control = -p[T_CONTROL_W] * (a_f * a_f + a_t * a_t)
+        bonus = p[T_SUCCESS_BONUS] if success else 0.0
+        penalty = -p[T_OUT_PENALTY] if out_of_bounds else 0.0
+        out[i, O_PROGRESS] = progress
+        out[i, O_TIME] = time_cost
+        out[i, O_CONTROL] = control
+        out[i, O_SUCCESS_BONUS] = bonus
+        out[i, O_OUT_PENALTY] = penalty
+        out[i, O_REWARD] = progress + time_cost + control + bonus + penalty
+        out[i, O_DISTANCE] = d
+        out[i, O_FORCE] = force
+        out[i, O_TORQUE] = torque
+        out[i, O_IS_SUCCESS] = 1.0 if success else 0.0
+        out[i, O_OUT_OF_BOUNDS] = 1.0 if out_of_bounds else 0.0
+    return -1
+
+
+# ---------------------------------------------------------------------------------------
+# Episode starts.
+
+
+def sample_episode(
+    rng: np.random.Generator,
+    config: EnvConfig,
+    start: np.ndarray | None = None,
+    goal: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """A start state and a goal; whichever is not given is drawn from ``rng``.
+
+    A drawn start is at rest with a uniform heading; a drawn goal is at least
+    ``min_goal_distance`` from the start. Both lie in the spawn square
+    [-(L − margin), L − margin]². One generator per car, so a vector env reproduces single
+    envs seeded the same way.
+    """
+    inner = config.arena_half_size - config.spawn_margin
+    if start is None:
+        start = np.zeros(STATE_DIM)
+        start[X], start[Y], start[THETA] = rng.uniform(
+            (-inner, -inner, -math.pi), (inner, inner, math.pi)
+        )
+    if goal is not None:
+        return start, goal
+    x, y = start[X], start[Y]
+    while True:  # rejection sampling; min_goal_distance is validated to make this quick
+        gx, gy = rng.uniform(-inner, inner, size=2)
+        if math.hypot(gx - x, gy - y) >= config.min_goal_distance:
+            return start, np.array([gx, gy])
+
+
+def parse_reset_options(
+    options: Mapping[str, Any] | None, config: EnvConfig
+) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """Validate ``reset(options=...)``: ``start`` [x, y, θ, v, ω] and/or ``goal`` [gx, gy]."""
+    if options is None:
+        return None, None
+    if not isinstance(options, Mapping):
+        raise ValueError(f"reset options must be a dict, got {type(options).__name__}")
+    unknown = sorted(set(options) - {"start", "goal"})
+    if unknown:
+        raise ValueError(f"unknown reset option(s) {unknown}; valid: ['goal', 'start']")
+    start = goal = None
+    L = config.arena_half_size
+    if options.get("start") is not None:
+        start = _vector_option("start", options["start"], STATE_DIM)
+        if abs(start[X]) > L or abs(start[Y]) > L:
+            raise ValueError(f"reset option 'start' must lie in the arena [-{L}, {L}]²")
+        if abs(start[V]) > config.car.max_speed:
+            raise ValueError(
+                f"reset option 'start': |v| must be <= max_speed {config.car.max_speed}"
+            )
+        if abs(start[OMEGA]) > config.car.max_turn_rate:
+            raise ValueError(
+                f"reset option 'start': |omega| must be <= max_turn_rate {config.car.max_turn_rate}"
+            )
+        start[THETA] = (start[THETA] + math.pi) % (2.0 * math.pi) - math.pi
+    if options.get("goal") is not None:
+        goal = _vector_option("goal", options["goal"], 2)
+        if abs(goal[0]) > L or abs(goal[1]) > L:
+            raise ValueError(f"reset option 'goal' must lie in the arena [-{L}, {L}]²")
+    return start, goal
+
+
+def _vector_option(name: str, value: Any, size: int) -> np.ndarray:
+    try:
+        arr = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"reset option {name!r} must be {size} numbers, got {value!r}") from None
+    if arr.shape != (size,):
+        raise ValueError(f"reset option {name!r} must have shape ({size},), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"reset option {name!r} must be finite, got {value!r}")
+    return arr

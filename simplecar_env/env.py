@@ -1,0 +1,228 @@
+"""SimpleCar-v0: the Gymnasium adapter around :mod:`simplecar_env.dynamics`."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from simplecar_env import core
+from simplecar_env.core import (
+    O_DISTANCE,
+    O_FORCE,
+    O_IS_SUCCESS,
+    O_OUT_OF_BOUNDS,
+    O_TORQUE,
+    OBS_DIM,
+    OUT_DIM,
+    EnvConfig,
+)
+from simplecar_env.dynamics import ACTION_DIM, STATE_DIM
+
+
+class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
+    r"""Drive a rigid disk that always moves along its own heading to a goal point.
+
+    ## Description
+    The "simple car" of the 2D steering note (``shared/seed/2d-steering-model.md``): a disk
+    of mass ``m`` and inertia ``I`` in the XY plane, pushed by a force ``f`` along its
+    heading and turned by a torque ``τ`` about z, integrated with the note's explicit Euler
+    scheme (see :mod:`simplecar_env.dynamics`). The task is to reach a goal point.
+
+    ## Action space
+    ``Box(-1, 1, (2,), float32)``, the normalised control u = [f, τ]:
+
+    | idx | action | physical value                 | unit        |
+    |-----|--------|--------------------------------|-------------|
+    | 0   | force  | ``u[0] · car.max_force`` (200)  | kg·cm/s²    |
+    | 1   | torque | ``u[1] · car.max_torque`` (40)  | kg·cm²/s²   |
+
+    Out-of-range actions are clipped to [-1, 1]; NaN/inf or a shape other than (2,) raise
+    ``ValueError``. The physical (f, τ) applied are in ``info["force"]``, ``info["torque"]``.
+
+    ## Observation space
+    ``Box(-high, high, (8,), float32)``; every bound holds on every step:
+
+    | idx | observation    | bound (defaults)                      | unit  |
+    |-----|----------------|---------------------------------------|-------|
+    | 0   | x              | L + v_max·dt (510)                    | cm    |
+    | 1   | y              | L + v_max·dt (510)                    | cm    |
+    | 2   | cos θ          | 1                                     |       |
+    | 3   | sin θ          | 1                                     |       |
+    | 4   | v              | car.max_speed (200)                   | cm/s  |
+    | 5   | ω              | car.max_turn_rate (4)                 | rad/s |
+    | 6   | goal dx (body) | √2·(2L + v_max·dt) (1428)             | cm    |
+    | 7   | goal dy (body) | √2·(2L + v_max·dt) (1428)             | cm    |
+
+    (dx, dy) is the goal relative to the car in the car's own frame: +dx ahead, +dy left.
+
+    ## Rewards
+    ``reward = progress + time + control + success + out_of_bounds``, each term in
+    ``info["reward_terms"]``:
+
+    - progress = ``progress_weight · (d_{t-1} − d_t)``, potential-based shaping on the
+      distance d to the goal (0.01 per cm);
+    - time = ``−time_penalty`` every step (−0.01);
+    - control = ``−control_weight · ‖u‖²`` of the clipped normalised action (≤ 0.002);
+    - success = ``+success_bonus`` on the step that reaches the goal (+10);
+    - out_of_bounds = ``−out_of_bounds_penalty`` on the step that leaves the arena (−10).
+
+    ## Starting state
+    At rest (v = ω = 0) at a uniform position in the spawn square
+    ``[-(L − spawn_margin), L − spawn_margin]²`` (±400 cm) with a uniform heading in
+    [-π, π); the goal is uniform in the same square, at least ``min_goal_distance``
+    (100 cm) away. ``reset(options={"start": [x, y, θ, v, ω], "goal": [gx, gy]})`` sets
+    either or both exactly (start inside the arena, |v| ≤ max_speed, |ω| ≤ max_turn_rate).
+
+    ## Episode end
+    - terminated, success: distance ≤ ``goal_radius`` (20 cm); ``info["is_success"]`` is
+      True on that step and False on every other;
+    - terminated, failure: |x| or |y| > L (500 cm), with the out-of-bounds penalty;
+    - truncated: by the registered ``max_episode_steps`` (400 steps = 20 s); this class
+      itself never truncates. ``gym.make("SimpleCar-v0", max_episode_steps=N)`` changes it.
+
+    ## Arguments
+    ``gym.make("SimpleCar-v0", render_mode=None, config=None, **overrides)``: ``config`` is
+    an :class:`~simplecar_env.core.EnvConfig`, a mapping or a YAML path (e.g.
+    ``configs/env.yaml``); ``overrides`` are EnvConfig fields (``car`` may be a partial
+    mapping), e.g. ``gym.make("SimpleCar-v0", goal_radius=30, car={"mass": 2.0})``.
+    Unknown keys and bad values raise ``ValueError``. ``render_mode`` is ``"human"`` or
+    ``"rgb_array"`` (uint8 H×W×3, H = W = ``screen_size``).
+
+    ## Info
+    ``distance`` [cm], ``force``, ``torque`` (physical), ``is_success``, ``out_of_bounds``,
+    ``reward_terms``. ``reset`` returns ``distance`` and ``is_success`` (False).
+
+    ## Version history
+    - v0: initial release.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
+
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        config: EnvConfig | Mapping[str, Any] | str | os.PathLike[str] | None = None,
+        **overrides: Any,
+    ) -> None:
+        self.config = core.resolve_config(config, **overrides)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be one of {self.metadata['render_modes']} or None, "
+                f"got {render_mode!r}"
+            )
+        self.render_mode = render_mode
+        # render_fps follows dt so recorded video plays in real time.
+        self.metadata = {**self.metadata, "render_fps": round(1.0 / self.config.car.dt)}
+        low, high = self.config.obs_bounds()
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(ACTION_DIM,), dtype=np.float32)
+
+        self._params = self.config.as_array()
+        self._state = np.zeros((1, STATE_DIM))
+        self._goal = np.zeros((1, 2))
+        self._obs = np.zeros((1, OBS_DIM), dtype=np.float32)
+        self._out = np.zeros((1, OUT_DIM))
+        self._renderer: Any = None
+        self._has_reset = False
+        self._elapsed_steps = 0
+
+    # -- the Gymnasium API --------------------------------------------------------------
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        start, goal = core.parse_reset_options(options, self.config)
+        start, goal = core.sample_episode(self.np_random, self.config, start, goal)
+        self._state[0] = start
+        self._goal[0] = goal
+        core.observe(self._state, self._goal, self._obs)
+        self._out[:] = 0.0
+        self._has_reset = True
+        self._elapsed_steps = 0
+        distance = float(np.hypot(*(goal - start[:2])))
+        if self._renderer is not None:
+            self._renderer.reset()
+        if self.render_mode == "human":
+            self.render()
+        return self._obs[0].copy(), {"distance": distance, "is_success": False}
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if not self._has_reset:
+            raise RuntimeError("SimpleCarEnv.step() called before reset()")
+        a = action if type(action) is np.ndarray else np.asarray(action, dtype=np.float64)
+        if a.shape != (ACTION_DIM,):
+            raise ValueError(f"action must have shape ({ACTION_DIM},), got {a.shape}")
+        if a.dtype.kind != "f":
+            a = a.astype(np.float64)
+        if (
+            core.transition(
+                self._state,
+                self._goal,
+                a.reshape(1, ACTION_DIM),
+                self._params,
+                self._obs,
+                self._out,
+            )
+            >= 0
+        ):
+            raise ValueError(f"action must be finite, got {action!r}")
+        self._elapsed_steps += 1
+        o = self._out[0].tolist()
+        success = o[O_IS_SUCCESS] > 0.0
+        out_of_bounds = o[O_OUT_OF_BOUNDS] > 0.0
+        info = {
+            "distance": o[O_DISTANCE],
+            "force": o[O_FORCE],
+            "torque": o[O_TORQUE],
+            "is_success": success,
+            "out_of_bounds": out_of_bounds,
+            "reward_terms": dict(zip(core.REWARD_TERMS, o[: len(core.REWARD_TERMS)], strict=False)),
+        }
+        if self.render_mode == "human":
+            self.render()
+        return self._obs[0].copy(), o[core.O_REWARD], success or out_of_bounds, False, info
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn(
+                "SimpleCarEnv.render() called without a render_mode; pass "
+                'render_mode="rgb_array" or "human" to gym.make.'
+            )
+            return None
+        if self._renderer is None:
+            from simplecar_env.rendering import Renderer
+
+            self._renderer = Renderer(self.config, self.render_mode, self.metadata["render_fps"])
+        return self._renderer.draw(
+            self._state[0],
+            self._goal[0],
+            self._elapsed_steps * self.config.car.dt,
+            self._out[0, O_FORCE],
+            self._out[0, O_TORQUE],
+        )
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # -- read-only views for tools and tests --------------------------------------------
+    @property
+    def state(self) -> np.ndarray:
+        """The physical state (x, y, θ, v, ω), a copy."""
+        return self._state[0].copy()
+
+    @property
+    def goal(self) -> np.ndarray:
+        """The goal (gx, gy) [cm], a copy."""
+        return self._goal[0].copy()
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_renderer"] = None  # pygame surfaces don't pickle; a new one is made lazily
+        return state

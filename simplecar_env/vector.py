@@ -1,0 +1,285 @@
+"""SimpleCarVectorEnv: N cars stepped by one compiled call, no Python loop per car.
+
+It runs the same :func:`simplecar_env.core.transition` kernel (hence the same
+:func:`simplecar_env.dynamics.integrate`) and the same :func:`~simplecar_env.core.sample_episode`
+as :class:`~simplecar_env.env.SimpleCarEnv`, with one random generator per car seeded as
+Gymnasium's sync vector env seeds its sub-envs (``reset(seed=s)`` → car i gets ``s + i``), so
+it reproduces N single envs transition for transition, across autoresets.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from simplecar_env import core
+from simplecar_env.core import (
+    O_DISTANCE,
+    O_FORCE,
+    O_IS_SUCCESS,
+    O_OUT_OF_BOUNDS,
+    O_REWARD,
+    O_TORQUE,
+    OBS_DIM,
+    OUT_DIM,
+    REWARD_TERMS,
+    EnvConfig,
+)
+from simplecar_env.dynamics import ACTION_DIM, STATE_DIM
+
+_AUTORESET_MODES = {
+    AutoresetMode.NEXT_STEP: AutoresetMode.NEXT_STEP,
+    AutoresetMode.SAME_STEP: AutoresetMode.SAME_STEP,
+    "next_step": AutoresetMode.NEXT_STEP,
+    "same_step": AutoresetMode.SAME_STEP,
+}
+
+
+class SimpleCarVectorEnv(VectorEnv):
+    """``num_envs`` independent SimpleCar-v0 episodes, batched.
+
+    Spaces, reward, termination and info keys are those of
+    :class:`~simplecar_env.env.SimpleCarEnv`, batched: ``info`` is a dict of ``(N,)`` arrays
+    (``distance``, ``force``, ``torque``, ``is_success``, ``out_of_bounds``) and
+    ``info["reward_terms"]`` a dict of ``(N,)`` arrays. Every key is present for every car, so
+    no ``_key`` masks are added.
+
+    Truncation comes from this env's own step counter: car i is truncated on its
+    ``max_episode_steps``-th step (default: the config's, 400), as ``TimeLimit`` does it.
+
+    Autoreset (``autoreset_mode``):
+
+    - ``"next_step"`` (default, Gymnasium's): the step after a car's episode ends resets it,
+      ignoring its action and returning its first observation with reward 0 and both flags
+      False; ``info`` of that car then holds its reset values.
+    - ``"same_step"``: a finished car is reset within the step that ended it; the returned
+      observation is the new episode's first, the last one is in ``info["final_obs"]``
+      (``(N, 8)``, valid where ``info["_final_obs"]``). SB3's VecEnv works this way.
+
+    Args:
+        num_envs: number of cars N.
+        render_mode: ``"rgb_array"`` (frames of car 0) or None.
+        max_episode_steps: truncation length; ``gym.make_vec`` passes the registered one.
+        autoreset_mode: ``"next_step"`` or ``"same_step"`` (or an ``AutoresetMode``).
+        config, **overrides: as for :class:`~simplecar_env.env.SimpleCarEnv`.
+    """
+
+    metadata = {
+        "render_modes": ["rgb_array"],
+        "render_fps": 20,
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        render_mode: str | None = None,
+        max_episode_steps: int | None = None,
+        autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+        config: EnvConfig | Mapping[str, Any] | str | os.PathLike[str] | None = None,
+        **overrides: Any,
+    ) -> None:
+        if (
+            isinstance(num_envs, bool)
+            or not isinstance(num_envs, (int, np.integer))
+            or num_envs < 1
+        ):
+            raise ValueError(f"num_envs must be a positive int, got {num_envs!r}")
+        self.config = core.resolve_config(config, **overrides)
+        if max_episode_steps is None:
+            max_episode_steps = self.config.max_episode_steps
+        if (
+            isinstance(max_episode_steps, bool)
+            or not isinstance(max_episode_steps, (int, np.integer))
+            or max_episode_steps < 1
+        ):
+            raise ValueError(f"max_episode_steps must be a positive int, got {max_episode_steps!r}")
+        mode = _AUTORESET_MODES.get(autoreset_mode)  # type: ignore[call-overload]
+        if mode is None:
+            raise ValueError(
+                f"autoreset_mode must be 'next_step' or 'same_step', got {autoreset_mode!r}"
+            )
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be 'rgb_array' or None, got {render_mode!r}")
+
+        self.num_envs = int(num_envs)
+        self.max_episode_steps = int(max_episode_steps)
+        self.autoreset_mode = mode
+        self.render_mode = render_mode
+        self.metadata = {
+            **self.metadata,
+            "render_fps": round(1.0 / self.config.car.dt),
+            "autoreset_mode": mode,
+        }
+        low, high = self.config.obs_bounds()
+        self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.single_action_space = spaces.Box(-1.0, 1.0, shape=(ACTION_DIM,), dtype=np.float32)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+
+        n = self.num_envs
+        self._params = self.config.as_array()
+        self._state = np.zeros((n, STATE_DIM))
+        self._goal = np.zeros((n, 2))
+        self._obs = np.zeros((n, OBS_DIM), dtype=np.float32)
+        self._out = np.zeros((n, OUT_DIM))
+        self._steps = np.zeros(n, dtype=np.int64)
+        self._done = np.zeros(n, dtype=bool)
+        self._rngs: list[np.random.Generator] | None = None
+        self._options: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
+        self._renderer: Any = None
+
+    # -- seeding and resets ---------------------------------------------------------------
+    def reset(
+        self,
+        *,
+        seed: int | Sequence[int | None] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset every car. ``seed=s`` seeds car i with s + i; a list gives one seed per car.
+
+        ``options`` (``start`` / ``goal``) apply to every car, as the sync vector env passes
+        them to each sub-env; they are used for this reset only, not for autoresets.
+        """
+        super().reset(seed=seed if isinstance(seed, int) else None)
+        n = self.num_envs
+        if seed is None:
+            seeds: Sequence[int | None] = [None] * n
+        elif isinstance(seed, (int, np.integer)):
+            seeds = [int(seed) + i for i in range(n)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != n:
+                raise ValueError(f"reset got {len(seeds)} seeds for {n} envs")
+        if self._rngs is None:
+            self._rngs = [seeding.np_random(s)[0] for s in seeds]
+        else:
+            for i, s in enumerate(seeds):
+                if s is not None:
+                    self._rngs[i] = seeding.np_random(s)[0]
+        self._options = core.parse_reset_options(options, self.config)
+        self._reset_rows(np.arange(n), self._options)
+        self._steps[:] = 0
+        self._done[:] = False
+        self._out[:] = 0.0
+        if self._renderer is not None:
+            self._renderer.reset()
+        info = {
+            "distance": self._distances(),
+            "is_success": np.zeros(n, dtype=bool),
+        }
+        return self._obs.copy(), info
+
+    def _reset_rows(
+        self, rows: np.ndarray, options: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
+    ) -> None:
+        assert self._rngs is not None
+        start, goal = options
+        for i in rows:
+            self._state[i], self._goal[i] = core.sample_episode(
+                self._rngs[i], self.config, start, goal
+            )
+        if len(rows):
+            obs = np.empty((len(rows), OBS_DIM), dtype=np.float32)
+            core.observe(self._state[rows], self._goal[rows], obs)
+            self._obs[rows] = obs
+
+    def _distances(self, rows: Any = slice(None)) -> np.ndarray:
+        offset = self._goal[rows] - self._state[rows, :2]
+        return np.hypot(offset[:, 0], offset[:, 1])
+
+    # -- stepping ---------------------------------------------------------------------------
+    def step(
+        self, actions: Any
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        if self._rngs is None:
+            raise RuntimeError("SimpleCarVectorEnv.step() called before reset()")
+        a = np.asarray(actions)
+        if a.shape != (self.num_envs, ACTION_DIM):
+            raise ValueError(
+                f"actions must have shape ({self.num_envs}, {ACTION_DIM}), got {a.shape}"
+            )
+        if a.dtype.kind != "f":
+            a = a.astype(np.float64)
+        if not a.flags.c_contiguous:
+            a = np.ascontiguousarray(a)
+        bad = core.transition(self._state, self._goal, a, self._params, self._obs, self._out)
+        if bad >= 0:
+            raise ValueError(f"actions must be finite, got {a[bad]!r} for env {bad}")
+        out = self._out
+        success = out[:, O_IS_SUCCESS] > 0.0
+        terminated = success | (out[:, O_OUT_OF_BOUNDS] > 0.0)
+        self._steps += 1
+        truncated = self._steps >= self.max_episode_steps
+
+        if self.autoreset_mode is AutoresetMode.NEXT_STEP:
+            rows = np.flatnonzero(self._done)
+            if len(rows):
+                self._reset_rows(rows)
+                out[rows] = 0.0
+                success[rows] = False
+                terminated[rows] = False
+                truncated[rows] = False
+                self._steps[rows] = 0
+                out[rows, O_DISTANCE] = self._distances(rows)
+            self._done = terminated | truncated
+            info = self._info(out, success)
+            return self._obs.copy(), out[:, O_REWARD].copy(), terminated, truncated, info
+
+        info = self._info(out, success)
+        done = terminated | truncated
+        rows = np.flatnonzero(done)
+        if len(rows):
+            info["final_obs"] = self._obs.copy()
+            info["_final_obs"] = done
+            self._reset_rows(rows)
+            self._steps[rows] = 0
+        return self._obs.copy(), out[:, O_REWARD].copy(), terminated, truncated, info
+
+    def _info(self, out: np.ndarray, success: np.ndarray) -> dict[str, Any]:
+        return {
+            "distance": out[:, O_DISTANCE].copy(),
+            "force": out[:, O_FORCE].copy(),
+            "torque": out[:, O_TORQUE].copy(),
+            "is_success": success,
+            "out_of_bounds": out[:, O_OUT_OF_BOUNDS] > 0.0,
+            "reward_terms": {name: out[:, k].copy() for k, name in enumerate(REWARD_TERMS)},
+        }
+
+    # -- rendering --------------------------------------------------------------------------
+    def render(self) -> np.ndarray | None:
+        """An rgb_array frame of car 0."""
+        if self.render_mode is None:
+            gym.logger.warn("SimpleCarVectorEnv.render() called without render_mode='rgb_array'")
+            return None
+        if self._renderer is None:
+            from simplecar_env.rendering import Renderer
+
+            self._renderer = Renderer(self.config, self.render_mode, self.metadata["render_fps"])
+        t = float(self._steps[0]) * self.config.car.dt
+        return self._renderer.draw(
+            self._state[0], self._goal[0], t, self._out[0, O_FORCE], self._out[0, O_TORQUE]
+        )
+
+    def close_extras(self, **kwargs: Any) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    @property
+    def states(self) -> np.ndarray:
+        """The physical states (N, 5), a copy."""
+        return self._state.copy()
+
+    @property
+    def goals(self) -> np.ndarray:
+        """The goals (N, 2) [cm], a copy."""
+        return self._goal.copy()

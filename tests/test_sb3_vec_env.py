@@ -1,0 +1,51 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
+
+import simplecar_env  # noqa: F401
+from agents.sb3_vec_env import SimpleCarVecEnv
+
+
+@pytest.mark.parametrize("n", [1, 4])
+def test_adapter_matches_dummy_vec_env_transition_for_transition(n):
+    steps = 60
+    ours = SimpleCarVecEnv(n, max_episode_steps=steps)
+    ref = DummyVecEnv([lambda: gym.make("SimpleCar-v0", max_episode_steps=steps) for _ in range(n)])
+    ours.seed(11)
+    ref.seed(11)
+    assert np.array_equal(ours.reset(), ref.reset())
+    rng = np.random.default_rng(0)
+    dones = 0
+    for _ in range(400):
+        actions = rng.uniform(-1, 1, (n, 2)).astype(np.float32)
+        got, want = ours.step(actions), ref.step(actions)
+        for k in range(3):
+            assert np.array_equal(got[k], want[k]) and got[k].dtype == want[k].dtype
+        for gi, wi in zip(got[3], want[3], strict=False):
+            for key in ("TimeLimit.truncated", "is_success", "distance", "force", "torque"):
+                assert gi[key] == wi[key], key
+            assert ("terminal_observation" in gi) == ("terminal_observation" in wi)
+            if "terminal_observation" in wi:
+                assert np.array_equal(gi["terminal_observation"], wi["terminal_observation"])
+        dones += got[2].sum()
+    assert dones >= 5 * n
+
+
+def test_adapter_under_vec_monitor_reports_episodes():
+    env = VecMonitor(SimpleCarVecEnv(2, max_episode_steps=10))
+    env.seed(0)
+    env.reset()
+    episodes = []
+    for _ in range(10):
+        *_, infos = env.step(np.zeros((2, 2), dtype=np.float32))
+        episodes += [i["episode"] for i in infos if "episode" in i]
+    assert len(episodes) == 2 and all(e["l"] == 10 for e in episodes)
+
+
+def test_attribute_plumbing():
+    env = SimpleCarVecEnv(3, render_mode="rgb_array")
+    assert env.get_attr("render_mode") == ["rgb_array"] * 3
+    assert env.env_is_wrapped(gym.Wrapper) == [False] * 3
+    env.reset()
+    assert env.get_images()[0].shape == (512, 512, 3)
