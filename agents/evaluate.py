@@ -1,0 +1,170 @@
+"""One evaluator for every policy: the control law, a PPO model, anything with ``predict``.
+
+Episode k of an evaluation with seed s is the episode a single ``SimpleCar-v0`` produces after
+``reset(seed=s + k)``: same start, same goal, whoever drives. All episodes run at once as cars of
+one native vector env, each car driving exactly one episode, so 1,000 episodes cost about as
+many batched steps as the longest one.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from simplecar_env.core import EnvConfig, resolve_config
+from simplecar_env.dynamics import X, Y
+from simplecar_env.vector import SimpleCarVectorEnv
+
+
+class Policy(Protocol):
+    """What SB3 models expose (``PolicyPredictor``); the control law implements it too."""
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]: ...
+
+
+@dataclass(frozen=True)
+class EvalResult:
+    """Per-episode outcomes, each an ``(episodes,)`` array, plus optional trajectories."""
+
+    seed: int
+    success: np.ndarray  # reached the goal (bool)
+    out_of_bounds: np.ndarray  # left the arena (bool)
+    steps: np.ndarray  # steps until the episode ended (int)
+    time: np.ndarray  # steps · dt [s]
+    returns: np.ndarray  # undiscounted episode return
+    path_length: np.ndarray  # distance driven [cm]
+    straight_line: np.ndarray  # start-to-goal distance [cm]
+    final_distance: np.ndarray  # distance to the goal when it ended [cm]
+    control_effort: np.ndarray  # mean ‖u‖² of the normalised, clipped action
+    starts: np.ndarray  # (episodes, 5) start states
+    goals: np.ndarray  # (episodes, 2)
+    trajectories: np.ndarray | None = None  # (episodes, max_steps + 1, 2) positions, NaN-padded
+
+    @property
+    def episodes(self) -> int:
+        return len(self.success)
+
+    @property
+    def success_rate(self) -> float:
+        return float(np.mean(self.success))
+
+    @property
+    def mean_time_to_goal(self) -> float:
+        """Mean time over successful episodes [s] (NaN if none succeeded)."""
+        return float(np.mean(self.time[self.success])) if self.success.any() else float("nan")
+
+
+def evaluate(
+    policy: Policy,
+    episodes: int = 1000,
+    seed: int = 0,
+    config: EnvConfig | Mapping[str, Any] | str | os.PathLike[str] | None = None,
+    *,
+    max_episode_steps: int | None = None,
+    record_trajectories: bool = False,
+    batch_size: int = 1000,
+) -> EvalResult:
+    """Run ``episodes`` deterministic episodes of ``policy``; episode k uses seed ``seed + k``.
+
+    Args:
+        policy: anything with SB3's ``predict(obs, state, episode_start, deterministic)``,
+            called on ``(n, 8)`` observation batches.
+        episodes: how many episodes.
+        seed: the first episode's seed.
+        config: the env config (default: SimpleCar-v0's).
+        max_episode_steps: truncation (default: the config's).
+        record_trajectories: also keep every car's (x, y) path.
+        batch_size: cars stepped together (memory bound only; results do not depend on it).
+    """
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+        raise ValueError(f"episodes must be a positive int, got {episodes!r}")
+    cfg = resolve_config(config)
+    limit = cfg.max_episode_steps if max_episode_steps is None else max_episode_steps
+    parts = [
+        _evaluate_batch(
+            policy, seed + lo, min(batch_size, episodes - lo), cfg, limit, record_trajectories
+        )
+        for lo in range(0, episodes, batch_size)
+    ]
+    merged = {k: np.concatenate([p[k] for p in parts]) for k in parts[0] if k != "trajectories"}
+    traj = None
+    if record_trajectories:
+        width = max(p["trajectories"].shape[1] for p in parts)
+        traj = np.concatenate(
+            [
+                np.pad(
+                    p["trajectories"],
+                    ((0, 0), (0, width - p["trajectories"].shape[1]), (0, 0)),
+                    constant_values=np.nan,
+                )
+                for p in parts
+            ]
+        )
+    return EvalResult(seed=seed, trajectories=traj, **merged)
+
+
+def _evaluate_batch(
+    policy: Policy, seed: int, n: int, cfg: EnvConfig, limit: int, record: bool
+) -> dict[str, np.ndarray]:
+    env = SimpleCarVectorEnv(n, max_episode_steps=limit, config=cfg)
+    obs, info = env.reset(seed=seed)
+    starts, goals = env.states, env.goals
+    active = np.ones(n, dtype=bool)
+    success = np.zeros(n, dtype=bool)
+    out = np.zeros(n, dtype=bool)
+    steps = np.zeros(n, dtype=np.int64)
+    returns = np.zeros(n)
+    path = np.zeros(n)
+    effort = np.zeros(n)
+    final_distance = info["distance"].copy()
+    positions = [starts[:, [X, Y]].copy()] if record else []
+    episode_start = np.ones(n, dtype=bool)
+    state = None
+    prev = starts[:, [X, Y]].copy()
+    while active.any():
+        action, state = policy.predict(
+            obs, state=state, episode_start=episode_start, deterministic=True
+        )
+        action = np.asarray(action, dtype=np.float64).reshape(n, 2)
+        episode_start = np.zeros(n, dtype=bool)
+        obs, reward, terminated, truncated, info = env.step(action)
+        pos = env.states[:, [X, Y]]
+        a = np.clip(action, -1.0, 1.0)
+        # Only cars still in their first episode count; the rest are autoresetting.
+        steps[active] += 1
+        returns[active] += reward[active]
+        path[active] += np.hypot(*(pos - prev)[active].T)
+        effort[active] += np.sum(a[active] ** 2, axis=1)
+        final_distance[active] = info["distance"][active]
+        success[active] = info["is_success"][active]
+        out[active] = info["out_of_bounds"][active]
+        if record:
+            positions.append(np.where(active[:, None], pos, np.nan))
+        prev = pos
+        active &= ~(terminated | truncated)
+    result = {
+        "success": success,
+        "out_of_bounds": out,
+        "steps": steps,
+        "time": steps * cfg.car.dt,
+        "returns": returns,
+        "path_length": path,
+        "straight_line": np.hypot(*(goals - starts[:, [X, Y]]).T),
+        "final_distance": final_distance,
+        "control_effort": effort / np.maximum(steps, 1),
+        "starts": starts,
+        "goals": goals,
+    }
+    if record:
+        result["trajectories"] = np.stack(positions, axis=1)
+    return result
