@@ -20,6 +20,7 @@ import numba
 import numpy as np
 
 from simplecar_env.dynamics import (
+    ACTION_DIM,
     CAR_PARAM_DIM,
     OMEGA,
     P_MAX_FORCE,
@@ -241,93 +242,147 @@ def resolve_config(
 
 
 # ---------------------------------------------------------------------------------------
-# Compiled kernels, row-wise over N cars. `p` is EnvConfig.as_array().
+# Compiled kernels over N cars. `p` is EnvConfig.as_array(). They write into buffers the
+# caller owns (a returned array costs a single env step ~0.4 µs of boxing): observations
+# into a flat (N·8,) float32 array, row-major per car, so N = 1 needs no reshaping; the other
+# results into `out` (OUT_DIM·N,), quantity-major (out[k·N + i]), so each quantity is a
+# contiguous (N,) slice the vector env hands out without a copy.
 
 
 @numba.njit(cache=True, inline="always")
-def _observe_row(state, goal, c, s, obs, i):
-    x = state[i, X]
-    y = state[i, Y]
-    dx = goal[i, 0] - x
-    dy = goal[i, 1] - y
-    obs[i, 0] = x
-    obs[i, 1] = y
-    obs[i, 2] = c
-    obs[i, 3] = s
-    obs[i, 4] = state[i, V]
-    obs[i, 5] = state[i, OMEGA]
+def _observe_row(x, y, c, s, v, w, gx, gy, obs, i):
+    dx = gx - x
+    dy = gy - y
+    j = i * OBS_DIM
+    obs[j] = x
+    obs[j + 1] = y
+    obs[j + 2] = c
+    obs[j + 3] = s
+    obs[j + 4] = v
+    obs[j + 5] = w
     # The goal in the car's frame: R_z(θ)ᵀ (p_d − p).
-    obs[i, 6] = c * dx + s * dy
-    obs[i, 7] = -s * dx + c * dy
+    obs[j + 6] = c * dx + s * dy
+    obs[j + 7] = -s * dx + c * dy
 
 
 @numba.njit(cache=True)
-def observe(state, goal, obs):
-    """Write the observation rows for ``state`` (N, 5) and ``goal`` (N, 2) into ``obs``."""
-    for i in range(state.shape[0]):
+def observe_rows(state, goal, rows, obs):
+    """Write the observations of cars ``rows`` into ``obs`` (N, 8) in place."""
+    flat = obs.reshape(-1)
+    for i in rows:
         th = state[i, THETA]
-        _observe_row(state, goal, math.cos(th), math.sin(th), obs, i)
+        _observe_row(
+            state[i, X],
+            state[i, Y],
+            math.cos(th),
+            math.sin(th),
+            state[i, V],
+            state[i, OMEGA],
+            goal[i, 0],
+            goal[i, 1],
+            flat,
+            i,
+        )
+
+
+@numba.njit(cache=True)
+def observe(state, goal):
+    """The observations (N·8,) float32 of cars ``state`` (N, 5) heading for ``goal`` (N, 2)."""
+    obs = np.empty(state.shape[0] * OBS_DIM, dtype=np.float32)
+    observe_rows(state, goal, np.arange(state.shape[0]), obs.reshape(-1, OBS_DIM))
+    return obs
+
+
+@numba.njit(cache=True)
+def _first_non_finite(act):
+    for k in range(act.shape[0]):
+        if not math.isfinite(act[k]):
+            return k // ACTION_DIM
+    return -1
+
+
+@numba.njit(cache=True, inline="always")
+def _transition_row(state, goal, act, p, obs, out, n, i):
+    a_f = min(max(float(act[ACTION_DIM * i]), -1.0), 1.0)
+    a_t = min(max(float(act[ACTION_DIM * i + 1]), -1.0), 1.0)
+    force = a_f * p[P_MAX_FORCE]
+    torque = a_t * p[P_MAX_TORQUE]
+    gx = goal[i, 0]
+    gy = goal[i, 1]
+    dx = gx - state[i, X]
+    dy = gy - state[i, Y]
+    d_prev = math.sqrt(dx * dx + dy * dy)
+    x, y, th, v, w, c, s = integrate(
+        state[i, X],
+        state[i, Y],
+        state[i, THETA],
+        state[i, V],
+        state[i, OMEGA],
+        force,
+        torque,
+        p,
+    )
+    state[i, X] = x
+    state[i, Y] = y
+    state[i, THETA] = th
+    state[i, V] = v
+    state[i, OMEGA] = w
+    _observe_row(x, y, c, s, v, w, gx, gy, obs, i)
+    dx = gx - x
+    dy = gy - y
+    d = math.sqrt(dx * dx + dy * dy)
+    arena = p[T_ARENA]
+    success = d <= p[T_GOAL_RADIUS]
+    out_of_bounds = (not success) and (abs(x) > arena or abs(y) > arena)
+    # Potential-based shaping with Φ = −w·d: it rewards closing the distance without
+    # changing which policies are optimal (Ng, Harada & Russell 1999).
+    progress = p[T_PROGRESS_W] * (d_prev - d)
+    time_cost = -p[T_TIME_PENALTY]
+    control = -p[T_CONTROL_W] * (a_f * a_f + a_t * a_t)
+    bonus = p[T_SUCCESS_BONUS] if success else 0.0
+    penalty = -p[T_OUT_PENALTY] if out_of_bounds else 0.0
+    out[O_PROGRESS * n + i] = progress
+    out[O_TIME * n + i] = time_cost
+    out[O_CONTROL * n + i] = control
+    out[O_SUCCESS_BONUS * n + i] = bonus
+    out[O_OUT_PENALTY * n + i] = penalty
+    out[O_REWARD * n + i] = progress + time_cost + control + bonus + penalty
+    out[O_DISTANCE * n + i] = d
+    out[O_FORCE * n + i] = force
+    out[O_TORQUE * n + i] = torque
+    out[O_IS_SUCCESS * n + i] = 1.0 if success else 0.0
+    out[O_OUT_OF_BOUNDS * n + i] = 1.0 if out_of_bounds else 0.0
 
 
 @numba.njit(cache=True)
 def transition(state, goal, action, p, obs, out):
-    """Step every car in place; write observations into ``obs`` and the rest into ``out``.
+    """Step every car of ``state`` (N, 5) in place under the normalised ``action``.
 
-    ``action`` (N, 2) is the normalised action, clipped here to [-1, 1] and scaled by the
-    force and torque limits. Returns -1 when all actions are finite, else the index of the
-    first row holding a NaN or inf, in which case nothing has been changed.
+    ``action`` holds N·2 values, (N, 2) or flat (a single env passes its (2,) action as is);
+    it is clipped to [-1, 1] here and scaled by the force and torque limits. Observations go
+    to ``obs`` (N·8,) and the other results to ``out`` (OUT_DIM·N,). Returns -1, or, if any
+    action is NaN or inf, the first such car's index, having changed nothing.
     """
     n = state.shape[0]
+    act = action.ravel()
+    bad = _first_non_finite(act)
+    if bad >= 0:
+        return bad
     for i in range(n):
-        if not (math.isfinite(action[i, 0]) and math.isfinite(action[i, 1])):
-            return i
-    arena = p[T_ARENA]
-    radius = p[T_GOAL_RADIUS]
-    for i in range(n):
-        a_f = min(max(float(action[i, 0]), -1.0), 1.0)
-        a_t = min(max(float(action[i, 1]), -1.0), 1.0)
-        force = a_f * p[P_MAX_FORCE]
-        torque = a_t * p[P_MAX_TORQUE]
-        gx = goal[i, 0]
-        gy = goal[i, 1]
-        d_prev = math.hypot(gx - state[i, X], gy - state[i, Y])
-        x, y, th, v, w, c, s = integrate(
-            state[i, X],
-            state[i, Y],
-            state[i, THETA],
-            state[i, V],
-            state[i, OMEGA],
-            force,
-            torque,
-            p,
-        )
-        state[i, X] = x
-        state[i, Y] = y
-        state[i, THETA] = th
-        state[i, V] = v
-        state[i, OMEGA] = w
-        _observe_row(state, goal, c, s, obs, i)
-        d = math.hypot(gx - x, gy - y)
-        success = d <= radius
-        out_of_bounds = (not success) and (abs(x) > arena or abs(y) > arena)
-        # Potential-based shaping with Φ = −w·d: it rewards closing the distance without
-        # changing which policies are optimal (Ng, Harada & Russell 1999).
-        progress = p[T_PROGRESS_W] * (d_prev - d)
-        time_cost = -p[T_TIME_PENALTY]
-        control = -p[T_CONTROL_W] * (a_f * a_f + a_t * a_t)
-        bonus = p[T_SUCCESS_BONUS] if success else 0.0
-        penalty = -p[T_OUT_PENALTY] if out_of_bounds else 0.0
-        out[i, O_PROGRESS] = progress
-        out[i, O_TIME] = time_cost
-        out[i, O_CONTROL] = control
-        out[i, O_SUCCESS_BONUS] = bonus
-        out[i, O_OUT_PENALTY] = penalty
-        out[i, O_REWARD] = progress + time_cost + control + bonus + penalty
-        out[i, O_DISTANCE] = d
-        out[i, O_FORCE] = force
-        out[i, O_TORQUE] = torque
-        out[i, O_IS_SUCCESS] = 1.0 if success else 0.0
-        out[i, O_OUT_OF_BOUNDS] = 1.0 if out_of_bounds else 0.0
+        _transition_row(state, goal, act, p, obs, out, n, i)
+    return -1
+
+
+@numba.njit(cache=True, parallel=True)
+def transition_parallel(state, goal, action, p, obs, out):
+    """:func:`transition` with the cars split over threads; the same results, bit for bit."""
+    n = state.shape[0]
+    act = action.ravel()
+    bad = _first_non_finite(act)
+    if bad >= 0:
+        return bad
+    for i in numba.prange(n):
+        _transition_row(state, goal, act, p, obs, out, n, i)
     return -1
 
 
@@ -349,16 +404,20 @@ def sample_episode(
     envs seeded the same way.
     """
     inner = config.arena_half_size - config.spawn_margin
+    # rng.random + affine maps, not rng.uniform: the same distribution at a fraction of the
+    # call overhead, which matters when thousands of cars autoreset in one vector step.
     if start is None:
-        start = np.zeros(STATE_DIM)
-        start[X], start[Y], start[THETA] = rng.uniform(
-            (-inner, -inner, -math.pi), (inner, inner, math.pi)
+        ux, uy, uth = rng.random(3).tolist()
+        start = np.array(
+            [inner * (2.0 * ux - 1.0), inner * (2.0 * uy - 1.0), math.pi * (2.0 * uth - 1.0), 0, 0],
+            dtype=np.float64,
         )
     if goal is not None:
         return start, goal
-    x, y = start[X], start[Y]
+    x, y = float(start[X]), float(start[Y])
     while True:  # rejection sampling; min_goal_distance is validated to make this quick
-        gx, gy = rng.uniform(-inner, inner, size=2)
+        ux, uy = rng.random(2).tolist()
+        gx, gy = inner * (2.0 * ux - 1.0), inner * (2.0 * uy - 1.0)
         if math.hypot(gx - x, gy - y) >= config.min_goal_distance:
             return start, np.array([gx, gy])
 

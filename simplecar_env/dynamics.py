@@ -128,24 +128,33 @@ def integrate(x, y, theta, v, omega, force, torque, p):
     return x, y, theta, v, omega, c, s
 
 
+@numba.njit(cache=True, inline="always")
+def _step_row(state, action, p, out, i):
+    x, y, th, v, w, _, _ = integrate(
+        state[i, X], state[i, Y], state[i, THETA], state[i, V], state[i, OMEGA],
+        action[i, FORCE], action[i, TORQUE], p,
+    )  # fmt: skip
+    out[i, X] = x
+    out[i, Y] = y
+    out[i, THETA] = th
+    out[i, V] = v
+    out[i, OMEGA] = w
+
+
 @numba.njit(cache=True)
 def _step_rows(state, action, p, out):
     for i in range(state.shape[0]):
-        x, y, th, v, w, _, _ = integrate(
-            state[i, X],
-            state[i, Y],
-            state[i, THETA],
-            state[i, V],
-            state[i, OMEGA],
-            action[i, FORCE],
-            action[i, TORQUE],
-            p,
-        )
-        out[i, X] = x
-        out[i, Y] = y
-        out[i, THETA] = th
-        out[i, V] = v
-        out[i, OMEGA] = w
+        _step_row(state, action, p, out, i)
+
+
+@numba.njit(cache=True, parallel=True)
+def _step_rows_parallel(state, action, p, out):
+    for i in numba.prange(state.shape[0]):
+        _step_row(state, action, p, out, i)
+
+
+# Below this many cars a thread pool costs more than it saves (the env kernels use it too).
+PARALLEL_MIN_CARS = 2048
 
 
 def step(state: np.ndarray, action: np.ndarray, params: CarParams) -> np.ndarray:
@@ -171,7 +180,8 @@ def step(state: np.ndarray, action: np.ndarray, params: CarParams) -> np.ndarray
     s2 = np.ascontiguousarray(np.broadcast_to(state, lead + (STATE_DIM,))).reshape(-1, STATE_DIM)
     a2 = np.ascontiguousarray(np.broadcast_to(action, lead + (ACTION_DIM,))).reshape(-1, ACTION_DIM)
     out = np.empty_like(s2)
-    _step_rows(s2, a2, params.as_array(), out)
+    kernel = _step_rows_parallel if len(s2) >= PARALLEL_MIN_CARS else _step_rows
+    kernel(s2, a2, params.as_array(), out)
     return out.reshape(lead + (STATE_DIM,))
 
 

@@ -12,16 +12,29 @@ from gymnasium import spaces
 
 from simplecar_env import core
 from simplecar_env.core import (
+    O_CONTROL,
     O_DISTANCE,
     O_FORCE,
     O_IS_SUCCESS,
     O_OUT_OF_BOUNDS,
+    O_OUT_PENALTY,
+    O_PROGRESS,
+    O_REWARD,
+    O_SUCCESS_BONUS,
+    O_TIME,
     O_TORQUE,
     OBS_DIM,
     OUT_DIM,
     EnvConfig,
 )
 from simplecar_env.dynamics import ACTION_DIM, STATE_DIM
+
+_transition = core.transition
+# step() unpacks the kernel's output row positionally; keep it in step with core's layout.
+assert (
+    O_PROGRESS, O_TIME, O_CONTROL, O_SUCCESS_BONUS, O_OUT_PENALTY, O_REWARD, O_DISTANCE,
+    O_FORCE, O_TORQUE, O_IS_SUCCESS, O_OUT_OF_BOUNDS,
+) == tuple(range(OUT_DIM))  # fmt: skip
 
 
 class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -125,8 +138,8 @@ class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
         self._params = self.config.as_array()
         self._state = np.zeros((1, STATE_DIM))
         self._goal = np.zeros((1, 2))
-        self._obs = np.zeros((1, OBS_DIM), dtype=np.float32)
-        self._out = np.zeros((1, OUT_DIM))
+        self._obs = np.zeros(OBS_DIM, dtype=np.float32)
+        self._out = np.zeros(OUT_DIM)  # the last step's results, for the renderer's readout
         self._renderer: Any = None
         self._has_reset = False
         self._elapsed_steps = 0
@@ -140,7 +153,7 @@ class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
         start, goal = core.sample_episode(self.np_random, self.config, start, goal)
         self._state[0] = start
         self._goal[0] = goal
-        core.observe(self._state, self._goal, self._obs)
+        obs = core.observe(self._state, self._goal)
         self._out[:] = 0.0
         self._has_reset = True
         self._elapsed_steps = 0
@@ -149,7 +162,7 @@ class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
             self._renderer.reset()
         if self.render_mode == "human":
             self.render()
-        return self._obs[0].copy(), {"distance": distance, "is_success": False}
+        return obs, {"distance": distance, "is_success": False}
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if not self._has_reset:
@@ -157,35 +170,33 @@ class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
         a = action if type(action) is np.ndarray else np.asarray(action, dtype=np.float64)
         if a.shape != (ACTION_DIM,):
             raise ValueError(f"action must have shape ({ACTION_DIM},), got {a.shape}")
-        if a.dtype.kind != "f":
+        if a.dtype.char not in "fd":  # the kernel is compiled for float32 and float64
             a = a.astype(np.float64)
-        if (
-            core.transition(
-                self._state,
-                self._goal,
-                a.reshape(1, ACTION_DIM),
-                self._params,
-                self._obs,
-                self._out,
-            )
-            >= 0
-        ):
+        if _transition(self._state, self._goal, a, self._params, self._obs, self._out) >= 0:
             raise ValueError(f"action must be finite, got {action!r}")
         self._elapsed_steps += 1
-        o = self._out[0].tolist()
-        success = o[O_IS_SUCCESS] > 0.0
-        out_of_bounds = o[O_OUT_OF_BOUNDS] > 0.0
+        # N = 1: one unpack into Python floats (module-level O_* lookups cost ~20 ns each).
+        (progress, time_cost, control, bonus, penalty, reward, distance, force, torque,
+         success, out_of_bounds) = self._out.tolist()  # fmt: skip
+        success = success > 0.0
+        out_of_bounds = out_of_bounds > 0.0
         info = {
-            "distance": o[O_DISTANCE],
-            "force": o[O_FORCE],
-            "torque": o[O_TORQUE],
+            "distance": distance,
+            "force": force,
+            "torque": torque,
             "is_success": success,
             "out_of_bounds": out_of_bounds,
-            "reward_terms": dict(zip(core.REWARD_TERMS, o[: len(core.REWARD_TERMS)], strict=False)),
+            "reward_terms": {
+                "progress": progress,
+                "time": time_cost,
+                "control": control,
+                "success": bonus,
+                "out_of_bounds": penalty,
+            },
         }
         if self.render_mode == "human":
             self.render()
-        return self._obs[0].copy(), o[core.O_REWARD], success or out_of_bounds, False, info
+        return self._obs.copy(), reward, success or out_of_bounds, False, info
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:
@@ -202,8 +213,8 @@ class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
             self._state[0],
             self._goal[0],
             self._elapsed_steps * self.config.car.dt,
-            self._out[0, O_FORCE],
-            self._out[0, O_TORQUE],
+            self._out[O_FORCE],
+            self._out[O_TORQUE],
         )
 
     def close(self) -> None:

@@ -23,6 +23,7 @@ CAR = (31, 119, 180)
 HEADING = (255, 255, 255)
 TRAIL = (214, 39, 40)
 TEXT = (30, 30, 30)
+RGB_MASKS = (0x0000FF, 0x00FF00, 0xFF0000, 0)  # little-endian: bytes in memory are R, G, B
 
 CAR_RADIUS_CM = 15.0  # drawn size of the disk; the physics treats the car as a point [cm]
 TRAIL_LENGTH = 120  # positions kept for the trail [frames]
@@ -51,8 +52,9 @@ class Renderer:
         self.render_mode = render_mode
         self.fps = fps
         self.size = config.screen_size
-        # World→pixel: the view spans the arena plus the one-step overshoot past a wall.
-        self.half_extent = config.position_bound * 1.02
+        # World→pixel: the view spans the arena, the one-step overshoot past a wall and a
+        # band above the top wall for the readout.
+        self.half_extent = config.position_bound * 1.07
         self.scale = self.size / (2.0 * self.half_extent)  # [px/cm]
         self.trail: deque[tuple[int, int]] = deque(maxlen=TRAIL_LENGTH)
         self._pg: Any = None
@@ -87,12 +89,14 @@ class Renderer:
             pg.display.set_caption("SimpleCar-v0")
             self._window = pg.display.set_mode((self.size, self.size))
             self._clock = pg.time.Clock()
-        self._surface = pg.Surface((self.size, self.size))
+        # 24-bit with R in the lowest byte: the pixel memory is already row-major RGB, so a
+        # frame is one memcpy (~30 µs at 512²) instead of image.tobytes' conversion (~400 µs).
+        self._surface = pg.Surface((self.size, self.size), 0, 24, RGB_MASKS)
         self._background = self._draw_background()
 
     def _draw_background(self) -> Any:
         pg = self._pg
-        bg = pg.Surface((self.size, self.size))
+        bg = pg.Surface((self.size, self.size), 0, 24, RGB_MASKS)
         bg.fill(BACKGROUND)
         L = self.config.arena_half_size
         n = int(L // GRID_SPACING_CM)
@@ -142,10 +146,13 @@ class Renderer:
             pg.display.flip()
             self._clock.tick(self.fps)
             return None
-        # tobytes is one C copy into row-major RGB, cheaper than transposing pixels3d.
-        return np.frombuffer(pg.image.tobytes(surf, "RGB"), dtype=np.uint8).reshape(
-            self.size, self.size, 3
-        )
+        return self._frame()
+
+    def _frame(self) -> np.ndarray:
+        """A writable (H, W, 3) uint8 copy of the surface; the buffer view dies here."""
+        surf = self._surface
+        rows = np.frombuffer(surf.get_buffer(), dtype=np.uint8).reshape(self.size, -1)
+        return rows[:, : 3 * self.size].reshape(self.size, self.size, 3).copy()
 
     def _draw_trail(self, surf: Any) -> None:
         pts = list(self.trail)

@@ -33,7 +33,7 @@ from simplecar_env.core import (
     REWARD_TERMS,
     EnvConfig,
 )
-from simplecar_env.dynamics import ACTION_DIM, STATE_DIM
+from simplecar_env.dynamics import ACTION_DIM, PARALLEL_MIN_CARS, STATE_DIM
 
 _AUTORESET_MODES = {
     AutoresetMode.NEXT_STEP: AutoresetMode.NEXT_STEP,
@@ -129,8 +129,8 @@ class SimpleCarVectorEnv(VectorEnv):
         self._params = self.config.as_array()
         self._state = np.zeros((n, STATE_DIM))
         self._goal = np.zeros((n, 2))
-        self._obs = np.zeros((n, OBS_DIM), dtype=np.float32)
-        self._out = np.zeros((n, OUT_DIM))
+        self._out = np.zeros((OUT_DIM, n))  # the last step's results, quantity-major
+        self._transition = core.transition_parallel if n >= PARALLEL_MIN_CARS else core.transition
         self._steps = np.zeros(n, dtype=np.int64)
         self._done = np.zeros(n, dtype=bool)
         self._rngs: list[np.random.Generator] | None = None
@@ -166,31 +166,33 @@ class SimpleCarVectorEnv(VectorEnv):
                 if s is not None:
                     self._rngs[i] = seeding.np_random(s)[0]
         self._options = core.parse_reset_options(options, self.config)
-        self._reset_rows(np.arange(n), self._options)
+        obs = np.empty((n, OBS_DIM), dtype=np.float32)
+        self._reset_rows(np.arange(n), obs, self._options)
         self._steps[:] = 0
         self._done[:] = False
-        self._out[:] = 0.0
+        self._out = np.zeros((OUT_DIM, n))
         if self._renderer is not None:
             self._renderer.reset()
         info = {
             "distance": self._distances(),
             "is_success": np.zeros(n, dtype=bool),
         }
-        return self._obs.copy(), info
+        return obs, info
 
     def _reset_rows(
-        self, rows: np.ndarray, options: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
+        self,
+        rows: np.ndarray,
+        obs: np.ndarray,
+        options: tuple[np.ndarray | None, np.ndarray | None] = (None, None),
     ) -> None:
+        """Start new episodes for cars ``rows``, writing their observations into ``obs``."""
         assert self._rngs is not None
         start, goal = options
-        for i in rows:
+        for i in rows.tolist():
             self._state[i], self._goal[i] = core.sample_episode(
                 self._rngs[i], self.config, start, goal
             )
-        if len(rows):
-            obs = np.empty((len(rows), OBS_DIM), dtype=np.float32)
-            core.observe(self._state[rows], self._goal[rows], obs)
-            self._obs[rows] = obs
+        core.observe_rows(self._state, self._goal, rows, obs)
 
     def _distances(self, rows: Any = slice(None)) -> np.ndarray:
         offset = self._goal[rows] - self._state[rows, :2]
@@ -207,51 +209,59 @@ class SimpleCarVectorEnv(VectorEnv):
             raise ValueError(
                 f"actions must have shape ({self.num_envs}, {ACTION_DIM}), got {a.shape}"
             )
-        if a.dtype.kind != "f":
+        if a.dtype.char not in "fd":  # the kernel is compiled for float32 and float64
             a = a.astype(np.float64)
         if not a.flags.c_contiguous:
             a = np.ascontiguousarray(a)
-        bad = core.transition(self._state, self._goal, a, self._params, self._obs, self._out)
+        n = self.num_envs
+        flat_obs = np.empty(n * OBS_DIM, dtype=np.float32)
+        flat_out = np.empty(OUT_DIM * n)
+        bad = self._transition(self._state, self._goal, a, self._params, flat_obs, flat_out)
         if bad >= 0:
             raise ValueError(f"actions must be finite, got {a[bad]!r} for env {bad}")
-        out = self._out
-        success = out[:, O_IS_SUCCESS] > 0.0
-        terminated = success | (out[:, O_OUT_OF_BOUNDS] > 0.0)
+        # Fresh arrays every step: everything handed out below is a view nobody else writes.
+        obs = flat_obs.reshape(n, OBS_DIM)
+        out = self._out = flat_out.reshape(OUT_DIM, n)
+        success = out[O_IS_SUCCESS] > 0.0
+        out_of_bounds = out[O_OUT_OF_BOUNDS] > 0.0
+        terminated = success | out_of_bounds
         self._steps += 1
         truncated = self._steps >= self.max_episode_steps
 
         if self.autoreset_mode is AutoresetMode.NEXT_STEP:
             rows = np.flatnonzero(self._done)
             if len(rows):
-                self._reset_rows(rows)
-                out[rows] = 0.0
+                self._reset_rows(rows, obs)
+                out[:, rows] = 0.0
+                out[O_DISTANCE, rows] = self._distances(rows)
                 success[rows] = False
+                out_of_bounds[rows] = False
                 terminated[rows] = False
                 truncated[rows] = False
                 self._steps[rows] = 0
-                out[rows, O_DISTANCE] = self._distances(rows)
             self._done = terminated | truncated
-            info = self._info(out, success)
-            return self._obs.copy(), out[:, O_REWARD].copy(), terminated, truncated, info
+            info = self._info(out, success, out_of_bounds)
+            return obs, out[O_REWARD], terminated, truncated, info
 
-        info = self._info(out, success)
+        info = self._info(out, success, out_of_bounds)
         done = terminated | truncated
         rows = np.flatnonzero(done)
         if len(rows):
-            info["final_obs"] = self._obs.copy()
+            info["final_obs"] = obs.copy()
             info["_final_obs"] = done
-            self._reset_rows(rows)
+            self._reset_rows(rows, obs)
             self._steps[rows] = 0
-        return self._obs.copy(), out[:, O_REWARD].copy(), terminated, truncated, info
+        return obs, out[O_REWARD], terminated, truncated, info
 
-    def _info(self, out: np.ndarray, success: np.ndarray) -> dict[str, Any]:
+    @staticmethod
+    def _info(out: np.ndarray, success: np.ndarray, out_of_bounds: np.ndarray) -> dict[str, Any]:
         return {
-            "distance": out[:, O_DISTANCE].copy(),
-            "force": out[:, O_FORCE].copy(),
-            "torque": out[:, O_TORQUE].copy(),
+            "distance": out[O_DISTANCE],
+            "force": out[O_FORCE],
+            "torque": out[O_TORQUE],
             "is_success": success,
-            "out_of_bounds": out[:, O_OUT_OF_BOUNDS] > 0.0,
-            "reward_terms": {name: out[:, k].copy() for k, name in enumerate(REWARD_TERMS)},
+            "out_of_bounds": out_of_bounds,
+            "reward_terms": {name: out[k] for k, name in enumerate(REWARD_TERMS)},
         }
 
     # -- rendering --------------------------------------------------------------------------
@@ -266,7 +276,7 @@ class SimpleCarVectorEnv(VectorEnv):
             self._renderer = Renderer(self.config, self.render_mode, self.metadata["render_fps"])
         t = float(self._steps[0]) * self.config.car.dt
         return self._renderer.draw(
-            self._state[0], self._goal[0], t, self._out[0, O_FORCE], self._out[0, O_TORQUE]
+            self._state[0], self._goal[0], t, self._out[O_FORCE, 0], self._out[O_TORQUE, 0]
         )
 
     def close_extras(self, **kwargs: Any) -> None:

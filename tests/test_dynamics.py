@@ -124,3 +124,16 @@ def test_unknown_param_key_is_refused():
 def test_params_are_frozen():
     with pytest.raises(AttributeError):
         CarParams().mass = 2.0  # type: ignore[misc]
+
+
+def test_large_batches_take_the_parallel_path_with_identical_results():
+    from simplecar_env.dynamics import PARALLEL_MIN_CARS
+
+    rng = np.random.default_rng(2)
+    params = CarParams()
+    n = PARALLEL_MIN_CARS + 7
+    states = rng.normal(size=(n, 5)) * [100, 100, 2, 50, 1]
+    actions = rng.normal(size=(n, 2)) * 50
+    batch = step(states, actions, params)
+    rows = np.stack([step(states[i], actions[i], params) for i in range(0, n, 97)])
+    assert np.array_equal(batch[::97], rows)

@@ -129,3 +129,39 @@ def test_metadata_declares_next_step_autoreset():
     env = gym.make_vec("SimpleCar-v0", 2, vectorization_mode="vector_entry_point")
     assert env.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
     assert env.max_episode_steps == 400
+
+
+def test_parallel_kernel_equals_serial_bit_for_bit():
+    from simplecar_env import core
+
+    n = 3000  # above PARALLEL_MIN_CARS
+    env = SimpleCarVectorEnv(n)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    state, goal, p = env.states, env.goals, env.config.as_array()
+    for _ in range(20):
+        a = rng.uniform(-1.5, 1.5, (n, 2))
+        s1, s2 = state.copy(), state.copy()
+        o1, o2 = np.empty(n * 8, np.float32), np.empty(n * 8, np.float32)
+        r1, r2 = np.empty(core.OUT_DIM * n), np.empty(core.OUT_DIM * n)
+        assert core.transition(s1, goal, a, p, o1, r1) == -1
+        assert core.transition_parallel(s2, goal, a, p, o2, r2) == -1
+        assert np.array_equal(s1, s2) and np.array_equal(o1, o2) and np.array_equal(r1, r2)
+        state = s1
+
+
+def test_env_follows_dynamics_step_exactly():
+    from simplecar_env.dynamics import step
+
+    env = gym.make("SimpleCar-v0")
+    env.reset(seed=4)
+    cfg = env.unwrapped.config
+    state = env.unwrapped.state
+    rng = np.random.default_rng(4)
+    for _ in range(50):
+        a = rng.uniform(-1, 1, 2)
+        _, _, term, _, info = env.step(a)
+        state = step(state, [info["force"], info["torque"]], cfg.car)
+        assert np.array_equal(env.unwrapped.state, state)
+        if term:
+            break
