@@ -90,8 +90,9 @@ class SimpleCarVecEnv(VecEnv):
         self.venv.close()
 
     def get_images(self) -> Sequence[np.ndarray | None]:
-        """One frame, of car 0 (the native vector env draws one car)."""
-        return [self.venv.render()]
+        """Frames of the first ``render_cars`` cars (env kwarg, default 1)."""
+        frames = self.venv.render()
+        return list(frames) if frames is not None else [None]
 
     # -- attribute plumbing: every car shares the one underlying env ------------------------
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:

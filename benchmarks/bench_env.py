@@ -24,17 +24,22 @@ import simplecar_env  # noqa: E402, F401
 from simplecar_env.dynamics import CarParams, step  # noqa: E402
 
 
-def best_rate(run: Callable[[], int], repeats: int) -> float:
-    """Best (items / s) over ``repeats`` calls of ``run``, which returns its item count."""
-    best = 0.0
+def best_rates(runs: list[Callable[[], int]], repeats: int) -> list[float]:
+    """Best (items / s) of each ``run`` over ``repeats`` rounds, the runs interleaved.
+
+    Interleaving (A, B, A, B, ...) exposes both sides of a ratio to the same background
+    load; each run returns how many items (steps, frames) it did.
+    """
+    best = [0.0] * len(runs)
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        items = run()
-        best = max(best, items / (time.perf_counter() - t0))
+        for k, run in enumerate(runs):
+            t0 = time.perf_counter()
+            items = run()
+            best[k] = max(best[k], items / (time.perf_counter() - t0))
     return best
 
 
-def single_env(env_id: str, steps: int, repeats: int) -> float:
+def single_env(env_id: str, steps: int) -> Callable[[], int]:
     env = gym.make(env_id)
     env.reset(seed=0)
     env.action_space.seed(0)
@@ -52,10 +57,10 @@ def single_env(env_id: str, steps: int, repeats: int) -> float:
                 env.reset()
         return steps
 
-    return best_rate(run, repeats)
+    return run
 
 
-def vector_env(env_id: str, n: int, steps: int, repeats: int, mode: str) -> float:
+def vector_env(env_id: str, n: int, steps: int, mode: str) -> Callable[[], int]:
     env = gym.make_vec(env_id, num_envs=n, vectorization_mode=mode)
     env.reset(seed=0)
     env.action_space.seed(0)
@@ -67,10 +72,10 @@ def vector_env(env_id: str, n: int, steps: int, repeats: int, mode: str) -> floa
             env.step(actions[i % len(actions)])
         return steps * n
 
-    return best_rate(run, repeats)
+    return run
 
 
-def bare_dynamics(n: int, steps: int, repeats: int) -> float:
+def bare_dynamics(n: int, steps: int) -> Callable[[], int]:
     params = CarParams()
     rng = np.random.default_rng(0)
     state = np.zeros((n, 5))
@@ -83,10 +88,10 @@ def bare_dynamics(n: int, steps: int, repeats: int) -> float:
             s = step(s, action, params)
         return steps * n
 
-    return best_rate(run, repeats)
+    return run
 
 
-def render_fps(env_id: str, frames: int, repeats: int) -> float:
+def render_fps(env_id: str, frames: int) -> Callable[[], int]:
     env = gym.make(env_id, render_mode="rgb_array")
     env.reset(seed=0)
     env.action_space.seed(0)
@@ -102,17 +107,17 @@ def render_fps(env_id: str, frames: int, repeats: int) -> float:
                 env.reset()
         return frames
 
-    return best_rate(run, repeats)
+    return run
 
 
-def sb3_adapter(n: int, steps: int, repeats: int) -> tuple[float, float]:
+def sb3_vec_envs(n: int, steps: int) -> list[Callable[[], int]]:
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     from agents.sb3_vec_env import SimpleCarVecEnv
 
     rng = np.random.default_rng(0)
     actions = rng.uniform(-1, 1, (64, n, 2)).astype(np.float32)
-    rates = []
+    runs = []
     for venv in (
         SimpleCarVecEnv(n),
         DummyVecEnv([lambda: gym.make("SimpleCar-v0") for _ in range(n)]),
@@ -125,21 +130,19 @@ def sb3_adapter(n: int, steps: int, repeats: int) -> tuple[float, float]:
                 venv.step(actions[i % 64])
             return steps * n
 
-        rates.append(best_rate(run, repeats))
-    return rates[0], rates[1]
+        runs.append(run)
+    return runs
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer steps, for a smoke run")
-    parser.add_argument("--repeats", type=int, default=3, help="timed runs per figure; best kept")
+    parser.add_argument("--repeats", type=int, default=5, help="timed runs per figure; best kept")
     args = parser.parse_args()
     k = 10 if args.quick else 1
     r = args.repeats
-    rows: list[tuple[str, float, str, float]] = []
 
     def row(name: str, ours: float, anchor_name: str, anchor: float) -> None:
-        rows.append((name, ours, anchor_name, anchor))
         print(
             f"{name:<38} {ours:>14,.0f}/s   {anchor_name:<34} {anchor:>14,.0f}/s"
             f"   {ours / anchor:6.2f}x",
@@ -147,39 +150,57 @@ def main() -> None:
         )
 
     print(f"{'ours':<38} {'rate':>16}   {'anchor':<34} {'rate':>16}   ratio")
-    n_single = 60_000 // k
-    sc = single_env("SimpleCar-v0", n_single, r)
-    row(
-        "SimpleCar-v0 gym.make step",
-        sc,
-        "MountainCarContinuous-v0",
-        single_env("MountainCarContinuous-v0", n_single, r),
-    )
-    row("SimpleCar-v0 gym.make step", sc, "Pendulum-v1", single_env("Pendulum-v1", n_single, r))
 
-    bare = 0.0
+    def compare(
+        name: str, ours: Callable[[], int], anchor_name: str, anchor: Callable[[], int]
+    ) -> None:
+        a, b = best_rates([ours, anchor], r)
+        row(name, a, anchor_name, b)
+
+    n_single = 60_000 // k
+    compare(
+        "SimpleCar-v0 gym.make step",
+        single_env("SimpleCar-v0", n_single),
+        "MountainCarContinuous-v0",
+        single_env("MountainCarContinuous-v0", n_single),
+    )
+    compare(
+        "SimpleCar-v0 gym.make step",
+        single_env("SimpleCar-v0", n_single),
+        "Pendulum-v1",
+        single_env("Pendulum-v1", n_single),
+    )
     for n in (256, 4096, 65536):
         steps = max(4, (2_000_000 // n) // k)
-        ours = vector_env("SimpleCar-v0", n, steps, r, "vector_entry_point")
-        cart = vector_env("CartPole-v1", n, steps, r, "vector_entry_point")
-        row(f"SimpleCar vector env N={n}", ours, f"CartPole-v1 vector env N={n}", cart)
+        ours = vector_env("SimpleCar-v0", n, steps, "vector_entry_point")
+        compare(
+            f"SimpleCar vector env N={n}",
+            ours,
+            f"CartPole-v1 vector env N={n}",
+            vector_env("CartPole-v1", n, steps, "vector_entry_point"),
+        )
         if n == 4096:
-            bare = bare_dynamics(n, steps, r)
-            row("SimpleCar vector env N=4096", ours, "bare dynamics.step N=4096", bare)
-    sync = vector_env("SimpleCar-v0", 16, 4000 // k, r, "sync")
-    native16 = vector_env("SimpleCar-v0", 16, 4000 // k, r, "vector_entry_point")
-    row("SimpleCar vector env N=16", native16, "SimpleCar sync N=16", sync)
-
-    frames = 1500 // k
-    row(
-        "SimpleCar-v0 rgb_array frames",
-        render_fps("SimpleCar-v0", frames, r),
-        "CartPole-v1 rgb_array frames",
-        render_fps("CartPole-v1", frames, r),
+            compare(
+                "SimpleCar vector env N=4096",
+                ours,
+                "bare dynamics.step N=4096",
+                bare_dynamics(n, steps),
+            )
+    compare(
+        "SimpleCar vector env N=16",
+        vector_env("SimpleCar-v0", 16, 4000 // k, "vector_entry_point"),
+        "SimpleCar sync N=16",
+        vector_env("SimpleCar-v0", 16, 4000 // k, "sync"),
     )
-
-    ours, dummy = sb3_adapter(16, 4000 // k, r)
-    row("SB3 SimpleCarVecEnv N=16", ours, "SB3 DummyVecEnv N=16", dummy)
+    frames = 1500 // k
+    compare(
+        "SimpleCar-v0 rgb_array frames",
+        render_fps("SimpleCar-v0", frames),
+        "CartPole-v1 rgb_array frames",
+        render_fps("CartPole-v1", frames),
+    )
+    ours_sb3, dummy = sb3_vec_envs(16, 4000 // k)
+    compare("SB3 SimpleCarVecEnv N=16", ours_sb3, "SB3 DummyVecEnv N=16", dummy)
 
 
 if __name__ == "__main__":

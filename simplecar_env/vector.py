@@ -66,7 +66,8 @@ class SimpleCarVectorEnv(VectorEnv):
 
     Args:
         num_envs: number of cars N.
-        render_mode: ``"rgb_array"`` (frames of car 0) or None.
+        render_mode: ``"rgb_array"`` or None; ``render()`` returns a tuple of frames.
+        render_cars: how many cars ``render()`` draws, from car 0 (default 1).
         max_episode_steps: truncation length; ``gym.make_vec`` passes the registered one.
         autoreset_mode: ``"next_step"`` or ``"same_step"`` (or an ``AutoresetMode``).
         config, **overrides: as for :class:`~simplecar_env.env.SimpleCarEnv`.
@@ -84,6 +85,7 @@ class SimpleCarVectorEnv(VectorEnv):
         render_mode: str | None = None,
         max_episode_steps: int | None = None,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+        render_cars: int = 1,
         config: EnvConfig | Mapping[str, Any] | str | os.PathLike[str] | None = None,
         **overrides: Any,
     ) -> None:
@@ -109,6 +111,12 @@ class SimpleCarVectorEnv(VectorEnv):
             )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be 'rgb_array' or None, got {render_mode!r}")
+        if (
+            isinstance(render_cars, bool)
+            or not isinstance(render_cars, (int, np.integer))
+            or not 1 <= render_cars <= num_envs
+        ):
+            raise ValueError(f"render_cars must be an int in [1, num_envs], got {render_cars!r}")
 
         self.num_envs = int(num_envs)
         self.max_episode_steps = int(max_episode_steps)
@@ -135,7 +143,8 @@ class SimpleCarVectorEnv(VectorEnv):
         self._done = np.zeros(n, dtype=bool)
         self._rngs: list[np.random.Generator] | None = None
         self._options: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
-        self._renderer: Any = None
+        self.render_cars = int(render_cars)
+        self._renderers: list[Any] = []
 
     # -- seeding and resets ---------------------------------------------------------------
     def reset(
@@ -171,8 +180,8 @@ class SimpleCarVectorEnv(VectorEnv):
         self._steps[:] = 0
         self._done[:] = False
         self._out = np.zeros((OUT_DIM, n))
-        if self._renderer is not None:
-            self._renderer.reset()
+        for renderer in self._renderers:
+            renderer.reset()
         info = {
             "distance": self._distances(),
             "is_success": np.zeros(n, dtype=bool),
@@ -265,24 +274,40 @@ class SimpleCarVectorEnv(VectorEnv):
         }
 
     # -- rendering --------------------------------------------------------------------------
-    def render(self) -> np.ndarray | None:
-        """An rgb_array frame of car 0."""
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        """Frames of cars 0 … ``render_cars`` − 1, a tuple, as Gymnasium's vector API has it.
+
+        Each car keeps its own trail; a car's trail restarts when its episode does.
+        """
         if self.render_mode is None:
             gym.logger.warn("SimpleCarVectorEnv.render() called without render_mode='rgb_array'")
             return None
-        if self._renderer is None:
+        if not self._renderers:
             from simplecar_env.rendering import Renderer
 
-            self._renderer = Renderer(self.config, self.render_mode, self.metadata["render_fps"])
-        t = float(self._steps[0]) * self.config.car.dt
-        return self._renderer.draw(
-            self._state[0], self._goal[0], t, self._out[O_FORCE, 0], self._out[O_TORQUE, 0]
-        )
+            fps = self.metadata["render_fps"]
+            self._renderers = [
+                Renderer(self.config, self.render_mode, fps) for _ in range(self.render_cars)
+            ]
+        frames = []
+        for i, renderer in enumerate(self._renderers):
+            if self._steps[i] == 0:
+                renderer.reset()
+            frames.append(
+                renderer.draw(
+                    self._state[i],
+                    self._goal[i],
+                    float(self._steps[i]) * self.config.car.dt,
+                    self._out[O_FORCE, i],
+                    self._out[O_TORQUE, i],
+                )
+            )
+        return tuple(frames)
 
     def close_extras(self, **kwargs: Any) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        for renderer in self._renderers:
+            renderer.close()
+        self._renderers = []
 
     @property
     def states(self) -> np.ndarray:

@@ -117,12 +117,22 @@ def test_observations_stay_in_the_space():
         assert env.observation_space.contains(obs)
 
 
-def test_rgb_array_render_of_car_zero():
+def test_rgb_array_render_returns_a_frame_per_rendered_car():
     env = SimpleCarVectorEnv(4, render_mode="rgb_array")
     env.reset(seed=0)
-    frame = env.render()
+    (frame,) = env.render()
     assert frame.shape == (512, 512, 3) and frame.dtype == np.uint8
     env.close()
+    env = SimpleCarVectorEnv(4, render_mode="rgb_array", render_cars=2)
+    env.reset(seed=0)
+    frames = env.render()
+    assert len(frames) == 2 and not np.array_equal(frames[0], frames[1])
+    # Car 1's frame is the frame a single env seeded 1 draws.
+    single = gym.make("SimpleCar-v0", render_mode="rgb_array")
+    single.reset(seed=1)
+    assert np.array_equal(frames[1], single.render())
+    with pytest.raises(ValueError, match="render_cars"):
+        SimpleCarVectorEnv(2, render_cars=3)
 
 
 def test_metadata_declares_next_step_autoreset():
