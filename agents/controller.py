@@ -1,0 +1,422 @@
+"""The 2D steering note's proportional-damping control law: the baseline PPO is measured against.
+
+Source: ``shared/seed/2d-steering-model.md`` ("How can we use forces & torques to control the
+vehicle?"). Two decoupled spring-damper loops, force for speed and torque for heading:
+
+    f = m · k_v1 · (v_d − v)                       speed loop: track the desired speed v_d
+    τ = I · (k_p · wrap(θ_d − θ) − k_v2 · ω)       heading loop: a spring to θ_d with drag
+
+Both are computed from the SimpleCar-v0 observation alone (no access to the env's state):
+
+- ``v_d = ‖p_d − p‖ = hypot(dx_B, dy_B)``, the distance to the goal in cm read as cm/s (the
+  note's choice). It is not capped by default: the dynamics saturate |v| at ``max_speed``
+  anyway, and the note's worked example (f = 353.55·m·k_v1) needs the raw value.
+  ``cap_desired_speed=True`` caps it at ``max_speed``.
+- ``wrap(θ_d − θ) = atan2(dy_B, dx_B)``. The observation's goal offset is
+  ``(dx_B, dy_B) = R_z(θ)ᵀ (p_d − p)``, the world offset turned by −θ, so its angle is the
+  world bearing ``atan2(gy − y, gx − x)`` minus θ, modulo 2π; ``atan2`` already returns it in
+  [−π, π], and −π is mapped to π, giving (−π, π]: the car always turns the short way.
+
+The heading loop from rest with v held at 0 is ``θ̈ = k_p (θ_d − θ) − k_v2 θ̇``, a mass-spring-
+damper with natural frequency ω_n = √k_p and damping ratio ζ = k_v2 / (2√k_p): the note's
+three sketches are ζ = 1 (critically damped, k_v2 = 2√k_p), 0 < ζ < 1 (under-damped) and
+ζ = 0 (pure oscillation, k_v2 = 0). The speed loop is first order, ``v̇ = k_v1 (v_d − v)``,
+with time constant 1/k_v1.
+
+Explicit Euler at step dt (what the env integrates, in the note's order) turns the heading
+loop into ``[θ, ω] ← [[1, dt], [−k_p dt, 1 − k_v2 dt]] [θ, ω] + ...``, with characteristic
+polynomial ``λ² − (2 − k_v2 dt) λ + (1 − k_v2 dt + k_p dt²)``:
+
+- its discriminant is ``dt² (k_v2² − 4 k_p)``, so k_v2 = 2√k_p stays exactly critically damped
+  at any dt (double pole λ = 1 − √k_p·dt, no overshoot while √k_p·dt < 1);
+- it is stable iff ``k_p·dt < k_v2 < 2/dt + k_p·dt/2``: Euler costs the loop k_p·dt of its
+  damping, so ζ = 0 does not merely oscillate, its amplitude grows by ``√(1 + k_p dt²)`` per
+  step (bounded in the env only by the turn-rate limit);
+- the speed loop's pole is ``1 − k_v1 dt``: monotone for k_v1·dt ≤ 1, unstable from 2.
+
+:func:`analyze` computes all of this and warns (:class:`EulerStabilityWarning`) when a gain
+times dt leaves the stable range. The gains live in ``configs/controller.yaml``.
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+import numbers
+import os
+import warnings
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from simplecar_env.core import OBS_DIM, OBS_GOAL_DX, OBS_GOAL_DY, OBS_OMEGA, OBS_V, EnvConfig
+from simplecar_env.core import resolve_config as _resolve_env_config
+
+__all__ = [
+    "DEFAULT_CONFIG_PATH",
+    "EulerStabilityWarning",
+    "Gains",
+    "LoopAnalysis",
+    "ProportionalDampingController",
+    "analyze",
+    "heading_error",
+    "load_gains",
+    "load_presets",
+    "wrap_angle",
+]
+
+# The repository root is the parent of the `agents` package, so this resolves from any cwd.
+DEFAULT_CONFIG_PATH = Path(__file__).resolve().parent.parent / "configs" / "controller.yaml"
+
+
+def wrap_angle(angle: Any) -> Any:
+    """Wrap angles [rad] to (−π, π]; works on scalars and arrays."""
+    wrapped = np.pi - np.mod(np.pi - np.asarray(angle, dtype=np.float64), 2.0 * np.pi)
+    return float(wrapped) if np.ndim(wrapped) == 0 else wrapped
+
+
+def heading_error(obs: np.ndarray) -> np.ndarray:
+    """``wrap(θ_d − θ)`` [rad] in (−π, π] from observations ``(..., 8)``: atan2(dy_B, dx_B).
+
+    Equal to the world-frame ``wrap(atan2(gy − y, gx − x) − θ)`` (see the module docstring).
+    """
+    obs = _as_obs(obs)
+    error = np.arctan2(obs[..., OBS_GOAL_DY], obs[..., OBS_GOAL_DX])
+    return np.where(error <= -np.pi, np.pi, error)  # atan2(−0, −1) = −π belongs to +π
+
+
+def _as_obs(obs: Any) -> np.ndarray:
+    obs = np.asarray(obs, dtype=np.float64)
+    if obs.ndim == 0 or obs.shape[-1] != OBS_DIM:
+        raise ValueError(f"observation must have shape (..., {OBS_DIM}), got {obs.shape}")
+    return obs
+
+
+# ---------------------------------------------------------------------------------------
+# Gains
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Gains of the law, per unit mass and inertia (the law multiplies by m and I).
+
+    ``k_v1`` > 0 and ``k_p`` > 0, ``k_v2`` >= 0, all finite; bad values raise ``ValueError``
+    naming the field.
+    """
+
+    k_v1: float  # speed-loop gain; the speed loop's time constant is 1/k_v1 [1/s]
+    k_p: float  # heading stiffness; ω_n = √k_p [1/s²]
+    k_v2: float  # heading drag; ζ = k_v2 / (2√k_p) [1/s]
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, numbers.Real):
+                raise ValueError(f"Gains.{f.name} must be a number, got {value!r}")
+            value = float(value)
+            if not math.isfinite(value):
+                raise ValueError(f"Gains.{f.name} must be finite, got {value!r}")
+            if value < 0 or (value == 0 and f.name != "k_v2"):
+                bound = ">= 0" if f.name == "k_v2" else "> 0"
+                raise ValueError(f"Gains.{f.name} must be {bound}, got {value!r}")
+            object.__setattr__(self, f.name, value)
+
+    @classmethod
+    def from_damping_ratio(cls, k_v1: float, k_p: float, zeta: float) -> Gains:
+        """Gains whose heading loop has damping ratio ``zeta``: k_v2 = 2·ζ·√k_p."""
+        if isinstance(zeta, bool) or not isinstance(zeta, numbers.Real) or not zeta >= 0:
+            raise ValueError(f"zeta must be a number >= 0, got {zeta!r}")
+        if not isinstance(k_p, numbers.Real) or not k_p > 0:
+            raise ValueError(f"Gains.k_p must be > 0, got {k_p!r}")
+        return cls(k_v1=k_v1, k_p=k_p, k_v2=2.0 * float(zeta) * math.sqrt(k_p))
+
+    @property
+    def natural_frequency(self) -> float:
+        """ω_n = √k_p of the heading loop [rad/s]."""
+        return math.sqrt(self.k_p)
+
+    @property
+    def damping_ratio(self) -> float:
+        """ζ = k_v2 / (2√k_p) of the heading loop (1: critically damped, 0: undamped)."""
+        return self.k_v2 / (2.0 * math.sqrt(self.k_p))
+
+    @property
+    def speed_time_constant(self) -> float:
+        """1/k_v1, the speed loop's time constant [s]."""
+        return 1.0 / self.k_v1
+
+    def to_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Gains:
+        """Build from a mapping; unknown and missing keys are refused, not ignored."""
+        if not isinstance(data, Mapping):
+            raise ValueError(f"gains must be a mapping of k_v1, k_p, k_v2, got {data!r}")
+        known = [f.name for f in fields(cls)]
+        unknown = sorted(set(data) - set(known))
+        if unknown:
+            raise ValueError(f"unknown Gains key(s) {unknown}; valid keys are {known}")
+        missing = [k for k in known if k not in data]
+        if missing:
+            raise ValueError(f"missing Gains key(s) {missing}; required keys are {known}")
+        return cls(**dict(data))
+
+
+def load_presets(path: str | os.PathLike[str] = DEFAULT_CONFIG_PATH) -> dict[str, Gains]:
+    """Every preset of a controller YAML file (top-level keys are preset names)."""
+    import yaml
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"controller config file not found: {path}")
+    with path.open() as fh:
+        data = yaml.safe_load(fh)
+    if not isinstance(data, Mapping) or not data:
+        raise ValueError(f"{path}: expected a mapping of preset name -> gains, got {data!r}")
+    presets = {}
+    for name, gains in data.items():
+        try:
+            presets[str(name)] = Gains.from_dict(gains)
+        except ValueError as exc:
+            raise ValueError(f"{path}: preset {name!r}: {exc}") from None
+    return presets
+
+
+def load_gains(name: str, path: str | os.PathLike[str] = DEFAULT_CONFIG_PATH) -> Gains:
+    """The preset ``name`` of a controller YAML file; unknown names list the available ones."""
+    presets = load_presets(path)
+    if name not in presets:
+        raise ValueError(f"unknown controller preset {name!r}; available: {sorted(presets)}")
+    return presets[name]
+
+
+# ---------------------------------------------------------------------------------------
+# Analysis
+
+
+class EulerStabilityWarning(UserWarning):
+    """A gain times dt puts the env's explicit-Euler integration outside its stable range."""
+
+
+@dataclass(frozen=True)
+class LoopAnalysis:
+    """Linear analysis of both loops, continuous-time and as explicit Euler integrates them."""
+
+    gains: Gains
+    dt: float  # integration step [s]
+    natural_frequency: float  # ω_n = √k_p of the heading loop [rad/s]
+    damping_ratio: float  # ζ = k_v2 / (2√k_p)
+    speed_time_constant: float  # 1/k_v1 [s]
+    heading_poles: tuple[complex, complex]  # eigenvalues of the Euler step map
+    euler_natural_frequency: float  # ω_n of the poles mapped back by s = ln(λ)/dt [rad/s]
+    euler_damping_ratio: float  # their ζ: the damping Euler actually delivers (< 0 grows)
+    speed_pole: float  # 1 − k_v1·dt, the Euler speed loop's pole
+    warnings: tuple[str, ...]  # why the Euler loops are unstable or ring, if they are
+
+    @property
+    def heading_spectral_radius(self) -> float:
+        """max |λ| of the Euler heading loop: < 1 converges, > 1 grows."""
+        return max(abs(p) for p in self.heading_poles)
+
+    @property
+    def stable(self) -> bool:
+        """Both Euler loops converge (ringing allowed)."""
+        return self.heading_spectral_radius < 1.0 and abs(self.speed_pole) < 1.0
+
+    @property
+    def overshoot(self) -> float:
+        """Continuous-time heading step overshoot, 100·exp(−πζ/√(1 − ζ²)) [%] (0 for ζ >= 1)."""
+        z = self.damping_ratio
+        return 0.0 if z >= 1.0 else 100.0 * math.exp(-math.pi * z / math.sqrt(1.0 - z * z))
+
+    def summary(self) -> str:
+        """A few human-readable lines."""
+        g = self.gains
+        poles = ", ".join(f"{p.real:.3f}{p.imag:+.3f}j" for p in self.heading_poles)
+        lines = [
+            f"gains: k_v1={g.k_v1:g} /s, k_p={g.k_p:g} /s², k_v2={g.k_v2:g} /s",
+            f"heading loop: ω_n={self.natural_frequency:.3f} rad/s, ζ={self.damping_ratio:.3f}, "
+            f"overshoot (continuous)={self.overshoot:.1f} %",
+            f"  explicit Euler at dt={self.dt:g} s: poles {poles}, "
+            f"|λ|max={self.heading_spectral_radius:.3f}, ζ_Euler={self.euler_damping_ratio:.3f}",
+            f"speed loop: time constant={self.speed_time_constant:.3f} s, "
+            f"Euler pole 1 − k_v1·dt={self.speed_pole:.3f}",
+        ]
+        lines += [f"warning: {w}" for w in self.warnings]
+        return "\n".join(lines)
+
+
+def analyze(gains: Gains, dt: float = EnvConfig().car.dt, *, warn: bool = True) -> LoopAnalysis:
+    """Natural frequency, damping ratio, speed time constant and Euler stability of ``gains``.
+
+    Args:
+        gains: the law's gains.
+        dt: the integration step [s] (default: SimpleCar-v0's 0.05 s).
+        warn: also issue each problem found as an :class:`EulerStabilityWarning`.
+
+    The analysis is linear: it ignores the torque, force, speed and turn-rate limits.
+    """
+    if isinstance(dt, bool) or not isinstance(dt, numbers.Real) or not 0 < dt < math.inf:
+        raise ValueError(f"dt must be a finite number > 0, got {dt!r}")
+    a = gains.k_p * dt * dt
+    b = gains.k_v2 * dt
+    # λ² − (2 − b)λ + (1 − b + a) = 0, the Euler heading loop (module docstring).
+    disc = cmath.sqrt((2.0 - b) ** 2 - 4.0 * (1.0 - b + a))
+    poles = ((2.0 - b + disc) / 2.0, (2.0 - b - disc) / 2.0)
+    # Map the poles back to continuous time, s = ln(λ)/dt, and read ω_n and ζ off them.
+    if all(p.imag == 0 and p.real > 0 for p in poles):  # real and monotone: ζ >= 1
+        s1, s2 = (math.log(p.real) / dt for p in poles)
+        w_e = math.sqrt(s1 * s2)
+        z_e = -(s1 + s2) / (2.0 * w_e)
+    elif max(abs(p) for p in poles) == 0:
+        w_e, z_e = math.inf, 1.0  # deadbeat: θ_d in two steps
+    else:  # a complex pair, or a pole on the negative axis: the slower one sets the damping
+        s = cmath.log(max(poles, key=abs)) / dt
+        w_e, z_e = abs(s), -s.real / abs(s)
+    speed_pole = 1.0 - gains.k_v1 * dt
+
+    problems = []
+    radius = max(abs(p) for p in poles)
+    if radius >= 1.0:
+        if b <= a:
+            why = (
+                f"k_v2·dt = {b:.3g} <= k_p·dt² = {a:.3g}: Euler removes k_p·dt = "
+                f"{gains.k_p * dt:.3g} /s of damping, more than k_v2 = {gains.k_v2:g} /s"
+            )
+        else:
+            why = f"k_v2·dt = {b:.3g} >= 2 + k_p·dt²/2 = {2 + a / 2:.3g}"
+        problems.append(
+            f"heading loop unstable under explicit Euler at dt = {dt:g} s ({why}); "
+            f"the amplitude grows by |λ| = {radius:.4f} per step"
+        )
+    elif min(p.real for p in poles) < 0:
+        problems.append(
+            f"heading loop rings under explicit Euler at dt = {dt:g} s (a pole has negative "
+            f"real part; √k_p·dt = {math.sqrt(a):.3g}): θ alternates about θ_d from step to step"
+        )
+    if gains.k_v1 * dt >= 2.0:
+        problems.append(
+            f"speed loop unstable under explicit Euler: k_v1·dt = {gains.k_v1 * dt:.3g} >= 2"
+        )
+    elif gains.k_v1 * dt > 1.0:
+        problems.append(
+            f"speed loop rings under explicit Euler: k_v1·dt = {gains.k_v1 * dt:.3g} > 1, "
+            f"v overshoots v_d every step"
+        )
+    if warn:
+        for p in problems:
+            warnings.warn(p, EulerStabilityWarning, stacklevel=2)
+    return LoopAnalysis(
+        gains=gains,
+        dt=float(dt),
+        natural_frequency=gains.natural_frequency,
+        damping_ratio=gains.damping_ratio,
+        speed_time_constant=gains.speed_time_constant,
+        heading_poles=poles,
+        euler_natural_frequency=w_e,
+        euler_damping_ratio=z_e,
+        speed_pole=speed_pole,
+        warnings=tuple(problems),
+    )
+
+
+# ---------------------------------------------------------------------------------------
+# The controller
+
+
+class ProportionalDampingController:
+    r"""The note's proportional-damping law as a policy for SimpleCar-v0.
+
+    ## Law (per step, from the observation alone)
+
+    | quantity      | formula                                   | unit       |
+    |---------------|-------------------------------------------|------------|
+    | desired speed | v_d = hypot(dx_B, dy_B) (opt. ≤ max_speed) | cm/s       |
+    | heading error | e = atan2(dy_B, dx_B) ∈ (−π, π]           | rad        |
+    | force         | f = m · k_v1 · (v_d − v)                  | kg·cm/s²   |
+    | torque        | τ = I · (k_p · e − k_v2 · ω)              | kg·cm²/s²  |
+
+    ## Arguments
+    - ``gains``: a :class:`Gains` (or use :meth:`from_preset` with a name from
+      ``configs/controller.yaml``: ``critically_damped``, ``underdamped``, ``oscillating``,
+      ``tuned``).
+    - ``config``: the env's :class:`~simplecar_env.core.EnvConfig` (or mapping, YAML path; default
+      ``EnvConfig()``); the law reads m, I, max_force, max_torque and max_speed from its car.
+    - ``cap_desired_speed``: cap v_d at ``max_speed`` (default False, the note's law).
+
+    ## Methods
+    - :meth:`forces`: the raw physical (f, τ), unclipped, shape ``(..., 2)``.
+    - :meth:`predict`: SB3's ``PolicyPredictor`` signature; the normalised env action
+      ``[f / max_force, τ / max_torque]`` clipped to [−1, 1] (float32), for one observation
+      ``(8,)`` or a batch ``(N, 8)``, and ``None`` for the recurrent state.
+    - :meth:`analyze`: :func:`analyze` of the gains at the env's dt.
+    """
+
+    def __init__(
+        self,
+        gains: Gains,
+        config: EnvConfig | Mapping[str, Any] | str | os.PathLike[str] | None = None,
+        *,
+        cap_desired_speed: bool = False,
+    ) -> None:
+        if not isinstance(gains, Gains):
+            raise ValueError(f"gains must be a Gains, got {gains!r}")
+        self.gains = gains
+        self.config = _resolve_env_config(config)
+        self.cap_desired_speed = bool(cap_desired_speed)
+        car = self.config.car
+        self._action_scale = np.array([car.max_force, car.max_torque])
+
+    @classmethod
+    def from_preset(
+        cls,
+        name: str,
+        config: EnvConfig | Mapping[str, Any] | str | os.PathLike[str] | None = None,
+        path: str | os.PathLike[str] = DEFAULT_CONFIG_PATH,
+        **kwargs: Any,
+    ) -> ProportionalDampingController:
+        """The controller with the gains of preset ``name`` in ``path``."""
+        return cls(load_gains(name, path), config, **kwargs)
+
+    def forces(self, obs: np.ndarray) -> np.ndarray:
+        """The law's physical (f [kg·cm/s²], τ [kg·cm²/s²]) for ``obs (..., 8)``, unclipped."""
+        obs = _as_obs(obs)
+        car, g = self.config.car, self.gains
+        v_d = np.hypot(obs[..., OBS_GOAL_DX], obs[..., OBS_GOAL_DY])
+        if self.cap_desired_speed:
+            v_d = np.minimum(v_d, car.max_speed)
+        out = np.empty(obs.shape[:-1] + (2,))
+        out[..., 0] = car.mass * g.k_v1 * (v_d - obs[..., OBS_V])
+        out[..., 1] = car.inertia * (g.k_p * heading_error(obs) - g.k_v2 * obs[..., OBS_OMEGA])
+        return out
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        """The normalised, clipped env action for one observation ``(8,)`` or a batch ``(N, 8)``.
+
+        ``state``, ``episode_start`` and ``deterministic`` exist for SB3 compatibility; the law
+        is memoryless and deterministic, so they are ignored and the state returned is None.
+        """
+        action = np.clip(self.forces(observation) / self._action_scale, -1.0, 1.0)
+        return action.astype(np.float32), None
+
+    def analyze(self, *, warn: bool = True) -> LoopAnalysis:
+        """:func:`analyze` of this controller's gains at its env's dt."""
+        return analyze(self.gains, self.config.car.dt, warn=warn)
+
+    def __repr__(self) -> str:
+        g = self.gains
+        cap = ", cap_desired_speed=True" if self.cap_desired_speed else ""
+        return (
+            f"{type(self).__name__}(k_v1={g.k_v1:g}, k_p={g.k_p:g}, k_v2={g.k_v2:g}{cap}, "
+            f"m={self.config.car.mass:g}, I={self.config.car.inertia:g})"
+        )

@@ -1,0 +1,372 @@
+"""``simplecar response``: the control law's heading step response for each gain preset.
+
+The note's three sketches (critically damped, under-damped, pure oscillation), computed. The
+car starts at rest at the origin heading θ = 0, with the goal fixed at bearing θ_d; the force
+is held at 0 so v stays 0 and only the heading loop acts:
+
+    θ̈ = k_p (θ_d − θ) − k_v2 θ̇
+
+Each response is simulated by :class:`~simplecar_env.env.SimpleCarEnv` itself (its step is
+:func:`simplecar_env.dynamics.integrate`, the one copy of the physics), the torque coming from
+the controller's own :meth:`~agents.controller.ProportionalDampingController.predict`. The
+figure has two panels:
+
+- **linear**: a fine dt (default 0.5 ms) with torque and turn-rate limits far out of reach
+  (``linear_config``), i.e. the law's continuous-time regimes. Explicit Euler still grows an
+  undamped oscillation by about exp(π√k_p·dt) per period (2.4 % at k_p = 225, dt = 0.5 ms).
+- **SimpleCar-v0**: the env's dt = 0.05 s, |τ| ≤ 40 and |ω| ≤ 4 rad/s. Saturation makes the
+  loop bang-bang while |k_p·e| > max_torque, and caps the turn rate; an undamped law then
+  settles into a limit cycle instead of growing.
+
+Overshoot is in percent of θ_d; the settling time is the 2 % one (the first time after which
+|θ − θ_d| stays within 2 % of |θ_d|; ``inf`` if it never does within the duration).
+
+Usage: ``simplecar response [--out results/step_response.png] [--theta-d 1.0] [--duration 3]
+[--config configs/controller.yaml]``, or ``python -m agents.response ...``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.controller import (
+    DEFAULT_CONFIG_PATH,
+    Gains,
+    ProportionalDampingController,
+    analyze,
+    load_gains,
+)
+from simplecar_env.core import EnvConfig
+from simplecar_env.dynamics import THETA, CarParams
+from simplecar_env.env import SimpleCarEnv
+
+DEFAULT_OUT = Path("results/step_response.png")
+DEFAULT_PRESETS = ("critically_damped", "underdamped", "oscillating")
+SETTLING_BAND = 0.02  # the 2 % settling criterion
+GOAL_DISTANCE = 100.0  # the fixed goal's distance from the car [cm]; the car never moves
+UNSATURATED_LIMIT = 1e6  # max_torque and max_turn_rate of the linear panel, never reached
+
+
+def linear_config(dt: float = 5e-4) -> EnvConfig:
+    """SimpleCar-v0's config with step ``dt`` [s] and torque/turn-rate limits out of reach."""
+    car = CarParams(dt=dt, max_torque=UNSATURATED_LIMIT, max_turn_rate=UNSATURATED_LIMIT)
+    return EnvConfig(car=car)
+
+
+@dataclass(frozen=True)
+class StepResponse:
+    """θ(t) of one heading step, with its overshoot and settling time."""
+
+    name: str
+    gains: Gains
+    theta_d: float  # the fixed desired heading [rad]
+    t: np.ndarray  # (T + 1,) times [s]
+    theta: np.ndarray  # (T + 1,) heading, unwrapped [rad]
+
+    @property
+    def overshoot(self) -> float:
+        """Peak excursion past θ_d, in percent of θ_d (0 if it never passes it)."""
+        return overshoot_percent(self.theta, self.theta_d)
+
+    @property
+    def settling_time(self) -> float:
+        """2 % settling time [s]; ``inf`` if θ is outside the band at the end."""
+        return settling_time(self.t, self.theta, self.theta_d)
+
+    @property
+    def peak_time(self) -> float:
+        """Time of the largest excursion past θ_d [s] (of the closest approach if none)."""
+        return float(self.t[np.argmax((self.theta - self.theta_d) * np.sign(self.theta_d))])
+
+
+def overshoot_percent(theta: np.ndarray, theta_d: float) -> float:
+    """100 · max(θ − θ_d) / θ_d for a step toward ``theta_d`` from 0, at least 0 [%]."""
+    excess = (np.asarray(theta) - theta_d) * np.sign(theta_d)
+    return float(max(0.0, np.max(excess)) / abs(theta_d) * 100.0)
+
+
+def settling_time(t: np.ndarray, theta: np.ndarray, theta_d: float) -> float:
+    """First time after which |θ − θ_d| <= 2 % of |θ_d| for good [s]; inf if never."""
+    outside = np.flatnonzero(np.abs(np.asarray(theta) - theta_d) > SETTLING_BAND * abs(theta_d))
+    if outside.size == 0:
+        return float(t[0])
+    last = outside[-1]
+    return float(t[last + 1]) if last + 1 < len(t) else math.inf
+
+
+def heading_step_response(
+    controller: ProportionalDampingController,
+    theta_d: float = 1.0,
+    duration: float = 3.0,
+    name: str = "",
+) -> StepResponse:
+    """Simulate the heading step of ``controller`` in its own env config (see module doc).
+
+    Args:
+        controller: the law; its ``config`` sets dt and the limits (``linear_config`` for the
+            unsaturated regimes, ``EnvConfig()`` for SimpleCar-v0's).
+        theta_d: desired heading [rad], 0 < |θ_d| < π.
+        duration: simulated time [s].
+        name: a label for the result.
+    """
+    _check_theta_d(theta_d)
+    cfg = controller.config
+    steps = _check_duration(duration, cfg.car.dt)
+    env = SimpleCarEnv(config=cfg)
+    goal = GOAL_DISTANCE * np.array([math.cos(theta_d), math.sin(theta_d)])
+    obs, _ = env.reset(options={"start": [0.0, 0.0, 0.0, 0.0, 0.0], "goal": goal})
+    theta = np.empty(steps + 1)
+    theta[0] = 0.0
+    action = np.zeros(2, dtype=np.float32)
+    for k in range(steps):
+        action[1] = controller.predict(obs)[0][1]  # action[0] = 0: f = 0 holds v at 0
+        obs, *_ = env.step(action)
+        theta[k + 1] = env.state[THETA]
+    env.close()
+    return StepResponse(
+        name=name,
+        gains=controller.gains,
+        theta_d=float(theta_d),
+        t=np.arange(steps + 1) * cfg.car.dt,
+        theta=np.unwrap(theta),
+    )
+
+
+def _check_theta_d(theta_d: Any) -> None:
+    if isinstance(theta_d, bool) or not isinstance(theta_d, (int, float)):
+        raise ValueError(f"theta_d must be a number of radians, got {theta_d!r}")
+    if not (math.isfinite(theta_d) and 0.0 < abs(theta_d) < math.pi):
+        raise ValueError(f"theta_d must satisfy 0 < |theta_d| < pi rad, got {theta_d!r}")
+
+
+def _check_duration(duration: Any, dt: float) -> int:
+    if isinstance(duration, bool) or not isinstance(duration, (int, float)):
+        raise ValueError(f"duration must be a number of seconds, got {duration!r}")
+    if not (math.isfinite(duration) and duration > 0):
+        raise ValueError(f"duration must be finite and > 0 s, got {duration!r}")
+    steps = round(duration / dt)
+    if steps < 2:
+        raise ValueError(f"duration ({duration} s) must span at least 2 steps of dt = {dt} s")
+    if steps > 1_000_000:
+        raise ValueError(f"duration / dt = {steps} steps is too many (at most 1,000,000)")
+    return steps
+
+
+# ---------------------------------------------------------------------------------------
+# The figure
+
+
+@dataclass(frozen=True)
+class ResponseArgs:
+    """Options of ``simplecar response``."""
+
+    out: Path = DEFAULT_OUT  # where to write the PNG
+    theta_d: float = 1.0  # the fixed desired heading [rad]
+    duration: float = 3.0  # simulated time [s]
+    config: Path = DEFAULT_CONFIG_PATH  # the controller YAML holding the presets
+    dt: float = 5e-4  # integration step of the linear panel [s]
+    presets: tuple[str, ...] = field(default=DEFAULT_PRESETS)  # which presets to plot
+
+    def __post_init__(self) -> None:
+        _check_theta_d(self.theta_d)
+        if isinstance(self.dt, bool) or not isinstance(self.dt, (int, float)) or not self.dt > 0:
+            raise ValueError(f"dt must be a number > 0 s, got {self.dt!r}")
+        _check_duration(self.duration, self.dt)
+        _check_duration(self.duration, EnvConfig().car.dt)
+        if not self.presets:
+            raise ValueError("presets must name at least one preset")
+        if Path(self.out).suffix.lower() != ".png":
+            raise ValueError(f"out must be a .png path, got {str(self.out)!r}")
+
+
+_COLOURS = {"critically_damped": "#1f77b4", "underdamped": "#ff7f0e", "oscillating": "#d62728"}
+_LABELS = {
+    "critically_damped": "critically damped",
+    "underdamped": "under-damped",
+    "oscillating": "oscillating",
+}
+
+
+def compute_responses(
+    args: ResponseArgs,
+) -> tuple[list[StepResponse], list[StepResponse]]:
+    """The (linear, SimpleCar-v0) step responses of every preset in ``args``."""
+    linear: list[StepResponse] = []
+    env: list[StepResponse] = []
+    for name in args.presets:
+        gains = load_gains(name, args.config)
+        for cfg, results in ((linear_config(args.dt), linear), (EnvConfig(), env)):
+            ctrl = ProportionalDampingController(gains, cfg)
+            results.append(heading_step_response(ctrl, args.theta_d, args.duration, name))
+    return linear, env
+
+
+def plot_step_responses(
+    linear: Sequence[StepResponse],
+    env: Sequence[StepResponse],
+    out: str | os.PathLike[str],
+    linear_dt: float,
+    env_config: EnvConfig | None = None,
+) -> Path:
+    """Draw both panels (see the module doc) and write the PNG atomically; returns its path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    car = (env_config or EnvConfig()).car
+    theta_d = linear[0].theta_d
+    fig, axes = plt.subplots(1, 2, figsize=(12.5, 5.6), sharey=True, layout="constrained")
+    panels = (
+        (linear, linear_dt, f"the law, linear: dt = {linear_dt * 1e3:g} ms, τ and ω unlimited"),
+        (
+            env,
+            car.dt,
+            f"in SimpleCar-v0: dt = {car.dt * 1e3:g} ms, |τ| ≤ {car.max_torque:g} kg·cm²/s², "
+            f"|ω| ≤ {car.max_turn_rate:g} rad/s",
+        ),
+    )
+    for ax, (responses, dt, title) in zip(axes, panels, strict=True):
+        band = SETTLING_BAND * abs(theta_d)
+        ax.axhspan(theta_d - band, theta_d + band, color="0.85", zorder=0)
+        ax.axhline(theta_d, color="0.3", lw=1.0, ls="--", zorder=1)
+        for k, r in enumerate(responses):
+            colour = _COLOURS.get(r.name, f"C{k + 4}")
+            g = r.gains
+            zeta = analyze(g, dt, warn=False).euler_damping_ratio
+            ts = r.settling_time
+            ts_text = f"settles in {ts:.2f} s" if math.isfinite(ts) else "never settles"
+            label = (
+                f"{_LABELS.get(r.name, r.name)}: k_p = {g.k_p:g}, k_v2 = {g.k_v2:g}, "
+                f"ζ = {g.damping_ratio:.2g}"
+                + ("" if dt == linear_dt else f" (Euler: {zeta:.2f})")
+                + f"\n    overshoot {r.overshoot:.1f} %, {ts_text}"
+            )
+            ax.plot(r.t, r.theta, color=colour, lw=1.8, label=label, zorder=3)
+            if r.overshoot > 0.05:
+                tp = r.peak_time
+                peak = r.theta_d * (1 + r.overshoot / 100)
+                ax.plot(tp, peak, "o", color=colour, ms=5, zorder=4)
+                ax.annotate(
+                    f"+{r.overshoot:.0f} %",
+                    (tp, peak),
+                    xytext=(0, 6),
+                    textcoords="offset points",
+                    ha="center",
+                    color=colour,
+                    fontsize=9,
+                )
+            if math.isfinite(ts):
+                ax.plot(ts, r.theta_d, marker="v", color=colour, ms=9, mec="white", zorder=5)
+        ax.set_title(title, fontsize=10.5)
+        ax.set_xlabel("time t [s]")
+        ax.set_xlim(0, responses[0].t[-1])
+        ax.grid(alpha=0.3)
+        ax.legend(
+            loc="upper center", bbox_to_anchor=(0.5, -0.13), fontsize=8.5, frameon=False, ncol=1
+        )
+    axes[0].set_ylabel("heading θ [rad]")
+    everything = np.concatenate([r.theta for r in (*linear, *env)])
+    lo, hi = min(0.0, float(everything.min())), float(everything.max())
+    axes[0].set_ylim(lo - 0.05 * (hi - lo), hi + 0.12 * (hi - lo))
+    axes[0].text(
+        0.02,
+        0.98,
+        f"θ_d = {theta_d:g} rad (dashed), ±2 % band shaded\n▼ 2 % settling time   ● peak",
+        transform=axes[0].transAxes,
+        va="top",
+        fontsize=9,
+    )
+    fig.suptitle(
+        "Heading step response of τ = I·(k_p·(θ_d − θ) − k_v2·ω) from rest, "
+        "force held at 0 so v = 0",
+        fontsize=12,
+    )
+    return _save_atomically(fig, Path(out))
+
+
+def _save_atomically(fig: Any, out: Path) -> Path:
+    import matplotlib.pyplot as plt
+
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.stem}-", suffix=".png")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fig.savefig(fh, format="png", dpi=110)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it 0600; a plain file is what users expect
+        os.replace(tmp, out)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    finally:
+        plt.close(fig)
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+# CLI
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    d = ResponseArgs()
+    parser.add_argument("--out", type=Path, default=d.out, help=f"PNG to write ({d.out})")
+    parser.add_argument(
+        "--theta-d", type=float, default=d.theta_d, help=f"desired heading [rad] ({d.theta_d})"
+    )
+    parser.add_argument(
+        "--duration", type=float, default=d.duration, help=f"simulated time [s] ({d.duration})"
+    )
+    parser.add_argument(
+        "--config", type=Path, default=d.config, help="controller YAML (configs/controller.yaml)"
+    )
+    parser.add_argument(
+        "--dt", type=float, default=d.dt, help=f"integration step of the linear panel [s] ({d.dt})"
+    )
+    parser.add_argument(
+        "--presets", nargs="+", default=list(d.presets), metavar="NAME", help="presets to plot"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    opts = ResponseArgs(
+        out=args.out,
+        theta_d=args.theta_d,
+        duration=args.duration,
+        config=args.config,
+        dt=args.dt,
+        presets=tuple(args.presets),
+    )
+    linear, env = compute_responses(opts)
+    path = plot_step_responses(linear, env, opts.out, opts.dt)
+    print(f"{'preset':<18} {'zeta':>5} {'overshoot':>20} {'settling (2 %)':>22}")
+    print(f"{'':<18} {'':>5} {'linear':>10}{'env':>10} {'linear':>11}{'env':>11}")
+    for lin, e in zip(linear, env, strict=True):
+        print(
+            f"{lin.name:<18} {lin.gains.damping_ratio:5.2f} {lin.overshoot:9.1f}%"
+            f"{e.overshoot:9.1f}% {_fmt_time(lin.settling_time):>11}"
+            f"{_fmt_time(e.settling_time):>11}"
+        )
+    print(f"wrote {path}")
+    return 0
+
+
+def _fmt_time(t: float) -> str:
+    return f"{t:.3f} s" if math.isfinite(t) else "never"
+
+
+if __name__ == "__main__":
+    from agents.cli import main
+
+    raise SystemExit(main(["response", *sys.argv[1:]]))
