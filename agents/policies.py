@@ -1,0 +1,159 @@
+"""Policy specs: the strings ``simplecar compare`` and ``simplecar record`` take in ``--policy``.
+
+| spec               | policy                                                           |
+|--------------------|------------------------------------------------------------------|
+| ``controller:NAME`` | the control law with preset NAME of ``configs/controller.yaml`` |
+| ``controller``     | ``controller:critically_damped``                                 |
+| ``ppo:PATH``       | a PPO model: a ``.zip``, or a folder with ``model.zip`` (and its  |
+|                    | ``vecnormalize.pkl``), loaded by :class:`~agents.ppo_policy.PPOPolicy` |
+| ``ppo``            | the shipped model, ``agents/pretrained/``                        |
+
+:func:`parse_policy_spec` checks a spec's syntax and preset name without loading anything;
+:meth:`PolicySpec.load` builds the policy (for ``ppo``, this is when a missing file is found).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from simplecar_env.core import EnvConfig
+
+__all__ = [
+    "CONTROLLER",
+    "DEFAULT_PRESET",
+    "KINDS",
+    "PPO",
+    "SHIPPED_MODEL_DIR",
+    "PolicySpec",
+    "inference_threads",
+    "parse_policy_spec",
+]
+
+CONTROLLER = "controller"
+PPO = "ppo"
+KINDS = (CONTROLLER, PPO)
+DEFAULT_PRESET = "critically_damped"
+# Resolved from this file, so `ppo` means the same model from any working directory.
+SHIPPED_MODEL_DIR = Path(__file__).resolve().parent / "pretrained"
+
+
+@dataclass(frozen=True)
+class PolicySpec:
+    """A parsed policy spec: what to load, and the name it goes by in tables and plots."""
+
+    kind: str  # "controller" or "ppo"
+    target: str  # the preset name, or the model path as given
+    label: str  # display name: the preset name, "PPO", or "PPO (folder)"
+
+    @property
+    def spec(self) -> str:
+        """The canonical spec string, ``kind:target`` (``ppo`` for the shipped model)."""
+        return PPO if self.shipped else f"{self.kind}:{self.target}"
+
+    @property
+    def shipped(self) -> bool:
+        """Whether this is the shipped PPO model (``ppo`` with no path)."""
+        return self.kind == PPO and self.target == str(SHIPPED_MODEL_DIR)
+
+    @property
+    def path(self) -> Path | None:
+        """The PPO model path (a file or folder), None for a controller."""
+        return Path(self.target) if self.kind == PPO else None
+
+    @property
+    def model_file(self) -> Path | None:
+        """The model ``.zip`` a PPO spec loads: ``PATH`` or ``PATH/model.zip``."""
+        path = self.path
+        if path is None:
+            return None
+        from agents.ppo_policy import MODEL_FILE
+
+        # As PPOPolicy.load resolves it; the shipped model is a folder even before it exists.
+        return path / MODEL_FILE if path.is_dir() or self.shipped else path
+
+    def exists(self) -> bool:
+        """False only for a PPO spec whose model file is missing."""
+        model = self.model_file
+        return model is None or model.is_file()
+
+    def load(self, config: EnvConfig | None = None) -> Any:
+        """The policy, with SB3's ``predict``. A missing PPO model raises FileNotFoundError."""
+        if self.kind == CONTROLLER:
+            from agents.controller import ProportionalDampingController
+
+            return ProportionalDampingController.from_preset(self.target, config)
+        from agents.ppo_policy import PPOPolicy
+
+        return PPOPolicy.load(self.target)
+
+    def __str__(self) -> str:
+        return self.spec
+
+
+def _presets() -> list[str]:
+    from agents.controller import load_presets
+
+    return list(load_presets())
+
+
+def parse_policy_spec(text: str) -> PolicySpec:
+    """Parse ``controller[:NAME]`` or ``ppo[:PATH]``; bad specs raise ``ValueError``.
+
+    The error names the valid kinds, or the valid presets for an unknown preset name.
+    """
+    if not isinstance(text, str) or not text.strip():
+        raise ValueError(f"a policy spec must be a non-empty string, got {text!r}")
+    kind, sep, target = text.strip().partition(":")
+    kind = kind.strip().lower()
+    target = target.strip()
+    valid = "valid specs: controller[:PRESET], ppo[:PATH]"
+    if kind not in KINDS:
+        raise ValueError(f"unknown policy kind {kind!r} in {text!r}; {valid}")
+    if sep and not target:
+        raise ValueError(f"policy spec {text!r} has nothing after ':'; {valid}")
+    if kind == CONTROLLER:
+        name = target or DEFAULT_PRESET
+        presets = _presets()
+        if name not in presets:
+            raise ValueError(
+                f"unknown controller preset {name!r} in {text!r}; presets: {', '.join(presets)}"
+            )
+        return PolicySpec(CONTROLLER, name, name)
+    if not target or Path(target).resolve() == SHIPPED_MODEL_DIR:
+        return PolicySpec(PPO, str(SHIPPED_MODEL_DIR), "PPO")
+    return PolicySpec(PPO, target, f"PPO ({_short_name(target)})")
+
+
+def _short_name(target: str) -> str:
+    """A model's name for labels: its folder for ``…/model.zip`` or a folder, else its stem."""
+    path = Path(os.path.normpath(target))
+    if path.suffix == ".zip" and path.stem != "model":
+        return path.stem
+    if path.suffix == ".zip":
+        path = path.parent
+    return path.name or str(path)
+
+
+@contextmanager
+def inference_threads(threads: int = 1) -> Iterator[None]:
+    """Run torch with ``threads`` intra-op threads inside the block, then restore the count.
+
+    The policy MLP is tiny: on (1000, 8) batches one thread takes ~0.7 ms a call, while two
+    threads on a busy 2-core machine spin against each other for ~35 ms. No-op without torch.
+    """
+    torch = sys.modules.get("torch")
+    if torch is None:
+        yield
+        return
+    before = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)

@@ -1,0 +1,405 @@
+"""``simplecar record``: policy rollouts rendered to MP4 (or GIF), one policy or two side by side.
+
+    simplecar record --policy ppo --episodes 3 --out results/run.mp4
+    simplecar record --policy controller --side-by-side ppo --out results/duel.mp4
+
+Episode k is ``reset(seed=seed + k)``, so ``--seed 0`` shows the first episodes of
+``simplecar compare --seed 0`` (and ``--seed 17 --episodes 1`` its episode 17). Each episode
+contributes its reset frame and one frame per step, the final one included; episodes follow
+each other with no frame carried over. With ``--side-by-side`` a second policy drives its own
+env from the same seed (same start, same goal) in lockstep; the one that finishes first holds
+its last frame until the other is done, so the halves stay in sync. Under each view a band
+names the policy and, once its episode ended, how it ended.
+
+The video plays in real time: ``render_fps`` = 1/dt frames per second (20 by default). MP4
+goes through imageio-ffmpeg (libx264, yuv420p); ``.gif`` through Pillow with one global
+palette. The file appears complete or not at all (temp file + ``os.replace``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.policies import PolicySpec, inference_threads, parse_policy_spec
+from agents.train_run import atomic_open
+from simplecar_env.core import EnvConfig, resolve_config
+
+__all__ = [
+    "BAND_HEIGHT",
+    "EpisodeOutcome",
+    "RecordConfig",
+    "Recorder",
+    "add_arguments",
+    "record",
+    "run",
+    "write_gif",
+    "write_mp4",
+]
+
+BAND_HEIGHT = 32  # label band under each view [px]; a multiple of 16 keeps frames codec-sized
+BAND_COLOR = (40, 40, 40)
+BAND_TEXT = (240, 240, 240)
+BAND_MUTED = (175, 175, 175)
+SEAM_COLOR = (40, 40, 40)
+VIDEO_SUFFIXES = (".mp4", ".gif")
+
+
+@dataclass(frozen=True)
+class EpisodeOutcome:
+    """How one policy's episode ended."""
+
+    label: str
+    seed: int
+    steps: int  # env steps until it ended
+    time: float  # steps · dt [s]
+    success: bool  # reached the goal
+    out_of_bounds: bool  # left the arena (else: truncated if not success)
+
+    @property
+    def status(self) -> str:
+        if self.success:
+            return f"goal in {self.time:.2f} s"
+        if self.out_of_bounds:
+            return f"left the arena at {self.time:.2f} s"
+        return f"timed out at {self.time:.2f} s"
+
+
+class Recorder:
+    """Drives one env per policy in lockstep and yields composite rgb frames.
+
+    Args:
+        policies: ``(label, policy)`` pairs; each policy has SB3's ``predict``.
+        config: the env config (every env gets the same one).
+    """
+
+    def __init__(self, policies: Sequence[tuple[str, Any]], config: EnvConfig) -> None:
+        from simplecar_env import make_env
+
+        if not policies:
+            raise ValueError("Recorder needs at least one policy")
+        self.labels = [label for label, _ in policies]
+        self.policies = [policy for _, policy in policies]
+        self.config = config
+        self.envs = [make_env(config, render_mode="rgb_array") for _ in policies]
+        self.fps = int(self.envs[0].metadata["render_fps"])
+        self.outcomes: list[list[EpisodeOutcome]] = []  # one list per episode, one per policy
+        self._font: Any = None
+        self._pg: Any = None
+        self._bands: dict[tuple[str, str, int], np.ndarray] = {}
+
+    @property
+    def frame_shape(self) -> tuple[int, int, int]:
+        """(H, W, 3) of every frame this recorder yields."""
+        size = self.config.screen_size
+        return size + BAND_HEIGHT, size * len(self.envs), 3
+
+    def episode(self, seed: int) -> Iterator[np.ndarray]:
+        """The frames of one episode from ``reset(seed=seed)``: the reset frame, then one per step.
+
+        When the generator is exhausted, :attr:`outcomes` holds this episode's outcomes.
+        """
+        n = len(self.envs)
+        obs: list[np.ndarray] = []
+        frames: list[np.ndarray] = []
+        for env in self.envs:
+            o, _ = env.reset(seed=seed)  # the renderer drops the last episode's trail here
+            obs.append(o)
+            frames.append(env.render())
+        states: list[Any] = [None] * n
+        done = [False] * n
+        outcomes: list[EpisodeOutcome | None] = [None] * n
+        steps = [0] * n
+        yield self._compose(frames, seed, outcomes)
+        while not all(done):
+            for i, env in enumerate(self.envs):
+                if done[i]:
+                    continue  # holds its last frame
+                action, states[i] = self.policies[i].predict(
+                    obs[i][None],
+                    state=states[i],
+                    episode_start=np.array([steps[i] == 0]),
+                    deterministic=True,
+                )
+                o, _, terminated, truncated, info = env.step(
+                    np.asarray(action, dtype=np.float64).reshape(-1)
+                )
+                obs[i] = o
+                steps[i] += 1
+                frames[i] = env.render()
+                if terminated or truncated:
+                    done[i] = True
+                    outcomes[i] = EpisodeOutcome(
+                        label=self.labels[i],
+                        seed=seed,
+                        steps=steps[i],
+                        time=steps[i] * self.config.car.dt,
+                        success=bool(info["is_success"]),
+                        out_of_bounds=bool(info["out_of_bounds"]),
+                    )
+            yield self._compose(frames, seed, outcomes)
+        self.outcomes.append([o for o in outcomes if o is not None])
+
+    # -- drawing the bands ------------------------------------------------------------------
+    def _compose(
+        self,
+        frames: list[np.ndarray],
+        seed: int,
+        outcomes: Sequence[EpisodeOutcome | None],
+    ) -> np.ndarray:
+        size = self.config.screen_size
+        out = np.empty(self.frame_shape, dtype=np.uint8)
+        for i, frame in enumerate(frames):
+            x0 = i * size
+            out[:size, x0 : x0 + size] = frame
+            outcome = outcomes[i]
+            status = outcome.status if outcome else f"seed {seed}"
+            out[size:, x0 : x0 + size] = self._band(self.labels[i], status, size)
+        for i in range(1, len(frames)):  # a dark seam between the views
+            out[:, i * size - 1 : i * size + 1] = SEAM_COLOR
+        return out
+
+    def _band(self, label: str, status: str, width: int) -> np.ndarray:
+        key = (label, status, width)
+        if key not in self._bands:  # a band changes once an episode, when it ends
+            self._bands[key] = self._draw_band(label, status, width)
+        return self._bands[key]
+
+    def _draw_band(self, label: str, status: str, width: int) -> np.ndarray:
+        if self._pg is None:
+            from simplecar_env.rendering import import_pygame
+
+            self._pg = import_pygame()
+            self._pg.font.init()
+            self._font = self._pg.font.Font(None, 22 if width >= 384 else 18)
+        pg = self._pg
+        surf = pg.Surface((width, BAND_HEIGHT))
+        surf.fill(BAND_COLOR)
+        name = self._font.render(label, True, BAND_TEXT, BAND_COLOR)
+        right = self._font.render(status, True, BAND_MUTED, BAND_COLOR)
+        y = (BAND_HEIGHT - name.get_height()) // 2
+        surf.blit(name, (8, y))
+        surf.blit(right, (max(8 + name.get_width() + 12, width - right.get_width() - 8), y))
+        return np.frombuffer(pg.image.tobytes(surf, "RGB"), dtype=np.uint8).reshape(
+            BAND_HEIGHT, width, 3
+        )
+
+    def close(self) -> None:
+        for env in self.envs:
+            env.close()
+
+
+# ---------------------------------------------------------------------------------------
+# Writers. Both write a temp file in the target folder and os.replace it into place
+# (ffmpeg needs a path with the real suffix, so MP4 makes its own temp name).
+
+
+def _temp_path(path: Path) -> Path:
+    # Keep the suffix: ffmpeg picks the container from it.
+    return path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
+
+
+def write_mp4(path: str | os.PathLike[str], frames: Iterator[np.ndarray], fps: int) -> int:
+    """Stream ``frames`` to an H.264 MP4 at ``fps``; returns the number of frames written."""
+    try:
+        import imageio.v2 as imageio
+    except ImportError as exc:  # pragma: no cover - only without the extra
+        raise ImportError(
+            "writing MP4 needs imageio and imageio-ffmpeg: pip install 'simplecar[video]'"
+        ) from exc
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = _temp_path(path)
+    count = 0
+    try:
+        writer = imageio.get_writer(
+            tmp,
+            format="FFMPEG",
+            fps=fps,
+            codec="libx264",
+            macro_block_size=16,
+            pixelformat="yuv420p",
+            ffmpeg_log_level="error",
+        )
+        try:
+            for frame in frames:
+                writer.append_data(frame)
+                count += 1
+        finally:
+            writer.close()
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return count
+
+
+def write_gif(
+    path: str | os.PathLike[str],
+    frames: Sequence[np.ndarray],
+    fps: float | None = None,
+    *,
+    durations: Sequence[float] | None = None,
+    colors: int = 64,
+) -> int:
+    """Write ``frames`` as a looping GIF with one palette for all frames; returns the count.
+
+    Each frame lasts ``1/fps``, or ``durations[i]`` milliseconds. A shared palette and no
+    dithering: the frames are flat colours, so this stays small and free of the per-frame
+    palette flicker of GIF encoders' defaults.
+    """
+    from PIL import Image
+
+    if not frames:
+        raise ValueError("write_gif needs at least one frame")
+    if durations is None:
+        if fps is None or not fps > 0:
+            raise ValueError(f"write_gif needs fps > 0 or durations, got fps={fps!r}")
+        durations = [1000.0 / fps] * len(frames)
+    if len(durations) != len(frames):
+        raise ValueError(f"got {len(durations)} durations for {len(frames)} frames")
+    # The palette is fitted on a sample of frames, so colours that appear late are in it.
+    sample = np.concatenate(list(frames[:: max(1, len(frames) // 8)]), axis=0)
+    palette = Image.fromarray(sample).quantize(colors=colors, dither=Image.Dither.NONE)
+    images = [
+        Image.fromarray(f).quantize(palette=palette, dither=Image.Dither.NONE) for f in frames
+    ]
+    with atomic_open(path) as fh:
+        images[0].save(
+            fh,
+            format="GIF",
+            save_all=True,
+            append_images=images[1:],
+            duration=[round(d) for d in durations],
+            loop=0,
+            optimize=False,
+        )
+    return len(images)
+
+
+# ---------------------------------------------------------------------------------------
+# The command
+
+
+@dataclass(frozen=True)
+class RecordConfig:
+    """One ``simplecar record`` run; every field is a flag."""
+
+    policy: str  # the policy spec to record, e.g. "ppo" or "controller:tuned"
+    side_by_side: str | None = None  # a second policy spec, shown to the right on the same episodes
+    episodes: int = 3  # episodes, back to back; episode k is reset(seed=seed + k)
+    seed: int = 0  # the first episode's seed (0: the first episodes of `simplecar compare`)
+    out: str = "results/run.mp4"  # output file: .mp4 (H.264) or .gif
+    env: str | None = None  # EnvConfig YAML path (default: SimpleCar-v0's defaults)
+    specs: tuple[PolicySpec, ...] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.episodes, bool) or not isinstance(self.episodes, int):
+            raise ValueError(f"episodes must be an int, got {self.episodes!r}")
+        if self.episodes < 1:
+            raise ValueError(f"episodes must be >= 1, got {self.episodes}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed must be an int >= 0, got {self.seed!r}")
+        suffix = Path(self.out).suffix.lower()
+        if suffix not in VIDEO_SUFFIXES:
+            raise ValueError(f"out must end in .mp4 or .gif, got {self.out!r}")
+        specs = [parse_policy_spec(self.policy)]
+        if self.side_by_side is not None:
+            specs.append(parse_policy_spec(self.side_by_side))
+        object.__setattr__(self, "specs", tuple(specs))
+
+    def env_config(self) -> EnvConfig:
+        return resolve_config(self.env)
+
+
+def record(config: RecordConfig, *, verbose: bool = True) -> list[list[EpisodeOutcome]]:
+    """Render ``config``'s episodes to ``config.out``; returns every episode's outcomes."""
+    env_config = config.env_config()
+    labels = _unique_labels([s.label for s in config.specs])
+    policies = [
+        (label, spec.load(env_config)) for label, spec in zip(labels, config.specs, strict=True)
+    ]
+    recorder = Recorder(policies, env_config)
+    seeds = [config.seed + k for k in range(config.episodes)]
+    try:
+        with inference_threads(1):
+            frames = (frame for seed in seeds for frame in recorder.episode(seed))
+            if Path(config.out).suffix.lower() == ".gif":
+                count = write_gif(config.out, list(frames), recorder.fps)
+            else:
+                count = write_mp4(config.out, frames, recorder.fps)
+    finally:
+        recorder.close()
+    if verbose:
+        h, w, _ = recorder.frame_shape
+        print(
+            f"wrote {config.out}: {config.episodes} episode(s), {count} frames, "
+            f"{w}x{h} px at {recorder.fps} fps ({count / recorder.fps:.1f} s)"
+        )
+        for outcomes in recorder.outcomes:
+            print("  " + " | ".join(f"seed {o.seed} {o.label}: {o.status}" for o in outcomes))
+    return recorder.outcomes
+
+
+def _unique_labels(labels: Sequence[str]) -> list[str]:
+    """Side by side with itself still needs two tellable names."""
+    if len(set(labels)) == len(labels):
+        return list(labels)
+    return [f"{label} [{i + 1}]" for i, label in enumerate(labels)]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--policy",
+        required=True,
+        metavar="SPEC",
+        help="policy to record: controller[:PRESET] or ppo[:PATH] (ppo alone = the shipped model)",
+    )
+    parser.add_argument(
+        "--side-by-side",
+        metavar="SPEC2",
+        default=None,
+        help="a second policy, driven on the same seeds and shown to the right",
+    )
+    parser.add_argument("--episodes", type=int, default=3, help="episodes back to back (3)")
+    parser.add_argument(
+        "--seed", type=int, default=0, help="episode k uses seed SEED + k, as in compare (0)"
+    )
+    parser.add_argument(
+        "--out", default="results/run.mp4", help="output .mp4 or .gif (results/run.mp4)"
+    )
+    parser.add_argument("--env", default=None, metavar="YAML", help="env config YAML")
+
+
+def run(args: argparse.Namespace) -> int:
+    config = RecordConfig(
+        policy=args.policy,
+        side_by_side=args.side_by_side,
+        episodes=args.episodes,
+        seed=args.seed,
+        out=args.out,
+        env=args.env,
+    )
+    try:
+        record(config)
+    except ImportError as exc:  # a missing extra: say which, without a traceback
+        print(f"simplecar record: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m agents.record …``, the same as ``simplecar record …``."""
+    from agents.cli import main as cli_main
+
+    return cli_main(["record", *(sys.argv[1:] if argv is None else argv)])
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,108 @@
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agents import policies
+from agents.controller import ProportionalDampingController, load_presets
+from agents.policies import SHIPPED_MODEL_DIR, inference_threads, parse_policy_spec
+
+
+@pytest.fixture(scope="module")
+def tiny_ppo(tmp_path_factory):
+    """An untrained PPO model folder (model.zip only): loads like any other."""
+    from stable_baselines3 import PPO
+
+    from agents.sb3_vec_env import SimpleCarVecEnv
+
+    folder = tmp_path_factory.mktemp("tiny-ppo")
+    PPO(
+        "MlpPolicy",
+        SimpleCarVecEnv(2),
+        n_steps=8,
+        batch_size=16,
+        policy_kwargs={"net_arch": [8]},
+        seed=0,
+    ).save(folder / "model.zip")
+    return folder
+
+
+def test_controller_specs():
+    spec = parse_policy_spec("controller")
+    assert (spec.kind, spec.target, spec.label) == (
+        "controller",
+        "critically_damped",
+        "critically_damped",
+    )
+    assert spec.spec == "controller:critically_damped" and str(spec) == spec.spec
+    tuned = parse_policy_spec("  Controller:tuned ")
+    assert tuned.spec == "controller:tuned" and tuned.path is None and tuned.exists()
+
+
+def test_controller_spec_loads_the_preset():
+    policy = parse_policy_spec("controller:oscillating").load()
+    assert isinstance(policy, ProportionalDampingController)
+    assert policy.gains == load_presets()["oscillating"]
+    action, state = policy.predict(np.zeros((3, 8), dtype=np.float32) + [0, 0, 1, 0, 0, 0, 100, 50])
+    assert action.shape == (3, 2) and state is None
+    assert np.all(np.abs(action) <= 1.0)
+
+
+def test_ppo_specs_and_labels():
+    shipped = parse_policy_spec("ppo")
+    assert shipped.shipped and shipped.spec == "ppo" and shipped.label == "PPO"
+    assert Path(shipped.target) == SHIPPED_MODEL_DIR
+    assert parse_policy_spec(f"ppo:{SHIPPED_MODEL_DIR}").shipped
+    assert parse_policy_spec("ppo:runs/a/model.zip").label == "PPO (a)"
+    assert parse_policy_spec("ppo:runs/a/best_model.zip").label == "PPO (best_model)"
+    run = parse_policy_spec("ppo:runs/b/")
+    assert run.label == "PPO (b)" and run.spec == "ppo:runs/b/" and not run.shipped
+
+
+def test_unknown_kind_lists_the_valid_ones():
+    with pytest.raises(ValueError, match="unknown policy kind 'sac'") as err:
+        parse_policy_spec("sac:model.zip")
+    assert "controller" in str(err.value) and "ppo" in str(err.value)
+
+
+def test_unknown_preset_lists_the_presets():
+    with pytest.raises(ValueError, match="unknown controller preset 'nope'") as err:
+        parse_policy_spec("controller:nope")
+    for name in load_presets():
+        assert name in str(err.value)
+
+
+@pytest.mark.parametrize("bad", ["", "   ", "ppo:", "controller:", None, 3])
+def test_malformed_specs(bad):
+    with pytest.raises(ValueError):
+        parse_policy_spec(bad)
+
+
+def test_missing_model_is_an_error_naming_the_path(tmp_path):
+    missing = tmp_path / "no-such-run"
+    spec = parse_policy_spec(f"ppo:{missing}")  # parsing does not touch the disk
+    assert not spec.exists()
+    assert spec.model_file == missing  # not a folder (yet): taken as the model file itself
+    with pytest.raises(FileNotFoundError, match=str(missing)):
+        spec.load()
+    zip_spec = parse_policy_spec(f"ppo:{tmp_path / 'model.zip'}")
+    with pytest.raises(FileNotFoundError, match="model.zip"):
+        zip_spec.load()
+
+
+def test_ppo_folder_loads(tiny_ppo):
+    spec = parse_policy_spec(f"ppo:{tiny_ppo}")
+    assert spec.exists() and spec.model_file == tiny_ppo / "model.zip"
+    policy = spec.load()
+    action, _ = policy.predict(np.zeros((4, 8), dtype=np.float32))
+    assert action.shape == (4, 2) and np.all(np.abs(action) <= 1.0)
+
+
+def test_inference_threads_restores_the_torch_setting():
+    import torch
+
+    before = torch.get_num_threads()
+    with inference_threads(1):
+        assert torch.get_num_threads() == 1
+    assert torch.get_num_threads() == before
+    assert policies.KINDS == ("controller", "ppo")
