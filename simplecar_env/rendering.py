@@ -83,7 +83,7 @@ class Renderer:
         pg = import_pygame()
         self._pg = pg
         pg.font.init()  # not pg.init(): that also opens audio, which headless boxes lack
-        self._font = pg.font.Font(None, max(14, self.size // 28))
+        self._font = pg.font.Font(None, max(11, self.size // 28))
         if self.render_mode == "human":
             pg.display.init()
             pg.display.set_caption("SimpleCar-v0")
@@ -134,10 +134,16 @@ class Renderer:
         tip = (cpx[0] + r * math.cos(theta), cpx[1] - r * math.sin(theta))
         pg.draw.line(surf, HEADING, cpx, tip, 2)
 
-        text = (
-            f"t {t:5.2f} s   v {state[V]:7.1f} cm/s   \u03c9 {state[OMEGA]:5.2f} rad/s   "
-            f"f {force:6.1f}   \u03c4 {torque:5.1f}"
-        )
+        if self.size >= 400:
+            text = (
+                f"t {t:5.2f} s   v {state[V]:7.1f} cm/s   \u03c9 {state[OMEGA]:5.2f} rad/s   "
+                f"f {force:6.1f}   \u03c4 {torque:5.1f}"
+            )
+        else:  # small frames (GIFs, thumbnails): the same readout without units
+            text = (
+                f"t {t:4.1f}  v {state[V]:4.0f}  \u03c9 {state[OMEGA]:5.2f}  "
+                f"f {force:4.0f}  \u03c4 {torque:4.0f}"
+            )
         surf.blit(self._font.render(text, True, TEXT, BACKGROUND), (6, 4))
 
         if self.render_mode == "human":
