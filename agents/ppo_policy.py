@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import pickle
+import re
 import zipfile
 from pathlib import Path
 from typing import Any
@@ -18,6 +19,13 @@ import numpy as np
 MODEL_FILE = "model.zip"
 BEST_MODEL_FILE = "best_model.zip"
 VECNORMALIZE_FILE = "vecnormalize.pkl"
+BEST_VECNORMALIZE_FILE = "best_vecnormalize.pkl"
+CONFIG_FILE = "config.yaml"
+
+# Training-only state in the archive; replacing it at load time means the loader never
+# unpickles schedule objects, which would tie a model to the SB3 version that saved it.
+_INFERENCE_ONLY = {"learning_rate": 0.0, "lr_schedule": lambda _: 0.0, "clip_range": lambda _: 0.0}
+_CHECKPOINT_RE = re.compile(r"(.+)_(\d+)_steps")
 
 
 class PPOPolicy:
@@ -35,8 +43,12 @@ class PPOPolicy:
     def load(cls, path: str | os.PathLike[str], device: str = "cpu") -> PPOPolicy:
         """Load ``path``: a model ``.zip``, or a run folder / folder holding ``model.zip``.
 
-        The normalisation statistics are ``vecnormalize.pkl`` beside the model, if present.
-        Missing or unreadable files raise ``FileNotFoundError`` / ``ValueError`` naming them.
+        The normalisation statistics are the file :func:`vecnormalize_path` names beside
+        the model, if present: ``vecnormalize.pkl`` for ``model.zip``,
+        ``best_vecnormalize.pkl`` for ``best_model.zip``, SB3's checkpoint names for
+        checkpoints. If a ``config.yaml`` beside the model says the model was trained with
+        ``normalize: true``, the statistics are required. Missing or unreadable files
+        raise ``FileNotFoundError`` / ``ValueError`` naming them.
         """
         from stable_baselines3 import PPO
 
@@ -50,11 +62,19 @@ class PPOPolicy:
         if not zipfile.is_zipfile(model_path):
             raise ValueError(f"PPO model file is corrupt (not a zip archive): {model_path}")
         try:
-            model = PPO.load(model_path, device=device)
+            model = PPO.load(model_path, device=device, custom_objects=_INFERENCE_ONLY)
         except Exception as exc:  # SB3 raises many types on a damaged archive
             raise ValueError(f"PPO model file could not be loaded: {model_path}: {exc}") from exc
-        stats_path = model_path.parent / VECNORMALIZE_FILE
-        vecnormalize = load_vecnormalize(stats_path) if stats_path.is_file() else None
+        stats_path = vecnormalize_path(model_path)
+        if stats_path.is_file():
+            vecnormalize = load_vecnormalize(stats_path)
+        elif _trained_with_normalisation(model_path.parent):
+            raise FileNotFoundError(
+                f"normalisation statistics not found: {stats_path} "
+                f"({model_path.parent / CONFIG_FILE} says the model was trained with them)"
+            )
+        else:
+            vecnormalize = None
         return cls(model, vecnormalize, model_path)
 
     def predict(
@@ -71,6 +91,38 @@ class PPOPolicy:
             obs, state=state, episode_start=episode_start, deterministic=deterministic
         )
         return np.clip(action, -1.0, 1.0), state
+
+
+def vecnormalize_path(model_path: str | os.PathLike[str]) -> Path:
+    """The normalisation statistics that belong to the model file ``model_path``.
+
+    ``model.zip`` → ``vecnormalize.pkl``; ``best_model.zip`` → ``best_vecnormalize.pkl``;
+    an SB3 checkpoint ``P_<N>_steps.zip`` → ``P_vecnormalize_<N>_steps.pkl``; any other
+    ``X.zip`` → ``X_vecnormalize.pkl`` if that exists, else ``vecnormalize.pkl``.
+    """
+    model_path = Path(model_path)
+    folder, stem = model_path.parent, model_path.stem
+    if model_path.name == MODEL_FILE:
+        return folder / VECNORMALIZE_FILE
+    if model_path.name == BEST_MODEL_FILE:
+        return folder / BEST_VECNORMALIZE_FILE
+    if m := _CHECKPOINT_RE.fullmatch(stem):
+        return folder / f"{m[1]}_vecnormalize_{m[2]}_steps.pkl"
+    own = folder / f"{stem}_vecnormalize.pkl"
+    return own if own.is_file() else folder / VECNORMALIZE_FILE
+
+
+def _trained_with_normalisation(folder: Path) -> bool:
+    config = folder / CONFIG_FILE
+    if not config.is_file():
+        return False
+    import yaml
+
+    try:
+        data = yaml.safe_load(config.read_text())
+    except yaml.YAMLError:
+        return False  # not ours to judge; the model itself loaded fine
+    return isinstance(data, dict) and data.get("normalize") is True
 
 
 def load_vecnormalize(path: str | os.PathLike[str]) -> Any:

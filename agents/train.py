@@ -1,0 +1,463 @@
+"""``simplecar train``: PPO (stable-baselines3) on the native vector env, into a run folder.
+
+    simplecar train --config configs/ppo.yaml [--seed N] [--total-timesteps N] [--n-envs N]
+                    [--run-dir DIR] [--set KEY=VALUE ...] [--no-progress-bar]
+    simplecar train --resume RUN_DIR [--total-timesteps N]
+    python -m agents.train ...                      (the same)
+
+The config is a :class:`~agents.train_config.TrainConfig` from YAML; flags override it. The
+training env is :class:`~agents.sb3_vec_env.SimpleCarVecEnv` in ``VecMonitor``, then
+``VecNormalize`` if ``normalize`` (the shipped config instead trains
+:class:`~agents.train_policy.MirrorPolicy`, which scales raw observations itself).
+Evaluation runs on its own env of the same kind, with the training's observation statistics
+frozen. The run folder's layout is in :mod:`agents.train_run`.
+
+Seeds. The same config and seed give the same parameters, bit for bit, on the same machine
+and library versions (CPU, fixed torch threads). Three seed blocks are kept disjoint so that
+nothing trained or selected on is ever tested on: ``agents.evaluate.evaluate(..., seed=0)``
+tests on episodes 0–999, the README's unseen block is 100 000–100 999, evaluations during
+training use :data:`EVAL_SEED` + k, and training cars start from :data:`TRAIN_SEED_OFFSET`
+plus a seed mixed from the run's seed and the timestep it (re)starts at.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import shlex
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.train_config import TrainConfig, policy_class_name
+from agents.train_run import (
+    COMMAND_FILE,
+    CONFIG_FILE,
+    EVALUATIONS_FILE,
+    LEARNING_CURVE_FILE,
+    MODEL_FILE,
+    RUN_FILES,
+    TENSORBOARD_DIR,
+    VECNORMALIZE_FILE,
+    Checkpoint,
+    EvalHistory,
+    default_run_dir,
+    latest_checkpoint,
+    plot_learning_curve,
+    remove_stale_tmp,
+    save_model,
+    save_vecnormalize,
+    write_text,
+)
+
+EVAL_SEED = 1_000_000  # evaluation episode k during training uses seed EVAL_SEED + k
+TRAIN_SEED_OFFSET = 2_000_000  # training seeds are this plus a 32-bit mix (see _seeds)
+TB_LOG_NAME = "PPO"
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    """What a call to :func:`train` did."""
+
+    run_dir: Path
+    start_timesteps: int  # where this call started (0, or the resumed checkpoint's)
+    num_timesteps: int  # the model's count at the end
+    wall_time: float  # of this call's learning [s]
+    eval_success_rate: float  # of the last evaluation
+    eval_mean_time_to_goal: float  # of the last evaluation, over its successes [s]
+    best_mean_reward: float  # of best_model.zip
+
+    @property
+    def fps(self) -> float:
+        steps = self.num_timesteps - self.start_timesteps
+        return steps / self.wall_time if self.wall_time > 0 else math.nan
+
+
+def _seeds(seed: int, timesteps: int) -> tuple[int, int]:
+    """(library seed, training-env seed) for a run starting at ``timesteps``.
+
+    A fresh run seeds python/numpy/torch with the run's seed; a resumed one with a mix of
+    seed and timestep, so its cars do not replay the episodes the run started with.
+    """
+    mixed = int(np.random.SeedSequence([seed, timesteps]).generate_state(1)[0])
+    return (seed if timesteps == 0 else mixed), TRAIN_SEED_OFFSET + mixed
+
+
+def _make_env(cfg: TrainConfig, n_envs: int, seed: int) -> Any:
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from agents.sb3_vec_env import SimpleCarVecEnv
+
+    env = VecMonitor(SimpleCarVecEnv(n_envs, config=cfg.env_config()))
+    env.seed(seed)
+    return env
+
+
+def ppo_kwargs(cfg: TrainConfig) -> dict[str, Any]:
+    """``PPO(**kwargs)`` for ``cfg``, the policy included (but not the env)."""
+    from stable_baselines3.common.utils import LinearSchedule
+    from torch import nn
+
+    from agents import train_policy
+
+    kwargs = cfg.ppo.algorithm_kwargs()
+    if cfg.ppo.lr_schedule == "linear":
+        kwargs["learning_rate"] = LinearSchedule(cfg.ppo.learning_rate, 0.0, 1.0)
+    policy_kwargs: dict[str, Any] = {
+        "net_arch": list(cfg.policy.net_arch),
+        "activation_fn": {"tanh": nn.Tanh, "relu": nn.ReLU}[cfg.policy.activation],
+        "log_std_init": cfg.policy.log_std_init,
+        "ortho_init": cfg.policy.ortho_init,
+    }
+    name = policy_class_name(cfg)
+    if cfg.normalize:
+        kwargs["policy"] = name
+    else:
+        kwargs["policy"] = getattr(train_policy, name.rsplit(".", 1)[1])
+        policy_kwargs["features_extractor_kwargs"] = {"divisors": cfg.policy.obs_scale}
+    kwargs["policy_kwargs"] = policy_kwargs
+    return kwargs
+
+
+def _load_checkpoint(checkpoint: Checkpoint, venv: Any, cfg: TrainConfig, run_dir: Path) -> Any:
+    """The model and VecNormalize of ``checkpoint`` around ``venv``; errors name the file."""
+    import zipfile
+
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    env = venv
+    if cfg.normalize:
+        try:
+            env = VecNormalize.load(str(checkpoint.vecnormalize), venv)
+        except Exception as exc:  # unpickling fails in many ways on a damaged file
+            raise ValueError(
+                f"normalisation statistics are corrupt: {checkpoint.vecnormalize}: {exc}"
+            ) from exc
+        env.training = True
+        env.norm_reward = cfg.normalize_reward
+    if not zipfile.is_zipfile(checkpoint.model):
+        raise ValueError(f"checkpoint is corrupt (not a zip archive): {checkpoint.model}")
+    try:
+        model = PPO.load(
+            checkpoint.model,
+            env=env,
+            device=cfg.device,
+            tensorboard_log=str(run_dir / TENSORBOARD_DIR),
+        )
+    except Exception as exc:  # SB3 raises many types on a damaged archive
+        raise ValueError(f"checkpoint could not be loaded: {checkpoint.model}: {exc}") from exc
+    # The saved last observation belongs to envs that no longer exist: start new episodes.
+    model._last_obs = None
+    return model
+
+
+_RESUME_MAY_CHANGE = ("total_timesteps", "progress_bar", "verbose")
+
+
+def _check_same_run(saved: TrainConfig, cfg: TrainConfig) -> None:
+    old, new = saved.resolved().to_dict(), cfg.to_dict()
+    changed = sorted(k for k in old if k not in _RESUME_MAY_CHANGE and old[k] != new[k])
+    if changed:
+        raise ValueError(
+            f"resuming needs the run's own config; {changed} differ from its {CONFIG_FILE}"
+        )
+
+
+def _check_resumable(run_dir: Path, cfg: TrainConfig) -> Checkpoint:
+    """The checkpoint to resume from; errors if there is none or nothing is left to train."""
+    checkpoint = latest_checkpoint(run_dir, cfg.normalize)
+    if checkpoint.timesteps >= cfg.total_timesteps:
+        raise ValueError(
+            f"{run_dir} has already trained {checkpoint.timesteps:,} of total_timesteps "
+            f"{cfg.total_timesteps:,}; pass a larger --total-timesteps to go on"
+        )
+    return checkpoint
+
+
+def train(
+    config: TrainConfig,
+    run_dir: str | os.PathLike[str],
+    *,
+    resume: bool = False,
+    callback_after_eval: Any = None,
+) -> TrainResult:
+    """Train (or, with ``resume``, continue training) PPO into ``run_dir``.
+
+    Writes the whole run folder but ``command.txt`` (:func:`run` adds that, and refuses a
+    folder that already holds a run; this function does not check). ``resume``
+    continues from the newest checkpoint with the timestep count carried on, up to
+    ``config.total_timesteps``; ``config`` must then be the run's own ``config.yaml``, of
+    which only ``total_timesteps``, ``progress_bar`` and ``verbose`` may differ.
+    ``callback_after_eval`` is an SB3 callback run after each evaluation (returning False
+    stops training).
+    """
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.utils import set_random_seed
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from agents.callbacks import RunCheckpointCallback, RunEvalCallback
+
+    cfg = config.resolved()
+    run_dir = Path(run_dir)
+    best_mean_reward = -np.inf
+    history = EvalHistory.empty()
+    if resume:
+        _check_same_run(TrainConfig.from_yaml(run_dir / CONFIG_FILE), cfg)
+        remove_stale_tmp(run_dir)
+        checkpoint = _check_resumable(run_dir, cfg)
+        start = checkpoint.timesteps
+        if (run_dir / EVALUATIONS_FILE).is_file():
+            full = EvalHistory.load(run_dir / EVALUATIONS_FILE)
+            # best_model.zip is the best of every evaluation on record, lost ones included.
+            best_mean_reward = float(full.mean_returns.max()) if full.timesteps else -np.inf
+            history = full.until(start)
+    else:
+        start = 0
+    run_dir.mkdir(parents=True, exist_ok=True)
+    write_text(run_dir / CONFIG_FILE, cfg.to_yaml())
+    torch.set_num_threads(cfg.torch_threads)
+    lib_seed, env_seed = _seeds(cfg.seed, start)
+    set_random_seed(lib_seed)
+    venv = _make_env(cfg, cfg.n_envs, env_seed)
+    if resume:
+        model = _load_checkpoint(checkpoint, venv, cfg, run_dir)
+    else:
+        env = venv
+        if cfg.normalize:
+            env = VecNormalize(
+                venv,
+                norm_obs=True,
+                norm_reward=cfg.normalize_reward,
+                clip_obs=cfg.clip_obs,
+                gamma=cfg.ppo.gamma,
+            )
+        model = PPO(
+            env=env,
+            tensorboard_log=str(run_dir / TENSORBOARD_DIR),
+            device=cfg.device,
+            verbose=cfg.verbose,
+            **ppo_kwargs(cfg),
+        )
+    train_env = model.get_env()
+
+    eval_env = _make_env(cfg, cfg.n_eval_episodes, EVAL_SEED)
+    if cfg.normalize:
+        eval_env = VecNormalize(eval_env, training=False, norm_reward=False, clip_obs=cfg.clip_obs)
+    eval_callback = RunEvalCallback(
+        eval_env,
+        eval_freq=cfg.eval_freq,
+        n_eval_episodes=cfg.n_eval_episodes,
+        seed=EVAL_SEED,
+        run_dir=run_dir,
+        dt=cfg.env_config().car.dt,
+        history=history,
+        best_mean_reward=best_mean_reward,
+        callback_after_eval=callback_after_eval,
+        verbose=1 if cfg.verbose else 0,
+    )
+    checkpoint_callback = RunCheckpointCallback(cfg.checkpoint_freq, run_dir, verbose=cfg.verbose)
+
+    t0 = time.perf_counter()
+    model.learn(
+        total_timesteps=cfg.total_timesteps - start,
+        callback=[checkpoint_callback, eval_callback],
+        reset_num_timesteps=not resume,
+        tb_log_name=TB_LOG_NAME,
+        progress_bar=cfg.progress_bar,
+    )
+    wall = time.perf_counter() - t0
+
+    if cfg.normalize:
+        save_vecnormalize(train_env, run_dir / VECNORMALIZE_FILE)
+    save_model(model, run_dir / MODEL_FILE)
+    plot_learning_curve(
+        eval_callback.history, run_dir / LEARNING_CURVE_FILE, cfg.env_config().car.dt, run_dir.name
+    )
+    train_env.close()
+    eval_env.close()
+    return TrainResult(
+        run_dir=run_dir,
+        start_timesteps=start,
+        num_timesteps=model.num_timesteps,
+        wall_time=wall,
+        eval_success_rate=eval_callback.last_success_rate,
+        eval_mean_time_to_goal=eval_callback.last_mean_time_to_goal,
+        best_mean_reward=eval_callback.best_mean_reward,
+    )
+
+
+# ---------------------------------------------------------------------------------------
+# The command line.
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--config", type=Path, help="TrainConfig YAML (default: the built-in tuned config)"
+    )
+    parser.add_argument("--seed", type=int, help="override the config's seed")
+    parser.add_argument("--total-timesteps", type=int, help="override total_timesteps")
+    parser.add_argument("--n-envs", type=int, help="override n_envs")
+    parser.add_argument(
+        "--run-dir", type=Path, help="run folder to create (default: runs/<time>-seed<N>)"
+    )
+    parser.add_argument(
+        "--resume",
+        type=Path,
+        metavar="RUN_DIR",
+        help="continue RUN_DIR from its newest checkpoint (only --total-timesteps may change)",
+    )
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        dest="overrides",
+        help="override any config field, e.g. --set ppo.learning_rate=1.0e-4 (VALUE is YAML)",
+    )
+    parser.add_argument(
+        "--progress-bar",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="show a progress bar (default: the config's progress_bar)",
+    )
+
+
+def _overrides(args: argparse.Namespace) -> dict[str, Any]:
+    import yaml
+
+    updates: dict[str, Any] = {}
+    for item in args.overrides:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise ValueError(f"--set expects KEY=VALUE, got {item!r}")
+        try:
+            updates[key.strip()] = yaml.safe_load(value)
+        except yaml.YAMLError as exc:
+            raise ValueError(f"--set {key}: VALUE is not valid YAML: {exc}") from None
+    for name in ("seed", "total_timesteps", "n_envs"):
+        if getattr(args, name) is not None:
+            updates[name] = getattr(args, name)
+    if args.progress_bar is not None:
+        updates["progress_bar"] = args.progress_bar
+    return updates
+
+
+def _command_line(args: argparse.Namespace) -> str:
+    """The command as given, rebuilt from the parsed flags (argv may not be ours)."""
+    words = ["simplecar", "train"]
+    for flag, value in (
+        ("--resume", args.resume),
+        ("--config", args.config),
+        ("--seed", args.seed),
+        ("--total-timesteps", args.total_timesteps),
+        ("--n-envs", args.n_envs),
+        ("--run-dir", args.run_dir),
+    ):
+        if value is not None:
+            words += [flag, str(value)]
+    for item in args.overrides:
+        words += ["--set", item]
+    if args.progress_bar is not None:
+        words.append("--progress-bar" if args.progress_bar else "--no-progress-bar")
+    return shlex.join(words)
+
+
+def _provenance() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    parts = []
+    for dist in ("simplecar", "stable-baselines3", "torch", "gymnasium", "numpy"):
+        try:
+            parts.append(f"{dist} {version(dist)}")
+        except PackageNotFoundError:
+            pass
+    parts.append(f"python {sys.version.split()[0]}")
+    when = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC")
+    return f"# {when}, in {os.getcwd()}: {', '.join(parts)}"
+
+
+def _append_command(run_dir: Path, command: str) -> None:
+    path = run_dir / COMMAND_FILE
+    previous = path.read_text() if path.is_file() else ""
+    write_text(path, f"{previous}{_provenance()}\n{command}\n")
+
+
+def prepare(args: argparse.Namespace) -> tuple[TrainConfig, Path, bool]:
+    """(config, run folder, resume?) from parsed flags; every error before anything is written."""
+    updates = _overrides(args)
+    if args.resume is not None:
+        clash = [
+            flag
+            for flag, value in (
+                ("--config", args.config),
+                ("--seed", args.seed),
+                ("--n-envs", args.n_envs),
+                ("--run-dir", args.run_dir),
+                ("--set", args.overrides or None),
+            )
+            if value is not None
+        ]
+        if clash:
+            raise ValueError(f"--resume continues a run as configured; drop {', '.join(clash)}")
+        run_dir = args.resume
+        if not (run_dir / CONFIG_FILE).is_file():
+            raise FileNotFoundError(f"not a run folder (no {CONFIG_FILE}): {run_dir}")
+        cfg = TrainConfig.from_yaml(run_dir / CONFIG_FILE).override(updates)
+        _check_resumable(run_dir, cfg)
+        return cfg, run_dir, True
+    base = TrainConfig.from_yaml(args.config) if args.config is not None else TrainConfig()
+    cfg = base.override(updates).resolved()
+    run_dir = args.run_dir if args.run_dir is not None else default_run_dir(cfg.seed)
+    taken = [n for n in (CONFIG_FILE, *RUN_FILES) if (run_dir / n).exists()]
+    if taken:
+        raise ValueError(
+            f"{run_dir} already holds a run ({taken[0]}); use --resume {run_dir} "
+            "to continue it, or another --run-dir"
+        )
+    return cfg, run_dir, False
+
+
+def run(args: argparse.Namespace) -> int:
+    cfg, run_dir, resume = prepare(args)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    _append_command(run_dir, _command_line(args))
+    verb = "resuming" if resume else "training"
+    print(
+        f"simplecar train: {verb} {run_dir} to {cfg.total_timesteps:,} timesteps "
+        f"({cfg.n_envs} envs, seed {cfg.seed})",
+        flush=True,
+    )
+    try:
+        result = train(cfg, run_dir, resume=resume)
+    except KeyboardInterrupt:
+        print(
+            f"\ninterrupted; continue with: simplecar train --resume {shlex.quote(str(run_dir))}",
+            file=sys.stderr,
+        )
+        return 130
+    print(
+        f"done: {result.num_timesteps:,} timesteps ({result.fps:,.0f}/s over "
+        f"{result.wall_time:.0f} s); last eval: success {100 * result.eval_success_rate:.1f} %, "
+        f"time to goal {result.eval_mean_time_to_goal:.3f} s; model: {run_dir / MODEL_FILE}",
+        flush=True,
+    )
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    from agents.cli import main as cli_main
+
+    return cli_main(["train", *(sys.argv[1:] if argv is None else argv)])
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

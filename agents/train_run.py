@@ -1,0 +1,265 @@
+"""The run folder of ``simplecar train``: its layout, atomic writes, checkpoints, learning curve.
+
+A run folder holds::
+
+    config.yaml            the resolved TrainConfig (env spelled out in full)
+    command.txt            every command that wrote to this folder, one per line, with versions
+    model.zip              the final model            vecnormalize.pkl       its obs statistics
+    best_model.zip         the best evaluated model   best_vecnormalize.pkl  its obs statistics
+    evaluations.npz        SB3's EvalCallback format: timesteps, results, ep_lengths, successes
+    checkpoints/           rl_model_<N>_steps.zip + rl_model_vecnormalize_<N>_steps.pkl
+    tb/                    TensorBoard logs (one PPO_1 folder, continued across resumes)
+    learning_curve.png     eval success rate, return and time to goal vs timesteps
+
+Every file is written to a temporary name beside it and moved into place with ``os.replace``,
+so a run killed at any moment (SIGKILL included) leaves each file either old or new, never torn.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import pickle
+import re
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.ppo_policy import (
+    BEST_MODEL_FILE,
+    BEST_VECNORMALIZE_FILE,
+    MODEL_FILE,
+    VECNORMALIZE_FILE,
+)
+
+CONFIG_FILE = "config.yaml"
+COMMAND_FILE = "command.txt"
+EVALUATIONS_FILE = "evaluations.npz"
+CHECKPOINT_DIR = "checkpoints"
+CHECKPOINT_PREFIX = "rl_model"  # SB3 CheckpointCallback's default, so its tools apply
+TENSORBOARD_DIR = "tb"
+LEARNING_CURVE_FILE = "learning_curve.png"
+RUN_FILES = (MODEL_FILE, BEST_MODEL_FILE, VECNORMALIZE_FILE, BEST_VECNORMALIZE_FILE)
+
+_TMP_SUFFIX = ".tmp"
+_CHECKPOINT_RE = re.compile(rf"{CHECKPOINT_PREFIX}_(\d+)_steps\.zip")
+
+
+def default_run_dir(seed: int, root: str | os.PathLike[str] = "runs") -> Path:
+    """``runs/<YYYYmmdd-HHMMSS>-seed<N>``, with a ``-2``, ``-3``… suffix if that exists."""
+    stem = f"{datetime.now():%Y%m%d-%H%M%S}-seed{seed}"
+    path = Path(root) / stem
+    k = 2
+    while path.exists():
+        path = Path(root) / f"{stem}-{k}"
+        k += 1
+    return path
+
+
+# ---------------------------------------------------------------------------------------
+# Atomic writes.
+
+
+@contextmanager
+def atomic_open(path: str | os.PathLike[str]) -> Iterator[io.BufferedWriter]:
+    """Open ``path`` for binary writing; it appears, complete, only if the block succeeds."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}{_TMP_SUFFIX}")
+    try:
+        with tmp.open("wb") as fh:
+            yield fh
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def write_text(path: str | os.PathLike[str], text: str) -> None:
+    with atomic_open(path) as fh:
+        fh.write(text.encode())
+
+
+def save_model(model: Any, path: str | os.PathLike[str]) -> None:
+    """``model.save`` to ``path``, atomically."""
+    with atomic_open(path) as fh:
+        model.save(fh)
+
+
+def save_vecnormalize(vec_normalize: Any, path: str | os.PathLike[str]) -> None:
+    """``VecNormalize.save`` to ``path``, atomically (it pickles itself without its venv)."""
+    with atomic_open(path) as fh:
+        pickle.dump(vec_normalize, fh)
+
+
+def remove_stale_tmp(run_dir: str | os.PathLike[str]) -> list[Path]:
+    """Delete the temporary files a killed run left behind; returns what was removed."""
+    run_dir = Path(run_dir)
+    stale = [p for p in run_dir.rglob(f".*{_TMP_SUFFIX}") if p.is_file()]
+    for p in stale:
+        p.unlink()
+    return stale
+
+
+# ---------------------------------------------------------------------------------------
+# Checkpoints.
+
+
+@dataclass(frozen=True)
+class Checkpoint:
+    """A saved training state: the model and, if normalised, its VecNormalize statistics."""
+
+    timesteps: int
+    model: Path
+    vecnormalize: Path
+
+
+def checkpoint_at(run_dir: str | os.PathLike[str], timesteps: int) -> Checkpoint:
+    """Where the checkpoint of ``timesteps`` lives (SB3 CheckpointCallback's file names)."""
+    folder = Path(run_dir) / CHECKPOINT_DIR
+    return Checkpoint(
+        timesteps,
+        folder / f"{CHECKPOINT_PREFIX}_{timesteps}_steps.zip",
+        folder / f"{CHECKPOINT_PREFIX}_vecnormalize_{timesteps}_steps.pkl",
+    )
+
+
+def list_checkpoints(run_dir: str | os.PathLike[str]) -> list[Checkpoint]:
+    """The checkpoints of ``run_dir``, oldest first."""
+    folder = Path(run_dir) / CHECKPOINT_DIR
+    if not folder.is_dir():
+        return []
+    steps = [int(m[1]) for p in folder.iterdir() if (m := _CHECKPOINT_RE.fullmatch(p.name))]
+    return [checkpoint_at(run_dir, n) for n in sorted(steps)]
+
+
+def latest_checkpoint(run_dir: str | os.PathLike[str], normalize: bool) -> Checkpoint:
+    """The newest checkpoint; ``FileNotFoundError`` naming what is missing if there is none."""
+    checkpoints = list_checkpoints(run_dir)
+    if not checkpoints:
+        raise FileNotFoundError(f"no checkpoint to resume from in {Path(run_dir) / CHECKPOINT_DIR}")
+    newest = checkpoints[-1]
+    # Statistics are written before their model, so a model without them was tampered with.
+    if normalize and not newest.vecnormalize.is_file():
+        raise FileNotFoundError(
+            f"checkpoint {newest.model} has no normalisation statistics {newest.vecnormalize}"
+        )
+    return newest
+
+
+# ---------------------------------------------------------------------------------------
+# evaluations.npz
+
+
+@dataclass
+class EvalHistory:
+    """EvalCallback's record: one row per evaluation, one column per episode."""
+
+    timesteps: list[int]
+    results: list[list[float]]  # episode returns
+    ep_lengths: list[list[int]]  # [steps]
+    successes: list[list[bool]]
+
+    @classmethod
+    def empty(cls) -> EvalHistory:
+        return cls([], [], [], [])
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> EvalHistory:
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"evaluations not found: {path}")
+        try:
+            with np.load(path) as data:
+                history = cls(
+                    [int(t) for t in data["timesteps"]],
+                    [list(map(float, r)) for r in data["results"]],
+                    [list(map(int, r)) for r in data["ep_lengths"]],
+                    [list(map(bool, r)) for r in data["successes"]] if "successes" in data else [],
+                )
+        except Exception as exc:  # zipfile, pickle and key errors alike
+            raise ValueError(f"evaluations file is corrupt: {path}: {exc}") from exc
+        return history
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        arrays: dict[str, Any] = {
+            "timesteps": np.asarray(self.timesteps, dtype=np.int64),
+            "results": np.asarray(self.results, dtype=np.float64),
+            "ep_lengths": np.asarray(self.ep_lengths, dtype=np.int64),
+        }
+        if self.successes:
+            arrays["successes"] = np.asarray(self.successes, dtype=bool)
+        with atomic_open(path) as fh:
+            np.savez(fh, **arrays)
+
+    def until(self, timesteps: int) -> EvalHistory:
+        """The evaluations made at or before ``timesteps``."""
+        keep = [i for i, t in enumerate(self.timesteps) if t <= timesteps]
+        return EvalHistory(
+            [self.timesteps[i] for i in keep],
+            [self.results[i] for i in keep],
+            [self.ep_lengths[i] for i in keep],
+            [self.successes[i] for i in keep] if self.successes else [],
+        )
+
+    @property
+    def mean_returns(self) -> np.ndarray:
+        return np.array([np.mean(r) for r in self.results])
+
+    @property
+    def success_rates(self) -> np.ndarray:
+        return np.array([np.mean(s) for s in self.successes])
+
+    def mean_times_to_goal(self, dt: float) -> np.ndarray:
+        """Mean episode time over the successful episodes of each evaluation [s]."""
+        out = []
+        for lengths, success in zip(self.ep_lengths, self.successes, strict=True):
+            ok = np.asarray(success, dtype=bool)
+            out.append(float(np.mean(np.asarray(lengths)[ok])) * dt if ok.any() else np.nan)
+        return np.array(out)
+
+
+def plot_learning_curve(
+    history: EvalHistory, path: str | os.PathLike[str], dt: float, title: str = ""
+) -> None:
+    """Eval success rate, return and time to goal vs timesteps, as a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")  # headless; no display is ever needed
+    import matplotlib.pyplot as plt
+    from matplotlib.ticker import FuncFormatter
+
+    steps = np.asarray(history.timesteps)
+    fig, axes = plt.subplots(3, 1, figsize=(7, 7.5), sharex=True, constrained_layout=True)
+    ax_success, ax_return, ax_time = axes
+    if history.successes:
+        ax_success.plot(steps, 100 * history.success_rates, marker=".", color="tab:green")
+        ax_success.axhline(95, color="grey", lw=0.8, ls="--")
+        times = history.mean_times_to_goal(dt)
+        ax_time.plot(steps, times, marker=".", color="tab:purple")
+        if np.isfinite(times).any():  # a log axis needs a value to show
+            ax_time.set_yscale("log")
+            plain = FuncFormatter(lambda value, _: f"{value:g}")
+            ax_time.yaxis.set_major_formatter(plain)
+            ax_time.yaxis.set_minor_formatter(plain)
+    ax_success.set(ylabel="success rate [%]", ylim=(-2, 102))
+    returns = [np.asarray(r) for r in history.results]
+    mean = np.array([r.mean() for r in returns])
+    std = np.array([r.std() for r in returns])
+    ax_return.plot(steps, mean, marker=".", color="tab:blue")
+    ax_return.fill_between(steps, mean - std, mean + std, color="tab:blue", alpha=0.2)
+    ax_return.set(ylabel="return (mean ± std)")
+    ax_time.set(ylabel="time to goal [s]\n(successes)", xlabel="timesteps")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    n = len(history.results[0]) if history.results else 0
+    fig.suptitle(f"{title}  ({n} deterministic eval episodes per point)".strip())
+    with atomic_open(path) as fh:
+        fig.savefig(fh, format="png", dpi=110)
+    plt.close(fig)
