@@ -2,7 +2,7 @@
 
 Shared by :class:`~simplecar_env.env.SimpleCarEnv` (N = 1) and
 :class:`~simplecar_env.vector.SimpleCarVectorEnv` (N cars): both call :func:`transition`,
-:func:`observe` and :func:`sample_episode`, so there is one copy of each. The compiled
+:func:`observe` and :func:`sample_car`, so there is one copy of each. The compiled
 kernels work on preallocated row buffers because a single env step is a few microseconds
 and numpy's per-call overhead would dominate it.
 """
@@ -33,6 +33,10 @@ from simplecar_env.dynamics import (
     Y,
     integrate,
 )
+
+# A car's row in the kernels' (N, 7) buffer: its state (dynamics.X … OMEGA), then its goal.
+GX, GY = STATE_DIM, STATE_DIM + 1
+CAR_DIM = STATE_DIM + 2
 
 OBS_DIM = 8
 OBS_NAMES = ("x", "y", "cos_theta", "sin_theta", "v", "omega", "goal_dx_body", "goal_dy_body")
@@ -266,30 +270,30 @@ def _observe_row(x, y, c, s, v, w, gx, gy, obs, i):
 
 
 @numba.njit(cache=True)
-def observe_rows(state, goal, rows, obs):
-    """Write the observations of cars ``rows`` into ``obs`` (N, 8) in place."""
+def observe_rows(cars, rows, obs):
+    """Write the observations of ``cars`` (N, 7) ``rows`` into ``obs`` (N, 8) in place."""
     flat = obs.reshape(-1)
     for i in rows:
-        th = state[i, THETA]
+        th = cars[i, THETA]
         _observe_row(
-            state[i, X],
-            state[i, Y],
+            cars[i, X],
+            cars[i, Y],
             math.cos(th),
             math.sin(th),
-            state[i, V],
-            state[i, OMEGA],
-            goal[i, 0],
-            goal[i, 1],
+            cars[i, V],
+            cars[i, OMEGA],
+            cars[i, GX],
+            cars[i, GY],
             flat,
             i,
         )
 
 
 @numba.njit(cache=True)
-def observe(state, goal):
-    """The observations (N·8,) float32 of cars ``state`` (N, 5) heading for ``goal`` (N, 2)."""
-    obs = np.empty(state.shape[0] * OBS_DIM, dtype=np.float32)
-    observe_rows(state, goal, np.arange(state.shape[0]), obs.reshape(-1, OBS_DIM))
+def observe(cars):
+    """The observations (N·8,) float32 of ``cars`` (N, 7)."""
+    obs = np.empty(cars.shape[0] * OBS_DIM, dtype=np.float32)
+    observe_rows(cars, np.arange(cars.shape[0]), obs.reshape(-1, OBS_DIM))
     return obs
 
 
@@ -302,31 +306,31 @@ def _first_non_finite(act):
 
 
 @numba.njit(cache=True, inline="always")
-def _transition_row(state, goal, act, p, obs, out, n, i):
+def _transition_row(cars, act, p, obs, out, n, i):
     a_f = min(max(float(act[ACTION_DIM * i]), -1.0), 1.0)
     a_t = min(max(float(act[ACTION_DIM * i + 1]), -1.0), 1.0)
     force = a_f * p[P_MAX_FORCE]
     torque = a_t * p[P_MAX_TORQUE]
-    gx = goal[i, 0]
-    gy = goal[i, 1]
-    dx = gx - state[i, X]
-    dy = gy - state[i, Y]
+    gx = cars[i, GX]
+    gy = cars[i, GY]
+    dx = gx - cars[i, X]
+    dy = gy - cars[i, Y]
     d_prev = math.sqrt(dx * dx + dy * dy)
     x, y, th, v, w, c, s = integrate(
-        state[i, X],
-        state[i, Y],
-        state[i, THETA],
-        state[i, V],
-        state[i, OMEGA],
+        cars[i, X],
+        cars[i, Y],
+        cars[i, THETA],
+        cars[i, V],
+        cars[i, OMEGA],
         force,
         torque,
         p,
     )
-    state[i, X] = x
-    state[i, Y] = y
-    state[i, THETA] = th
-    state[i, V] = v
-    state[i, OMEGA] = w
+    cars[i, X] = x
+    cars[i, Y] = y
+    cars[i, THETA] = th
+    cars[i, V] = v
+    cars[i, OMEGA] = w
     _observe_row(x, y, c, s, v, w, gx, gy, obs, i)
     dx = gx - x
     dy = gy - y
@@ -355,34 +359,34 @@ def _transition_row(state, goal, act, p, obs, out, n, i):
 
 
 @numba.njit(cache=True)
-def transition(state, goal, action, p, obs, out):
-    """Step every car of ``state`` (N, 5) in place under the normalised ``action``.
+def transition(cars, action, p, obs, out):
+    """Step ``cars`` (N, 7: the state, then the goal) in place under the normalised ``action``.
 
     ``action`` holds N·2 values, (N, 2) or flat (a single env passes its (2,) action as is);
     it is clipped to [-1, 1] here and scaled by the force and torque limits. Observations go
     to ``obs`` (N·8,) and the other results to ``out`` (OUT_DIM·N,). Returns -1, or, if any
     action is NaN or inf, the first such car's index, having changed nothing.
     """
-    n = state.shape[0]
+    n = cars.shape[0]
     act = action.ravel()
     bad = _first_non_finite(act)
     if bad >= 0:
         return bad
     for i in range(n):
-        _transition_row(state, goal, act, p, obs, out, n, i)
+        _transition_row(cars, act, p, obs, out, n, i)
     return -1
 
 
 @numba.njit(cache=True, parallel=True)
-def transition_parallel(state, goal, action, p, obs, out):
+def transition_parallel(cars, action, p, obs, out):
     """:func:`transition` with the cars split over threads; the same results, bit for bit."""
-    n = state.shape[0]
+    n = cars.shape[0]
     act = action.ravel()
     bad = _first_non_finite(act)
     if bad >= 0:
         return bad
     for i in numba.prange(n):
-        _transition_row(state, goal, act, p, obs, out, n, i)
+        _transition_row(cars, act, p, obs, out, n, i)
     return -1
 
 
@@ -390,13 +394,13 @@ def transition_parallel(state, goal, action, p, obs, out):
 # Episode starts.
 
 
-def sample_episode(
+def sample_car(
     rng: np.random.Generator,
     config: EnvConfig,
     start: np.ndarray | None = None,
     goal: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """A start state and a goal; whichever is not given is drawn from ``rng``.
+) -> np.ndarray:
+    """A new episode's car row (x, y, θ, v, ω, gx, gy); what is not given is drawn from ``rng``.
 
     A drawn start is at rest with a uniform heading; a drawn goal is at least
     ``min_goal_distance`` from the start. Both lie in the spawn square
@@ -404,22 +408,30 @@ def sample_episode(
     envs seeded the same way.
     """
     inner = config.arena_half_size - config.spawn_margin
-    # rng.random + affine maps, not rng.uniform: the same distribution at a fraction of the
-    # call overhead, which matters when thousands of cars autoreset in one vector step.
-    if start is None:
+    # rng.random + affine maps in plain floats, not rng.uniform on arrays: the same
+    # distribution at a fraction of the overhead, which matters when thousands of cars
+    # autoreset in one vector step.
+    if start is None and goal is None:  # the common case: one draw for both
+        ux, uy, uth, ugx, ugy = rng.random(5).tolist()
+    elif start is None:
         ux, uy, uth = rng.random(3).tolist()
-        start = np.array(
-            [inner * (2.0 * ux - 1.0), inner * (2.0 * uy - 1.0), math.pi * (2.0 * uth - 1.0), 0, 0],
-            dtype=np.float64,
-        )
+    else:
+        ugx, ugy = rng.random(2).tolist() if goal is None else (0.0, 0.0)
+    if start is None:
+        x, y = inner * (2.0 * ux - 1.0), inner * (2.0 * uy - 1.0)
+        theta = math.pi * (2.0 * uth - 1.0)
+        v = omega = 0.0
+    else:
+        x, y, theta, v, omega = start.tolist()
     if goal is not None:
-        return start, goal
-    x, y = float(start[X]), float(start[Y])
-    while True:  # rejection sampling; min_goal_distance is validated to make this quick
-        ux, uy = rng.random(2).tolist()
-        gx, gy = inner * (2.0 * ux - 1.0), inner * (2.0 * uy - 1.0)
-        if math.hypot(gx - x, gy - y) >= config.min_goal_distance:
-            return start, np.array([gx, gy])
+        gx, gy = goal.tolist()
+    else:
+        # Rejection sampling; min_goal_distance is validated to make this quick.
+        gx, gy = inner * (2.0 * ugx - 1.0), inner * (2.0 * ugy - 1.0)
+        while math.hypot(gx - x, gy - y) < config.min_goal_distance:
+            ugx, ugy = rng.random(2).tolist()
+            gx, gy = inner * (2.0 * ugx - 1.0), inner * (2.0 * ugy - 1.0)
+    return np.array([x, y, theta, v, omega, gx, gy])
 
 
 def parse_reset_options(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Mapping
 from typing import Any
@@ -12,6 +13,8 @@ from gymnasium import spaces
 
 from simplecar_env import core
 from simplecar_env.core import (
+    CAR_DIM,
+    GX,
     O_CONTROL,
     O_DISTANCE,
     O_FORCE,
@@ -136,8 +139,10 @@ class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
         self.action_space = spaces.Box(-1.0, 1.0, shape=(ACTION_DIM,), dtype=np.float32)
 
         self._params = self.config.as_array()
-        self._state = np.zeros((1, STATE_DIM))
-        self._goal = np.zeros((1, 2))
+        # One row (x, y, θ, v, ω, gx, gy): the kernels take state and goal as one buffer.
+        self._cars = np.zeros((1, CAR_DIM))
+        self._state = self._cars[:, :STATE_DIM]  # views, for reading
+        self._goal = self._cars[:, GX:]
         self._obs = np.zeros(OBS_DIM, dtype=np.float32)
         self._out = np.zeros(OUT_DIM)  # the last step's results, for the renderer's readout
         self._renderer: Any = None
@@ -150,14 +155,13 @@ class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         start, goal = core.parse_reset_options(options, self.config)
-        start, goal = core.sample_episode(self.np_random, self.config, start, goal)
-        self._state[0] = start
-        self._goal[0] = goal
-        obs = core.observe(self._state, self._goal)
+        self._cars[0] = core.sample_car(self.np_random, self.config, start, goal)
+        obs = core.observe(self._cars)
         self._out[:] = 0.0
         self._has_reset = True
         self._elapsed_steps = 0
-        distance = float(np.hypot(*(goal - start[:2])))
+        x, y, _, _, _, gx, gy = self._cars[0].tolist()
+        distance = math.hypot(gx - x, gy - y)
         if self._renderer is not None:
             self._renderer.reset()
         if self.render_mode == "human":
@@ -172,7 +176,7 @@ class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
             raise ValueError(f"action must have shape ({ACTION_DIM},), got {a.shape}")
         if a.dtype.char not in "fd":  # the kernel is compiled for float32 and float64
             a = a.astype(np.float64)
-        if _transition(self._state, self._goal, a, self._params, self._obs, self._out) >= 0:
+        if _transition(self._cars, a, self._params, self._obs, self._out) >= 0:
             raise ValueError(f"action must be finite, got {action!r}")
         self._elapsed_steps += 1
         # N = 1: one unpack into Python floats (module-level O_* lookups cost ~20 ns each).
@@ -236,4 +240,10 @@ class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_renderer"] = None  # pygame surfaces don't pickle; a new one is made lazily
+        del state["_state"], state["_goal"]  # views of _cars: rebuilt so they stay views
         return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._state = self._cars[:, :STATE_DIM]
+        self._goal = self._cars[:, GX:]

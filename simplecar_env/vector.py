@@ -1,7 +1,7 @@
 """SimpleCarVectorEnv: N cars stepped by one compiled call, no Python loop per car.
 
 It runs the same :func:`simplecar_env.core.transition` kernel (hence the same
-:func:`simplecar_env.dynamics.integrate`) and the same :func:`~simplecar_env.core.sample_episode`
+:func:`simplecar_env.dynamics.integrate`) and the same :func:`~simplecar_env.core.sample_car`
 as :class:`~simplecar_env.env.SimpleCarEnv`, with one random generator per car seeded as
 Gymnasium's sync vector env seeds its sub-envs (``reset(seed=s)`` → car i gets ``s + i``), so
 it reproduces N single envs transition for transition, across autoresets.
@@ -22,6 +22,8 @@ from gymnasium.vector.utils import batch_space
 
 from simplecar_env import core
 from simplecar_env.core import (
+    CAR_DIM,
+    GX,
     O_DISTANCE,
     O_FORCE,
     O_IS_SUCCESS,
@@ -135,8 +137,10 @@ class SimpleCarVectorEnv(VectorEnv):
 
         n = self.num_envs
         self._params = self.config.as_array()
-        self._state = np.zeros((n, STATE_DIM))
-        self._goal = np.zeros((n, 2))
+        # Row i is car i's (x, y, θ, v, ω, gx, gy): the kernels take state and goal as one.
+        self._cars = np.zeros((n, CAR_DIM))
+        self._state = self._cars[:, :STATE_DIM]  # views, for reading
+        self._goal = self._cars[:, GX:]
         self._out = np.zeros((OUT_DIM, n))  # the last step's results, quantity-major
         self._transition = core.transition_parallel if n >= PARALLEL_MIN_CARS else core.transition
         self._steps = np.zeros(n, dtype=np.int64)
@@ -197,11 +201,10 @@ class SimpleCarVectorEnv(VectorEnv):
         """Start new episodes for cars ``rows``, writing their observations into ``obs``."""
         assert self._rngs is not None
         start, goal = options
+        cars, rngs, config = self._cars, self._rngs, self.config
         for i in rows.tolist():
-            self._state[i], self._goal[i] = core.sample_episode(
-                self._rngs[i], self.config, start, goal
-            )
-        core.observe_rows(self._state, self._goal, rows, obs)
+            cars[i] = core.sample_car(rngs[i], config, start, goal)
+        core.observe_rows(cars, rows, obs)
 
     def _distances(self, rows: Any = slice(None)) -> np.ndarray:
         offset = self._goal[rows] - self._state[rows, :2]
@@ -225,7 +228,7 @@ class SimpleCarVectorEnv(VectorEnv):
         n = self.num_envs
         flat_obs = np.empty(n * OBS_DIM, dtype=np.float32)
         flat_out = np.empty(OUT_DIM * n)
-        bad = self._transition(self._state, self._goal, a, self._params, flat_obs, flat_out)
+        bad = self._transition(self._cars, a, self._params, flat_obs, flat_out)
         if bad >= 0:
             raise ValueError(f"actions must be finite, got {a[bad]!r} for env {bad}")
         # Fresh arrays every step: everything handed out below is a view nobody else writes.

@@ -148,16 +148,16 @@ def test_parallel_kernel_equals_serial_bit_for_bit():
     env = SimpleCarVectorEnv(n)
     env.reset(seed=0)
     rng = np.random.default_rng(0)
-    state, goal, p = env.states, env.goals, env.config.as_array()
+    cars, p = np.hstack([env.states, env.goals]), env.config.as_array()
     for _ in range(20):
         a = rng.uniform(-1.5, 1.5, (n, 2))
-        s1, s2 = state.copy(), state.copy()
+        s1, s2 = cars.copy(), cars.copy()
         o1, o2 = np.empty(n * 8, np.float32), np.empty(n * 8, np.float32)
         r1, r2 = np.empty(core.OUT_DIM * n), np.empty(core.OUT_DIM * n)
-        assert core.transition(s1, goal, a, p, o1, r1) == -1
-        assert core.transition_parallel(s2, goal, a, p, o2, r2) == -1
+        assert core.transition(s1, a, p, o1, r1) == -1
+        assert core.transition_parallel(s2, a, p, o2, r2) == -1
         assert np.array_equal(s1, s2) and np.array_equal(o1, o2) and np.array_equal(r1, r2)
-        state = s1
+        cars = s1
 
 
 def test_env_follows_dynamics_step_exactly():
