@@ -48,7 +48,7 @@ import shlex
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field, replace
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -57,9 +57,10 @@ import numpy as np
 import yaml
 
 from agents import stats
+from agents.atomic import atomic_open, write_text
 from agents.evaluate import EvalResult, evaluate
 from agents.policies import CONTROLLER, PPO, PolicySpec, inference_threads, parse_policy_spec
-from agents.train_run import atomic_open, write_text
+from simplecar_env.configfile import check_keys, load_yaml
 from simplecar_env.core import EnvConfig, resolve_config
 from simplecar_env.dynamics import THETA, X, Y
 
@@ -200,27 +201,12 @@ class CompareConfig:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> CompareConfig:
-        if not isinstance(data, Mapping):
-            raise ValueError(f"a compare config must be a mapping, got {type(data).__name__}")
-        known = [f.name for f in fields(cls)]
-        unknown = sorted(set(data) - set(known))
-        if unknown:
-            raise ValueError(f"unknown CompareConfig key(s) {unknown}; valid keys are {known}")
+        check_keys(cls, data, "CompareConfig")
         return cls(**dict(data))
 
     @classmethod
     def from_yaml(cls, path: str | os.PathLike[str]) -> CompareConfig:
-        path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(f"compare config not found: {path}")
-        try:
-            data = yaml.safe_load(path.read_text())
-        except yaml.YAMLError as exc:
-            raise ValueError(f"{path}: not valid YAML: {exc}") from None
-        try:
-            return cls.from_dict({} if data is None else data)
-        except ValueError as exc:
-            raise ValueError(f"{path}: {exc}") from None
+        return load_yaml(cls, path, "compare config")
 
     def to_yaml(self) -> str:
         return yaml.safe_dump(self.to_dict(), sort_keys=False, allow_unicode=True)

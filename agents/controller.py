@@ -52,6 +52,7 @@ from typing import Any
 
 import numpy as np
 
+from simplecar_env.configfile import check_keys, read_yaml
 from simplecar_env.core import OBS_DIM, OBS_GOAL_DX, OBS_GOAL_DY, OBS_OMEGA, OBS_V, EnvConfig
 from simplecar_env.core import resolve_config as _resolve_env_config
 
@@ -154,27 +155,14 @@ class Gains:
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Gains:
         """Build from a mapping; unknown and missing keys are refused, not ignored."""
-        if not isinstance(data, Mapping):
-            raise ValueError(f"gains must be a mapping of k_v1, k_p, k_v2, got {data!r}")
-        known = [f.name for f in fields(cls)]
-        unknown = sorted(set(data) - set(known))
-        if unknown:
-            raise ValueError(f"unknown Gains key(s) {unknown}; valid keys are {known}")
-        missing = [k for k in known if k not in data]
-        if missing:
-            raise ValueError(f"missing Gains key(s) {missing}; required keys are {known}")
+        check_keys(cls, data, "Gains", required=True)
         return cls(**dict(data))
 
 
 def load_presets(path: str | os.PathLike[str] = DEFAULT_CONFIG_PATH) -> dict[str, Gains]:
     """Every preset of a controller YAML file (top-level keys are preset names)."""
-    import yaml
-
     path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"controller config file not found: {path}")
-    with path.open() as fh:
-        data = yaml.safe_load(fh)
+    data = read_yaml(path, "controller config file")
     if not isinstance(data, Mapping) or not data:
         raise ValueError(f"{path}: expected a mapping of preset name -> gains, got {data!r}")
     presets = {}

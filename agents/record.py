@@ -28,8 +28,8 @@ from typing import Any
 
 import numpy as np
 
+from agents.atomic import atomic_open
 from agents.policies import PolicySpec, inference_threads, parse_policy_spec
-from agents.train_run import atomic_open
 from simplecar_env.core import EnvConfig, resolve_config
 
 __all__ = [

@@ -31,7 +31,6 @@ import argparse
 import math
 import os
 import sys
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -39,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.atomic import atomic_open
 from agents.controller import (
     DEFAULT_CONFIG_PATH,
     Gains,
@@ -298,18 +298,9 @@ def plot_step_responses(
 def _save_atomically(fig: Any, out: Path) -> Path:
     import matplotlib.pyplot as plt
 
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.stem}-", suffix=".png")
     try:
-        with os.fdopen(fd, "wb") as fh:
+        with atomic_open(out) as fh:
             fig.savefig(fh, format="png", dpi=110)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it 0600; a plain file is what users expect
-        os.replace(tmp, out)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     finally:
         plt.close(fig)
     return out

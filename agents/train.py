@@ -36,6 +36,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.atomic import write_text
 from agents.train_config import TrainConfig, policy_class_name
 from agents.train_run import (
     COMMAND_FILE,
@@ -54,7 +55,6 @@ from agents.train_run import (
     remove_stale_tmp,
     save_model,
     save_vecnormalize,
-    write_text,
 )
 
 EVAL_SEED = 1_000_000  # evaluation episode k during training uses seed EVAL_SEED + k

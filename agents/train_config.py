@@ -14,12 +14,12 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field, fields, replace
-from pathlib import Path
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import yaml
 
+from simplecar_env.configfile import check_keys, load_yaml
 from simplecar_env.core import OBS_DIM, OBS_NAMES, EnvConfig, resolve_config
 
 ACTIVATIONS = ("tanh", "relu")
@@ -64,15 +64,9 @@ def _choice(name: str, value: Any, choices: tuple[str, ...]) -> None:
 
 
 def _check_keys(cls: type, data: Any, prefix: str) -> None:
-    where = prefix.rstrip(".") or "the train config"
-    if not isinstance(data, Mapping):
-        raise ValueError(f"{where} must be a mapping, got {type(data).__name__}")
-    known = {f.name for f in fields(cls)}
-    unknown = sorted(set(data) - known)
-    if unknown:
-        names = [prefix + k for k in unknown]
-        valid = sorted(prefix + k for k in known)
-        raise ValueError(f"unknown key(s) {names}; valid keys are {valid}")
+    check_keys(
+        cls, data, f"TrainConfig.{prefix.rstrip('.')}" if prefix else "TrainConfig", prefix=prefix
+    )
 
 
 # ---------------------------------------------------------------------------------------
@@ -265,18 +259,7 @@ class TrainConfig:
 
     @classmethod
     def from_yaml(cls, path: str | os.PathLike[str]) -> TrainConfig:
-        path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(f"train config not found: {path}")
-        try:
-            with path.open() as fh:
-                data = yaml.safe_load(fh)
-        except yaml.YAMLError as exc:
-            raise ValueError(f"{path}: not valid YAML: {exc}") from None
-        try:
-            return cls.from_dict({} if data is None else data)
-        except ValueError as exc:
-            raise ValueError(f"{path}: {exc}") from None
+        return load_yaml(cls, path, "train config")
 
     def to_yaml(self) -> str:
         return yaml.safe_dump(self.to_dict(), sort_keys=False)

@@ -17,12 +17,9 @@ so a run killed at any moment (SIGKILL included) leaves each file either old or 
 
 from __future__ import annotations
 
-import io
 import os
 import pickle
 import re
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
@@ -30,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.atomic import TMP_SUFFIX, atomic_open
 from agents.ppo_policy import (
     BEST_MODEL_FILE,
     BEST_VECNORMALIZE_FILE,
@@ -46,7 +44,6 @@ TENSORBOARD_DIR = "tb"
 LEARNING_CURVE_FILE = "learning_curve.png"
 RUN_FILES = (MODEL_FILE, BEST_MODEL_FILE, VECNORMALIZE_FILE, BEST_VECNORMALIZE_FILE)
 
-_TMP_SUFFIX = ".tmp"
 _CHECKPOINT_RE = re.compile(rf"{CHECKPOINT_PREFIX}_(\d+)_steps\.zip")
 
 
@@ -65,27 +62,6 @@ def default_run_dir(seed: int, root: str | os.PathLike[str] = "runs") -> Path:
 # Atomic writes.
 
 
-@contextmanager
-def atomic_open(path: str | os.PathLike[str]) -> Iterator[io.BufferedWriter]:
-    """Open ``path`` for binary writing; it appears, complete, only if the block succeeds."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}{_TMP_SUFFIX}")
-    try:
-        with tmp.open("wb") as fh:
-            yield fh
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-
-
-def write_text(path: str | os.PathLike[str], text: str) -> None:
-    with atomic_open(path) as fh:
-        fh.write(text.encode())
-
-
 def save_model(model: Any, path: str | os.PathLike[str]) -> None:
     """``model.save`` to ``path``, atomically."""
     with atomic_open(path) as fh:
@@ -101,7 +77,7 @@ def save_vecnormalize(vec_normalize: Any, path: str | os.PathLike[str]) -> None:
 def remove_stale_tmp(run_dir: str | os.PathLike[str]) -> list[Path]:
     """Delete the temporary files a killed run left behind; returns what was removed."""
     run_dir = Path(run_dir)
-    stale = [p for p in run_dir.rglob(f".*{_TMP_SUFFIX}") if p.is_file()]
+    stale = [p for p in run_dir.rglob(f".*{TMP_SUFFIX}") if p.is_file()]
     for p in stale:
         p.unlink()
     return stale

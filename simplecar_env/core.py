@@ -12,13 +12,13 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field, fields
-from pathlib import Path
+from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numba
 import numpy as np
 
+from simplecar_env.configfile import check_keys, load_yaml
 from simplecar_env.dynamics import (
     ACTION_DIM,
     CAR_PARAM_DIM,
@@ -191,27 +191,12 @@ class EnvConfig:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> EnvConfig:
-        if not isinstance(data, Mapping):
-            raise ValueError(f"an env config must be a mapping, got {type(data).__name__}")
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ValueError(f"unknown EnvConfig key(s) {unknown}; valid keys are {sorted(known)}")
+        check_keys(cls, data, "EnvConfig")
         return cls(**dict(data))
 
     @classmethod
     def from_yaml(cls, path: str | os.PathLike[str]) -> EnvConfig:
-        import yaml
-
-        path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(f"env config file not found: {path}")
-        with path.open() as fh:
-            data = yaml.safe_load(fh) or {}
-        try:
-            return cls.from_dict(data)
-        except ValueError as exc:
-            raise ValueError(f"{path}: {exc}") from None
+        return load_yaml(cls, path, "env config file")
 
     def replace(self, **overrides: Any) -> EnvConfig:
         """A copy with ``overrides`` applied; ``car`` may be a partial mapping."""

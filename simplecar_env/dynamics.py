@@ -29,6 +29,8 @@ from typing import Any
 import numba
 import numpy as np
 
+from simplecar_env.configfile import check_keys
+
 # Named state: state[..., X] etc. Units: cm, cm, rad, cm/s, rad/s.
 X, Y, THETA, V, OMEGA = range(5)
 STATE_DIM = 5
@@ -94,10 +96,7 @@ class CarParams:
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> CarParams:
         """Build from a mapping; unknown keys are refused, not ignored."""
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ValueError(f"unknown CarParams key(s) {unknown}; valid keys are {sorted(known)}")
+        check_keys(cls, data, "CarParams")
         return cls(**dict(data))
 
 

@@ -20,13 +20,13 @@ import pytest
 import yaml
 
 from agents import cli
+from agents.atomic import atomic_open
 from agents.evaluate import evaluate
 from agents.ppo_policy import PPOPolicy, vecnormalize_path
 from agents.train import EVAL_SEED, train
 from agents.train_config import PPOConfig, TrainConfig, rl_zoo_hyperparams
 from agents.train_run import (
     EvalHistory,
-    atomic_open,
     checkpoint_at,
     latest_checkpoint,
     list_checkpoints,
@@ -106,7 +106,7 @@ def test_ppo_fields_are_ppo_arguments():
 @pytest.mark.parametrize(
     ("updates", "message"),
     [
-        ({"sed": 1}, r"unknown key\(s\) \['sed'\]"),
+        ({"sed": 1}, r"unknown TrainConfig key\(s\) \['sed'\]"),
         ({"ppo": {"learning_rte": 1.0}}, r"\['ppo.learning_rte'\]"),
         ({"policy": {"layers": [8]}}, r"\['policy.layers'\]"),
         ({"seed": -1}, r"^seed must be >= 0"),
