@@ -22,7 +22,11 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
 
 
 def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="simplecar", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="simplecar",
+        description="SimpleCar-v0's tools: the control law's step responses, PPO training, "
+        "the law-vs-PPO comparison, and rollout videos.",
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name, (module, help_) in SUBCOMMANDS.items():
         p = sub.add_parser(name, help=help_, description=help_)
