@@ -141,7 +141,7 @@ class SimpleCarVectorEnv(VectorEnv):
         self._cars = np.zeros((n, CAR_DIM))
         self._state = self._cars[:, :STATE_DIM]  # views, for reading
         self._goal = self._cars[:, GX:]
-        self._out = np.zeros((OUT_DIM, n))  # the last step's results, quantity-major
+        self._out = np.zeros((n, OUT_DIM))  # the last step's results, a row per car
         self._transition = core.transition_parallel if n >= PARALLEL_MIN_CARS else core.transition
         self._steps = np.zeros(n, dtype=np.int64)
         self._done = np.zeros(n, dtype=bool)
@@ -183,7 +183,7 @@ class SimpleCarVectorEnv(VectorEnv):
         self._reset_rows(np.arange(n), obs, self._options)
         self._steps[:] = 0
         self._done[:] = False
-        self._out = np.zeros((OUT_DIM, n))
+        self._out = np.zeros((n, OUT_DIM))
         for renderer in self._renderers:
             renderer.reset()
         info = {
@@ -227,15 +227,15 @@ class SimpleCarVectorEnv(VectorEnv):
             a = np.ascontiguousarray(a)
         n = self.num_envs
         flat_obs = np.empty(n * OBS_DIM, dtype=np.float32)
-        flat_out = np.empty(OUT_DIM * n)
+        flat_out = np.empty(n * OUT_DIM)
         bad = self._transition(self._cars, a, self._params, flat_obs, flat_out)
         if bad >= 0:
             raise ValueError(f"actions must be finite, got {a[bad]!r} for env {bad}")
         # Fresh arrays every step: everything handed out below is a view nobody else writes.
         obs = flat_obs.reshape(n, OBS_DIM)
-        out = self._out = flat_out.reshape(OUT_DIM, n)
-        success = out[O_IS_SUCCESS] > 0.0
-        out_of_bounds = out[O_OUT_OF_BOUNDS] > 0.0
+        out = self._out = flat_out.reshape(n, OUT_DIM)
+        success = out[:, O_IS_SUCCESS] > 0.0
+        out_of_bounds = out[:, O_OUT_OF_BOUNDS] > 0.0
         terminated = success | out_of_bounds
         self._steps += 1
         truncated = self._steps >= self.max_episode_steps
@@ -244,8 +244,8 @@ class SimpleCarVectorEnv(VectorEnv):
             rows = np.flatnonzero(self._done)
             if len(rows):
                 self._reset_rows(rows, obs)
-                out[:, rows] = 0.0
-                out[O_DISTANCE, rows] = self._distances(rows)
+                out[rows] = 0.0
+                out[rows, O_DISTANCE] = self._distances(rows)
                 success[rows] = False
                 out_of_bounds[rows] = False
                 terminated[rows] = False
@@ -253,7 +253,7 @@ class SimpleCarVectorEnv(VectorEnv):
                 self._steps[rows] = 0
             self._done = terminated | truncated
             info = self._info(out, success, out_of_bounds)
-            return obs, out[O_REWARD], terminated, truncated, info
+            return obs, out[:, O_REWARD], terminated, truncated, info
 
         info = self._info(out, success, out_of_bounds)
         done = terminated | truncated
@@ -263,17 +263,17 @@ class SimpleCarVectorEnv(VectorEnv):
             info["_final_obs"] = done
             self._reset_rows(rows, obs)
             self._steps[rows] = 0
-        return obs, out[O_REWARD], terminated, truncated, info
+        return obs, out[:, O_REWARD], terminated, truncated, info
 
     @staticmethod
     def _info(out: np.ndarray, success: np.ndarray, out_of_bounds: np.ndarray) -> dict[str, Any]:
         return {
-            "distance": out[O_DISTANCE],
-            "force": out[O_FORCE],
-            "torque": out[O_TORQUE],
+            "distance": out[:, O_DISTANCE],
+            "force": out[:, O_FORCE],
+            "torque": out[:, O_TORQUE],
             "is_success": success,
             "out_of_bounds": out_of_bounds,
-            "reward_terms": {name: out[k] for k, name in enumerate(REWARD_TERMS)},
+            "reward_terms": {name: out[:, k] for k, name in enumerate(REWARD_TERMS)},
         }
 
     # -- rendering --------------------------------------------------------------------------
@@ -301,8 +301,8 @@ class SimpleCarVectorEnv(VectorEnv):
                     self._state[i],
                     self._goal[i],
                     float(self._steps[i]) * self.config.car.dt,
-                    self._out[O_FORCE, i],
-                    self._out[O_TORQUE, i],
+                    self._out[i, O_FORCE],
+                    self._out[i, O_TORQUE],
                 )
             )
         return tuple(frames)
