@@ -42,7 +42,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     module = importlib.import_module(SUBCOMMANDS[args.command][0])
     try:
         result = module.run(args)
-    except (ValueError, FileNotFoundError) as exc:
+    except (ValueError, FileNotFoundError, ImportError) as exc:  # ImportError: a missing extra
         print(f"simplecar {args.command}: error: {exc}", file=sys.stderr)
         return 2
     return int(result or 0)

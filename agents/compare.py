@@ -1130,12 +1130,7 @@ def config_from_args(args: argparse.Namespace) -> CompareConfig:
 
 
 def run(args: argparse.Namespace) -> int:
-    config = config_from_args(args)
-    try:
-        compare(config)
-    except ImportError as exc:
-        print(f"simplecar compare: error: {exc}", file=sys.stderr)
-        return 2
+    compare(config_from_args(args))
     return 0
 
 

@@ -386,11 +386,7 @@ def run(args: argparse.Namespace) -> int:
         out=args.out,
         env=args.env,
     )
-    try:
-        record(config)
-    except ImportError as exc:  # a missing extra: say which, without a traceback
-        print(f"simplecar record: error: {exc}", file=sys.stderr)
-        return 2
+    record(config)
     return 0
 
 
