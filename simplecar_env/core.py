@@ -42,9 +42,8 @@ OBS_DIM = 8
 OBS_NAMES = ("x", "y", "cos_theta", "sin_theta", "v", "omega", "goal_dx_body", "goal_dy_body")
 OBS_X, OBS_Y, OBS_COS, OBS_SIN, OBS_V, OBS_OMEGA, OBS_GOAL_DX, OBS_GOAL_DY = range(OBS_DIM)
 
-# Reward terms, in the order of the kernel's output columns. reward = sum of all of them.
+# Reward terms; their values are the first five columns of the kernel output (O_PROGRESS …).
 REWARD_TERMS = ("progress", "time", "control", "success", "out_of_bounds")
-(R_PROGRESS, R_TIME, R_CONTROL, R_SUCCESS, R_OUT) = range(len(REWARD_TERMS))
 
 # Layout of the per-step float64 output row the transition kernel writes.
 (
