@@ -2,21 +2,25 @@
 
 Each subcommand lives in its own module with ``add_arguments(parser)`` and ``run(args)``;
 modules are imported only when their subcommand runs, so ``simplecar response`` never pays
-for importing torch.
+for importing torch. ``python -m agents.<module>`` runs the same through :func:`main`.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import shlex
 import sys
 from collections.abc import Sequence
 
 # name -> (module, one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "response": ("agents.response", "plot the control law's heading step response per preset"),
-    "train": ("agents.train", "train a PPO agent with stable-baselines3"),
-    "compare": ("agents.compare", "compare the control law and PPO agents on the same episodes"),
+    "train": ("agents.ppo.train", "train a PPO agent with stable-baselines3"),
+    "compare": (
+        "agents.compare.cli",
+        "compare the control law and PPO agents on the same episodes",
+    ),
     "record": ("agents.record", "render policy rollouts to MP4"),
 }
 
@@ -39,6 +43,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     selected = next((a for a in argv if a in SUBCOMMANDS), None)
     args = build_parser(selected).parse_args(argv)
+    args.command_line = shlex.join(["simplecar", *argv])  # for the command.txt files
     module = importlib.import_module(SUBCOMMANDS[args.command][0])
     try:
         result = module.run(args)

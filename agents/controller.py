@@ -35,29 +35,38 @@ polynomial ``λ² − (2 − k_v2 dt) λ + (1 − k_v2 dt + k_p dt²)``:
 - the speed loop's pole is ``1 − k_v1 dt``: monotone for k_v1·dt ≤ 1, unstable from 2.
 
 :func:`analyze` computes all of this and warns (:class:`EulerStabilityWarning`) when a gain
-times dt leaves the stable range. The gains live in ``configs/controller.yaml``.
+times dt leaves the stable range. The gains ship with the package (``agents/data/controller.yaml``,
+read through :mod:`importlib.resources`, so an installed wheel has them);
+``configs/controller.yaml`` is the same file for users to copy and edit.
 """
 
 from __future__ import annotations
 
 import cmath
 import math
-import numbers
 import os
 import warnings
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, fields
-from pathlib import Path
+from dataclasses import dataclass, fields
+from importlib import resources
 from typing import Any
 
 import numpy as np
 
-from simplecar_env.configfile import check_keys, read_yaml
-from simplecar_env.core import OBS_DIM, OBS_GOAL_DX, OBS_GOAL_DY, OBS_OMEGA, OBS_V, EnvConfig
-from simplecar_env.core import resolve_config as _resolve_env_config
+from agents.evaluate import Policy
+from simplecar_env.config import EnvConfig, EnvConfigLike, resolve_config
+from simplecar_env.configfile import ConfigFile, parse_yaml, read_yaml
+from simplecar_env.reach import OBS_DIM, OBS_GOAL_DX, OBS_GOAL_DY, OBS_OMEGA, OBS_V
+from simplecar_env.validate import check, echo, number
 
 __all__ = [
-    "DEFAULT_CONFIG_PATH",
+    "CRITICALLY_DAMPED",
+    "DEFAULT_PRESET",
+    "OSCILLATING",
+    "PRESETS_FILE",
+    "REGIMES",
+    "TUNED",
+    "UNDERDAMPED",
     "EulerStabilityWarning",
     "Gains",
     "LoopAnalysis",
@@ -69,8 +78,15 @@ __all__ = [
     "wrap_angle",
 ]
 
-# The repository root is the parent of the `agents` package, so this resolves from any cwd.
-DEFAULT_CONFIG_PATH = Path(__file__).resolve().parent.parent / "configs" / "controller.yaml"
+# The shipped presets, inside the package so that an installed wheel has them too.
+PRESETS_FILE = "agents/data/controller.yaml"
+# Preset names the tools rely on; the shipped file defines each (a test keeps it so).
+CRITICALLY_DAMPED = "critically_damped"
+UNDERDAMPED = "underdamped"
+OSCILLATING = "oscillating"
+TUNED = "tuned"  # the best of this law on training seeds: PPO is measured against it
+DEFAULT_PRESET = CRITICALLY_DAMPED
+REGIMES = (CRITICALLY_DAMPED, UNDERDAMPED, OSCILLATING)  # the note's three sketches
 
 
 def wrap_angle(angle: Any) -> Any:
@@ -101,7 +117,7 @@ def _as_obs(obs: Any) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class Gains:
+class Gains(ConfigFile):
     """Gains of the law, per unit mass and inertia (the law multiplies by m and I).
 
     ``k_v1`` > 0 and ``k_p`` > 0, ``k_v2`` >= 0, all finite; bad values raise ``ValueError``
@@ -112,27 +128,22 @@ class Gains:
     k_p: float  # heading stiffness; ω_n = √k_p [1/s²]
     k_v2: float  # heading drag; ζ = k_v2 / (2√k_p) [1/s]
 
+    _required_keys = True
+
     def __post_init__(self) -> None:
         for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, numbers.Real):
-                raise ValueError(f"Gains.{f.name} must be a number, got {value!r}")
-            value = float(value)
-            if not math.isfinite(value):
-                raise ValueError(f"Gains.{f.name} must be finite, got {value!r}")
-            if value < 0 or (value == 0 and f.name != "k_v2"):
-                bound = ">= 0" if f.name == "k_v2" else "> 0"
-                raise ValueError(f"Gains.{f.name} must be {bound}, got {value!r}")
-            object.__setattr__(self, f.name, value)
+            # k_v2 = 0 is the note's pure oscillation; the other two must act.
+            if f.name == "k_v2":
+                check(self, f.name, number, ge=0.0)
+            else:
+                check(self, f.name, number, gt=0.0)
 
     @classmethod
     def from_damping_ratio(cls, k_v1: float, k_p: float, zeta: float) -> Gains:
         """Gains whose heading loop has damping ratio ``zeta``: k_v2 = 2·ζ·√k_p."""
-        if isinstance(zeta, bool) or not isinstance(zeta, numbers.Real) or not zeta >= 0:
-            raise ValueError(f"zeta must be a number >= 0, got {zeta!r}")
-        if not isinstance(k_p, numbers.Real) or not k_p > 0:
-            raise ValueError(f"Gains.k_p must be > 0, got {k_p!r}")
-        return cls(k_v1=k_v1, k_p=k_p, k_v2=2.0 * float(zeta) * math.sqrt(k_p))
+        zeta = number("zeta", zeta, ge=0.0)
+        k_p = number("Gains.k_p", k_p, gt=0.0)
+        return cls(k_v1=k_v1, k_p=k_p, k_v2=2.0 * zeta * math.sqrt(k_p))
 
     @property
     def natural_frequency(self) -> float:
@@ -149,36 +160,32 @@ class Gains:
         """1/k_v1, the speed loop's time constant [s]."""
         return 1.0 / self.k_v1
 
-    def to_dict(self) -> dict[str, float]:
-        return asdict(self)
 
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> Gains:
-        """Build from a mapping; unknown and missing keys are refused, not ignored."""
-        check_keys(cls, data, "Gains", required=True)
-        return cls(**dict(data))
-
-
-def load_presets(path: str | os.PathLike[str] = DEFAULT_CONFIG_PATH) -> dict[str, Gains]:
-    """Every preset of a controller YAML file (top-level keys are preset names)."""
-    path = Path(path)
-    data = read_yaml(path, "controller config file")
+def load_presets(path: str | os.PathLike[str] | None = None) -> dict[str, Gains]:
+    """Every preset of a controller YAML file (default: the shipped presets), by name."""
+    if path is None:
+        source = PRESETS_FILE
+        text = resources.files("agents").joinpath("data/controller.yaml").read_text()
+        data = parse_yaml(text, source)
+    else:
+        source = str(path)
+        data = read_yaml(path, "controller config file")
     if not isinstance(data, Mapping) or not data:
-        raise ValueError(f"{path}: expected a mapping of preset name -> gains, got {data!r}")
+        raise ValueError(f"{source}: expected a mapping of preset name -> gains, got {echo(data)}")
     presets = {}
     for name, gains in data.items():
         try:
             presets[str(name)] = Gains.from_dict(gains)
         except ValueError as exc:
-            raise ValueError(f"{path}: preset {name!r}: {exc}") from None
+            raise ValueError(f"{source}: preset {echo(name)}: {exc}") from None
     return presets
 
 
-def load_gains(name: str, path: str | os.PathLike[str] = DEFAULT_CONFIG_PATH) -> Gains:
+def load_gains(name: str, path: str | os.PathLike[str] | None = None) -> Gains:
     """The preset ``name`` of a controller YAML file; unknown names list the available ones."""
     presets = load_presets(path)
     if name not in presets:
-        raise ValueError(f"unknown controller preset {name!r}; available: {sorted(presets)}")
+        raise ValueError(f"unknown controller preset {echo(name)}; available: {sorted(presets)}")
     return presets[name]
 
 
@@ -248,8 +255,7 @@ def analyze(gains: Gains, dt: float = EnvConfig().car.dt, *, warn: bool = True) 
 
     The analysis is linear: it ignores the torque, force, speed and turn-rate limits.
     """
-    if isinstance(dt, bool) or not isinstance(dt, numbers.Real) or not 0 < dt < math.inf:
-        raise ValueError(f"dt must be a finite number > 0, got {dt!r}")
+    dt = number("dt", dt, gt=0.0)
     a = gains.k_p * dt * dt
     b = gains.k_v2 * dt
     # λ² − (2 − b)λ + (1 − b + a) = 0, the Euler heading loop (module docstring).
@@ -316,7 +322,7 @@ def analyze(gains: Gains, dt: float = EnvConfig().car.dt, *, warn: bool = True) 
 # The controller
 
 
-class ProportionalDampingController:
+class ProportionalDampingController(Policy):
     r"""The note's proportional-damping law as a policy for SimpleCar-v0.
 
     ## Law (per step, from the observation alone)
@@ -330,10 +336,11 @@ class ProportionalDampingController:
 
     ## Arguments
     - ``gains``: a :class:`Gains` (or use :meth:`from_preset` with a name from
-      ``configs/controller.yaml``: ``critically_damped``, ``underdamped``, ``oscillating``,
+      the shipped presets: ``critically_damped``, ``underdamped``, ``oscillating``,
       ``tuned``).
-    - ``config``: the env's :class:`~simplecar_env.core.EnvConfig` (or mapping, YAML path; default
-      ``EnvConfig()``); the law reads m, I, max_force, max_torque and max_speed from its car.
+    - ``config``: the env's :class:`~simplecar_env.config.EnvConfig` (or mapping, YAML path;
+      default ``EnvConfig()``); the law reads m, I, max_force, max_torque and max_speed from
+      its car.
     - ``cap_desired_speed``: cap v_d at ``max_speed`` (default False, the note's law).
 
     ## Methods
@@ -347,14 +354,14 @@ class ProportionalDampingController:
     def __init__(
         self,
         gains: Gains,
-        config: EnvConfig | Mapping[str, Any] | str | os.PathLike[str] | None = None,
+        config: EnvConfigLike = None,
         *,
         cap_desired_speed: bool = False,
     ) -> None:
         if not isinstance(gains, Gains):
             raise ValueError(f"gains must be a Gains, got {gains!r}")
         self.gains = gains
-        self.config = _resolve_env_config(config)
+        self.config = resolve_config(config)
         self.cap_desired_speed = bool(cap_desired_speed)
         car = self.config.car
         self._action_scale = np.array([car.max_force, car.max_torque])
@@ -363,8 +370,8 @@ class ProportionalDampingController:
     def from_preset(
         cls,
         name: str,
-        config: EnvConfig | Mapping[str, Any] | str | os.PathLike[str] | None = None,
-        path: str | os.PathLike[str] = DEFAULT_CONFIG_PATH,
+        config: EnvConfigLike = None,
+        path: str | os.PathLike[str] | None = None,
         **kwargs: Any,
     ) -> ProportionalDampingController:
         """The controller with the gains of preset ``name`` in ``path``."""
@@ -382,20 +389,14 @@ class ProportionalDampingController:
         out[..., 1] = car.inertia * (g.k_p * heading_error(obs) - g.k_v2 * obs[..., OBS_OMEGA])
         return out
 
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, None]:
+    def act(self, observation: np.ndarray, deterministic: bool = True) -> np.ndarray:
         """The normalised, clipped env action for one observation ``(8,)`` or a batch ``(N, 8)``.
 
-        ``state``, ``episode_start`` and ``deterministic`` exist for SB3 compatibility; the law
-        is memoryless and deterministic, so they are ignored and the state returned is None.
+        The law is memoryless and deterministic: ``predict`` (SB3's signature, inherited from
+        :class:`~agents.evaluate.Policy`) returns this and no state.
         """
         action = np.clip(self.forces(observation) / self._action_scale, -1.0, 1.0)
-        return action.astype(np.float32), None
+        return action.astype(np.float32)
 
     def analyze(self, *, warn: bool = True) -> LoopAnalysis:
         """:func:`analyze` of this controller's gains at its env's dt."""

@@ -8,20 +8,25 @@ many batched steps as the longest one.
 
 from __future__ import annotations
 
-import os
-from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
 
-from simplecar_env.core import EnvConfig, resolve_config
+from simplecar_env.config import EnvConfig, EnvConfigLike, resolve_config
 from simplecar_env.dynamics import X, Y
+from simplecar_env.validate import integer
 from simplecar_env.vector import SimpleCarVectorEnv
+
+__all__ = ["EvalResult", "Policy", "evaluate", "mean_time_to_goal"]
 
 
 class Policy(Protocol):
-    """What SB3 models expose (``PolicyPredictor``); the control law implements it too."""
+    """What SB3 models expose (``PolicyPredictor``); every policy here implements it.
+
+    A memoryless policy subclasses this and writes only :meth:`act`; it inherits this
+    ``predict``, which ignores ``state`` and ``episode_start`` and returns no state.
+    """
 
     def predict(
         self,
@@ -29,7 +34,21 @@ class Policy(Protocol):
         state: Any = None,
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]: ...
+    ) -> tuple[np.ndarray, Any]:
+        return self.act(observation, deterministic), None
+
+    def act(self, observation: np.ndarray, deterministic: bool = True) -> np.ndarray:
+        """The env action for one observation ``(8,)`` or a batch ``(N, 8)``."""
+        raise NotImplementedError
+
+
+def mean_time_to_goal(time: Any, success: Any) -> float:
+    """The mean of ``time`` over the successful episodes (NaN if none succeeded).
+
+    Pass episode times [s], or episode lengths [steps] for a mean in steps.
+    """
+    ok = np.asarray(success, dtype=bool)
+    return float(np.mean(np.asarray(time)[ok])) if ok.any() else float("nan")
 
 
 @dataclass(frozen=True)
@@ -61,14 +80,14 @@ class EvalResult:
     @property
     def mean_time_to_goal(self) -> float:
         """Mean time over successful episodes [s] (NaN if none succeeded)."""
-        return float(np.mean(self.time[self.success])) if self.success.any() else float("nan")
+        return mean_time_to_goal(self.time, self.success)
 
 
 def evaluate(
     policy: Policy,
     episodes: int = 1000,
     seed: int = 0,
-    config: EnvConfig | Mapping[str, Any] | str | os.PathLike[str] | None = None,
+    config: EnvConfigLike = None,
     *,
     max_episode_steps: int | None = None,
     record_trajectories: bool = False,
@@ -86,8 +105,7 @@ def evaluate(
         record_trajectories: also keep every car's (x, y) path.
         batch_size: cars stepped together (memory bound only; results do not depend on it).
     """
-    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
-        raise ValueError(f"episodes must be a positive int, got {episodes!r}")
+    episodes = integer("episodes", episodes, ge=1)
     cfg = resolve_config(config)
     limit = cfg.max_episode_steps if max_episode_steps is None else max_episode_steps
     parts = [

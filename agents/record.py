@@ -29,8 +29,10 @@ from typing import Any
 import numpy as np
 
 from agents.atomic import atomic_open
-from agents.policies import PolicySpec, inference_threads, parse_policy_spec
-from simplecar_env.core import EnvConfig, resolve_config
+from agents.options import add_options, given, option
+from agents.specs import PolicySpec, inference_threads, parse_policy_spec, unique_labels
+from simplecar_env.config import EnvConfig, env_reference, resolve_config
+from simplecar_env.validate import check, integer
 
 __all__ = [
     "BAND_HEIGHT",
@@ -291,24 +293,26 @@ def write_gif(
 class RecordConfig:
     """One ``simplecar record`` run; every field is a flag."""
 
-    policy: str  # the policy spec to record, e.g. "ppo" or "controller:tuned"
-    side_by_side: str | None = None  # a second policy spec, shown to the right on the same episodes
-    episodes: int = 3  # episodes, back to back; episode k is reset(seed=seed + k)
-    seed: int = 0  # the first episode's seed (0: the first episodes of `simplecar compare`)
-    out: str = "results/run.mp4"  # output file: .mp4 (H.264) or .gif
-    env: str | None = None  # EnvConfig YAML path (default: SimpleCar-v0's defaults)
+    policy: str = option(
+        help="policy to record: controller[:PRESET] or ppo[:PATH] (ppo alone: the shipped model)",
+        metavar="SPEC",
+    )
+    side_by_side: str | None = option(
+        None, "a second policy, driven on the same seeds and shown to the right", metavar="SPEC2"
+    )
+    episodes: int = option(3, "episodes back to back; episode k is reset(seed=SEED + k)")
+    seed: int = option(0, "the first episode's seed (0: the first episodes of compare)")
+    out: str = option("results/run.mp4", "output file: .mp4 (H.264) or .gif", metavar="FILE")
+    env: str | None = option(None, "EnvConfig YAML (default: SimpleCar-v0's)", metavar="YAML")
     specs: tuple[PolicySpec, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        if isinstance(self.episodes, bool) or not isinstance(self.episodes, int):
-            raise ValueError(f"episodes must be an int, got {self.episodes!r}")
-        if self.episodes < 1:
-            raise ValueError(f"episodes must be >= 1, got {self.episodes}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ValueError(f"seed must be an int >= 0, got {self.seed!r}")
+        check(self, "episodes", integer, ge=1)
+        check(self, "seed", integer, ge=0)
         suffix = Path(self.out).suffix.lower()
         if suffix not in VIDEO_SUFFIXES:
             raise ValueError(f"out must end in .mp4 or .gif, got {self.out!r}")
+        object.__setattr__(self, "env", env_reference("RecordConfig.env", self.env))
         specs = [parse_policy_spec(self.policy)]
         if self.side_by_side is not None:
             specs.append(parse_policy_spec(self.side_by_side))
@@ -321,7 +325,7 @@ class RecordConfig:
 def record(config: RecordConfig, *, verbose: bool = True) -> list[list[EpisodeOutcome]]:
     """Render ``config``'s episodes to ``config.out``; returns every episode's outcomes."""
     env_config = config.env_config()
-    labels = _unique_labels([s.label for s in config.specs])
+    labels = unique_labels([s.label for s in config.specs])
     policies = [
         (label, spec.load(env_config)) for label, spec in zip(labels, config.specs, strict=True)
     ]
@@ -347,55 +351,16 @@ def record(config: RecordConfig, *, verbose: bool = True) -> list[list[EpisodeOu
     return recorder.outcomes
 
 
-def _unique_labels(labels: Sequence[str]) -> list[str]:
-    """Side by side with itself still needs two tellable names."""
-    if len(set(labels)) == len(labels):
-        return list(labels)
-    return [f"{label} [{i + 1}]" for i, label in enumerate(labels)]
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--policy",
-        required=True,
-        metavar="SPEC",
-        help="policy to record: controller[:PRESET] or ppo[:PATH] (ppo alone = the shipped model)",
-    )
-    parser.add_argument(
-        "--side-by-side",
-        metavar="SPEC2",
-        default=None,
-        help="a second policy, driven on the same seeds and shown to the right",
-    )
-    parser.add_argument("--episodes", type=int, default=3, help="episodes back to back (3)")
-    parser.add_argument(
-        "--seed", type=int, default=0, help="episode k uses seed SEED + k, as in compare (0)"
-    )
-    parser.add_argument(
-        "--out", default="results/run.mp4", help="output .mp4 or .gif (results/run.mp4)"
-    )
-    parser.add_argument("--env", default=None, metavar="YAML", help="env config YAML")
+    add_options(parser, RecordConfig)
 
 
 def run(args: argparse.Namespace) -> int:
-    config = RecordConfig(
-        policy=args.policy,
-        side_by_side=args.side_by_side,
-        episodes=args.episodes,
-        seed=args.seed,
-        out=args.out,
-        env=args.env,
-    )
-    record(config)
+    record(RecordConfig(**given(args, RecordConfig)))
     return 0
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m agents.record …``, the same as ``simplecar record …``."""
-    from agents.cli import main as cli_main
-
-    return cli_main(["record", *(sys.argv[1:] if argv is None else argv)])
-
-
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from agents.cli import main
+
+    raise SystemExit(main(["record", *sys.argv[1:]]))

@@ -22,7 +22,7 @@ Overshoot is in percent of θ_d; the settling time is the 2 % one (the first tim
 |θ − θ_d| stays within 2 % of |θ_d|; ``inf`` if it never does within the duration).
 
 Usage: ``simplecar response [--out results/step_response.png] [--theta-d 1.0] [--duration 3]
-[--config configs/controller.yaml]``, or ``python -m agents.response ...``.
+[--config MY_PRESETS.yaml] [--presets NAME ...]``, or ``python -m agents.response ...``.
 """
 
 from __future__ import annotations
@@ -32,26 +32,27 @@ import math
 import os
 import sys
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from agents.atomic import atomic_open
 from agents.controller import (
-    DEFAULT_CONFIG_PATH,
+    REGIMES,
     Gains,
     ProportionalDampingController,
     analyze,
     load_gains,
 )
-from simplecar_env.core import EnvConfig
+from agents.options import add_options, given, option
+from agents.plotting import preset_color, preset_label, save_figure
+from simplecar_env.config import EnvConfig
 from simplecar_env.dynamics import THETA, CarParams
 from simplecar_env.env import SimpleCarEnv
+from simplecar_env.validate import check, number
 
 DEFAULT_OUT = Path("results/step_response.png")
-DEFAULT_PRESETS = ("critically_damped", "underdamped", "oscillating")
 SETTLING_BAND = 0.02  # the 2 % settling criterion
 GOAL_DISTANCE = 100.0  # the fixed goal's distance from the car [cm]; the car never moves
 UNSATURATED_LIMIT = 1e6  # max_torque and max_turn_rate of the linear panel, never reached
@@ -142,18 +143,15 @@ def heading_step_response(
     )
 
 
-def _check_theta_d(theta_d: Any) -> None:
-    if isinstance(theta_d, bool) or not isinstance(theta_d, (int, float)):
-        raise ValueError(f"theta_d must be a number of radians, got {theta_d!r}")
-    if not (math.isfinite(theta_d) and 0.0 < abs(theta_d) < math.pi):
+def _check_theta_d(theta_d: Any) -> float:
+    theta_d = number("theta_d", theta_d)
+    if not 0.0 < abs(theta_d) < math.pi:
         raise ValueError(f"theta_d must satisfy 0 < |theta_d| < pi rad, got {theta_d!r}")
+    return theta_d
 
 
 def _check_duration(duration: Any, dt: float) -> int:
-    if isinstance(duration, bool) or not isinstance(duration, (int, float)):
-        raise ValueError(f"duration must be a number of seconds, got {duration!r}")
-    if not (math.isfinite(duration) and duration > 0):
-        raise ValueError(f"duration must be finite and > 0 s, got {duration!r}")
+    duration = number("duration", duration, gt=0.0)
     steps = round(duration / dt)
     if steps < 2:
         raise ValueError(f"duration ({duration} s) must span at least 2 steps of dt = {dt} s")
@@ -168,33 +166,26 @@ def _check_duration(duration: Any, dt: float) -> int:
 
 @dataclass(frozen=True)
 class ResponseArgs:
-    """Options of ``simplecar response``."""
+    """Options of ``simplecar response``; every field is a flag."""
 
-    out: Path = DEFAULT_OUT  # where to write the PNG
-    theta_d: float = 1.0  # the fixed desired heading [rad]
-    duration: float = 3.0  # simulated time [s]
-    config: Path = DEFAULT_CONFIG_PATH  # the controller YAML holding the presets
-    dt: float = 5e-4  # integration step of the linear panel [s]
-    presets: tuple[str, ...] = field(default=DEFAULT_PRESETS)  # which presets to plot
+    out: Path = option(DEFAULT_OUT, "PNG to write", metavar="PNG")
+    theta_d: float = option(1.0, "the fixed desired heading [rad]")
+    duration: float = option(3.0, "simulated time [s]")
+    config: Path | None = option(
+        None, "a controller YAML holding the presets (default: the shipped ones)", metavar="YAML"
+    )
+    dt: float = option(5e-4, "integration step of the linear panel [s]")
+    presets: tuple[str, ...] = option(REGIMES, "presets to plot", metavar="NAME", many=True)
 
     def __post_init__(self) -> None:
-        _check_theta_d(self.theta_d)
-        if isinstance(self.dt, bool) or not isinstance(self.dt, (int, float)) or not self.dt > 0:
-            raise ValueError(f"dt must be a number > 0 s, got {self.dt!r}")
+        object.__setattr__(self, "theta_d", _check_theta_d(self.theta_d))
+        check(self, "dt", number, gt=0.0, label="dt")
         _check_duration(self.duration, self.dt)
         _check_duration(self.duration, EnvConfig().car.dt)
         if not self.presets:
             raise ValueError("presets must name at least one preset")
         if Path(self.out).suffix.lower() != ".png":
             raise ValueError(f"out must be a .png path, got {str(self.out)!r}")
-
-
-_COLOURS = {"critically_damped": "#1f77b4", "underdamped": "#ff7f0e", "oscillating": "#d62728"}
-_LABELS = {
-    "critically_damped": "critically damped",
-    "underdamped": "under-damped",
-    "oscillating": "oscillating",
-}
 
 
 def compute_responses(
@@ -219,14 +210,12 @@ def plot_step_responses(
     env_config: EnvConfig | None = None,
 ) -> Path:
     """Draw both panels (see the module doc) and write the PNG atomically; returns its path."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     car = (env_config or EnvConfig()).car
     theta_d = linear[0].theta_d
-    fig, axes = plt.subplots(1, 2, figsize=(12.5, 5.6), sharey=True, layout="constrained")
+    fig = Figure(figsize=(12.5, 5.6), layout="constrained")
+    axes = fig.subplots(1, 2, sharey=True)
     panels = (
         (linear, linear_dt, f"the law, linear: dt = {linear_dt * 1e3:g} ms, τ and ω unlimited"),
         (
@@ -241,13 +230,13 @@ def plot_step_responses(
         ax.axhspan(theta_d - band, theta_d + band, color="0.85", zorder=0)
         ax.axhline(theta_d, color="0.3", lw=1.0, ls="--", zorder=1)
         for k, r in enumerate(responses):
-            colour = _COLOURS.get(r.name, f"C{k + 4}")
+            colour = preset_color(r.name, k)
             g = r.gains
             zeta = analyze(g, dt, warn=False).euler_damping_ratio
             ts = r.settling_time
             ts_text = f"settles in {ts:.2f} s" if math.isfinite(ts) else "never settles"
             label = (
-                f"{_LABELS.get(r.name, r.name)}: k_p = {g.k_p:g}, k_v2 = {g.k_v2:g}, "
+                f"{preset_label(r.name)}: k_p = {g.k_p:g}, k_v2 = {g.k_v2:g}, "
                 f"ζ = {g.damping_ratio:.2g}"
                 + ("" if dt == linear_dt else f" (Euler: {zeta:.2f})")
                 + f"\n    overshoot {r.overshoot:.1f} %, {ts_text}"
@@ -292,18 +281,7 @@ def plot_step_responses(
         "force held at 0 so v = 0",
         fontsize=12,
     )
-    return _save_atomically(fig, Path(out))
-
-
-def _save_atomically(fig: Any, out: Path) -> Path:
-    import matplotlib.pyplot as plt
-
-    try:
-        with atomic_open(out) as fh:
-            fig.savefig(fh, format="png", dpi=110)
-    finally:
-        plt.close(fig)
-    return out
+    return save_figure(fig, out)
 
 
 # ---------------------------------------------------------------------------------------
@@ -311,34 +289,11 @@ def _save_atomically(fig: Any, out: Path) -> Path:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    d = ResponseArgs()
-    parser.add_argument("--out", type=Path, default=d.out, help=f"PNG to write ({d.out})")
-    parser.add_argument(
-        "--theta-d", type=float, default=d.theta_d, help=f"desired heading [rad] ({d.theta_d})"
-    )
-    parser.add_argument(
-        "--duration", type=float, default=d.duration, help=f"simulated time [s] ({d.duration})"
-    )
-    parser.add_argument(
-        "--config", type=Path, default=d.config, help="controller YAML (configs/controller.yaml)"
-    )
-    parser.add_argument(
-        "--dt", type=float, default=d.dt, help=f"integration step of the linear panel [s] ({d.dt})"
-    )
-    parser.add_argument(
-        "--presets", nargs="+", default=list(d.presets), metavar="NAME", help="presets to plot"
-    )
+    add_options(parser, ResponseArgs)
 
 
 def run(args: argparse.Namespace) -> int:
-    opts = ResponseArgs(
-        out=args.out,
-        theta_d=args.theta_d,
-        duration=args.duration,
-        config=args.config,
-        dt=args.dt,
-        presets=tuple(args.presets),
-    )
+    opts = ResponseArgs(**given(args, ResponseArgs))
     linear, env = compute_responses(opts)
     path = plot_step_responses(linear, env, opts.out, opts.dt)
     print(f"{'preset':<18} {'zeta':>5} {'overshoot':>20} {'settling (2 %)':>22}")

@@ -1,5 +1,5 @@
 # simplecar train --config configs/ppo.yaml: PPO on SimpleCar-v0, tuned for fast, time-optimal
-# driving. Every key is a TrainConfig field (agents/train_config.py), unknown keys are refused;
+# driving. Every key is a TrainConfig field (agents/ppo/config.py), unknown keys are refused;
 # these are also the built-in defaults (a test keeps the two equal). YAML 1.1: write 3.0e-4,
 # not 3e-4 (a string). Flags override: --seed, --total-timesteps, --n-envs, --set KEY=VALUE.
 seed: 0
@@ -24,7 +24,7 @@ policy:                   # separate actor and critic MLPs
   activation: tanh        # tanh | relu
   log_std_init: 0.0
   ortho_init: true
-  # MirrorPolicy (agents/train_policy.py): exactly equivariant under the car's front/back
+  # MirrorPolicy (agents/ppo/networks.py): exactly equivariant under the car's front/back
   # symmetry, so it reverses to goals behind instead of turning round (~0.25 s faster there).
   mirror: true
   # Fixed divisors of (x, y, cos, sin, v, ω, goal dx, goal dy) when normalize is false.

@@ -8,11 +8,19 @@ from __future__ import annotations
 
 from gymnasium.envs.registration import register, registry
 
-from simplecar_env.core import EnvConfig
+from simplecar_env.config import EnvConfig, resolve_config
 from simplecar_env.dynamics import CarParams, step
 from simplecar_env.env import SimpleCarEnv
 
-__all__ = ["ENV_ID", "CarParams", "EnvConfig", "SimpleCarEnv", "make_env", "step"]
+__all__ = [
+    "ENV_ID",
+    "CarParams",
+    "EnvConfig",
+    "SimpleCarEnv",
+    "make_env",
+    "resolve_config",
+    "step",
+]
 __version__ = "0.1.0"
 
 ENV_ID = "SimpleCar-v0"
@@ -33,8 +41,6 @@ def make_env(config=None, render_mode: str | None = None, **overrides):  # noqa:
     value instead, so a YAML file's ``max_episode_steps`` takes effect.
     """
     import gymnasium as gym
-
-    from simplecar_env.core import resolve_config
 
     cfg = resolve_config(config, **overrides)
     return gym.make(

@@ -15,21 +15,20 @@ After the update (never before) the speed and turn rate saturate at ``max_speed`
 
 Everything here is pure: no RNG, no pygame, no state. :func:`integrate` is the scalar core,
 compiled with numba so it costs nanoseconds per car; :func:`step` is the batched public
-function over any leading axes, and the env kernels in :mod:`simplecar_env.core` call the
+function over any leading axes, and the env kernels in :mod:`simplecar_env.reach` call the
 same :func:`integrate`, so single env, vector env and this module can never drift apart.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from dataclasses import asdict, dataclass, fields
-from typing import Any
+from dataclasses import dataclass, fields
 
 import numba
 import numpy as np
 
-from simplecar_env.configfile import check_keys
+from simplecar_env.configfile import ConfigFile
+from simplecar_env.validate import check, number
 
 # Named state: state[..., X] etc. Units: cm, cm, rad, cm/s, rad/s.
 X, Y, THETA, V, OMEGA = range(5)
@@ -44,17 +43,8 @@ P_INV_MASS, P_INV_INERTIA, P_DT, P_MAX_SPEED, P_MAX_TURN_RATE, P_MAX_FORCE, P_MA
 CAR_PARAM_DIM = 7
 
 
-def _check_positive_finite(obj: Any) -> None:
-    for f in fields(obj):
-        value = getattr(obj, f.name)
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ValueError(f"{type(obj).__name__}.{f.name} must be a number, got {value!r}")
-        if not math.isfinite(value) or value <= 0:
-            raise ValueError(f"{type(obj).__name__}.{f.name} must be finite and > 0, got {value!r}")
-
-
 @dataclass(frozen=True)
-class CarParams:
+class CarParams(ConfigFile):
     """Physical parameters of the car. All fields must be finite and > 0."""
 
     mass: float = 1.0  # m [kg]
@@ -66,7 +56,9 @@ class CarParams:
     max_turn_rate: float = 4.0  # |ω| saturates here after each update [rad/s]
 
     def __post_init__(self) -> None:
-        _check_positive_finite(self)
+        for f in fields(self):
+            # m and I are divided by: a subnormal one would make 1/m infinite.
+            check(self, f.name, number, gt=0.0, invertible=f.name in ("mass", "inertia"))
 
     @property
     def max_acceleration(self) -> float:
@@ -89,15 +81,6 @@ class CarParams:
         p[P_MAX_FORCE] = self.max_force
         p[P_MAX_TORQUE] = self.max_torque
         return p
-
-    def to_dict(self) -> dict[str, float]:
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> CarParams:
-        """Build from a mapping; unknown keys are refused, not ignored."""
-        check_keys(cls, data, "CarParams")
-        return cls(**dict(data))
 
 
 @numba.njit(cache=True, inline="always")

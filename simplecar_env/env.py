@@ -3,41 +3,21 @@
 from __future__ import annotations
 
 import math
-import os
-from collections.abc import Mapping
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
 
-from simplecar_env import core
-from simplecar_env.core import (
-    CAR_DIM,
-    GX,
-    O_CONTROL,
-    O_DISTANCE,
-    O_FORCE,
-    O_IS_SUCCESS,
-    O_OUT_OF_BOUNDS,
-    O_OUT_PENALTY,
-    O_PROGRESS,
-    O_REWARD,
-    O_SUCCESS_BONUS,
-    O_TIME,
-    O_TORQUE,
-    OBS_DIM,
-    OUT_DIM,
-    EnvConfig,
-)
+from simplecar_env import reach
+from simplecar_env.config import EnvConfigLike, resolve_config
 from simplecar_env.dynamics import ACTION_DIM, STATE_DIM
+from simplecar_env.reach import CAR_DIM, GX, O_FORCE, O_TORQUE, OBS_DIM, OUT_DIM, OUTPUTS
 
-_transition = core.transition
-# step() unpacks the kernel's output row positionally; keep it in step with core's layout.
-assert (
-    O_PROGRESS, O_TIME, O_CONTROL, O_SUCCESS_BONUS, O_OUT_PENALTY, O_REWARD, O_DISTANCE,
-    O_FORCE, O_TORQUE, O_IS_SUCCESS, O_OUT_OF_BOUNDS,
-) == tuple(range(OUT_DIM))  # fmt: skip
+_transition = reach.transition
+_single_step = OUTPUTS.single_step
+_ACTION_SHAPE = (ACTION_DIM,)
+# The dtypes the kernel is compiled for; a tuple test is ~30 ns cheaper than `dtype.char`.
+_KERNEL_DTYPES = (np.dtype(np.float32), np.dtype(np.float64))
 
 
 class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -103,7 +83,7 @@ class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Arguments
     ``gym.make("SimpleCar-v0", render_mode=None, config=None, **overrides)``: ``config`` is
-    an :class:`~simplecar_env.core.EnvConfig`, a mapping or a YAML path (e.g.
+    an :class:`~simplecar_env.config.EnvConfig`, a mapping or a YAML path (e.g.
     ``configs/env.yaml``); ``overrides`` are EnvConfig fields (``car`` may be a partial
     mapping), e.g. ``gym.make("SimpleCar-v0", goal_radius=30, car={"mass": 2.0})``.
     Unknown keys and bad values raise ``ValueError``. ``render_mode`` is ``"human"`` or
@@ -122,10 +102,10 @@ class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
     def __init__(
         self,
         render_mode: str | None = None,
-        config: EnvConfig | Mapping[str, Any] | str | os.PathLike[str] | None = None,
+        config: EnvConfigLike = None,
         **overrides: Any,
     ) -> None:
-        self.config = core.resolve_config(config, **overrides)
+        self.config = resolve_config(config, **overrides)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode must be one of {self.metadata['render_modes']} or None, "
@@ -134,11 +114,9 @@ class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
         self.render_mode = render_mode
         # render_fps follows dt so recorded video plays in real time.
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.config.car.dt)}
-        low, high = self.config.obs_bounds()
-        self.observation_space = spaces.Box(low, high, dtype=np.float32)
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(ACTION_DIM,), dtype=np.float32)
+        self.observation_space, self.action_space = reach.spaces_of(self.config)
 
-        self._params = self.config.as_array()
+        self._params = reach.pack_params(self.config)
         # One row (x, y, θ, v, ω, gx, gy): the kernels take state and goal as one buffer.
         self._cars = np.zeros((1, CAR_DIM))
         self._state = self._cars[:, :STATE_DIM]  # views, for reading
@@ -154,9 +132,9 @@ class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
-        start, goal = core.parse_reset_options(options, self.config)
-        self._cars[0] = core.sample_car(self.np_random, self.config, start, goal)
-        obs = core.observe(self._cars)
+        start, goal = reach.parse_reset_options(options, self.config)
+        self._cars[0] = reach.sample_car(self.np_random, self.config, start, goal)
+        obs = reach.observe(self._cars)
         self._out[:] = 0.0
         self._has_reset = True
         self._elapsed_steps = 0
@@ -172,35 +150,17 @@ class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
         if not self._has_reset:
             raise RuntimeError("SimpleCarEnv.step() called before reset()")
         a = action if type(action) is np.ndarray else np.asarray(action, dtype=np.float64)
-        if a.shape != (ACTION_DIM,):
-            raise ValueError(f"action must have shape ({ACTION_DIM},), got {a.shape}")
-        if a.dtype.char not in "fd":  # the kernel is compiled for float32 and float64
+        if a.shape != _ACTION_SHAPE:
+            raise ValueError(f"action must have shape {_ACTION_SHAPE}, got {a.shape}")
+        if a.dtype not in _KERNEL_DTYPES:
             a = a.astype(np.float64)
         if _transition(self._cars, a, self._params, self._obs, self._out) >= 0:
             raise ValueError(f"action must be finite, got {action!r}")
         self._elapsed_steps += 1
-        # N = 1: one unpack into Python floats (module-level O_* lookups cost ~20 ns each).
-        (progress, time_cost, control, bonus, penalty, reward, distance, force, torque,
-         success, out_of_bounds) = self._out.tolist()  # fmt: skip
-        success = success > 0.0
-        out_of_bounds = out_of_bounds > 0.0
-        info = {
-            "distance": distance,
-            "force": force,
-            "torque": torque,
-            "is_success": success,
-            "out_of_bounds": out_of_bounds,
-            "reward_terms": {
-                "progress": progress,
-                "time": time_cost,
-                "control": control,
-                "success": bonus,
-                "out_of_bounds": penalty,
-            },
-        }
+        reward, terminated, info = _single_step(self._out)
         if self.render_mode == "human":
             self.render()
-        return self._obs.copy(), reward, success or out_of_bounds, False, info
+        return self._obs.copy(), reward, terminated, False, info
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:

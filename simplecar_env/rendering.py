@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from simplecar_env.core import EnvConfig
+from simplecar_env.config import EnvConfig
 from simplecar_env.dynamics import OMEGA, THETA, V, X, Y
 
 BACKGROUND = (244, 242, 236)

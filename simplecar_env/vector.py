@@ -1,7 +1,7 @@
 """SimpleCarVectorEnv: N cars stepped by one compiled call, no Python loop per car.
 
-It runs the same :func:`simplecar_env.core.transition` kernel (hence the same
-:func:`simplecar_env.dynamics.integrate`) and the same :func:`~simplecar_env.core.sample_car`
+It runs the same :func:`simplecar_env.reach.transition` kernel (hence the same
+:func:`simplecar_env.dynamics.integrate`) and the same :func:`~simplecar_env.reach.sample_car`
 as :class:`~simplecar_env.env.SimpleCarEnv`, with one random generator per car seeded as
 Gymnasium's sync vector env seeds its sub-envs (``reset(seed=s)`` → car i gets ``s + i``), so
 it reproduces N single envs transition for transition, across autoresets.
@@ -9,33 +9,30 @@ it reproduces N single envs transition for transition, across autoresets.
 
 from __future__ import annotations
 
-import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from simplecar_env import core
-from simplecar_env.core import (
+from simplecar_env import reach
+from simplecar_env.config import EnvConfigLike, resolve_config
+from simplecar_env.dynamics import ACTION_DIM, PARALLEL_MIN_CARS, STATE_DIM
+from simplecar_env.reach import (
     CAR_DIM,
     GX,
     O_DISTANCE,
     O_FORCE,
-    O_IS_SUCCESS,
-    O_OUT_OF_BOUNDS,
     O_REWARD,
     O_TORQUE,
     OBS_DIM,
     OUT_DIM,
-    REWARD_TERMS,
-    EnvConfig,
+    OUTPUTS,
 )
-from simplecar_env.dynamics import ACTION_DIM, PARALLEL_MIN_CARS, STATE_DIM
+from simplecar_env.validate import integer
 
 _AUTORESET_MODES = {
     AutoresetMode.NEXT_STEP: AutoresetMode.NEXT_STEP,
@@ -88,24 +85,14 @@ class SimpleCarVectorEnv(VectorEnv):
         max_episode_steps: int | None = None,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
         render_cars: int = 1,
-        config: EnvConfig | Mapping[str, Any] | str | os.PathLike[str] | None = None,
+        config: EnvConfigLike = None,
         **overrides: Any,
     ) -> None:
-        if (
-            isinstance(num_envs, bool)
-            or not isinstance(num_envs, (int, np.integer))
-            or num_envs < 1
-        ):
-            raise ValueError(f"num_envs must be a positive int, got {num_envs!r}")
-        self.config = core.resolve_config(config, **overrides)
+        num_envs = integer("num_envs", num_envs, ge=1)
+        self.config = resolve_config(config, **overrides)
         if max_episode_steps is None:
             max_episode_steps = self.config.max_episode_steps
-        if (
-            isinstance(max_episode_steps, bool)
-            or not isinstance(max_episode_steps, (int, np.integer))
-            or max_episode_steps < 1
-        ):
-            raise ValueError(f"max_episode_steps must be a positive int, got {max_episode_steps!r}")
+        max_episode_steps = integer("max_episode_steps", max_episode_steps, ge=1)
         mode = _AUTORESET_MODES.get(autoreset_mode)  # type: ignore[call-overload]
         if mode is None:
             raise ValueError(
@@ -113,15 +100,10 @@ class SimpleCarVectorEnv(VectorEnv):
             )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be 'rgb_array' or None, got {render_mode!r}")
-        if (
-            isinstance(render_cars, bool)
-            or not isinstance(render_cars, (int, np.integer))
-            or not 1 <= render_cars <= num_envs
-        ):
-            raise ValueError(f"render_cars must be an int in [1, num_envs], got {render_cars!r}")
+        render_cars = integer("render_cars", render_cars, ge=1, le=num_envs)
 
-        self.num_envs = int(num_envs)
-        self.max_episode_steps = int(max_episode_steps)
+        self.num_envs = num_envs
+        self.max_episode_steps = max_episode_steps
         self.autoreset_mode = mode
         self.render_mode = render_mode
         self.metadata = {
@@ -129,25 +111,23 @@ class SimpleCarVectorEnv(VectorEnv):
             "render_fps": round(1.0 / self.config.car.dt),
             "autoreset_mode": mode,
         }
-        low, high = self.config.obs_bounds()
-        self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
-        self.single_action_space = spaces.Box(-1.0, 1.0, shape=(ACTION_DIM,), dtype=np.float32)
+        self.single_observation_space, self.single_action_space = reach.spaces_of(self.config)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
 
         n = self.num_envs
-        self._params = self.config.as_array()
+        self._params = reach.pack_params(self.config)
         # Row i is car i's (x, y, θ, v, ω, gx, gy): the kernels take state and goal as one.
         self._cars = np.zeros((n, CAR_DIM))
         self._state = self._cars[:, :STATE_DIM]  # views, for reading
         self._goal = self._cars[:, GX:]
         self._out = np.zeros((n, OUT_DIM))  # the last step's results, a row per car
-        self._transition = core.transition_parallel if n >= PARALLEL_MIN_CARS else core.transition
+        self._transition = reach.transition_parallel if n >= PARALLEL_MIN_CARS else reach.transition
         self._steps = np.zeros(n, dtype=np.int64)
         self._done = np.zeros(n, dtype=bool)
         self._rngs: list[np.random.Generator] | None = None
         self._options: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
-        self.render_cars = int(render_cars)
+        self.render_cars = render_cars
         self._renderers: list[Any] = []
 
     # -- seeding and resets ---------------------------------------------------------------
@@ -178,7 +158,7 @@ class SimpleCarVectorEnv(VectorEnv):
             for i, s in enumerate(seeds):
                 if s is not None:
                     self._rngs[i] = seeding.np_random(s)[0]
-        self._options = core.parse_reset_options(options, self.config)
+        self._options = reach.parse_reset_options(options, self.config)
         obs = np.empty((n, OBS_DIM), dtype=np.float32)
         self._reset_rows(np.arange(n), obs, self._options)
         self._steps[:] = 0
@@ -203,8 +183,8 @@ class SimpleCarVectorEnv(VectorEnv):
         start, goal = options
         cars, rngs, config = self._cars, self._rngs, self.config
         for i in rows.tolist():
-            cars[i] = core.sample_car(rngs[i], config, start, goal)
-        core.observe_rows(cars, rows, obs)
+            cars[i] = reach.sample_car(rngs[i], config, start, goal)
+        reach.observe_rows(cars, rows, obs)
 
     def _distances(self, rows: Any = slice(None)) -> np.ndarray:
         offset = self._goal[rows] - self._state[rows, :2]
@@ -234,9 +214,7 @@ class SimpleCarVectorEnv(VectorEnv):
         # Fresh arrays every step: everything handed out below is a view nobody else writes.
         obs = flat_obs.reshape(n, OBS_DIM)
         out = self._out = flat_out.reshape(n, OUT_DIM)
-        success = out[:, O_IS_SUCCESS] > 0.0
-        out_of_bounds = out[:, O_OUT_OF_BOUNDS] > 0.0
-        terminated = success | out_of_bounds
+        info, terminated = OUTPUTS.batched_step(out)  # info's values are views of `out`
         self._steps += 1
         truncated = self._steps >= self.max_episode_steps
 
@@ -246,16 +224,13 @@ class SimpleCarVectorEnv(VectorEnv):
                 self._reset_rows(rows, obs)
                 out[rows] = 0.0
                 out[rows, O_DISTANCE] = self._distances(rows)
-                success[rows] = False
-                out_of_bounds[rows] = False
+                OUTPUTS.clear_flags(info, rows)
                 terminated[rows] = False
                 truncated[rows] = False
                 self._steps[rows] = 0
             self._done = terminated | truncated
-            info = self._info(out, success, out_of_bounds)
             return obs, out[:, O_REWARD], terminated, truncated, info
 
-        info = self._info(out, success, out_of_bounds)
         done = terminated | truncated
         rows = np.flatnonzero(done)
         if len(rows):
@@ -264,17 +239,6 @@ class SimpleCarVectorEnv(VectorEnv):
             self._reset_rows(rows, obs)
             self._steps[rows] = 0
         return obs, out[:, O_REWARD], terminated, truncated, info
-
-    @staticmethod
-    def _info(out: np.ndarray, success: np.ndarray, out_of_bounds: np.ndarray) -> dict[str, Any]:
-        return {
-            "distance": out[:, O_DISTANCE],
-            "force": out[:, O_FORCE],
-            "torque": out[:, O_TORQUE],
-            "is_success": success,
-            "out_of_bounds": out_of_bounds,
-            "reward_terms": {name: out[:, k] for k, name in enumerate(REWARD_TERMS)},
-        }
 
     # -- rendering --------------------------------------------------------------------------
     def render(self) -> tuple[np.ndarray, ...] | None:

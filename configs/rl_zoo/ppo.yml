@@ -1,5 +1,5 @@
 # rl-baselines3-zoo hyperparameters for SimpleCar-v0, equivalent to configs/ppo.yaml
-# (a test keeps the two equal; regenerate with agents.train_config.rl_zoo_hyperparams):
+# (a test keeps the two equal; regenerate with agents.ppo.config.rl_zoo_hyperparams):
 #   python -m rl_zoo3.train --algo ppo --env SimpleCar-v0 --gym-packages simplecar_env \
 #       --conf-file configs/rl_zoo/ppo.yml
 # rl-zoo steps a DummyVecEnv of single envs, so it learns the same thing as `simplecar train`,
@@ -7,7 +7,7 @@
 SimpleCar-v0:
   n_envs: 64
   n_timesteps: 2000000.0
-  policy: agents.train_policy.MirrorPolicy
+  policy: agents.ppo.networks.MirrorPolicy
   learning_rate: lin_0.0003
   n_steps: 64
   batch_size: 512

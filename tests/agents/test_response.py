@@ -18,7 +18,7 @@ from agents.response import (
 )
 from simplecar_env import EnvConfig
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 

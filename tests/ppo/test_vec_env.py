@@ -4,7 +4,7 @@ import pytest
 from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
 
 import simplecar_env  # noqa: F401
-from agents.sb3_vec_env import SimpleCarVecEnv
+from agents.ppo.vec_env import SimpleCarVecEnv
 
 
 @pytest.mark.parametrize("n", [1, 4])

@@ -1,4 +1,6 @@
-"""The run folder of ``simplecar train``: its layout, atomic writes, checkpoints, learning curve.
+"""The run folder of ``simplecar train``: its file names, checkpoints, evaluations, learning curve.
+
+This module owns the folder's layout: every other module takes the names from here.
 
 A run folder holds::
 
@@ -28,15 +30,14 @@ from typing import Any
 import numpy as np
 
 from agents.atomic import TMP_SUFFIX, atomic_open
-from agents.ppo_policy import (
-    BEST_MODEL_FILE,
-    BEST_VECNORMALIZE_FILE,
-    MODEL_FILE,
-    VECNORMALIZE_FILE,
-)
+from agents.evaluate import mean_time_to_goal
 
 CONFIG_FILE = "config.yaml"
 COMMAND_FILE = "command.txt"
+MODEL_FILE = "model.zip"
+BEST_MODEL_FILE = "best_model.zip"
+VECNORMALIZE_FILE = "vecnormalize.pkl"
+BEST_VECNORMALIZE_FILE = "best_vecnormalize.pkl"
 EVALUATIONS_FILE = "evaluations.npz"
 CHECKPOINT_DIR = "checkpoints"
 CHECKPOINT_PREFIX = "rl_model"  # SB3 CheckpointCallback's default, so its tools apply
@@ -44,7 +45,8 @@ TENSORBOARD_DIR = "tb"
 LEARNING_CURVE_FILE = "learning_curve.png"
 RUN_FILES = (MODEL_FILE, BEST_MODEL_FILE, VECNORMALIZE_FILE, BEST_VECNORMALIZE_FILE)
 
-_CHECKPOINT_RE = re.compile(rf"{CHECKPOINT_PREFIX}_(\d+)_steps\.zip")
+# SB3 CheckpointCallback's names: <prefix>_<N>_steps.zip, <prefix>_vecnormalize_<N>_steps.pkl.
+_CHECKPOINT_RE = re.compile(r"(.+)_(\d+)_steps")
 
 
 def default_run_dir(seed: int, root: str | os.PathLike[str] = "runs") -> Path:
@@ -83,6 +85,25 @@ def remove_stale_tmp(run_dir: str | os.PathLike[str]) -> list[Path]:
     return stale
 
 
+def vecnormalize_path(model_path: str | os.PathLike[str]) -> Path:
+    """The normalisation statistics that belong to the model file ``model_path``.
+
+    ``model.zip`` → ``vecnormalize.pkl``; ``best_model.zip`` → ``best_vecnormalize.pkl``;
+    an SB3 checkpoint ``P_<N>_steps.zip`` → ``P_vecnormalize_<N>_steps.pkl``; any other
+    ``X.zip`` → ``X_vecnormalize.pkl`` if that exists, else ``vecnormalize.pkl``.
+    """
+    model_path = Path(model_path)
+    folder, stem = model_path.parent, model_path.stem
+    if model_path.name == MODEL_FILE:
+        return folder / VECNORMALIZE_FILE
+    if model_path.name == BEST_MODEL_FILE:
+        return folder / BEST_VECNORMALIZE_FILE
+    if m := _CHECKPOINT_RE.fullmatch(stem):
+        return folder / f"{m[1]}_vecnormalize_{m[2]}_steps.pkl"
+    own = folder / f"{stem}_vecnormalize.pkl"
+    return own if own.is_file() else folder / VECNORMALIZE_FILE
+
+
 # ---------------------------------------------------------------------------------------
 # Checkpoints.
 
@@ -98,12 +119,8 @@ class Checkpoint:
 
 def checkpoint_at(run_dir: str | os.PathLike[str], timesteps: int) -> Checkpoint:
     """Where the checkpoint of ``timesteps`` lives (SB3 CheckpointCallback's file names)."""
-    folder = Path(run_dir) / CHECKPOINT_DIR
-    return Checkpoint(
-        timesteps,
-        folder / f"{CHECKPOINT_PREFIX}_{timesteps}_steps.zip",
-        folder / f"{CHECKPOINT_PREFIX}_vecnormalize_{timesteps}_steps.pkl",
-    )
+    model = Path(run_dir) / CHECKPOINT_DIR / f"{CHECKPOINT_PREFIX}_{timesteps}_steps.zip"
+    return Checkpoint(timesteps, model, vecnormalize_path(model))
 
 
 def list_checkpoints(run_dir: str | os.PathLike[str]) -> list[Checkpoint]:
@@ -111,7 +128,13 @@ def list_checkpoints(run_dir: str | os.PathLike[str]) -> list[Checkpoint]:
     folder = Path(run_dir) / CHECKPOINT_DIR
     if not folder.is_dir():
         return []
-    steps = [int(m[1]) for p in folder.iterdir() if (m := _CHECKPOINT_RE.fullmatch(p.name))]
+    steps = [
+        int(m[2])
+        for p in folder.iterdir()
+        if p.suffix == ".zip"
+        and (m := _CHECKPOINT_RE.fullmatch(p.stem))
+        and m[1] == CHECKPOINT_PREFIX
+    ]
     return [checkpoint_at(run_dir, n) for n in sorted(steps)]
 
 
@@ -194,25 +217,26 @@ class EvalHistory:
 
     def mean_times_to_goal(self, dt: float) -> np.ndarray:
         """Mean episode time over the successful episodes of each evaluation [s]."""
-        out = []
-        for lengths, success in zip(self.ep_lengths, self.successes, strict=True):
-            ok = np.asarray(success, dtype=bool)
-            out.append(float(np.mean(np.asarray(lengths)[ok])) * dt if ok.any() else np.nan)
-        return np.array(out)
+        return np.array(
+            [
+                mean_time_to_goal(lengths, success) * dt
+                for lengths, success in zip(self.ep_lengths, self.successes, strict=True)
+            ]
+        )
 
 
 def plot_learning_curve(
     history: EvalHistory, path: str | os.PathLike[str], dt: float, title: str = ""
 ) -> None:
     """Eval success rate, return and time to goal vs timesteps, as a PNG."""
-    import matplotlib
-
-    matplotlib.use("Agg")  # headless; no display is ever needed
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
     from matplotlib.ticker import FuncFormatter
 
+    from agents.plotting import save_figure
+
     steps = np.asarray(history.timesteps)
-    fig, axes = plt.subplots(3, 1, figsize=(7, 7.5), sharex=True, constrained_layout=True)
+    fig = Figure(figsize=(7, 7.5), layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
     ax_success, ax_return, ax_time = axes
     if history.successes:
         ax_success.plot(steps, 100 * history.success_rates, marker=".", color="tab:green")
@@ -236,6 +260,4 @@ def plot_learning_curve(
         ax.grid(alpha=0.3)
     n = len(history.results[0]) if history.results else 0
     fig.suptitle(f"{title}  ({n} deterministic eval episodes per point)".strip())
-    with atomic_open(path) as fh:
-        fig.savefig(fh, format="png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)

@@ -142,20 +142,20 @@ def test_metadata_declares_next_step_autoreset():
 
 
 def test_parallel_kernel_equals_serial_bit_for_bit():
-    from simplecar_env import core
+    from simplecar_env import reach
 
     n = 3000  # above PARALLEL_MIN_CARS
     env = SimpleCarVectorEnv(n)
     env.reset(seed=0)
     rng = np.random.default_rng(0)
-    cars, p = np.hstack([env.states, env.goals]), env.config.as_array()
+    cars, p = np.hstack([env.states, env.goals]), reach.pack_params(env.config)
     for _ in range(20):
         a = rng.uniform(-1.5, 1.5, (n, 2))
         s1, s2 = cars.copy(), cars.copy()
         o1, o2 = np.empty(n * 8, np.float32), np.empty(n * 8, np.float32)
-        r1, r2 = np.empty(core.OUT_DIM * n), np.empty(core.OUT_DIM * n)
-        assert core.transition(s1, a, p, o1, r1) == -1
-        assert core.transition_parallel(s2, a, p, o2, r2) == -1
+        r1, r2 = np.empty(reach.OUT_DIM * n), np.empty(reach.OUT_DIM * n)
+        assert reach.transition(s1, a, p, o1, r1) == -1
+        assert reach.transition_parallel(s2, a, p, o2, r2) == -1
         assert np.array_equal(s1, s2) and np.array_equal(o1, o2) and np.array_equal(r1, r2)
         cars = s1
 

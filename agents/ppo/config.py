@@ -11,73 +11,29 @@ This module imports neither torch nor SB3, so configs can be checked cheaply.
 
 from __future__ import annotations
 
-import math
-import os
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
-import yaml
-
-from simplecar_env.configfile import check_keys, load_yaml
-from simplecar_env.core import OBS_DIM, OBS_NAMES, EnvConfig, resolve_config
+from agents.options import option
+from simplecar_env.config import EnvConfig, env_reference, resolve_config
+from simplecar_env.configfile import ConfigFile
+from simplecar_env.reach import OBS_DIM, OBS_NAMES
+from simplecar_env.validate import check, choice, echo, flag, integer, number
 
 ACTIVATIONS = ("tanh", "relu")
 LR_SCHEDULES = ("constant", "linear")
 DEVICES = ("cpu", "cuda", "auto")
-
-
-# ---------------------------------------------------------------------------------------
-# Field checks. `name` is the dotted path used in error messages.
-
-
-def _int(name: str, value: Any, lo: int = 1) -> None:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise ValueError(f"{name} must be an int, got {value!r}")
-    if value < lo:
-        raise ValueError(f"{name} must be >= {lo}, got {value!r}")
-
-
-def _float(
-    name: str, value: Any, lo: float = 0.0, hi: float = math.inf, *, open_lo: bool = False
-) -> None:
-    if isinstance(value, str):
-        # PyYAML follows YAML 1.1, which reads 3e-4 (no dot) as a string.
-        raise ValueError(
-            f"{name} must be a number, got the string {value!r} (in YAML write 3.0e-4, not 3e-4)"
-        )
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
-    if value < lo or (open_lo and value == lo) or value > hi:
-        lo_bracket = "(" if open_lo else "["
-        raise ValueError(f"{name} must be in {lo_bracket}{lo}, {hi}], got {value!r}")
-
-
-def _bool(name: str, value: Any) -> None:
-    if not isinstance(value, bool):
-        raise ValueError(f"{name} must be true or false, got {value!r}")
-
-
-def _choice(name: str, value: Any, choices: tuple[str, ...]) -> None:
-    if value not in choices:
-        raise ValueError(f"{name} must be one of {list(choices)}, got {value!r}")
-
-
-def _check_keys(cls: type, data: Any, prefix: str) -> None:
-    check_keys(
-        cls, data, f"TrainConfig.{prefix.rstrip('.')}" if prefix else "TrainConfig", prefix=prefix
-    )
-
-
-# ---------------------------------------------------------------------------------------
+# The networks of agents.ppo.networks, by the names a config may ask for.
+POLICY_CLASSES = ("MirrorPolicy", "ScaledMlpPolicy")
 
 
 @dataclass(frozen=True)
-class PolicyConfig:
+class PolicyConfig(ConfigFile):
     """The actor-critic: separate actor and critic MLPs.
 
     SB3's ``MlpPolicy`` when the run uses VecNormalize; otherwise
-    :class:`agents.train_policy.MirrorPolicy` (``mirror``) or ``ScaledMlpPolicy``, which
+    :class:`agents.ppo.networks.MirrorPolicy` (``mirror``) or ``ScaledMlpPolicy``, which
     scale the raw observations themselves by ``obs_scale``.
     """
 
@@ -89,17 +45,19 @@ class PolicyConfig:
     # Without VecNormalize the policy divides the 8 observations by these (null: their bounds).
     obs_scale: tuple[float, ...] | None = (250.0, 250.0, 1.0, 1.0, 200.0, 4.0, 250.0, 250.0)
 
+    _config_name = "TrainConfig.policy"
+    _key_prefix = "policy."
+
     def __post_init__(self) -> None:
         arch = self.net_arch
         if isinstance(arch, (str, bytes)) or not isinstance(arch, (list, tuple)) or not arch:
-            raise ValueError(f"policy.net_arch must be a non-empty list of ints, got {arch!r}")
-        for width in arch:
-            _int("policy.net_arch[]", width)
-        object.__setattr__(self, "net_arch", tuple(arch))
-        _choice("policy.activation", self.activation, ACTIVATIONS)
-        _float("policy.log_std_init", self.log_std_init, -math.inf)
-        _bool("policy.ortho_init", self.ortho_init)
-        _bool("policy.mirror", self.mirror)
+            raise ValueError(f"policy.net_arch must be a non-empty list of ints, got {echo(arch)}")
+        net_arch = tuple(integer("policy.net_arch[]", width, ge=1) for width in arch)
+        object.__setattr__(self, "net_arch", net_arch)
+        check(self, "activation", choice, label="policy.activation", choices=ACTIVATIONS)
+        check(self, "log_std_init", number, label="policy.log_std_init")
+        check(self, "ortho_init", flag, label="policy.ortho_init")
+        check(self, "mirror", flag, label="policy.mirror")
         if self.obs_scale is not None:
             scale = self.obs_scale
             if isinstance(scale, (str, bytes)) or not isinstance(scale, (list, tuple)):
@@ -109,18 +67,12 @@ class PolicyConfig:
                     f"policy.obs_scale must have {OBS_DIM} entries ({', '.join(OBS_NAMES)}), "
                     f"got {len(scale)}"
                 )
-            for value in scale:
-                _float("policy.obs_scale[]", value, 0.0, open_lo=True)
-            object.__setattr__(self, "obs_scale", tuple(float(v) for v in scale))
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> PolicyConfig:
-        _check_keys(cls, data, "policy.")
-        return cls(**dict(data))
+            divisors = tuple(number("policy.obs_scale[]", v, gt=0.0) for v in scale)
+            object.__setattr__(self, "obs_scale", divisors)
 
 
 @dataclass(frozen=True)
-class PPOConfig:
+class PPOConfig(ConfigFile):
     """PPO hyperparameters; all but ``lr_schedule`` are ``PPO(...)`` arguments of that name."""
 
     learning_rate: float = 3.0e-4  # Adam step size (the initial one for a linear schedule)
@@ -136,25 +88,26 @@ class PPOConfig:
     max_grad_norm: float = 0.5  # gradient clipping
     target_kl: float | None = None  # stop an update early past this KL (None: never)
 
-    def __post_init__(self) -> None:
-        _float("ppo.learning_rate", self.learning_rate, 0.0, open_lo=True)
-        _choice("ppo.lr_schedule", self.lr_schedule, LR_SCHEDULES)
-        _int("ppo.n_steps", self.n_steps)
-        _int("ppo.batch_size", self.batch_size, 2)
-        _int("ppo.n_epochs", self.n_epochs)
-        _float("ppo.gamma", self.gamma, 0.0, 1.0)
-        _float("ppo.gae_lambda", self.gae_lambda, 0.0, 1.0)
-        _float("ppo.clip_range", self.clip_range, 0.0, open_lo=True)
-        _float("ppo.ent_coef", self.ent_coef)
-        _float("ppo.vf_coef", self.vf_coef)
-        _float("ppo.max_grad_norm", self.max_grad_norm, 0.0, open_lo=True)
-        if self.target_kl is not None:
-            _float("ppo.target_kl", self.target_kl, 0.0, open_lo=True)
+    _config_name = "TrainConfig.ppo"
+    _key_prefix = "ppo."
 
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> PPOConfig:
-        _check_keys(cls, data, "ppo.")
-        return cls(**dict(data))
+    def __post_init__(self) -> None:
+        def field_(name: str, kind: Any, **bounds: Any) -> None:
+            check(self, name, kind, label=f"ppo.{name}", **bounds)
+
+        field_("learning_rate", number, gt=0.0)
+        field_("lr_schedule", choice, choices=LR_SCHEDULES)
+        field_("n_steps", integer, ge=1)
+        field_("batch_size", integer, ge=2)
+        field_("n_epochs", integer, ge=1)
+        field_("gamma", number, ge=0.0, le=1.0)
+        field_("gae_lambda", number, ge=0.0, le=1.0)
+        field_("clip_range", number, gt=0.0)
+        field_("ent_coef", number, ge=0.0)
+        field_("vf_coef", number, ge=0.0)
+        field_("max_grad_norm", number, gt=0.0)
+        if self.target_kl is not None:
+            field_("target_kl", number, gt=0.0)
 
     def algorithm_kwargs(self) -> dict[str, Any]:
         """The ``PPO(...)`` keyword arguments, with ``learning_rate`` as its schedule."""
@@ -164,12 +117,12 @@ class PPOConfig:
 
 
 @dataclass(frozen=True)
-class TrainConfig:
+class TrainConfig(ConfigFile):
     """One ``simplecar train`` run. Loaded from YAML; CLI flags override fields."""
 
-    seed: int = 0  # seeds python, numpy, torch and both envs; same seed, same run
-    total_timesteps: int = 2_000_000  # env steps to train for, summed over the n_envs cars
-    n_envs: int = 64  # cars stepped together by the native vector env
+    seed: int = option(0, "seeds python, numpy, torch and both envs; same seed, same run")
+    total_timesteps: int = option(2_000_000, "env steps to train for, summed over the cars")
+    n_envs: int = option(64, "cars stepped together by the native vector env")
     env: str | dict[str, Any] | None = None  # EnvConfig: YAML path, mapping, or None (defaults)
     ppo: PPOConfig = field(default_factory=PPOConfig)  # the algorithm's hyperparameters
     policy: PolicyConfig = field(default_factory=PolicyConfig)  # the network
@@ -181,31 +134,26 @@ class TrainConfig:
     checkpoint_freq: int = 102_400  # [timesteps] between checkpoints, at rollout ends
     device: str = "cpu"  # torch device: "cpu" (fastest for this MLP), "cuda" or "auto"
     torch_threads: int = 1  # torch intra-op threads; fixed so runs are reproducible
-    progress_bar: bool = True  # show a tqdm/rich progress bar
+    progress_bar: bool = option(True, "show a tqdm/rich progress bar")
     verbose: int = 0  # SB3 verbosity: 0 quiet, 1 prints a table per rollout
 
+    _file_kind = "train config"
+
     def __post_init__(self) -> None:
-        _int("seed", self.seed, 0)
-        _int("total_timesteps", self.total_timesteps)
-        _int("n_envs", self.n_envs)
+        check(self, "seed", integer, ge=0, label="seed")
+        check(self, "total_timesteps", integer, ge=1, label="total_timesteps")
+        check(self, "n_envs", integer, ge=1, label="n_envs")
         if isinstance(self.ppo, Mapping):
             object.__setattr__(self, "ppo", PPOConfig.from_dict(self.ppo))
         if isinstance(self.policy, Mapping):
             object.__setattr__(self, "policy", PolicyConfig.from_dict(self.policy))
         if not isinstance(self.ppo, PPOConfig):
-            raise ValueError(f"ppo must be a mapping, got {self.ppo!r}")
+            raise ValueError(f"ppo must be a mapping, got {echo(self.ppo)}")
         if not isinstance(self.policy, PolicyConfig):
-            raise ValueError(f"policy must be a mapping, got {self.policy!r}")
-        if self.env is not None and not isinstance(self.env, (str, os.PathLike, Mapping)):
-            raise ValueError(f"env must be a YAML path, a mapping or null, got {self.env!r}")
-        if isinstance(self.env, os.PathLike):
-            object.__setattr__(self, "env", os.fspath(self.env))
-        try:
-            self.env_config()
-        except (ValueError, FileNotFoundError) as exc:
-            raise ValueError(f"env: {exc}") from None
-        _bool("normalize", self.normalize)
-        _bool("normalize_reward", self.normalize_reward)
+            raise ValueError(f"policy must be a mapping, got {echo(self.policy)}")
+        object.__setattr__(self, "env", env_reference("env", self.env))
+        check(self, "normalize", flag, label="normalize")
+        check(self, "normalize_reward", flag, label="normalize_reward")
         if self.normalize_reward and not self.normalize:
             raise ValueError("normalize_reward: true needs normalize: true")
         if self.policy.mirror and self.normalize:
@@ -213,14 +161,12 @@ class TrainConfig:
                 "policy.mirror: true needs normalize: false (the mirror acts on raw "
                 "observations; VecNormalize's mean shift would break its symmetry)"
             )
-        _float("clip_obs", self.clip_obs, 0.0, open_lo=True)
-        _int("eval_freq", self.eval_freq)
-        _int("n_eval_episodes", self.n_eval_episodes)
-        _int("checkpoint_freq", self.checkpoint_freq)
-        _choice("device", self.device, DEVICES)
-        _int("torch_threads", self.torch_threads)
-        _bool("progress_bar", self.progress_bar)
-        _int("verbose", self.verbose, 0)
+        check(self, "clip_obs", number, gt=0.0, label="clip_obs")
+        for name in ("eval_freq", "n_eval_episodes", "checkpoint_freq", "torch_threads"):
+            check(self, name, integer, ge=1, label=name)
+        check(self, "device", choice, choices=DEVICES, label="device")
+        check(self, "progress_bar", flag, label="progress_bar")
+        check(self, "verbose", integer, ge=0, label="verbose")
         rollout = self.rollout_size
         if rollout < 2:
             raise ValueError(f"n_envs · ppo.n_steps must be >= 2, got {rollout}")
@@ -237,7 +183,7 @@ class TrainConfig:
         return self.n_envs * self.ppo.n_steps
 
     def env_config(self) -> EnvConfig:
-        """The resolved :class:`~simplecar_env.core.EnvConfig`."""
+        """The resolved :class:`~simplecar_env.config.EnvConfig`."""
         return resolve_config(self.env)
 
     def resolved(self) -> TrainConfig:
@@ -245,25 +191,6 @@ class TrainConfig:
         return replace(self, env=self.env_config().to_dict())
 
     # -- (de)serialisation ------------------------------------------------------------------
-    def to_dict(self) -> dict[str, Any]:
-        data = asdict(self)
-        data["policy"]["net_arch"] = list(self.policy.net_arch)
-        if self.policy.obs_scale is not None:
-            data["policy"]["obs_scale"] = list(self.policy.obs_scale)
-        return data
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> TrainConfig:
-        _check_keys(cls, data, "")
-        return cls(**dict(data))
-
-    @classmethod
-    def from_yaml(cls, path: str | os.PathLike[str]) -> TrainConfig:
-        return load_yaml(cls, path, "train config")
-
-    def to_yaml(self) -> str:
-        return yaml.safe_dump(self.to_dict(), sort_keys=False)
-
     def override(self, updates: Mapping[str, Any]) -> TrainConfig:
         """A copy with ``updates`` applied; keys may be dotted (``"ppo.learning_rate"``)."""
         data = self.to_dict()
@@ -283,11 +210,11 @@ class TrainConfig:
 
 
 def policy_class_name(config: TrainConfig) -> str:
-    """The SB3 policy: ``MlpPolicy`` on VecNormalize'd input, else one of agents.train_policy."""
+    """The SB3 policy: ``MlpPolicy`` on VecNormalize'd input, else one of agents.ppo.networks."""
     if config.normalize:
         return "MlpPolicy"
     name = "MirrorPolicy" if config.policy.mirror else "ScaledMlpPolicy"
-    return f"agents.train_policy.{name}"
+    return f"agents.ppo.networks.{name}"
 
 
 def rl_zoo_hyperparams(config: TrainConfig) -> dict[str, Any]:

@@ -9,26 +9,21 @@ from __future__ import annotations
 
 import os
 import pickle
-import re
 import zipfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-MODEL_FILE = "model.zip"
-BEST_MODEL_FILE = "best_model.zip"
-VECNORMALIZE_FILE = "vecnormalize.pkl"
-BEST_VECNORMALIZE_FILE = "best_vecnormalize.pkl"
-CONFIG_FILE = "config.yaml"
+from agents.evaluate import Policy
+from agents.ppo.run import CONFIG_FILE, MODEL_FILE, vecnormalize_path
 
 # Training-only state in the archive; replacing it at load time means the loader never
 # unpickles schedule objects, which would tie a model to the SB3 version that saved it.
 _INFERENCE_ONLY = {"learning_rate": 0.0, "lr_schedule": lambda _: 0.0, "clip_range": lambda _: 0.0}
-_CHECKPOINT_RE = re.compile(r"(.+)_(\d+)_steps")
 
 
-class PPOPolicy:
+class PPOPolicy(Policy):
     """``predict(obs, state, episode_start, deterministic)`` over a PPO model (SB3 signature)."""
 
     def __init__(self, model: Any, vecnormalize: Any = None, path: Path | None = None) -> None:
@@ -77,39 +72,13 @@ class PPOPolicy:
             vecnormalize = None
         return cls(model, vecnormalize, model_path)
 
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
+    def act(self, observation: np.ndarray, deterministic: bool = True) -> np.ndarray:
+        """The action for ``observation`` (8,) or (N, 8); the MLP keeps no recurrent state."""
         obs = np.asarray(observation, dtype=np.float32)
         if self.vecnormalize is not None:
             obs = self.vecnormalize.normalize_obs(obs)
-        action, state = self.model.predict(
-            obs, state=state, episode_start=episode_start, deterministic=deterministic
-        )
-        return np.clip(action, -1.0, 1.0), state
-
-
-def vecnormalize_path(model_path: str | os.PathLike[str]) -> Path:
-    """The normalisation statistics that belong to the model file ``model_path``.
-
-    ``model.zip`` → ``vecnormalize.pkl``; ``best_model.zip`` → ``best_vecnormalize.pkl``;
-    an SB3 checkpoint ``P_<N>_steps.zip`` → ``P_vecnormalize_<N>_steps.pkl``; any other
-    ``X.zip`` → ``X_vecnormalize.pkl`` if that exists, else ``vecnormalize.pkl``.
-    """
-    model_path = Path(model_path)
-    folder, stem = model_path.parent, model_path.stem
-    if model_path.name == MODEL_FILE:
-        return folder / VECNORMALIZE_FILE
-    if model_path.name == BEST_MODEL_FILE:
-        return folder / BEST_VECNORMALIZE_FILE
-    if m := _CHECKPOINT_RE.fullmatch(stem):
-        return folder / f"{m[1]}_vecnormalize_{m[2]}_steps.pkl"
-    own = folder / f"{stem}_vecnormalize.pkl"
-    return own if own.is_file() else folder / VECNORMALIZE_FILE
+        action, _ = self.model.predict(obs, deterministic=deterministic)
+        return np.clip(action, -1.0, 1.0)
 
 
 def _trained_with_normalisation(folder: Path) -> bool:

@@ -5,7 +5,7 @@ is killed and resumed needs it:
 
 - they schedule on the model's timestep count, not on calls since the callback started, so a
   resumed run keeps the same grid of checkpoints and evaluations;
-- every file is written atomically (see :mod:`agents.train_run`);
+- every file is written atomically (see :mod:`agents.ppo.run`);
 - the best model is saved with the normalisation statistics it was evaluated with.
 """
 
@@ -18,8 +18,10 @@ from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback,
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.vec_env import VecEnv, sync_envs_normalization
 
-from agents.ppo_policy import BEST_MODEL_FILE, BEST_VECNORMALIZE_FILE
-from agents.train_run import (
+from agents.evaluate import mean_time_to_goal
+from agents.ppo.run import (
+    BEST_MODEL_FILE,
+    BEST_VECNORMALIZE_FILE,
     CHECKPOINT_DIR,
     CHECKPOINT_PREFIX,
     EVALUATIONS_FILE,
@@ -180,8 +182,7 @@ class RunEvalCallback(EvalCallback):
         mean_reward = float(np.mean(returns))
         self.last_mean_reward = mean_reward
         self.last_success_rate = float(np.mean(success))
-        reached = np.asarray(lengths)[np.asarray(success, dtype=bool)]
-        self.last_mean_time_to_goal = float(np.mean(reached)) * self.dt if len(reached) else np.nan
+        self.last_mean_time_to_goal = mean_time_to_goal(lengths, success) * self.dt
         self.logger.record("eval/mean_reward", mean_reward)
         self.logger.record("eval/mean_ep_length", float(np.mean(lengths)))
         self.logger.record("eval/success_rate", self.last_success_rate)

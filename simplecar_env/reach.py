@@ -1,24 +1,23 @@
-"""The task around the dynamics: configuration, observation, reward, termination, sampling.
+"""The reach task of SimpleCar-v0: its observation, outputs, compiled kernels and episode starts.
 
 Shared by :class:`~simplecar_env.env.SimpleCarEnv` (N = 1) and
 :class:`~simplecar_env.vector.SimpleCarVectorEnv` (N cars): both call :func:`transition`,
-:func:`observe` and :func:`sample_car`, so there is one copy of each. The compiled
-kernels work on preallocated row buffers because a single env step is a few microseconds
-and numpy's per-call overhead would dominate it.
+:func:`observe_rows` and :func:`sample_car`, so there is one copy of each. The kernel's
+per-car results are declared once, in :data:`OUTPUTS`; its columns, the reward terms and every
+``info`` follow from that declaration (:mod:`simplecar_env.schema`).
 """
 
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numba
 import numpy as np
+from gymnasium import spaces
 
-from simplecar_env.configfile import check_keys, load_yaml
+from simplecar_env.config import EnvConfig
 from simplecar_env.dynamics import (
     ACTION_DIM,
     CAR_PARAM_DIM,
@@ -27,41 +26,75 @@ from simplecar_env.dynamics import (
     P_MAX_TORQUE,
     STATE_DIM,
     THETA,
-    CarParams,
     V,
     X,
     Y,
     integrate,
 )
+from simplecar_env.schema import Field, FieldList, OutputSchema
+from simplecar_env.validate import echo
 
 # A car's row in the kernels' (N, 7) buffer: its state (dynamics.X … OMEGA), then its goal.
 GX, GY = STATE_DIM, STATE_DIM + 1
 CAR_DIM = STATE_DIM + 2
 
-OBS_DIM = 8
-OBS_NAMES = ("x", "y", "cos_theta", "sin_theta", "v", "omega", "goal_dx_body", "goal_dy_body")
-OBS_X, OBS_Y, OBS_COS, OBS_SIN, OBS_V, OBS_OMEGA, OBS_GOAL_DX, OBS_GOAL_DY = range(OBS_DIM)
+OBSERVATION = FieldList(
+    (
+        Field("x", "cm", "position x"),
+        Field("y", "cm", "position y"),
+        Field("cos_theta", "", "cosine of the heading θ"),
+        Field("sin_theta", "", "sine of the heading θ"),
+        Field("v", "cm/s", "speed along the heading"),
+        Field("omega", "rad/s", "turn rate ω"),
+        Field("goal_dx_body", "cm", "goal offset in the car's frame, + ahead"),
+        Field("goal_dy_body", "cm", "goal offset in the car's frame, + left"),
+    )
+)
+OBS_DIM = len(OBSERVATION)
+OBS_NAMES = OBSERVATION.names
+OBS_X, OBS_Y, OBS_COS, OBS_SIN, OBS_V, OBS_OMEGA, OBS_GOAL_DX, OBS_GOAL_DY = (
+    OBSERVATION.index(n) for n in OBS_NAMES
+)
 
-# Reward terms; their values are the first five columns of the kernel output (O_PROGRESS …).
-REWARD_TERMS = ("progress", "time", "control", "success", "out_of_bounds")
+OUTPUTS = OutputSchema(
+    terms=(
+        Field("progress", "reward", "progress_weight · (d_prev − d): potential-based shaping"),
+        Field("time", "reward", "−time_penalty, every step"),
+        Field("control", "reward", "−control_weight · ‖u‖² of the clipped normalised action"),
+        Field("success", "reward", "+success_bonus on the step that reaches the goal"),
+        Field("out_of_bounds", "reward", "−out_of_bounds_penalty on the step that leaves"),
+    ),
+    values=(
+        Field("distance", "cm", "distance to the goal after the step"),
+        Field("force", "kg·cm/s²", "the applied force f = u[0] · max_force"),
+        Field("torque", "kg·cm²/s²", "the applied torque τ = u[1] · max_torque"),
+    ),
+    flags=(
+        Field("is_success", "", "reached the goal on this step"),
+        Field("out_of_bounds", "", "left the arena on this step"),
+    ),
+    terminal=("is_success", "out_of_bounds"),
+)
+REWARD_TERMS = OUTPUTS.terms.names
+OUT_DIM = OUTPUTS.width
+# The kernel's columns, by name (numba reads module-level ints as compile-time constants).
+O_PROGRESS, O_TIME, O_CONTROL, O_SUCCESS_BONUS, O_OUT_PENALTY = map(
+    OUTPUTS.term, ("progress", "time", "control", "success", "out_of_bounds")
+)
+O_DISTANCE, O_FORCE, O_TORQUE = map(OUTPUTS.value, ("distance", "force", "torque"))
+O_IS_SUCCESS, O_OUT_OF_BOUNDS = map(OUTPUTS.flag, ("is_success", "out_of_bounds"))
+O_REWARD = OUTPUTS.reward
 
-# Layout of the per-step float64 output row the transition kernel writes.
-(
-    O_PROGRESS,
-    O_TIME,
-    O_CONTROL,
-    O_SUCCESS_BONUS,
-    O_OUT_PENALTY,
-    O_REWARD,
-    O_DISTANCE,
-    O_FORCE,
-    O_TORQUE,
-    O_IS_SUCCESS,
-    O_OUT_OF_BOUNDS,
-) = range(11)
-OUT_DIM = 11
-
-# Layout of the packed task-parameter vector: the car's, then these.
+# The packed parameter vector: the car's (dynamics.P_*), then these EnvConfig fields.
+TASK_PARAMS = (
+    "arena_half_size",
+    "goal_radius",
+    "progress_weight",
+    "time_penalty",
+    "control_weight",
+    "success_bonus",
+    "out_of_bounds_penalty",
+)
 (
     T_ARENA,
     T_GOAL_RADIUS,
@@ -70,172 +103,51 @@ OUT_DIM = 11
     T_CONTROL_W,
     T_SUCCESS_BONUS,
     T_OUT_PENALTY,
-) = range(CAR_PARAM_DIM, CAR_PARAM_DIM + 7)
-TASK_PARAM_DIM = CAR_PARAM_DIM + 7
+) = range(CAR_PARAM_DIM, CAR_PARAM_DIM + len(TASK_PARAMS))
+TASK_PARAM_DIM = CAR_PARAM_DIM + len(TASK_PARAMS)
 
 
-def _number(name: str, value: Any, *, positive: bool = True, allow_zero: bool = False) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"EnvConfig.{name} must be a number, got {value!r}")
-    if not math.isfinite(value):
-        raise ValueError(f"EnvConfig.{name} must be finite, got {value!r}")
-    if positive and (value < 0 or (value == 0 and not allow_zero)):
-        bound = ">= 0" if allow_zero else "> 0"
-        raise ValueError(f"EnvConfig.{name} must be {bound}, got {value!r}")
+def pack_params(config: EnvConfig) -> np.ndarray:
+    """Car and task constants in the float64 vector the kernels read (``P_*`` then ``T_*``)."""
+    p = np.empty(TASK_PARAM_DIM)
+    p[:CAR_PARAM_DIM] = config.car.as_array()
+    p[CAR_PARAM_DIM:] = [getattr(config, name) for name in TASK_PARAMS]
+    return p
 
 
-@dataclass(frozen=True)
-class EnvConfig:
-    """Every constant of SimpleCar-v0. Refuses bad values and unknown keys at construction."""
-
-    car: CarParams = field(default_factory=CarParams)
-    arena_half_size: float = 500.0  # the arena is [-L, L]²; leaving it terminates [cm]
-    spawn_margin: float = 100.0  # starts and goals keep this far inside the walls [cm]
-    goal_radius: float = 20.0  # reached when distance <= this [cm]
-    min_goal_distance: float = 100.0  # sampled goals are at least this far from the start [cm]
-    max_episode_steps: int = 400  # truncation (TimeLimit / the vector env's counter) [steps]
-    progress_weight: float = 0.01  # reward per cm of distance closed [1/cm]
-    time_penalty: float = 0.01  # paid every step [reward/step]
-    control_weight: float = 0.001  # times ‖u‖² of the normalised action [reward/step]
-    success_bonus: float = 10.0  # paid on the step that reaches the goal [reward]
-    out_of_bounds_penalty: float = 10.0  # paid on the step that leaves the arena [reward]
-    screen_size: int = 512  # rgb_array frames are screen_size² pixels, a multiple of 16 [px]
-
-    def __post_init__(self) -> None:
-        if isinstance(self.car, Mapping):
-            object.__setattr__(self, "car", CarParams.from_dict(self.car))
-        if not isinstance(self.car, CarParams):
-            raise ValueError(f"EnvConfig.car must be CarParams or a mapping, got {self.car!r}")
-        for name in ("arena_half_size", "goal_radius", "min_goal_distance"):
-            _number(name, getattr(self, name))
-        for name in (
-            "spawn_margin",
-            "progress_weight",
-            "time_penalty",
-            "control_weight",
-            "success_bonus",
-            "out_of_bounds_penalty",
-        ):
-            _number(name, getattr(self, name), allow_zero=True)
-        for name in ("max_episode_steps", "screen_size"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
-                raise ValueError(f"EnvConfig.{name} must be a positive int, got {value!r}")
-        if self.screen_size % 16:
-            raise ValueError(
-                f"EnvConfig.screen_size must be a multiple of 16 (video codecs), "
-                f"got {self.screen_size}"
-            )
-        inner = self.arena_half_size - self.spawn_margin
-        if inner <= 0:
-            raise ValueError(
-                f"EnvConfig.spawn_margin ({self.spawn_margin}) must be smaller than "
-                f"arena_half_size ({self.arena_half_size})"
-            )
-        if self.min_goal_distance >= 2.0 * math.sqrt(2.0) * inner * 0.9:
-            raise ValueError(
-                f"EnvConfig.min_goal_distance ({self.min_goal_distance}) is too large for a "
-                f"spawn square of half-size {inner}"
-            )
-        if self.goal_radius >= self.min_goal_distance:
-            raise ValueError(
-                f"EnvConfig.goal_radius ({self.goal_radius}) must be smaller than "
-                f"min_goal_distance ({self.min_goal_distance})"
-            )
-
-    # -- derived ------------------------------------------------------------------------
-    @property
-    def position_bound(self) -> float:
-        """|x|, |y| never exceed this: the arena plus one step past the wall [cm]."""
-        return self.arena_half_size + self.car.max_speed * self.car.dt
-
-    @property
-    def goal_offset_bound(self) -> float:
-        """|goal_dx_body|, |goal_dy_body| never exceed this [cm]."""
-        return math.sqrt(2.0) * (self.arena_half_size + self.position_bound)
-
-    def obs_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        c = self.car
-        high = np.array(
-            [
-                self.position_bound,
-                self.position_bound,
-                1.0,
-                1.0,
-                c.max_speed,
-                c.max_turn_rate,
-                self.goal_offset_bound,
-                self.goal_offset_bound,
-            ],
-            dtype=np.float32,
-        )
-        return -high, high
-
-    def as_array(self) -> np.ndarray:
-        """Pack car and task constants for the kernels (layout ``P_*`` then ``T_*``)."""
-        p = np.empty(TASK_PARAM_DIM)
-        p[:CAR_PARAM_DIM] = self.car.as_array()
-        p[T_ARENA] = self.arena_half_size
-        p[T_GOAL_RADIUS] = self.goal_radius
-        p[T_PROGRESS_W] = self.progress_weight
-        p[T_TIME_PENALTY] = self.time_penalty
-        p[T_CONTROL_W] = self.control_weight
-        p[T_SUCCESS_BONUS] = self.success_bonus
-        p[T_OUT_PENALTY] = self.out_of_bounds_penalty
-        return p
-
-    # -- (de)serialisation --------------------------------------------------------------
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> EnvConfig:
-        check_keys(cls, data, "EnvConfig")
-        return cls(**dict(data))
-
-    @classmethod
-    def from_yaml(cls, path: str | os.PathLike[str]) -> EnvConfig:
-        return load_yaml(cls, path, "env config file")
-
-    def replace(self, **overrides: Any) -> EnvConfig:
-        """A copy with ``overrides`` applied; ``car`` may be a partial mapping."""
-        data = self.to_dict()
-        car = overrides.pop("car", None)
-        if isinstance(car, CarParams):
-            data["car"] = car.to_dict()
-        elif car is not None:
-            if not isinstance(car, Mapping):
-                raise ValueError(f"EnvConfig.car must be CarParams or a mapping, got {car!r}")
-            CarParams.from_dict(car)  # names an unknown key before merging
-            data["car"].update(car)
-        data.update(overrides)
-        return EnvConfig.from_dict(data)
+def observation_bounds(config: EnvConfig) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) of the observation; every bound holds on every step."""
+    c = config.car
+    bound = {
+        "x": config.position_bound,
+        "y": config.position_bound,
+        "cos_theta": 1.0,
+        "sin_theta": 1.0,
+        "v": c.max_speed,
+        "omega": c.max_turn_rate,
+        "goal_dx_body": config.goal_offset_bound,
+        "goal_dy_body": config.goal_offset_bound,
+    }
+    high = np.array([bound[name] for name in OBS_NAMES], dtype=np.float32)
+    return -high, high
 
 
-def resolve_config(
-    config: EnvConfig | Mapping[str, Any] | str | os.PathLike[str] | None, **overrides: Any
-) -> EnvConfig:
-    """An :class:`EnvConfig` from a config, mapping, YAML path or None, plus overrides."""
-    if config is None:
-        base = EnvConfig()
-    elif isinstance(config, EnvConfig):
-        base = config
-    elif isinstance(config, Mapping):
-        base = EnvConfig.from_dict(config)
-    elif isinstance(config, (str, os.PathLike)):
-        base = EnvConfig.from_yaml(config)
-    else:
-        raise ValueError(f"config must be an EnvConfig, mapping or YAML path, got {config!r}")
-    return base.replace(**overrides) if overrides else base
+def spaces_of(config: EnvConfig) -> tuple[spaces.Box, spaces.Box]:
+    """(observation space, action space) of one car."""
+    low, high = observation_bounds(config)
+    return (
+        spaces.Box(low, high, dtype=np.float32),
+        spaces.Box(-1.0, 1.0, shape=(ACTION_DIM,), dtype=np.float32),
+    )
 
 
 # ---------------------------------------------------------------------------------------
-# Compiled kernels over N cars. `p` is EnvConfig.as_array(). They write into buffers the
+# Compiled kernels over N cars. `p` is pack_params(config). They write into buffers the
 # caller owns (a returned array costs a single env step ~0.4 µs of boxing): observations
 # into a flat (N·8,) float32 array, row-major per car, so N = 1 needs no reshaping; the other
 # results into `out` (N·OUT_DIM,), car-major (out[i·OUT_DIM + k]): a car's results share a
 # cache line, which measured ~15 % faster than one stream per quantity; each quantity is a
-# contiguous (N,) slice the vector env hands out without a copy.
+# strided (N,) view the vector env hands out without a copy.
 
 
 @numba.njit(cache=True, inline="always")
@@ -393,7 +305,7 @@ def sample_car(
     [-(L − margin), L − margin]². One generator per car, so a vector env reproduces single
     envs seeded the same way.
     """
-    inner = config.arena_half_size - config.spawn_margin
+    inner = config.spawn_half_size
     # rng.random + affine maps in plain floats, not rng.uniform on arrays: the same
     # distribution at a fraction of the overhead, which matters when thousands of cars
     # autoreset in one vector step.
@@ -457,9 +369,11 @@ def _vector_option(name: str, value: Any, size: int) -> np.ndarray:
     try:
         arr = np.array(value, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError(f"reset option {name!r} must be {size} numbers, got {value!r}") from None
+        raise ValueError(
+            f"reset option {name!r} must be {size} numbers, got {echo(value)}"
+        ) from None
     if arr.shape != (size,):
         raise ValueError(f"reset option {name!r} must have shape ({size},), got {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"reset option {name!r} must be finite, got {value!r}")
+        raise ValueError(f"reset option {name!r} must be finite, got {echo(value)}")
     return arr

@@ -6,7 +6,7 @@ from agents.controller import ProportionalDampingController
 from agents.evaluate import evaluate
 from agents.record import BAND_HEIGHT, RecordConfig, Recorder, record
 from simplecar_env import make_env
-from simplecar_env.core import EnvConfig
+from simplecar_env.config import EnvConfig
 
 SMALL = EnvConfig(screen_size=128)  # same physics, small frames: fast to render and encode
 

@@ -3,9 +3,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agents import policies
+from agents import specs as policies
 from agents.controller import ProportionalDampingController, load_presets
-from agents.policies import SHIPPED_MODEL_DIR, inference_threads, parse_policy_spec
+from agents.specs import SHIPPED_MODEL_DIR, inference_threads, parse_policy_spec
 
 
 @pytest.fixture(scope="module")
@@ -13,7 +13,7 @@ def tiny_ppo(tmp_path_factory):
     """An untrained PPO model folder (model.zip only): loads like any other."""
     from stable_baselines3 import PPO
 
-    from agents.sb3_vec_env import SimpleCarVecEnv
+    from agents.ppo.vec_env import SimpleCarVecEnv
 
     folder = tmp_path_factory.mktemp("tiny-ppo")
     PPO(

@@ -8,7 +8,7 @@ import pytest
 
 import simplecar_env
 from simplecar_env import EnvConfig, SimpleCarEnv
-from simplecar_env.core import REWARD_TERMS
+from simplecar_env.reach import REWARD_TERMS
 
 
 def make(**kwargs):

@@ -3,14 +3,14 @@
     simplecar train --config configs/ppo.yaml [--seed N] [--total-timesteps N] [--n-envs N]
                     [--run-dir DIR] [--set KEY=VALUE ...] [--no-progress-bar]
     simplecar train --resume RUN_DIR [--total-timesteps N]
-    python -m agents.train ...                      (the same)
+    python -m agents.ppo.train ...                  (the same)
 
-The config is a :class:`~agents.train_config.TrainConfig` from YAML; flags override it. The
-training env is :class:`~agents.sb3_vec_env.SimpleCarVecEnv` in ``VecMonitor``, then
+The config is a :class:`~agents.ppo.config.TrainConfig` from YAML; flags override it. The
+training env is :class:`~agents.ppo.vec_env.SimpleCarVecEnv` in ``VecMonitor``, then
 ``VecNormalize`` if ``normalize`` (the shipped config instead trains
-:class:`~agents.train_policy.MirrorPolicy`, which scales raw observations itself).
+:class:`~agents.ppo.networks.MirrorPolicy`, which scales raw observations itself).
 Evaluation runs on its own env of the same kind, with the training's observation statistics
-frozen. The run folder's layout is in :mod:`agents.train_run`.
+frozen. The run folder's layout is in :mod:`agents.ppo.run`.
 
 Seeds. The same config and seed give the same parameters, bit for bit, on the same machine
 and library versions (CPU, fixed torch threads). Three seed blocks are kept disjoint so that
@@ -28,17 +28,16 @@ import os
 import shlex
 import sys
 import time
-from collections.abc import Sequence
 from dataclasses import dataclass
-from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from agents.atomic import write_text
-from agents.train_config import TrainConfig, policy_class_name
-from agents.train_run import (
+from agents.options import add_options, given
+from agents.ppo.config import TrainConfig, policy_class_name
+from agents.ppo.run import (
     COMMAND_FILE,
     CONFIG_FILE,
     EVALUATIONS_FILE,
@@ -56,6 +55,7 @@ from agents.train_run import (
     save_model,
     save_vecnormalize,
 )
+from agents.provenance import provenance_line
 
 EVAL_SEED = 1_000_000  # evaluation episode k during training uses seed EVAL_SEED + k
 TRAIN_SEED_OFFSET = 2_000_000  # training seeds are this plus a 32-bit mix (see _seeds)
@@ -93,7 +93,7 @@ def _seeds(seed: int, timesteps: int) -> tuple[int, int]:
 def _make_env(cfg: TrainConfig, n_envs: int, seed: int) -> Any:
     from stable_baselines3.common.vec_env import VecMonitor
 
-    from agents.sb3_vec_env import SimpleCarVecEnv
+    from agents.ppo.vec_env import SimpleCarVecEnv
 
     env = VecMonitor(SimpleCarVecEnv(n_envs, config=cfg.env_config()))
     env.seed(seed)
@@ -105,7 +105,7 @@ def ppo_kwargs(cfg: TrainConfig) -> dict[str, Any]:
     from stable_baselines3.common.utils import LinearSchedule
     from torch import nn
 
-    from agents import train_policy
+    from agents.ppo import networks
 
     kwargs = cfg.ppo.algorithm_kwargs()
     if cfg.ppo.lr_schedule == "linear":
@@ -120,7 +120,7 @@ def ppo_kwargs(cfg: TrainConfig) -> dict[str, Any]:
     if cfg.normalize:
         kwargs["policy"] = name
     else:
-        kwargs["policy"] = getattr(train_policy, name.rsplit(".", 1)[1])
+        kwargs["policy"] = getattr(networks, name.rsplit(".", 1)[1])
         policy_kwargs["features_extractor_kwargs"] = {"divisors": cfg.policy.obs_scale}
     kwargs["policy_kwargs"] = policy_kwargs
     return kwargs
@@ -204,7 +204,7 @@ def train(
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from agents.callbacks import RunCheckpointCallback, RunEvalCallback
+    from agents.ppo.callbacks import RunCheckpointCallback, RunEvalCallback
 
     cfg = config.resolved()
     run_dir = Path(run_dir)
@@ -299,13 +299,15 @@ def train(
 # The command line.
 
 
+# The TrainConfig fields that are flags of their own; any field is also --set KEY=VALUE.
+_FLAGS = ("seed", "total_timesteps", "n_envs", "progress_bar")
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--config", type=Path, help="TrainConfig YAML (default: the built-in tuned config)"
     )
-    parser.add_argument("--seed", type=int, help="override the config's seed")
-    parser.add_argument("--total-timesteps", type=int, help="override total_timesteps")
-    parser.add_argument("--n-envs", type=int, help="override n_envs")
+    add_options(parser, TrainConfig, only=_FLAGS)
     parser.add_argument(
         "--run-dir", type=Path, help="run folder to create (default: runs/<time>-seed<N>)"
     )
@@ -323,12 +325,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         dest="overrides",
         help="override any config field, e.g. --set ppo.learning_rate=1.0e-4 (VALUE is YAML)",
     )
-    parser.add_argument(
-        "--progress-bar",
-        action=argparse.BooleanOptionalAction,
-        default=None,
-        help="show a progress bar (default: the config's progress_bar)",
-    )
 
 
 def _overrides(args: argparse.Namespace) -> dict[str, Any]:
@@ -343,52 +339,14 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
             updates[key.strip()] = yaml.safe_load(value)
         except yaml.YAMLError as exc:
             raise ValueError(f"--set {key}: VALUE is not valid YAML: {exc}") from None
-    for name in ("seed", "total_timesteps", "n_envs"):
-        if getattr(args, name) is not None:
-            updates[name] = getattr(args, name)
-    if args.progress_bar is not None:
-        updates["progress_bar"] = args.progress_bar
+    updates.update(given(args, TrainConfig, only=_FLAGS))
     return updates
-
-
-def _command_line(args: argparse.Namespace) -> str:
-    """The command as given, rebuilt from the parsed flags (argv may not be ours)."""
-    words = ["simplecar", "train"]
-    for flag, value in (
-        ("--resume", args.resume),
-        ("--config", args.config),
-        ("--seed", args.seed),
-        ("--total-timesteps", args.total_timesteps),
-        ("--n-envs", args.n_envs),
-        ("--run-dir", args.run_dir),
-    ):
-        if value is not None:
-            words += [flag, str(value)]
-    for item in args.overrides:
-        words += ["--set", item]
-    if args.progress_bar is not None:
-        words.append("--progress-bar" if args.progress_bar else "--no-progress-bar")
-    return shlex.join(words)
-
-
-def _provenance() -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    parts = []
-    for dist in ("simplecar", "stable-baselines3", "torch", "gymnasium", "numpy"):
-        try:
-            parts.append(f"{dist} {version(dist)}")
-        except PackageNotFoundError:
-            pass
-    parts.append(f"python {sys.version.split()[0]}")
-    when = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC")
-    return f"# {when}, in {os.getcwd()}: {', '.join(parts)}"
 
 
 def _append_command(run_dir: Path, command: str) -> None:
     path = run_dir / COMMAND_FILE
     previous = path.read_text() if path.is_file() else ""
-    write_text(path, f"{previous}{_provenance()}\n{command}\n")
+    write_text(path, f"{previous}{provenance_line()}\n{command}\n")
 
 
 def prepare(args: argparse.Namespace) -> tuple[TrainConfig, Path, bool]:
@@ -429,7 +387,7 @@ def prepare(args: argparse.Namespace) -> tuple[TrainConfig, Path, bool]:
 def run(args: argparse.Namespace) -> int:
     cfg, run_dir, resume = prepare(args)
     run_dir.mkdir(parents=True, exist_ok=True)
-    _append_command(run_dir, _command_line(args))
+    _append_command(run_dir, getattr(args, "command_line", None) or shlex.join(sys.argv))
     verb = "resuming" if resume else "training"
     print(
         f"simplecar train: {verb} {run_dir} to {cfg.total_timesteps:,} timesteps "
@@ -453,11 +411,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    from agents.cli import main as cli_main
-
-    return cli_main(["train", *(sys.argv[1:] if argv is None else argv)])
-
-
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from agents.cli import main
+
+    raise SystemExit(main(["train", *sys.argv[1:]]))

@@ -22,6 +22,7 @@ from stable_baselines3.common.vec_env.base_vec_env import (
     VecEnvStepReturn,
 )
 
+from simplecar_env.reach import OUTPUTS
 from simplecar_env.vector import SimpleCarVectorEnv
 
 
@@ -29,10 +30,11 @@ class SimpleCarVecEnv(VecEnv):
     """``SimpleCarVecEnv(n_envs, **env_kwargs)``: n cars for SB3, in one compiled step.
 
     ``env_kwargs`` go to :class:`~simplecar_env.vector.SimpleCarVectorEnv` (``config``,
-    ``max_episode_steps``, ``render_mode``, EnvConfig overrides). Per-env infos carry
-    ``distance``, ``force``, ``torque``, ``is_success``, ``out_of_bounds`` and
-    ``TimeLimit.truncated``, plus ``terminal_observation`` when an episode ends; wrap it in
-    ``VecMonitor`` for episode returns and lengths.
+    ``max_episode_steps``, ``render_mode``, EnvConfig overrides). Per-env infos carry the
+    task's info values and flags (``distance``, ``force``, ``torque``, ``is_success``,
+    ``out_of_bounds``; :data:`simplecar_env.reach.OUTPUTS`) and ``TimeLimit.truncated``, plus
+    ``terminal_observation`` when an episode ends; wrap it in ``VecMonitor`` for episode
+    returns and lengths.
     """
 
     def __init__(self, n_envs: int, **env_kwargs: Any) -> None:
@@ -62,26 +64,7 @@ class SimpleCarVecEnv(VecEnv):
         obs, rewards, terminated, truncated, info = self.venv.step(self._actions)
         self._actions = None
         dones = terminated | truncated
-        timeouts = truncated & ~terminated
-        infos: list[dict[str, Any]] = [
-            {
-                "distance": d,
-                "force": f,
-                "torque": t,
-                "is_success": s,
-                "out_of_bounds": o,
-                "TimeLimit.truncated": to,
-            }
-            for d, f, t, s, o, to in zip(
-                info["distance"].tolist(),
-                info["force"].tolist(),
-                info["torque"].tolist(),
-                info["is_success"].tolist(),
-                info["out_of_bounds"].tolist(),
-                timeouts.tolist(),
-                strict=False,
-            )
-        ]
+        infos = OUTPUTS.per_env_infos(info, **{"TimeLimit.truncated": truncated & ~terminated})
         for i in np.flatnonzero(dones):
             infos[i]["terminal_observation"] = info["final_obs"][i]
         return obs, rewards.astype(np.float32), dones, infos

@@ -2,10 +2,10 @@
 
 | spec               | policy                                                           |
 |--------------------|------------------------------------------------------------------|
-| ``controller:NAME`` | the control law with preset NAME of ``configs/controller.yaml`` |
+| ``controller:NAME`` | the control law with the shipped preset NAME                   |
 | ``controller``     | ``controller:critically_damped``                                 |
 | ``ppo:PATH``       | a PPO model: a ``.zip``, or a folder with ``model.zip`` (and its  |
-|                    | ``vecnormalize.pkl``), loaded by :class:`~agents.ppo_policy.PPOPolicy` |
+|                    | statistics), loaded by :class:`~agents.ppo.inference.PPOPolicy`   |
 | ``ppo``            | the shipped model, ``agents/pretrained/``                        |
 
 :func:`parse_policy_spec` checks a spec's syntax and preset name without loading anything;
@@ -16,13 +16,17 @@ from __future__ import annotations
 
 import os
 import sys
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from simplecar_env.core import EnvConfig
+from agents.controller import DEFAULT_PRESET, load_presets
+from agents.ppo.run import MODEL_FILE
+from simplecar_env.config import EnvConfig
+from simplecar_env.validate import echo
 
 __all__ = [
     "CONTROLLER",
@@ -33,14 +37,14 @@ __all__ = [
     "PolicySpec",
     "inference_threads",
     "parse_policy_spec",
+    "unique_labels",
 ]
 
 CONTROLLER = "controller"
 PPO = "ppo"
 KINDS = (CONTROLLER, PPO)
-DEFAULT_PRESET = "critically_damped"
-# Resolved from this file, so `ppo` means the same model from any working directory.
-SHIPPED_MODEL_DIR = Path(__file__).resolve().parent / "pretrained"
+# Inside the package, so `ppo` means the same model from any working directory and install.
+SHIPPED_MODEL_DIR = Path(str(resources.files("agents").joinpath("pretrained")))
 
 
 @dataclass(frozen=True)
@@ -72,8 +76,6 @@ class PolicySpec:
         path = self.path
         if path is None:
             return None
-        from agents.ppo_policy import MODEL_FILE
-
         # As PPOPolicy.load resolves it; the shipped model is a folder even before it exists.
         return path / MODEL_FILE if path.is_dir() or self.shipped else path
 
@@ -88,18 +90,12 @@ class PolicySpec:
             from agents.controller import ProportionalDampingController
 
             return ProportionalDampingController.from_preset(self.target, config)
-        from agents.ppo_policy import PPOPolicy
+        from agents.ppo.inference import PPOPolicy
 
         return PPOPolicy.load(self.target)
 
     def __str__(self) -> str:
         return self.spec
-
-
-def _presets() -> list[str]:
-    from agents.controller import load_presets
-
-    return list(load_presets())
 
 
 def parse_policy_spec(text: str) -> PolicySpec:
@@ -108,21 +104,22 @@ def parse_policy_spec(text: str) -> PolicySpec:
     The error names the valid kinds, or the valid presets for an unknown preset name.
     """
     if not isinstance(text, str) or not text.strip():
-        raise ValueError(f"a policy spec must be a non-empty string, got {text!r}")
+        raise ValueError(f"a policy spec must be a non-empty string, got {echo(text)}")
     kind, sep, target = text.strip().partition(":")
     kind = kind.strip().lower()
     target = target.strip()
     valid = "valid specs: controller[:PRESET], ppo[:PATH]"
     if kind not in KINDS:
-        raise ValueError(f"unknown policy kind {kind!r} in {text!r}; {valid}")
+        raise ValueError(f"unknown policy kind {echo(kind)} in {echo(text)}; {valid}")
     if sep and not target:
-        raise ValueError(f"policy spec {text!r} has nothing after ':'; {valid}")
+        raise ValueError(f"policy spec {echo(text)} has nothing after ':'; {valid}")
     if kind == CONTROLLER:
         name = target or DEFAULT_PRESET
-        presets = _presets()
+        presets = list(load_presets())
         if name not in presets:
             raise ValueError(
-                f"unknown controller preset {name!r} in {text!r}; presets: {', '.join(presets)}"
+                f"unknown controller preset {echo(name)} in {echo(text)}; "
+                f"presets: {', '.join(presets)}"
             )
         return PolicySpec(CONTROLLER, name, name)
     if not target or Path(target).resolve() == SHIPPED_MODEL_DIR:
@@ -138,6 +135,16 @@ def _short_name(target: str) -> str:
     if path.suffix == ".zip":
         path = path.parent
     return path.name or str(path)
+
+
+def unique_labels(labels: Sequence[str]) -> list[str]:
+    """``labels`` with repeats told apart: ``PPO``, ``PPO #2`` (a policy beside itself)."""
+    seen: dict[str, int] = {}
+    out = []
+    for label in labels:
+        seen[label] = seen.get(label, 0) + 1
+        out.append(label if seen[label] == 1 else f"{label} #{seen[label]}")
+    return out
 
 
 @contextmanager

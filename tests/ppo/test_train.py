@@ -22,17 +22,18 @@ import yaml
 from agents import cli
 from agents.atomic import atomic_open
 from agents.evaluate import evaluate
-from agents.ppo_policy import PPOPolicy, vecnormalize_path
-from agents.train import EVAL_SEED, train
-from agents.train_config import PPOConfig, TrainConfig, rl_zoo_hyperparams
-from agents.train_run import (
+from agents.ppo.config import PPOConfig, TrainConfig, rl_zoo_hyperparams
+from agents.ppo.inference import PPOPolicy
+from agents.ppo.run import (
     EvalHistory,
     checkpoint_at,
     latest_checkpoint,
     list_checkpoints,
+    vecnormalize_path,
 )
+from agents.ppo.train import EVAL_SEED, train
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PPO_YAML = ROOT / "configs" / "ppo.yaml"
 RL_ZOO_YML = ROOT / "configs" / "rl_zoo" / "ppo.yml"
 PRETRAINED = ROOT / "agents" / "pretrained"
@@ -122,7 +123,7 @@ def test_ppo_fields_are_ppo_arguments():
         ({"normalize": False, "normalize_reward": True}, r"normalize_reward: true needs"),
         ({"normalize": True}, r"^policy.mirror: true needs normalize: false"),
         ({"policy": {"obs_scale": [1.0, 2.0]}}, r"^policy.obs_scale must have 8 entries"),
-        ({"policy": {"obs_scale": [1.0] * 7 + [0.0]}}, r"^policy.obs_scale\[\] must be in"),
+        ({"policy": {"obs_scale": [1.0] * 7 + [0.0]}}, r"^policy.obs_scale\[\] must be > 0"),
         ({"device": "tpu"}, r"^device must be one of"),
         ({"env": {"goal_radius": -1.0}}, r"^env: EnvConfig.goal_radius"),
         ({"env": {"goal_radus": 30.0}}, r"^env: unknown EnvConfig key"),
@@ -161,7 +162,7 @@ def test_yaml_round_trip_and_resolved_env():
 
 
 def test_flags_override_the_config_file(tmp_path):
-    from agents.train import add_arguments, prepare
+    from agents.ppo.train import add_arguments, prepare
 
     parser = cli.build_parser("train")
     args = parser.parse_args(
@@ -192,7 +193,7 @@ def test_rl_zoo_config_matches_configs_ppo_yaml():
 
 def test_mirror_is_a_symmetry_of_the_env():
     """What MirrorPolicy relies on: S, A map trajectories onto trajectories, same rewards."""
-    from agents.train_policy import mirror_action, mirror_observation
+    from agents.ppo.networks import mirror_action, mirror_observation
     from simplecar_env import SimpleCarEnv
 
     rng = np.random.default_rng(1)
@@ -304,7 +305,7 @@ def test_trained_model_loads_and_predicts(smoke_run):
 
 
 def test_shipped_config_trains_a_mirror_policy_without_statistics(mirror_run):
-    from agents.train_policy import MirrorPolicy, mirror_action, mirror_observation
+    from agents.ppo.networks import MirrorPolicy, mirror_action, mirror_observation
 
     for name in ("config.yaml", "model.zip", "best_model.zip", "evaluations.npz"):
         assert (mirror_run / name).is_file(), name
@@ -392,7 +393,7 @@ def test_sigkill_loses_at_most_one_checkpoint_interval(tmp_path):
     interval = 1024
     flags = set_flags({**NORMALIZED, "verbose": 1, "eval_freq": 10**6, "checkpoint_freq": interval})
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    base = [sys.executable, "-m", "agents.train"]
+    base = [sys.executable, "-m", "agents.ppo.train"]
     log = tmp_path / "first.log"
     with log.open("w") as out:
         proc = subprocess.Popen(
@@ -443,7 +444,7 @@ def test_rl_zoo_trains_the_zoo_config(tmp_path):
     assert zipfile.is_zipfile(model)
     from stable_baselines3 import PPO
 
-    from agents.train_policy import MirrorPolicy
+    from agents.ppo.networks import MirrorPolicy
 
     assert isinstance(PPO.load(model, device="cpu").policy, MirrorPolicy)
 

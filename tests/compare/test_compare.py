@@ -4,17 +4,21 @@ import math
 import pickle
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
-from agents import cli, compare, policies
-from agents.compare import (
-    DEFAULT_CONFIG_PATH,
-    DEFAULT_POLICIES,
-    CompareConfig,
-    config_from_args,
+from agents import cli
+from agents import specs as policies
+from agents.compare import CompareConfig, compare
+from agents.compare.cli import add_arguments, config_from_args
+from agents.compare.config import default_policies, output_files
+from agents.compare.figures import GIF_SCREEN_SIZE
+from agents.compare.metrics import (
+    SHOWCASE,
+    gif_picks,
     goal_bearings,
     paired_metrics,
     pick_showcase,
@@ -22,9 +26,10 @@ from agents.compare import (
 )
 from agents.controller import ProportionalDampingController
 from agents.evaluate import EvalResult, evaluate
-from simplecar_env.core import EnvConfig
+from simplecar_env.config import EnvConfig
 
 EPISODES = 20
+ROOT = Path(__file__).resolve().parents[2]
 ENV = EnvConfig()
 
 
@@ -34,7 +39,7 @@ def tiny_ppo(tmp_path_factory):
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from agents.sb3_vec_env import SimpleCarVecEnv
+    from agents.ppo.vec_env import SimpleCarVecEnv
 
     folder = tmp_path_factory.mktemp("tiny-ppo")
     env = VecNormalize(SimpleCarVecEnv(2), norm_reward=False)
@@ -55,7 +60,7 @@ def full_run(tmp_path_factory, tiny_ppo):
         out=str(out),
         gif_episodes=1,
     )
-    return compare.compare(config, echo=None, show_table=False), out
+    return compare(config, echo=None, show_table=False), out
 
 
 def _in(ci, lo=-math.inf, hi=math.inf):
@@ -65,7 +70,7 @@ def _in(ci, lo=-math.inf, hi=math.inf):
 @pytest.mark.slow
 def test_compare_writes_every_file_with_sane_values(full_run, tiny_ppo):
     run, out = full_run
-    for name in compare.output_files(run.config):
+    for name in output_files(run.config):
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
     assert not list(out.glob(".*tmp*"))  # no temp files left behind
 
@@ -135,7 +140,7 @@ def test_compare_pictures_and_gif(full_run):
             assert np.asarray(im.convert("L")).std() > 5  # not blank
     with Image.open(out / "compare.gif") as gif:
         assert gif.format == "GIF" and gif.n_frames > 5
-        assert gif.size == (2 * compare.GIF_SCREEN_SIZE, compare.GIF_SCREEN_SIZE + 32)
+        assert gif.size == (2 * GIF_SCREEN_SIZE, GIF_SCREEN_SIZE + 32)
     assert (out / "compare.gif").stat().st_size < 1_000_000
 
 
@@ -166,7 +171,7 @@ def test_default_set_without_the_shipped_model_runs_the_presets(tmp_path, monkey
     notice = [line for line in stdout.splitlines() if "shipped PPO model not found" in line]
     assert len(notice) == 1 and str(missing / "model.zip") in notice[0]
     summary = json.loads((out / "summary.json").read_text())
-    assert list(summary["policies"]) == [s for s in DEFAULT_POLICIES if s != "ppo"]
+    assert list(summary["policies"]) == [s for s in default_policies() if s != "ppo"]
     assert summary["notes"] == [notice[0]]
     assert not (out / "trajectories.png").exists() and not (out / "compare.gif").exists()
 
@@ -218,11 +223,11 @@ def test_config_validation_names_the_field():
 
 
 def test_shipped_yaml_is_the_defaults_and_flags_override_it(tmp_path):
-    assert CompareConfig.from_yaml(DEFAULT_CONFIG_PATH) == CompareConfig()
+    assert CompareConfig.from_yaml(ROOT / "configs" / "compare.yaml") == CompareConfig()
     path = tmp_path / "c.yaml"
     path.write_text(yaml.safe_dump({"episodes": 50, "gif": False, "policies": ["controller"]}))
     parser = argparse.ArgumentParser()
-    compare.add_arguments(parser)
+    add_arguments(parser)
     args = parser.parse_args(["--config", str(path), "--episodes", "7", "--no-plots"])
     config = config_from_args(args)
     assert (config.episodes, config.gif, config.plots) == (7, False, False)
@@ -234,7 +239,7 @@ def test_baseline_outside_the_set_is_added_first():
     config = CompareConfig(policies=("controller:tuned",), baseline="controller:oscillating")
     specs = [s.spec for s in config.policy_specs()]
     assert specs == ["controller:oscillating", "controller:tuned"]
-    assert compare.paired_references(config, specs) == [
+    assert config.paired_references(specs) == [
         "controller:oscillating",
         "controller:tuned",
     ]
@@ -250,7 +255,7 @@ def test_goal_bearings_known_values():
 
 def test_pick_showcase_finds_each_wanted_bearing():
     # For every panel one exact (bearing, distance) match, hidden among decoys 20° off.
-    exact = [(b, d) for _, b, d in compare.SHOWCASE]
+    exact = [(b, d) for _, b, d in SHOWCASE]
     decoys = [(b + off, 350.0) for b, _ in exact for off in (-20.0, 20.0)]
     cases = decoys[:7] + exact + decoys[7:]
     bearing = np.deg2rad([b for b, _ in cases])
@@ -258,10 +263,10 @@ def test_pick_showcase_finds_each_wanted_bearing():
     goals = np.stack([dist * np.cos(bearing), dist * np.sin(bearing)], axis=1)
     starts = np.zeros((len(cases), 5))
     picks = pick_showcase(starts, goals)
-    assert [name for name, _ in picks] == [name for name, _, _ in compare.SHOWCASE]
+    assert [name for name, _ in picks] == [name for name, _, _ in SHOWCASE]
     assert [k for _, k in picks] == list(range(7, 7 + len(exact)))
     assert len(pick_showcase(starts[:4], goals[:4], 9)) == 4
-    assert compare.gif_picks(picks, 2) == [dict(picks)["behind"], dict(picks)["left"]]
+    assert gif_picks(picks, 2) == [dict(picks)["behind"], dict(picks)["left"]]
 
 
 def _result(success, time, **extra):

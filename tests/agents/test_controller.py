@@ -1,5 +1,6 @@
 import math
 import warnings
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -7,7 +8,6 @@ import pytest
 
 import simplecar_env  # noqa: F401  (registers SimpleCar-v0)
 from agents.controller import (
-    DEFAULT_CONFIG_PATH,
     EulerStabilityWarning,
     Gains,
     ProportionalDampingController,
@@ -23,6 +23,8 @@ from simplecar_env.dynamics import THETA, X, Y
 
 PRESETS = ("critically_damped", "underdamped", "oscillating", "tuned")
 GAINS = Gains(k_v1=2.0, k_p=3.0, k_v2=4.0)
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def at_rest_obs(goal, config=None):
@@ -218,7 +220,7 @@ def test_presets_have_their_regimes():
 def test_from_preset_works_from_any_cwd(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     ctrl = ProportionalDampingController.from_preset("underdamped", {"goal_radius": 30.0})
-    assert ctrl.gains == load_gains("underdamped", DEFAULT_CONFIG_PATH)
+    assert ctrl.gains == load_gains("underdamped", ROOT / "configs" / "controller.yaml")
     assert ctrl.config.goal_radius == 30.0
 
 

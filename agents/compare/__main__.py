@@ -1,0 +1,7 @@
+"""``python -m agents.compare …``, the same as ``simplecar compare …``."""
+
+import sys
+
+from agents.cli import main
+
+raise SystemExit(main(["compare", *sys.argv[1:]]))

@@ -1,0 +1,33 @@
+"""``simplecar compare``'s command line: every CompareConfig field is a flag, plus ``--config``."""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import replace
+
+from agents.compare.config import CompareConfig
+from agents.compare.runner import compare
+from agents.options import add_options, given
+
+__all__ = ["add_arguments", "config_from_args", "run"]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--config",
+        metavar="YAML",
+        default=None,
+        help="a CompareConfig YAML (e.g. configs/compare.yaml); flags override it",
+    )
+    add_options(parser, CompareConfig)
+
+
+def config_from_args(args: argparse.Namespace) -> CompareConfig:
+    """The :class:`CompareConfig` of parsed flags: ``--config`` (or defaults), then flags."""
+    base = CompareConfig.from_yaml(args.config) if args.config else CompareConfig()
+    return replace(base, **given(args, CompareConfig))
+
+
+def run(args: argparse.Namespace) -> int:
+    compare(config_from_args(args), command=getattr(args, "command_line", None))
+    return 0

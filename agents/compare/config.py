@@ -1,0 +1,150 @@
+"""The typed settings of one ``simplecar compare`` run, and the names of the files it writes.
+
+Every setting is a :class:`CompareConfig` field, written once: the YAML key
+(``configs/compare.yaml``), the flag (``--episodes``, ``--no-gif``…) and its help all come
+from it (:mod:`agents.options`).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, replace
+from typing import Any
+
+from agents.compare import stats
+from agents.controller import DEFAULT_PRESET, TUNED, load_presets
+from agents.options import option
+from agents.specs import CONTROLLER, PPO, PolicySpec, parse_policy_spec
+from simplecar_env.config import EnvConfig, env_reference, resolve_config
+from simplecar_env.configfile import ConfigFile
+from simplecar_env.validate import check, echo, flag, integer
+
+__all__ = [
+    "DEFAULT_BASELINE",
+    "MAX_PANELS",
+    "TUNED_SPEC",
+    "CompareConfig",
+    "default_policies",
+    "output_files",
+]
+
+DEFAULT_BASELINE = f"{CONTROLLER}:{DEFAULT_PRESET}"
+TUNED_SPEC = f"{CONTROLLER}:{TUNED}"  # the project's claim is PPO vs the best-tuned law
+MAX_PANELS = 9
+
+# The files a run writes into its folder.
+SUMMARY_JSON = "summary.json"
+SUMMARY_MD = "summary.md"
+EPISODES_NPZ = "episodes.npz"
+TRAJECTORIES_PNG = "trajectories.png"
+TIME_TO_GOAL_PNG = "time_to_goal.png"
+COMPARE_GIF = "compare.gif"
+CONFIG_YAML = "config.yaml"
+COMMAND_TXT = "command.txt"
+
+
+def default_policies() -> tuple[str, ...]:
+    """Every shipped law preset, in file order, then the shipped PPO model."""
+    return (*(f"{CONTROLLER}:{name}" for name in load_presets()), PPO)
+
+
+@dataclass(frozen=True)
+class CompareConfig(ConfigFile):
+    """One ``simplecar compare`` run. Loaded from YAML; flags override fields."""
+
+    episodes: int = option(1000, "episodes per policy; episode k is reset(seed=SEED + k)")
+    seed: int = option(0, "the first episode's seed (PPO training evaluates on other seeds)")
+    policies: tuple[str, ...] = option(
+        (),
+        "a policy spec, controller[:PRESET] or ppo[:PATH], repeatable (none: every law preset "
+        "and the shipped PPO model, `ppo`)",
+        flag="--policy",
+        metavar="SPEC",
+    )
+    baseline: str = option(
+        DEFAULT_BASELINE,
+        f"reference of the paired time comparison ({TUNED_SPEC} is added when in the set)",
+        metavar="SPEC",
+    )
+    out: str = option("results", "output folder", metavar="DIR")
+    env: str | dict[str, Any] | None = option(
+        None, "EnvConfig YAML (in a YAML config: a path, a mapping or null)", metavar="YAML"
+    )
+    plots: bool = option(True, "write trajectories.png and time_to_goal.png")
+    gif: bool = option(True, "write compare.gif")
+    trajectory_panels: int = option(9, "start/goal pairs in trajectories.png (1-9)")
+    gif_episodes: int = option(2, "episodes in compare.gif (1-9), taken from those pairs")
+    bootstrap_resamples: int = option(stats.BOOTSTRAP_RESAMPLES, "resamples per bootstrap interval")
+    bootstrap_seed: int = option(
+        stats.BOOTSTRAP_SEED, "the bootstrap's RNG seed: same data, same intervals"
+    )
+
+    _file_kind = "compare config"
+
+    def __post_init__(self) -> None:
+        check(self, "episodes", integer, ge=1)
+        check(self, "seed", integer, ge=0)
+        if isinstance(self.policies, str) or not isinstance(self.policies, (list, tuple)):
+            raise ValueError(f"CompareConfig.policies must be a list, got {echo(self.policies)}")
+        object.__setattr__(self, "policies", tuple(self.policies))
+        specs = []
+        for text in self.policies:
+            try:
+                specs.append(parse_policy_spec(text))
+            except ValueError as exc:
+                raise ValueError(f"CompareConfig.policies: {exc}") from None
+        canonical = [s.spec for s in specs]
+        twice = sorted({c for c in canonical if canonical.count(c) > 1})
+        if twice:
+            raise ValueError(f"CompareConfig.policies: {twice} given more than once")
+        try:
+            parse_policy_spec(self.baseline)
+        except ValueError as exc:
+            raise ValueError(f"CompareConfig.baseline: {exc}") from None
+        if not isinstance(self.out, (str, os.PathLike)) or not os.fspath(self.out):
+            raise ValueError(f"CompareConfig.out must be a folder path, got {echo(self.out)}")
+        object.__setattr__(self, "out", os.fspath(self.out))
+        object.__setattr__(self, "env", env_reference("CompareConfig.env", self.env))
+        check(self, "plots", flag)
+        check(self, "gif", flag)
+        check(self, "trajectory_panels", integer, ge=1, le=MAX_PANELS)
+        check(self, "gif_episodes", integer, ge=1, le=MAX_PANELS)
+        check(self, "bootstrap_resamples", integer, ge=1)
+        check(self, "bootstrap_seed", integer, ge=0)
+
+    # -- derived ----------------------------------------------------------------------------
+    def env_config(self) -> EnvConfig:
+        return resolve_config(self.env)
+
+    @property
+    def uses_default_policies(self) -> bool:
+        return not self.policies
+
+    def policy_specs(self) -> list[PolicySpec]:
+        """The policies to compare, in order; the baseline is added first if not among them."""
+        specs = [parse_policy_spec(p) for p in (self.policies or default_policies())]
+        baseline = parse_policy_spec(self.baseline)
+        if baseline.spec not in [s.spec for s in specs]:
+            specs.insert(0, baseline)
+        return specs
+
+    def paired_references(self, specs: list[str]) -> list[str]:
+        """What every policy is paired against: the baseline, then the tuned law if in ``specs``."""
+        refs = [parse_policy_spec(self.baseline).spec]
+        if TUNED_SPEC in specs and TUNED_SPEC not in refs:
+            refs.append(TUNED_SPEC)
+        return refs
+
+    def resolved(self, specs: list[str]) -> CompareConfig:
+        """What ran, self-contained: the env spelled out and the policies actually compared."""
+        return replace(self, env=self.env_config().to_dict(), policies=tuple(specs))
+
+
+def output_files(config: CompareConfig) -> list[str]:
+    """The files a run of ``config`` writes into its folder."""
+    files = [SUMMARY_JSON, SUMMARY_MD, EPISODES_NPZ, CONFIG_YAML, COMMAND_TXT]
+    if config.plots:
+        files += [TRAJECTORIES_PNG, TIME_TO_GOAL_PNG]
+    if config.gif:
+        files.append(COMPARE_GIF)
+    return files

@@ -1,0 +1,337 @@
+"""The comparison's results as data and text: ``summary.json``, ``summary.md``, the terminal.
+
+:func:`summarize` gathers every metric, the parameters and the versions into one JSON-ready
+dict; the Markdown and terminal tables are both drawn from it (:func:`table_rows`,
+:func:`bearing_rows`), so they always agree.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+import shlex
+import sys
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.atomic import atomic_open, write_text
+from agents.compare import stats
+from agents.compare.config import (
+    COMMAND_TXT,
+    CONFIG_YAML,
+    EPISODES_NPZ,
+    SUMMARY_JSON,
+    SUMMARY_MD,
+    CompareConfig,
+    output_files,
+)
+from agents.compare.metrics import BEARING_BINS, PolicyRun, paired_metrics, policy_metrics
+from agents.provenance import versions
+from agents.specs import PPO
+from simplecar_env.config import EnvConfig
+
+__all__ = ["bearing_rows", "markdown", "print_tables", "summarize", "table_rows", "write_tables"]
+
+SUMMARY_FORMAT = "simplecar-compare/1"
+
+
+def summarize(
+    config: CompareConfig, env_config: EnvConfig, runs: Sequence[PolicyRun], notes: list[str]
+) -> dict[str, Any]:
+    """The whole ``summary.json``: per-policy metrics, pairings, parameters, versions."""
+    boot = {"resamples": config.bootstrap_resamples, "seed": config.bootstrap_seed}
+    by_spec = {pr.spec.spec: pr for pr in runs}
+    refs = config.paired_references(list(by_spec))
+    policies = {}
+    for pr in runs:
+        result = pr.result
+        entry: dict[str, Any] = {"label": pr.label, "kind": pr.spec.kind, "spec": pr.spec.spec}
+        if pr.spec.kind == PPO:
+            entry["model"] = str(pr.spec.model_file)
+        entry.update(policy_metrics(result, env_config.goal_radius, **boot))
+        entry["paired"] = {
+            ref: None
+            if ref == pr.spec.spec
+            else paired_metrics(result, by_spec[ref].result, **boot)
+            for ref in refs
+        }
+        pr.metrics = entry
+        policies[pr.spec.spec] = entry
+    return {
+        "format": SUMMARY_FORMAT,
+        "parameters": {
+            "episodes": config.episodes,
+            "seed": config.seed,
+            "episode_seeds": f"episode k is reset(seed={config.seed} + k), "
+            f"k = 0..{config.episodes - 1}",
+            "policies": [pr.spec.spec for pr in runs],
+            "baseline": refs[0],
+            "paired_references": refs,
+            "confidence": 0.95,
+            "success_interval": f"Wilson score, z = {stats.Z_95}",
+            "bootstrap": {"method": "percentile", **boot},
+            "deterministic": True,
+            "definitions": {
+                "time_to_goal_s": "steps · dt until the goal is reached, over successes",
+                "path_ratio": "path driven / (start-to-goal distance − goal radius), over "
+                "successes; 1 is the shortest possible path",
+                "control_effort": "mean over episodes of the per-step mean ‖u‖² of the "
+                "normalised, clipped action",
+                "final_distance_failures_cm": "distance to the goal when a failed episode "
+                "ended (left the arena or timed out)",
+                "paired": "time to goal of the policy minus the reference's, over the "
+                "episodes both reach; negative = faster",
+                "by_goal_bearing": {name: [lo, hi] for name, lo, hi in BEARING_BINS},
+            },
+            "env": env_config.to_dict(),
+        },
+        "versions": versions(),
+        "notes": list(notes),
+        "policies": policies,
+        "files": output_files(config),
+    }
+
+
+def _json_safe(obj: Any) -> Any:
+    """NaN/inf → null (JSON has neither), numpy scalars → Python numbers."""
+    if isinstance(obj, Mapping):
+        return {str(k): _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_json_safe(v) for v in obj]
+    if isinstance(obj, (np.bool_, bool)):
+        return bool(obj)
+    if isinstance(obj, (np.integer, int)):
+        return int(obj)
+    if isinstance(obj, (np.floating, float)):
+        # 12 significant digits: 2.65, not steps · dt's 2.6500000000000004.
+        return float(f"{obj:.12g}") if math.isfinite(obj) else None
+    return obj
+
+
+# A cell is (value, detail): Markdown writes "value [detail]" on one line, rich puts the
+# detail (the interval, a count) dimmed on a second line so the table fits a terminal.
+Cell = tuple[str, str]
+DASH = "—"
+
+
+def _num(value: float | None, digits: int, signed: bool = False) -> str:
+    if value is None or not math.isfinite(value):
+        return DASH
+    if round(value, digits) == 0:
+        value = 0.0  # no "−0.00"
+    text = f"{value:+.{digits}f}" if signed else f"{value:.{digits}f}"
+    return text.replace("-", "−")
+
+
+def _ci_cell(value: float, ci: Sequence[float], digits: int, signed: bool = False) -> Cell:
+    if value is None or not math.isfinite(value):
+        return DASH, ""
+    lo, hi = (_num(c, digits, signed) for c in ci)
+    return _num(value, digits, signed), f"[{lo}, {hi}]"
+
+
+def _paired_cell(p: Mapping[str, Any] | None, episodes: int) -> Cell:
+    if p is None:
+        return "(reference)", ""
+    value, ci = _ci_cell(p["mean_diff_s"], p["ci"], 2, signed=True)
+    if p["n"] < episodes and value != DASH:
+        ci += f" n={p['n']}"
+    return value, ci
+
+
+def table_rows(
+    summary: Mapping[str, Any], *, paired: bool = True
+) -> tuple[list[str], list[list[Cell]]]:
+    """The main table, one row per policy: header and (value, interval) cells.
+
+    ``paired``: with a Δt column per reference (the Markdown table; the terminal shows those
+    in the paired tables instead).
+    """
+    refs = summary["parameters"]["paired_references"] if paired else []
+    policies = summary["policies"]
+    header = [
+        "policy",
+        "success",
+        "time to goal [s]",
+        "median time [s]",
+        "path ratio",
+        "effort ‖u‖²",
+        "failures: final dist. [cm]",
+        *[f"Δt vs {policies[r]['label']} [s]" for r in refs],
+    ]
+    rows = []
+    for entry in policies.values():
+        s, t = entry["success"], entry["time_to_goal_s"]
+        fail = entry["final_distance_failures_cm"]
+        rate: Cell = (
+            f"{100 * s['rate']:.1f} %",
+            f"[{100 * s['ci'][0]:.1f}, {100 * s['ci'][1]:.1f}]",
+        )
+        final: Cell = (DASH, "") if fail["n"] == 0 else (_num(fail["value"], 0), f"n={fail['n']}")
+        rows.append(
+            [
+                (entry["label"], ""),
+                rate,
+                _ci_cell(t["mean"], t["mean_ci"], 2),
+                _ci_cell(t["median"], t["median_ci"], 2),
+                _ci_cell(entry["path_ratio"]["value"], entry["path_ratio"]["ci"], 3),
+                _ci_cell(entry["control_effort"]["value"], entry["control_effort"]["ci"], 3),
+                final,
+                *[_paired_cell(entry["paired"][r], entry["episodes"]) for r in refs],
+            ]
+        )
+    return header, rows
+
+
+def bearing_rows(summary: Mapping[str, Any], ref: str) -> tuple[list[str], list[list[Cell]]]:
+    """Paired Δt against ``ref``, overall and per goal-bearing bin, one row per other policy."""
+    policies = summary["policies"]
+    header = [
+        f"Δt vs {policies[ref]['label']} [s]",
+        "all",
+        "goal ahead (≤ 45°)",
+        "side (45–135°)",
+        "behind (> 135°)",
+        "faster / slower",
+    ]
+    rows = []
+    for entry in policies.values():
+        paired = entry["paired"][ref]
+        if paired is None:
+            continue
+        overall = _ci_cell(paired["mean_diff_s"], paired["ci"], 2, signed=True)
+        cells: list[Cell] = [(entry["label"], ""), (overall[0], f"{overall[1]}\nn={paired['n']}")]
+        for name, _, _ in BEARING_BINS:
+            e = paired["by_goal_bearing"][name]
+            value, ci = _ci_cell(e["value"], e["ci"], 2, signed=True)
+            cells.append((value, f"{ci}\nn={e['n']}" if value != DASH else ""))
+        if paired["n"]:
+            share = f"{100 * paired['faster_share']:.0f} % / {100 * paired['slower_share']:.0f} %"
+            cells.append((share, ""))
+        else:
+            cells.append((DASH, ""))
+        rows.append(cells)
+    return header, rows
+
+
+def _caption(summary: Mapping[str, Any]) -> str:
+    p = summary["parameters"]
+    return (
+        f"{p['episodes']} episodes per policy, the same for all (episode k: "
+        f"`reset(seed={p['seed']} + k)`), deterministic. Brackets: 95 % intervals (Wilson for "
+        f"success; percentile bootstrap, {p['bootstrap']['resamples']} resamples, otherwise). "
+        "Time to goal and path ratio (path / straight line to the goal circle): over "
+        "successes; effort: mean ‖u‖² over all episodes. Δt: paired time to goal, policy − "
+        "reference, on the episodes both reach (negative = faster)."
+    )
+
+
+def markdown(summary: Mapping[str, Any]) -> str:
+    """``summary.md``: the main table and its caption, then the paired tables by bearing."""
+
+    def md_table(header: list[str], rows: list[list[Cell]]) -> list[str]:
+        def cell(c: Cell) -> str:
+            return f"{c[0]} {c[1]}".replace("\n", " ") if c[1] else c[0]
+
+        align = ["---"] + ["--:"] * (len(header) - 1)
+        return [
+            "| " + " | ".join(header) + " |",
+            "| " + " | ".join(align) + " |",
+            *["| " + " | ".join(cell(c) for c in row) + " |" for row in rows],
+        ]
+
+    lines = md_table(*table_rows(summary))
+    lines += ["", _caption(summary)]
+    for ref in summary["parameters"]["paired_references"]:
+        header, rows = bearing_rows(summary, ref)
+        if rows:
+            lines += ["", *md_table(header, rows)]
+    if summary["notes"]:
+        lines += ["", *[f"> {n}" for n in summary["notes"]]]
+    return "\n".join(lines) + "\n"
+
+
+def print_tables(summary: Mapping[str, Any]) -> None:
+    """The tables on stdout, with rich if it is installed (else the Markdown)."""
+    try:
+        from rich import box
+        from rich.console import Console
+        from rich.table import Table
+        from rich.text import Text
+    except ImportError:
+        print(markdown(summary))
+        return
+    # Piped output has no width; give the tables room rather than rich's 80 columns.
+    piped = not sys.stdout.isatty() and "COLUMNS" not in os.environ
+    console = Console(width=120 if piped else None)
+
+    def show(title: str | None, header: list[str], rows: list[list[Cell]]) -> None:
+        table = Table(title=title, box=box.SIMPLE_HEAD, title_justify="left", title_style="bold")
+        for i, name in enumerate(header):
+            table.add_column(name, justify="left" if i == 0 else "right", no_wrap=i == 0)
+        for row in rows:
+            cells = [Text(row[0][0], style="bold")]
+            for value, detail in row[1:]:
+                text = Text(value)
+                if detail:
+                    text.append("\n" + detail, style="dim")
+                cells.append(text)
+            table.add_row(*cells)
+        console.print(table)
+
+    p = summary["parameters"]
+    title = f"simplecar compare: {p['episodes']} episodes, seed {p['seed']}"
+    show(title, *table_rows(summary, paired=False))
+    console.print(_caption(summary).replace("`", ""), style="dim")
+    for ref in p["paired_references"]:
+        header, rows = bearing_rows(summary, ref)
+        if rows:
+            show(None, header, rows)
+
+
+def write_tables(
+    out: Path,
+    config: CompareConfig,
+    summary: Mapping[str, Any],
+    runs: Sequence[PolicyRun],
+    command: str | None,
+) -> None:
+    """``summary.json``, ``summary.md``, ``config.yaml``, ``command.txt``, ``episodes.npz``."""
+    text = json.dumps(_json_safe(summary), indent=2, ensure_ascii=False, allow_nan=False)
+    write_text(out / SUMMARY_JSON, text + "\n")
+    write_text(out / SUMMARY_MD, markdown(summary))
+    write_text(out / CONFIG_YAML, config.resolved([pr.spec.spec for pr in runs]).to_yaml())
+    if command is None:
+        command = shlex.join([os.path.basename(sys.argv[0]), *sys.argv[1:]])
+    write_text(out / COMMAND_TXT, command + "\n")
+    first = runs[0].result
+    arrays: dict[str, np.ndarray] = {
+        "specs": np.array([pr.spec.spec for pr in runs]),
+        "labels": np.array([pr.label for pr in runs]),
+        "seeds": config.seed + np.arange(config.episodes),
+        "starts": first.starts,
+        "goals": first.goals,
+    }
+    for i, pr in enumerate(runs):
+        r = pr.result
+        for name in (
+            "success",
+            "out_of_bounds",
+            "steps",
+            "time",
+            "returns",
+            "path_length",
+            "straight_line",
+            "final_distance",
+            "control_effort",
+        ):
+            arrays[f"p{i}_{name}"] = getattr(r, name)
+    buffer = io.BytesIO()
+    np.savez_compressed(buffer, **arrays)  # type: ignore[arg-type]  # numpy's stub: allow_pickle
+    with atomic_open(out / EPISODES_NPZ) as fh:
+        fh.write(buffer.getvalue())

@@ -1,0 +1,141 @@
+"""The comparison itself: load every policy, drive the same episodes, write the results."""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.compare.config import (
+    COMPARE_GIF,
+    TIME_TO_GOAL_PNG,
+    TRAJECTORIES_PNG,
+    CompareConfig,
+    output_files,
+)
+from agents.compare.metrics import PolicyRun, pick_showcase
+from agents.evaluate import evaluate
+from agents.specs import PolicySpec, inference_threads, parse_policy_spec, unique_labels
+from simplecar_env.config import EnvConfig
+
+__all__ = ["CompareRun", "compare"]
+
+
+@dataclass
+class CompareRun:
+    """What :func:`compare` produced: per-policy runs, the summary, files and stage times."""
+
+    config: CompareConfig
+    runs: list[PolicyRun]
+    summary: dict[str, Any]
+    files: list[Path]
+    notes: list[str]
+    timings: dict[str, float]  # wall seconds per stage, and "total"
+
+
+def compare(
+    config: CompareConfig,
+    *,
+    command: str | None = None,
+    echo: Callable[[str], None] | None = print,
+    show_table: bool = True,
+) -> CompareRun:
+    """Run the comparison ``config`` describes and write its files (see :mod:`agents.compare`).
+
+    Args:
+        config: what to compare and where to write.
+        command: the command line for ``command.txt`` (default: ``sys.argv``).
+        echo: where notices and progress lines go (None: nowhere).
+        show_table: print the results table (rich; the Markdown one without rich).
+    """
+    from agents.compare import figures, report
+
+    say = echo or (lambda _: None)
+    timings: dict[str, float] = {}
+    clock = time.perf_counter()
+
+    def lap(stage: str) -> None:
+        nonlocal clock
+        now = time.perf_counter()
+        timings[stage] = now - clock
+        clock = now
+
+    env_config = config.env_config()
+    out = Path(config.out)
+    notes: list[str] = []
+    loaded = _load_policies(config, env_config, notes, say)
+    lap("load")
+
+    runs = []
+    with inference_threads(1):
+        for spec, label, policy in loaded:
+            result = evaluate(
+                policy, config.episodes, config.seed, env_config, record_trajectories=config.plots
+            )
+            runs.append(PolicyRun(spec, label, policy, result))
+    first = runs[0].result
+    for pr in runs[1:]:  # one episode set for all: the whole comparison rests on it
+        r = pr.result
+        if not (np.array_equal(r.starts, first.starts) and np.array_equal(r.goals, first.goals)):
+            raise RuntimeError(f"{pr.label} drove other episodes than {runs[0].label}")
+    lap("evaluate")
+
+    summary = report.summarize(config, env_config, runs, notes)
+    lap("statistics")
+
+    out.mkdir(parents=True, exist_ok=True)
+    report.write_tables(out, config, summary, runs, command)
+    lap("write")
+    if show_table:
+        report.print_tables(summary)
+
+    showcase = pick_showcase(first.starts, first.goals, config.trajectory_panels)
+    if config.plots:
+        figures.plot_trajectories(out / TRAJECTORIES_PNG, runs, showcase, env_config)
+        figures.plot_time_to_goal(out / TIME_TO_GOAL_PNG, runs, config.episodes)
+        lap("plots")
+    if config.gif:
+        figures.write_compare_gif(out / COMPARE_GIF, runs, config, env_config, showcase)
+        lap("gif")
+    timings["total"] = sum(timings.values())
+    files = [out / name for name in output_files(config)]
+    say(f"wrote {', '.join(p.name for p in files)} to {out}{os.sep} in {timings['total']:.1f} s")
+    return CompareRun(config, runs, summary, files, notes, timings)
+
+
+def _load_policies(
+    config: CompareConfig, env_config: EnvConfig, notes: list[str], say: Callable[[str], None]
+) -> list[tuple[PolicySpec, str, Any]]:
+    """(spec, label, policy) of each policy; the default set skips a missing shipped model."""
+    baseline = parse_policy_spec(config.baseline).spec
+    specs = []
+    for spec in config.policy_specs():
+        if spec.exists():
+            specs.append(spec)
+        elif spec.shipped and config.uses_default_policies and spec.spec != baseline:
+            note = (
+                f"note: shipped PPO model not found at {spec.model_file}; comparing the "
+                "control-law presets only (train one with `simplecar train`, or pass "
+                "--policy ppo:PATH)"
+            )
+            notes.append(note)
+            say(note)
+        else:
+            raise FileNotFoundError(f"PPO model not found: {spec.model_file} (policy {spec})")
+    labels = unique_labels([s.label for s in specs])
+    loaded = []
+    for spec, label in zip(specs, labels, strict=True):
+        try:
+            policy = spec.load(env_config)
+        except ImportError as exc:
+            raise ImportError(
+                f"policy {spec} needs stable-baselines3 and torch: pip install "
+                f"'simplecar[train]' ({exc})"
+            ) from exc
+        loaded.append((spec, label, policy))
+    return loaded

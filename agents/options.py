@@ -1,0 +1,129 @@
+"""Each command-line option written once: as a field of its command's config dataclass.
+
+A config field made with :func:`option` carries its one-line help; :func:`add_options` builds
+the argparse flags from the fields (name, type, help and default all come from the field),
+and :func:`given` reads back the flags the user actually passed, ready for
+``dataclasses.replace(config, **given(args, Config))``. So a setting is declared in one
+place and the YAML key, the flag and its help cannot drift apart (CleanRL's ``Args`` idea,
+without the dependency).
+
+Flags default to ``None`` so that an omitted flag never overrides a YAML value; bools become
+``--x/--no-x`` pairs and tuples repeatable flags (no ``type=bool``, rl-zoo's pitfall).
+"""
+
+from __future__ import annotations
+
+import argparse
+import types
+import typing
+from collections.abc import Iterable
+from dataclasses import MISSING, Field, dataclass, fields
+from pathlib import Path
+from typing import Any
+
+__all__ = ["OptionSpec", "add_options", "given", "option"]
+
+
+@dataclass(frozen=True)
+class OptionSpec:
+    """How a config field appears on the command line."""
+
+    help: str
+    flag: str | None = None  # default: --field-name
+    metavar: str | None = None
+    cli: bool = True  # False: a YAML-only setting
+    many: bool = False  # a tuple field taken as one flag with several values (nargs="+")
+
+
+def option(
+    default: Any = MISSING,
+    help: str = "",
+    *,
+    flag: str | None = None,
+    metavar: str | None = None,
+    cli: bool = True,
+    many: bool = False,
+) -> Any:
+    """A dataclass field with its command-line help (``default`` omitted: a required flag).
+
+    A tuple field is a repeatable flag (``--policy A --policy B``), or with ``many`` one flag
+    taking several values (``--presets A B``).
+    """
+    from dataclasses import field
+
+    spec = OptionSpec(help, flag, metavar, cli, many)
+    return field(default=default, metadata={"option": spec})
+
+
+def _spec(f: Field[Any]) -> OptionSpec | None:
+    spec = f.metadata.get("option")
+    return spec if isinstance(spec, OptionSpec) and spec.cli else None
+
+
+def _flag(f: Field[Any], spec: OptionSpec) -> str:
+    return spec.flag or "--" + f.name.replace("_", "-")
+
+
+def _base_type(hint: Any) -> tuple[type, bool]:
+    """(element type, repeatable) of a field's annotation; ``X | None`` counts as ``X``."""
+    origin = typing.get_origin(hint)
+    if origin in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(hint) if a is not type(None)]
+        return _base_type(args[0])  # the first member is the flag's type (str for env)
+    if origin in (tuple, list):
+        return _base_type(typing.get_args(hint)[0])[0], True
+    if origin is not None:
+        return str, False
+    return (hint if isinstance(hint, type) else str), False
+
+
+def _options(cls: type, only: Iterable[str] | None) -> list[tuple[Field[Any], OptionSpec, Any]]:
+    hints = typing.get_type_hints(cls)
+    wanted = None if only is None else set(only)
+    chosen = []
+    for f in fields(cls):
+        spec = _spec(f)
+        if spec is not None and (wanted is None or f.name in wanted):
+            chosen.append((f, spec, hints[f.name]))
+    return chosen
+
+
+def add_options(
+    parser: argparse.ArgumentParser, cls: type, *, only: Iterable[str] | None = None
+) -> None:
+    """Add a flag for every :func:`option` field of dataclass ``cls`` (or those in ``only``)."""
+    for f, spec, hint in _options(cls, only):
+        kind, repeatable = _base_type(hint)
+        required = f.default is MISSING and f.default_factory is MISSING
+        shown = "" if required else f" ({_show_default(f.default)})"
+        kwargs: dict[str, Any] = {"dest": f.name, "help": spec.help + shown}
+        if kind is bool:
+            kwargs["action"] = argparse.BooleanOptionalAction
+        else:
+            kwargs["type"] = Path if kind is Path else kind
+            kwargs["metavar"] = spec.metavar or f.name.upper()
+            if repeatable and spec.many:
+                kwargs["nargs"] = "+"
+            elif repeatable:
+                kwargs["action"] = "append"
+        parser.add_argument(_flag(f, spec), required=required, default=None, **kwargs)
+
+
+def _show_default(value: Any) -> str:
+    if isinstance(value, bool):
+        return "on" if value else "off"
+    if value in (None, (), []):
+        return "none"
+    return str(value)
+
+
+def given(
+    args: argparse.Namespace, cls: type, *, only: Iterable[str] | None = None
+) -> dict[str, Any]:
+    """The :func:`option` fields of ``cls`` that ``args`` sets, repeated flags as tuples."""
+    values = {}
+    for f, _, _ in _options(cls, only):
+        value = getattr(args, f.name, None)
+        if value is not None:
+            values[f.name] = tuple(value) if isinstance(value, list) else value
+    return values

@@ -1,0 +1,157 @@
+"""An actor-critic policy that knows the car can drive backwards as well as forwards.
+
+SimpleCar-v0 has an exact front/back symmetry. Turn the car by π and negate its speed and it
+occupies the same place and moves the same way; negate the force too and it keeps doing so:
+
+    S(x, y, cos θ, sin θ, v, ω, dx, dy) = (x, y, −cos θ, −sin θ, −v, ω, −dx, −dy)
+    A(f, τ) = (−f, τ)
+
+(θ' = θ + π, v' = −v, f' = −f, ω' = ω, τ' = τ in the Euler step of
+:func:`simplecar_env.dynamics.integrate` gives the same position, and the reward depends only
+on the distance and ‖u‖²). So there is an optimal policy with π(S o) = A π(o), and such a
+policy is fixed by what it does when the goal is ahead (dx ≥ 0). :class:`MirrorPolicy` is
+SB3's ``MlpPolicy`` made exactly equivariant that way: an observation with the goal behind is
+mirrored by S before the networks see it and the action comes back through A. The networks
+only ever learn to drive to goals in front; driving backwards to goals behind comes for free.
+
+A plain MLP finds the forward-only solution first and keeps it: it turns round for goals
+behind, about 0.25 s slower than reversing to them. This is the policy-class fix for that
+local optimum; nothing about the environment or the reward changes.
+
+The mirror must act on raw observations (VecNormalize's mean shift would break it), so the
+policy scales them itself by fixed constants, the observation-space bounds.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch as th
+from stable_baselines3.common.distributions import Distribution
+from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from stable_baselines3.common.type_aliases import PyTorchObs
+
+from simplecar_env.dynamics import ACTION_DIM, FORCE
+from simplecar_env.reach import (
+    OBS_COS,
+    OBS_DIM,
+    OBS_GOAL_DX,
+    OBS_GOAL_DY,
+    OBS_SIN,
+    OBS_V,
+)
+
+# The components S and A negate.
+MIRRORED_OBS = (OBS_COS, OBS_SIN, OBS_V, OBS_GOAL_DX, OBS_GOAL_DY)
+MIRRORED_ACTION = (FORCE,)
+
+
+def _sign_mask(size: int, negated: tuple[int, ...]) -> np.ndarray:
+    mask = np.ones(size, dtype=np.float32)
+    mask[list(negated)] = -1.0
+    return mask
+
+
+def mirror_observation(obs: np.ndarray) -> np.ndarray:
+    """S: the same situation seen by the car turned round (numpy, any leading axes)."""
+    return obs * _sign_mask(OBS_DIM, MIRRORED_OBS)
+
+
+def mirror_action(action: np.ndarray) -> np.ndarray:
+    """A: the action that does in the mirrored situation what ``action`` does here."""
+    return action * _sign_mask(ACTION_DIM, MIRRORED_ACTION)
+
+
+class ScaledObservation(BaseFeaturesExtractor):
+    """Observations divided by fixed positive divisors (default: the space's bounds).
+
+    A scaling without a shift, so it commutes with the mirror's sign flips.
+    """
+
+    scale: th.Tensor
+
+    def __init__(self, observation_space: gym.spaces.Box, divisors: Any = None) -> None:
+        super().__init__(observation_space, features_dim=int(np.prod(observation_space.shape)))
+        if divisors is None:
+            divisors = observation_space.high
+        div = np.asarray(divisors, dtype=np.float32).reshape(-1)
+        if div.shape != (self.features_dim,) or not np.all(np.isfinite(div)) or np.any(div <= 0):
+            raise ValueError(
+                f"ScaledObservation needs {self.features_dim} finite, positive divisors, "
+                f"got {divisors!r}"
+            )
+        self.register_buffer("scale", th.as_tensor(1.0 / div))
+
+    def forward(self, observations: th.Tensor) -> th.Tensor:
+        return th.flatten(observations, start_dim=1) * self.scale
+
+
+class ScaledMlpPolicy(ActorCriticPolicy):
+    """SB3's MlpPolicy on observations scaled by :class:`ScaledObservation`, for raw inputs.
+
+    What a run without VecNormalize trains; ``features_extractor_kwargs={"divisors": [...]}``
+    sets the scaling.
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("features_extractor_class", ScaledObservation)
+        super().__init__(*args, **kwargs)
+
+
+class MirrorPolicy(ScaledMlpPolicy):
+    """:class:`ScaledMlpPolicy`, exactly equivariant under the car's front/back symmetry S, A.
+
+    Takes the ``MlpPolicy`` arguments. The action distribution must be a diagonal Gaussian
+    (no gSDE). Use it on raw, unnormalised observations.
+    """
+
+    _obs_sign: th.Tensor
+    _act_sign: th.Tensor
+
+    def __init__(self, observation_space: gym.spaces.Box, action_space: gym.spaces.Box,
+                 *args: Any, **kwargs: Any) -> None:  # fmt: skip
+        if observation_space.shape != (OBS_DIM,) or action_space.shape != (ACTION_DIM,):
+            raise ValueError(
+                f"MirrorPolicy is for SimpleCar-v0's spaces ({OBS_DIM},) → ({ACTION_DIM},), "
+                f"got {observation_space.shape} → {action_space.shape}"
+            )
+        if kwargs.get("use_sde"):
+            raise ValueError("MirrorPolicy does not support gSDE")
+        super().__init__(observation_space, action_space, *args, **kwargs)
+        self.register_buffer("_obs_sign", th.as_tensor(_sign_mask(OBS_DIM, MIRRORED_OBS)))
+        self.register_buffer("_act_sign", th.as_tensor(_sign_mask(ACTION_DIM, MIRRORED_ACTION)))
+
+    def _canonical(self, obs: PyTorchObs) -> tuple[th.Tensor, th.Tensor]:
+        """(obs with the goal ahead, the action flip that undoes it), row by row."""
+        if not isinstance(obs, th.Tensor):
+            raise TypeError("MirrorPolicy takes Box observations, not dicts")
+        behind = (obs[:, OBS_GOAL_DX] < 0).unsqueeze(1)
+        obs = th.where(behind, obs * self._obs_sign, obs)
+        flip = th.where(behind, self._act_sign, th.ones_like(self._act_sign))
+        return obs, flip
+
+    def forward(
+        self, obs: th.Tensor, deterministic: bool = False
+    ) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+        obs, flip = self._canonical(obs)
+        actions, values, log_prob = super().forward(obs, deterministic)
+        # A is an isometry: the mirrored action has the same log-probability.
+        return actions * flip, values, log_prob
+
+    def evaluate_actions(
+        self, obs: PyTorchObs, actions: th.Tensor
+    ) -> tuple[th.Tensor, th.Tensor, th.Tensor | None]:
+        obs, flip = self._canonical(obs)
+        return super().evaluate_actions(obs, actions * flip)
+
+    def get_distribution(self, obs: PyTorchObs) -> Distribution:
+        obs, flip = self._canonical(obs)
+        canonical = super().get_distribution(obs)
+        mean = canonical.distribution.mean  # type: ignore[union-attr]
+        return self.action_dist.proba_distribution(mean * flip, self.log_std)  # type: ignore[call-arg]
+
+    def predict_values(self, obs: PyTorchObs) -> th.Tensor:
+        return super().predict_values(self._canonical(obs)[0])

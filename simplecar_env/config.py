@@ -1,0 +1,145 @@
+"""Every constant of SimpleCar-v0 in one validated, frozen dataclass: :class:`EnvConfig`.
+
+The car's physics is :class:`~simplecar_env.dynamics.CarParams` (its ``car`` field); the rest
+is the task around it: arena, goals, reward weights, episode length, frame size. Bad values
+and unknown keys are refused at construction, naming the field.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from simplecar_env.configfile import ConfigFile
+from simplecar_env.dynamics import CarParams
+from simplecar_env.validate import check, echo, integer, number
+
+__all__ = ["EnvConfig", "EnvConfigLike", "env_reference", "resolve_config"]
+
+
+@dataclass(frozen=True)
+class EnvConfig(ConfigFile):
+    """Every constant of SimpleCar-v0. Refuses bad values and unknown keys at construction."""
+
+    car: CarParams = field(default_factory=CarParams)
+    arena_half_size: float = 500.0  # the arena is [-L, L]²; leaving it terminates [cm]
+    spawn_margin: float = 100.0  # starts and goals keep this far inside the walls [cm]
+    goal_radius: float = 20.0  # reached when distance <= this [cm]
+    min_goal_distance: float = 100.0  # sampled goals are at least this far from the start [cm]
+    max_episode_steps: int = 400  # truncation (TimeLimit / the vector env's counter) [steps]
+    progress_weight: float = 0.01  # reward per cm of distance closed [1/cm]
+    time_penalty: float = 0.01  # paid every step [reward/step]
+    control_weight: float = 0.001  # times ‖u‖² of the normalised action [reward/step]
+    success_bonus: float = 10.0  # paid on the step that reaches the goal [reward]
+    out_of_bounds_penalty: float = 10.0  # paid on the step that leaves the arena [reward]
+    screen_size: int = 512  # rgb_array frames are screen_size² pixels, a multiple of 16 [px]
+
+    _file_kind = "env config file"
+
+    def __post_init__(self) -> None:
+        if isinstance(self.car, Mapping):
+            object.__setattr__(self, "car", CarParams.from_dict(self.car))
+        if not isinstance(self.car, CarParams):
+            raise ValueError(f"EnvConfig.car must be CarParams or a mapping, got {echo(self.car)}")
+        for name in ("arena_half_size", "goal_radius", "min_goal_distance"):
+            check(self, name, number, gt=0.0)
+        for name in (
+            "spawn_margin",
+            "progress_weight",
+            "time_penalty",
+            "control_weight",
+            "success_bonus",
+            "out_of_bounds_penalty",
+        ):
+            check(self, name, number, ge=0.0)
+        for name in ("max_episode_steps", "screen_size"):
+            check(self, name, integer, ge=1)
+        if self.screen_size % 16:
+            raise ValueError(
+                f"EnvConfig.screen_size must be a multiple of 16 (video codecs), "
+                f"got {self.screen_size}"
+            )
+        inner = self.arena_half_size - self.spawn_margin
+        if inner <= 0:
+            raise ValueError(
+                f"EnvConfig.spawn_margin ({self.spawn_margin}) must be smaller than "
+                f"arena_half_size ({self.arena_half_size})"
+            )
+        if self.min_goal_distance >= 2.0 * math.sqrt(2.0) * inner * 0.9:
+            raise ValueError(
+                f"EnvConfig.min_goal_distance ({self.min_goal_distance}) is too large for a "
+                f"spawn square of half-size {inner}"
+            )
+        if self.goal_radius >= self.min_goal_distance:
+            raise ValueError(
+                f"EnvConfig.goal_radius ({self.goal_radius}) must be smaller than "
+                f"min_goal_distance ({self.min_goal_distance})"
+            )
+
+    # -- derived ------------------------------------------------------------------------
+    @property
+    def spawn_half_size(self) -> float:
+        """Starts and goals are drawn in [-h, h]², h = arena_half_size − spawn_margin [cm]."""
+        return self.arena_half_size - self.spawn_margin
+
+    @property
+    def position_bound(self) -> float:
+        """|x|, |y| never exceed this: the arena plus one step past the wall [cm]."""
+        return self.arena_half_size + self.car.max_speed * self.car.dt
+
+    @property
+    def goal_offset_bound(self) -> float:
+        """|goal_dx_body|, |goal_dy_body| never exceed this [cm]."""
+        return math.sqrt(2.0) * (self.arena_half_size + self.position_bound)
+
+    def replace(self, **overrides: Any) -> EnvConfig:
+        """A copy with ``overrides`` applied; ``car`` may be a partial mapping."""
+        data = self.to_dict()
+        car = overrides.pop("car", None)
+        if isinstance(car, CarParams):
+            data["car"] = car.to_dict()
+        elif car is not None:
+            if not isinstance(car, Mapping):
+                raise ValueError(f"EnvConfig.car must be CarParams or a mapping, got {echo(car)}")
+            CarParams.from_dict(car)  # names an unknown key before merging
+            data["car"].update(car)
+        data.update(overrides)
+        return EnvConfig.from_dict(data)
+
+
+EnvConfigLike = EnvConfig | Mapping[str, Any] | str | os.PathLike[str] | None
+
+
+def resolve_config(config: EnvConfigLike, **overrides: Any) -> EnvConfig:
+    """An :class:`EnvConfig` from a config, mapping, YAML path or None, plus overrides."""
+    if config is None:
+        base = EnvConfig()
+    elif isinstance(config, EnvConfig):
+        base = config
+    elif isinstance(config, Mapping):
+        base = EnvConfig.from_dict(config)
+    elif isinstance(config, (str, os.PathLike)):
+        base = EnvConfig.from_yaml(config)
+    else:
+        raise ValueError(f"config must be an EnvConfig, mapping or YAML path, got {echo(config)}")
+    return base.replace(**overrides) if overrides else base
+
+
+def env_reference(label: str, value: Any) -> str | dict[str, Any] | None:
+    """A tool config's ``env`` field checked: a YAML path, a mapping or None, that resolves.
+
+    Returns it as stored (a path as a string, a mapping as a plain dict); a bad value, or one
+    that names a missing or invalid file, raises ``ValueError`` naming ``label``.
+    """
+    if isinstance(value, os.PathLike):
+        value = os.fspath(value)
+    if value is not None and not isinstance(value, (str, Mapping)):
+        raise ValueError(f"{label} must be a YAML path, a mapping or null, got {echo(value)}")
+    try:
+        resolve_config(value)
+    except (ValueError, FileNotFoundError) as exc:
+        raise ValueError(f"{label}: {exc}") from None
+    return dict(value) if isinstance(value, Mapping) else value

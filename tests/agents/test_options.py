@@ -1,0 +1,62 @@
+"""Each CLI option is written once, as a config field; the parsers are derived from them."""
+
+import argparse
+from dataclasses import fields
+
+import pytest
+
+from agents import cli
+from agents.compare.config import CompareConfig
+from agents.options import OptionSpec, add_options, given
+from agents.plotting import PRESET_COLORS, policy_colors, preset_color
+from agents.record import RecordConfig
+from agents.response import ResponseArgs
+from agents.specs import parse_policy_spec, unique_labels
+
+
+def option_fields(cls):
+    return [f for f in fields(cls) if isinstance(f.metadata.get("option"), OptionSpec)]
+
+
+@pytest.mark.parametrize("cls", [CompareConfig, RecordConfig, ResponseArgs])
+def test_every_option_field_is_a_flag_with_its_help(cls):
+    parser = argparse.ArgumentParser()
+    add_options(parser, cls)
+    by_dest = {a.dest: a for a in parser._actions}
+    for f in option_fields(cls):
+        action = by_dest[f.name]
+        assert f.metadata["option"].help in action.help
+        assert action.default is None  # an omitted flag never overrides a YAML value
+
+
+def test_given_returns_only_what_was_passed():
+    parser = argparse.ArgumentParser()
+    add_options(parser, CompareConfig)
+    assert given(parser.parse_args([]), CompareConfig) == {}
+    args = parser.parse_args(
+        ["--episodes", "7", "--no-gif", "--policy", "controller", "--policy", "ppo"]
+    )
+    assert given(args, CompareConfig) == {
+        "episodes": 7,
+        "gif": False,
+        "policies": ("controller", "ppo"),
+    }
+
+
+def test_the_real_parsers_accept_every_derived_flag():
+    parser = cli.build_parser("compare")
+    args = parser.parse_args(["compare", "--trajectory-panels", "3", "--bootstrap-seed", "4"])
+    assert (args.trajectory_panels, args.bootstrap_seed) == (3, 4)
+    args = cli.build_parser("response").parse_args(
+        ["response", "--presets", "tuned", "oscillating"]
+    )
+    assert ResponseArgs(**given(args, ResponseArgs)).presets == ("tuned", "oscillating")
+    with pytest.raises(SystemExit):  # record's --policy has no default: required
+        cli.build_parser("record").parse_args(["record"])
+
+
+def test_labels_and_colours_have_one_home():
+    assert unique_labels(["PPO", "tuned", "PPO", "PPO"]) == ["PPO", "tuned", "PPO #2", "PPO #3"]
+    specs = [parse_policy_spec(f"controller:{name}") for name in PRESET_COLORS]
+    assert policy_colors(specs) == [preset_color(name) for name in PRESET_COLORS]
+    assert len(set(PRESET_COLORS.values())) == len(PRESET_COLORS)

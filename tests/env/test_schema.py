@@ -1,0 +1,76 @@
+"""The output schema: columns, reward terms and every info follow from one declaration."""
+
+import numpy as np
+import pytest
+
+from agents.ppo.vec_env import SimpleCarVecEnv
+from simplecar_env import SimpleCarEnv
+from simplecar_env.reach import OUTPUTS, REWARD_TERMS
+from simplecar_env.schema import Field, OutputSchema
+from simplecar_env.vector import SimpleCarVectorEnv
+
+
+def test_the_layout_covers_every_column_once_with_terms_first():
+    cols = [OUTPUTS.term(n) for n in OUTPUTS.terms.names]
+    assert cols == list(range(len(REWARD_TERMS)))  # the kernel sums columns 0 … N_TERMS − 1
+    cols += [OUTPUTS.reward]
+    cols += [OUTPUTS.value(n) for n in OUTPUTS.values.names]
+    cols += [OUTPUTS.flag(n) for n in OUTPUTS.flags.names]
+    assert sorted(cols) == list(range(OUTPUTS.width))
+
+
+def test_the_single_env_info_is_the_batched_info_of_its_row():
+    env = SimpleCarEnv()
+    env.reset(seed=3)
+    _, reward, terminated, _, info = env.step(np.array([0.7, -0.4]))
+    assert tuple(info) == OUTPUTS.info_keys
+    venv = SimpleCarVectorEnv(1)
+    venv.reset(seed=3)
+    _, rewards, terms, _, batched = venv.step(np.array([[0.7, -0.4]]))
+    assert reward == rewards[0] and terminated == terms[0]
+    for key in (*OUTPUTS.values.names, *OUTPUTS.flags.names):
+        assert info[key] == batched[key][0], key
+        assert type(info[key]) is (bool if key in OUTPUTS.flags.names else float)
+    assert info["reward_terms"] == {k: v[0] for k, v in batched["reward_terms"].items()}
+    assert sum(info["reward_terms"].values()) == pytest.approx(reward, abs=1e-12)
+
+
+def test_the_sb3_infos_carry_the_schema_values_and_flags():
+    env = SimpleCarVecEnv(3)
+    env.reset()
+    env.step_async(np.zeros((3, 2)))
+    *_, infos = env.step_wait()
+    for info in infos:
+        assert set(OUTPUTS.values.names + OUTPUTS.flags.names) <= set(info)
+        assert info["TimeLimit.truncated"] is False
+
+
+def test_adding_a_reward_term_is_one_line():
+    terms = (*OUTPUTS.terms, Field("heading", "reward", "a new term"))
+    schema = OutputSchema(terms, OUTPUTS.values, OUTPUTS.flags, OUTPUTS.terminal)
+    assert schema.term("heading") == len(OUTPUTS.terms) and schema.reward == len(terms)
+    row = np.arange(schema.width, dtype=float)
+    row[schema.flag("is_success")] = 1.0
+    reward, terminated, info = schema.single_step(row)
+    assert reward == schema.reward and terminated is True
+    assert list(info["reward_terms"]) == [*REWARD_TERMS, "heading"]
+    assert info["reward_terms"]["heading"] == schema.term("heading")
+    assert info["is_success"] is True and info["out_of_bounds"] is True
+    assert info["distance"] == schema.value("distance")
+    batched, ended = schema.batched_step(row[None])
+    assert batched["reward_terms"]["heading"][0] == schema.term("heading")
+    assert ended.tolist() == [True] and ended is not batched["is_success"]
+    per_env = schema.per_env_infos(batched, **{"TimeLimit.truncated": np.array([True])})
+    assert per_env == [{**{k: info[k] for k in (*schema.values.names, *schema.flags.names)},
+                        "TimeLimit.truncated": True}]  # fmt: skip
+
+
+def test_names_must_be_unique():
+    with pytest.raises(ValueError, match="unique"):
+        OutputSchema((Field("a", "", ""), Field("a", "", "")), (), ())
+    with pytest.raises(ValueError, match="info keys must be unique"):
+        OutputSchema((), (Field("x", "", ""),), (Field("x", "", ""),))
+    with pytest.raises(KeyError, match="no field 'nope'"):
+        OUTPUTS.value("nope")
+    with pytest.raises(KeyError, match="no field 'distance'"):
+        OutputSchema((), OUTPUTS.values, OUTPUTS.flags, terminal=("distance",))
