@@ -95,13 +95,13 @@ def add_options(
     for f, spec, hint in _options(cls, only):
         kind, repeatable = _base_type(hint)
         required = f.default is MISSING and f.default_factory is MISSING
-        shown = "" if required else f" ({_show_default(f.default)})"
+        shown = "" if required or f.default is None else f" (default {_show_default(f.default)})"
         kwargs: dict[str, Any] = {"dest": f.name, "help": spec.help + shown}
         if kind is bool:
             kwargs["action"] = argparse.BooleanOptionalAction
         else:
             kwargs["type"] = Path if kind is Path else kind
-            kwargs["metavar"] = spec.metavar or f.name.upper()
+            kwargs["metavar"] = spec.metavar or {int: "N", float: "X"}.get(kind, f.name.upper())
             if repeatable and spec.many:
                 kwargs["nargs"] = "+"
             elif repeatable:
@@ -114,6 +114,8 @@ def _show_default(value: Any) -> str:
         return "on" if value else "off"
     if value in (None, (), []):
         return "none"
+    if isinstance(value, (tuple, list)):
+        return " ".join(map(str, value))
     return str(value)
 
 

@@ -172,7 +172,7 @@ class ResponseArgs:
     theta_d: float = option(1.0, "the fixed desired heading [rad]")
     duration: float = option(3.0, "simulated time [s]")
     config: Path | None = option(
-        None, "a controller YAML holding the presets (default: the shipped ones)", metavar="YAML"
+        None, "a controller YAML holding the presets (default: the shipped presets)", metavar="YAML"
     )
     dt: float = option(5e-4, "integration step of the linear panel [s]")
     presets: tuple[str, ...] = option(REGIMES, "presets to plot", metavar="NAME", many=True)
