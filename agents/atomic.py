@@ -1,17 +1,48 @@
 """Atomic file writes: a file appears complete, or not at all, even if the process is killed.
 
-Everything the tools write (run folders, summaries, figures, videos) goes through here.
+Everything the tools write (run folders, summaries, figures, videos) goes through here. The
+temporary file is created exclusively (``O_CREAT | O_EXCL``, by :func:`tempfile.mkstemp`)
+under an unpredictable name in the target's folder, so a link planted in a shared output
+folder is never followed and never overwritten; ``os.replace`` then swaps it into place,
+which replaces a link at the target itself rather than writing through it.
 """
 
 from __future__ import annotations
 
 import io
 import os
+import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
 TMP_SUFFIX = ".tmp"
+
+__all__ = ["TMP_SUFFIX", "atomic_open", "atomic_path", "write_text"]
+
+
+@contextmanager
+def atomic_path(path: str | os.PathLike[str], suffix: str = "") -> Iterator[Path]:
+    """A fresh temporary path beside ``path``; it becomes ``path`` if the block succeeds.
+
+    For writers that need a file name rather than a handle (ffmpeg picks its container from
+    the name, so ``suffix`` keeps the real one after :data:`TMP_SUFFIX`). The file exists,
+    empty and owned by us, when the block starts; on any error it is removed.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, name = tempfile.mkstemp(
+        prefix=f".{path.name}.", suffix=TMP_SUFFIX + suffix, dir=path.parent
+    )
+    os.close(fd)
+    tmp = Path(name)
+    try:
+        yield tmp
+        with tmp.open("rb") as fh:  # what the writer wrote reaches the disk before the swap
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 @contextmanager
@@ -19,9 +50,10 @@ def atomic_open(path: str | os.PathLike[str]) -> Iterator[io.BufferedWriter]:
     """Open ``path`` for binary writing; it appears, complete, only if the block succeeds."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}{TMP_SUFFIX}")
+    fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=TMP_SUFFIX, dir=path.parent)
+    tmp = Path(name)
     try:
-        with tmp.open("wb") as fh:
+        with os.fdopen(fd, "wb") as fh:
             yield fh
             fh.flush()
             os.fsync(fh.fileno())
@@ -31,8 +63,6 @@ def atomic_open(path: str | os.PathLike[str]) -> Iterator[io.BufferedWriter]:
 
 
 def write_text(path: str | os.PathLike[str], text: str) -> None:
+    """Write ``text`` (UTF-8) to ``path`` atomically."""
     with atomic_open(path) as fh:
         fh.write(text.encode())
-
-
-__all__ = ["TMP_SUFFIX", "atomic_open", "write_text"]

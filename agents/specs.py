@@ -84,15 +84,19 @@ class PolicySpec:
         model = self.model_file
         return model is None or model.is_file()
 
-    def load(self, config: EnvConfig | None = None) -> Any:
-        """The policy, with SB3's ``predict``. A missing PPO model raises FileNotFoundError."""
+    def load(self, config: EnvConfig | None = None, *, trust_pickle: bool = False) -> Any:
+        """The policy, with SB3's ``predict``. A missing PPO model raises FileNotFoundError.
+
+        A PPO model is loaded as data only; ``trust_pickle`` also accepts the pickled files
+        of older versions, which run code when loaded (see the README's Security section).
+        """
         if self.kind == CONTROLLER:
             from agents.controller import ProportionalDampingController
 
             return ProportionalDampingController.from_preset(self.target, config)
         from agents.ppo.inference import PPOPolicy
 
-        return PPOPolicy.load(self.target)
+        return PPOPolicy.load(self.target, trust_pickle=trust_pickle)
 
     def __str__(self) -> str:
         return self.spec

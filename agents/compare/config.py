@@ -43,6 +43,13 @@ CONFIG_YAML = "config.yaml"
 COMMAND_TXT = "command.txt"
 
 
+def is_compare_folder(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` holds the results of a ``simplecar compare`` run (its summary.json)."""
+    from pathlib import Path
+
+    return (Path(path) / SUMMARY_JSON).is_file()
+
+
 def default_policies() -> tuple[str, ...]:
     """Every shipped law preset, in file order, then the shipped PPO model."""
     return (*(f"{CONTROLLER}:{name}" for name in load_presets()), PPO)

@@ -35,7 +35,9 @@ class PPOPolicy(Policy):
         self.path = path
 
     @classmethod
-    def load(cls, path: str | os.PathLike[str], device: str = "cpu") -> PPOPolicy:
+    def load(
+        cls, path: str | os.PathLike[str], device: str = "cpu", *, trust_pickle: bool = False
+    ) -> PPOPolicy:
         """Load ``path``: a model ``.zip``, or a run folder / folder holding ``model.zip``.
 
         The normalisation statistics are the file :func:`vecnormalize_path` names beside

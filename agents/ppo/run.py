@@ -49,6 +49,21 @@ RUN_FILES = (MODEL_FILE, BEST_MODEL_FILE, VECNORMALIZE_FILE, BEST_VECNORMALIZE_F
 _CHECKPOINT_RE = re.compile(r"(.+)_(\d+)_steps")
 
 
+RUN_MARKER = ".simplecar-run"  # written first into every run folder; names what it is
+
+
+def is_run_folder(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` is (or was begun as) a ``simplecar train`` run folder.
+
+    A folder holding the marker, a checkpoints folder or a model counts, so that no other
+    tool (``compare --out``, say) writes over a run, not even one killed before it saved.
+    """
+    path = Path(path)
+    if not path.is_dir():
+        return False
+    return any((path / name).exists() for name in (RUN_MARKER, CHECKPOINT_DIR, *RUN_FILES))
+
+
 def default_run_dir(seed: int, root: str | os.PathLike[str] = "runs") -> Path:
     """``runs/<YYYYmmdd-HHMMSS>-seed<N>``, with a ``-2``, ``-3``… suffix if that exists."""
     stem = f"{datetime.now():%Y%m%d-%H%M%S}-seed{seed}"
