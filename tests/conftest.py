@@ -3,3 +3,29 @@ import os
 # Headless everywhere: tests render without a display; set before pygame is imported.
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
+
+
+import pytest  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def tiny_ppo(tmp_path_factory):
+    """An untrained PPO model with VecNormalize statistics beside it, as training saves them."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from agents.ppo.config import TrainConfig
+    from agents.ppo.model_io import save_model, save_stats
+    from agents.ppo.train import ppo_kwargs
+    from agents.ppo.vec_env import SimpleCarVecEnv
+
+    folder = tmp_path_factory.mktemp("tiny-ppo")
+    cfg = TrainConfig().override(
+        {"normalize": True, "policy.mirror": False, "policy.net_arch": [8], "n_envs": 2,
+         "ppo.n_steps": 8, "ppo.batch_size": 16}
+    )  # fmt: skip
+    env = VecNormalize(SimpleCarVecEnv(2), norm_reward=False)
+    model = PPO(env=env, seed=0, **ppo_kwargs(cfg))
+    save_model(model, folder / "model.zip", cfg)
+    save_stats(env, folder / "vecnormalize.npz")
+    return folder

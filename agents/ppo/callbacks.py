@@ -5,7 +5,7 @@ is killed and resumed needs it:
 
 - they schedule on the model's timestep count, not on calls since the callback started, so a
   resumed run keeps the same grid of checkpoints and evaluations;
-- every file is written atomically (see :mod:`agents.ppo.run`);
+- every file is written atomically and as data (:mod:`agents.ppo.model_io`);
 - the best model is saved with the normalisation statistics it was evaluated with.
 """
 
@@ -19,6 +19,8 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.vec_env import VecEnv, sync_envs_normalization
 
 from agents.evaluate import mean_time_to_goal
+from agents.ppo.config import TrainConfig
+from agents.ppo.model_io import save_model, save_stats
 from agents.ppo.run import (
     BEST_MODEL_FILE,
     BEST_VECNORMALIZE_FILE,
@@ -27,8 +29,6 @@ from agents.ppo.run import (
     EVALUATIONS_FILE,
     EvalHistory,
     checkpoint_at,
-    save_model,
-    save_vecnormalize,
 )
 
 
@@ -44,10 +44,14 @@ class RunCheckpointCallback(CheckpointCallback):
     Args:
         save_freq: [timesteps] between checkpoints.
         run_dir: the run folder; checkpoints go to its ``checkpoints/``.
+        config: the run's config, saved into each model file's manifest.
     """
 
-    def __init__(self, save_freq: int, run_dir: str | Path, verbose: int = 0) -> None:
+    def __init__(
+        self, save_freq: int, run_dir: str | Path, config: TrainConfig, verbose: int = 0
+    ) -> None:
         self.run_dir = Path(run_dir)
+        self.config = config
         super().__init__(
             save_freq,
             str(self.run_dir / CHECKPOINT_DIR),
@@ -78,8 +82,8 @@ class RunCheckpointCallback(CheckpointCallback):
         vec_normalize = self.model.get_vec_normalize_env()
         # Statistics first: a model file on disk always has its statistics beside it.
         if vec_normalize is not None:
-            save_vecnormalize(vec_normalize, checkpoint.vecnormalize)
-        save_model(self.model, checkpoint.model)
+            save_stats(vec_normalize, checkpoint.vecnormalize)
+        save_model(self.model, checkpoint.model, self.config)
         self.last_saved = self.num_timesteps
         if self.verbose >= 2:
             print(f"Saved checkpoint {checkpoint.model}")
@@ -101,9 +105,9 @@ class RunEvalCallback(EvalCallback):
     exactly its seeded episode.
 
     Args:
+        config: the run's config (the env's dt, and each saved model's manifest).
         history: evaluations of an earlier part of this run, continued here.
         best_mean_reward: the best mean return so far (that of ``best_model.zip``).
-        dt: the env's time step, to report times to goal [s].
     """
 
     def __init__(
@@ -114,7 +118,7 @@ class RunEvalCallback(EvalCallback):
         n_eval_episodes: int,
         seed: int,
         run_dir: str | Path,
-        dt: float,
+        config: TrainConfig,
         history: EvalHistory | None = None,
         best_mean_reward: float = -np.inf,
         callback_after_eval: BaseCallback | None = None,
@@ -132,7 +136,8 @@ class RunEvalCallback(EvalCallback):
             verbose=verbose,
         )
         self.seed = seed
-        self.dt = dt
+        self.config = config
+        self.dt = config.env_config().car.dt
         self.history = history if history is not None else EvalHistory.empty()
         self.best_mean_reward = float(best_mean_reward)
         self.last_success_rate = float("nan")
@@ -199,7 +204,7 @@ class RunEvalCallback(EvalCallback):
         if mean_reward > self.best_mean_reward:
             self.best_mean_reward = mean_reward
             if training_norm is not None:
-                save_vecnormalize(training_norm, self.run_dir / BEST_VECNORMALIZE_FILE)
-            save_model(self.model, self.run_dir / BEST_MODEL_FILE)
+                save_stats(training_norm, self.run_dir / BEST_VECNORMALIZE_FILE)
+            save_model(self.model, self.run_dir / BEST_MODEL_FILE, self.config)
         # callback_after_eval (e.g. a stopping rule) sees this callback as its parent.
         return self._on_event() if self.callback is not None else True

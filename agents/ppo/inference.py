@@ -2,37 +2,42 @@
 
 Evaluation must see observations scaled exactly as in training, with the statistics frozen
 (SB3's ``VecNormalize`` with ``training=False``): refitting them at evaluation time changes
-the policy being measured.
+the policy being measured. Loading never unpickles anything (:mod:`agents.ppo.model_io`);
+``trust_pickle=True`` also accepts the old pickled files, for files the user made.
 """
 
 from __future__ import annotations
 
 import os
-import pickle
-import zipfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from agents.evaluate import Policy
-from agents.ppo.run import CONFIG_FILE, MODEL_FILE, vecnormalize_path
+from agents.ppo.model_io import ObsNormalizer, UntrustedFileError, load_policy, untrusted
+from agents.ppo.run import CONFIG_FILE, LEGACY_STATS_SUFFIX, MODEL_FILE, vecnormalize_path
 
-# Training-only state in the archive; replacing it at load time means the loader never
-# unpickles schedule objects, which would tie a model to the SB3 version that saved it.
-_INFERENCE_ONLY = {"learning_rate": 0.0, "lr_schedule": lambda _: 0.0, "clip_range": lambda _: 0.0}
+__all__ = ["PPOPolicy"]
 
 
 class PPOPolicy(Policy):
-    """``predict(obs, state, episode_start, deterministic)`` over a PPO model (SB3 signature)."""
+    """``predict(obs, state, episode_start, deterministic)`` over a PPO network (SB3 signature).
 
-    def __init__(self, model: Any, vecnormalize: Any = None, path: Path | None = None) -> None:
-        self.model = model
-        self.vecnormalize = vecnormalize
-        if vecnormalize is not None:
-            vecnormalize.training = False
-            vecnormalize.norm_reward = False
+    Attributes:
+        policy: the SB3 actor-critic (a torch module), in evaluation mode.
+        normalizer: the frozen observation statistics, or None.
+        num_timesteps: how long the model was trained [timesteps].
+        path: the model file.
+    """
+
+    def __init__(
+        self, policy: Any, normalizer: Any = None, path: Path | None = None, num_timesteps: int = 0
+    ) -> None:
+        self.policy = policy
+        self.normalizer = normalizer
         self.path = path
+        self.num_timesteps = int(num_timesteps)
 
     @classmethod
     def load(
@@ -40,46 +45,69 @@ class PPOPolicy(Policy):
     ) -> PPOPolicy:
         """Load ``path``: a model ``.zip``, or a run folder / folder holding ``model.zip``.
 
-        The normalisation statistics are the file :func:`vecnormalize_path` names beside
-        the model, if present: ``vecnormalize.pkl`` for ``model.zip``,
-        ``best_vecnormalize.pkl`` for ``best_model.zip``, SB3's checkpoint names for
-        checkpoints. If a ``config.yaml`` beside the model says the model was trained with
-        ``normalize: true``, the statistics are required. Missing or unreadable files
-        raise ``FileNotFoundError`` / ``ValueError`` naming them.
+        The normalisation statistics are the file :func:`~agents.ppo.run.vecnormalize_path`
+        names beside the model (``vecnormalize.npz`` for ``model.zip``, and so on), required
+        when the model's config says it was trained with them. Missing, damaged or pickled
+        files raise ``FileNotFoundError`` / ``ValueError`` naming them.
         """
+        path = Path(path)
+        model_path = path / MODEL_FILE if path.is_dir() else path
+        try:
+            policy, manifest = load_policy(model_path, device)
+        except UntrustedFileError:
+            if trust_pickle:
+                return cls._load_pickled(model_path, device)
+            raise
+        normalizer = None
+        stats = vecnormalize_path(model_path)
+        if manifest.config.normalize:
+            if not stats.is_file():
+                legacy = vecnormalize_path(model_path, LEGACY_STATS_SUFFIX)
+                if legacy.is_file() and not trust_pickle:
+                    raise untrusted(legacy, "these normalisation statistics are a pickle")
+                if not legacy.is_file():
+                    raise FileNotFoundError(
+                        f"normalisation statistics not found: {stats} (the model was "
+                        "trained with normalize: true)"
+                    )
+                normalizer = _load_pickled_stats(legacy)
+            else:
+                normalizer = ObsNormalizer.load(stats)
+        return cls(policy, normalizer, model_path, manifest.num_timesteps)
+
+    @classmethod
+    def _load_pickled(cls, model_path: Path, device: str) -> PPOPolicy:
+        """The old format, through SB3's unpickling loader: only for trusted files."""
         from stable_baselines3 import PPO
 
-        path = Path(path)
-        if path.is_dir():
-            model_path = path / MODEL_FILE
-        else:
-            model_path = path
-        if not model_path.is_file():
-            raise FileNotFoundError(f"PPO model not found: {model_path}")
-        if not zipfile.is_zipfile(model_path):
-            raise ValueError(f"PPO model file is corrupt (not a zip archive): {model_path}")
+        # Training-only state replaced at load time, so schedules are never unpickled.
+        inference_only = {
+            "learning_rate": 0.0,
+            "lr_schedule": lambda _: 0.0,
+            "clip_range": lambda _: 0.0,
+        }
         try:
-            model = PPO.load(model_path, device=device, custom_objects=_INFERENCE_ONLY)
+            model = PPO.load(model_path, device=device, custom_objects=inference_only)
         except Exception as exc:  # SB3 raises many types on a damaged archive
             raise ValueError(f"PPO model file could not be loaded: {model_path}: {exc}") from exc
-        stats_path = vecnormalize_path(model_path)
-        if stats_path.is_file():
-            vecnormalize = load_vecnormalize(stats_path)
+        normalizer = None
+        legacy = vecnormalize_path(model_path, LEGACY_STATS_SUFFIX)
+        if legacy.is_file():
+            normalizer = _load_pickled_stats(legacy)
         elif _trained_with_normalisation(model_path.parent):
             raise FileNotFoundError(
-                f"normalisation statistics not found: {stats_path} "
+                f"normalisation statistics not found: {legacy} "
                 f"({model_path.parent / CONFIG_FILE} says the model was trained with them)"
             )
-        else:
-            vecnormalize = None
-        return cls(model, vecnormalize, model_path)
+        model.policy.set_training_mode(False)
+        return cls(model.policy, normalizer, model_path, model.num_timesteps)
 
     def act(self, observation: np.ndarray, deterministic: bool = True) -> np.ndarray:
         """The action for ``observation`` (8,) or (N, 8); the MLP keeps no recurrent state."""
         obs = np.asarray(observation, dtype=np.float32)
-        if self.vecnormalize is not None:
-            obs = self.vecnormalize.normalize_obs(obs)
-        action, _ = self.model.predict(obs, deterministic=deterministic)
+        if self.normalizer is not None:
+            obs = self.normalizer.normalize_obs(obs)
+        action, _ = self.policy.predict(obs, deterministic=deterministic)
         return np.clip(action, -1.0, 1.0)
 
 
@@ -96,16 +124,15 @@ def _trained_with_normalisation(folder: Path) -> bool:
     return isinstance(data, dict) and data.get("normalize") is True
 
 
-def load_vecnormalize(path: str | os.PathLike[str]) -> Any:
-    """Unpickle saved ``VecNormalize`` statistics without needing an env to attach."""
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"normalisation statistics not found: {path}")
+def _load_pickled_stats(path: Path) -> Any:
+    """Unpickle old ``VecNormalize`` statistics (trusted files only) into an ObsNormalizer."""
+    import pickle
+
     try:
         with path.open("rb") as fh:
-            vecnormalize = pickle.load(fh)
+            vn = pickle.load(fh)  # noqa: S301 - only reached with trust_pickle
     except Exception as exc:
         raise ValueError(f"normalisation statistics are corrupt: {path}: {exc}") from exc
-    if not hasattr(vecnormalize, "normalize_obs"):
+    if not hasattr(vn, "obs_rms"):
         raise ValueError(f"{path} does not hold VecNormalize statistics")
-    return vecnormalize
+    return ObsNormalizer(vn.obs_rms.mean, vn.obs_rms.var, vn.clip_obs, vn.epsilon, vn.norm_obs)

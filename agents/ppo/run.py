@@ -4,24 +4,27 @@ This module owns the folder's layout: every other module takes the names from he
 
 A run folder holds::
 
-    config.yaml            the resolved TrainConfig (env spelled out in full)
+    .simplecar-run         the marker, and the lock a training holds for the run's life
+    config.yaml            the resolved TrainConfig (env spelled out in full; every key)
     command.txt            every command that wrote to this folder, one per line, with versions
-    model.zip              the final model            vecnormalize.pkl       its obs statistics
-    best_model.zip         the best evaluated model   best_vecnormalize.pkl  its obs statistics
+    model.zip              the final model            vecnormalize.npz       its obs statistics
+    best_model.zip         the best evaluated model   best_vecnormalize.npz  its obs statistics
     evaluations.npz        SB3's EvalCallback format: timesteps, results, ep_lengths, successes
-    checkpoints/           rl_model_<N>_steps.zip + rl_model_vecnormalize_<N>_steps.pkl
+    checkpoints/           rl_model_<N>_steps.zip + rl_model_vecnormalize_<N>_steps.npz
     tb/                    TensorBoard logs (one PPO_1 folder, continued across resumes)
     learning_curve.png     eval success rate, return and time to goal vs timesteps
 
-Every file is written to a temporary name beside it and moved into place with ``os.replace``,
-so a run killed at any moment (SIGKILL included) leaves each file either old or new, never torn.
+Models and statistics are data, never pickles (:mod:`agents.ppo.model_io`). Every file is
+written to a temporary name beside it and moved into place with ``os.replace``, so a run
+killed at any moment (SIGKILL included) leaves each file either old or new, never torn.
 """
 
 from __future__ import annotations
 
 import os
-import pickle
 import re
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
@@ -31,13 +34,24 @@ import numpy as np
 
 from agents.atomic import TMP_SUFFIX, atomic_open
 from agents.evaluate import mean_time_to_goal
+from agents.ppo.config import PolicyConfig, PPOConfig, TrainConfig
+from simplecar_env.config import EnvConfig
+from simplecar_env.configfile import read_yaml
+from simplecar_env.dynamics import CarParams
+
+try:  # POSIX; elsewhere a run folder is not locked (see run_lock)
+    import fcntl
+except ImportError:  # pragma: no cover - Windows
+    fcntl = None  # type: ignore[assignment]
 
 CONFIG_FILE = "config.yaml"
 COMMAND_FILE = "command.txt"
 MODEL_FILE = "model.zip"
 BEST_MODEL_FILE = "best_model.zip"
-VECNORMALIZE_FILE = "vecnormalize.pkl"
-BEST_VECNORMALIZE_FILE = "best_vecnormalize.pkl"
+STATS_SUFFIX = ".npz"  # normalisation statistics; ".pkl" is the old, pickled format
+LEGACY_STATS_SUFFIX = ".pkl"
+VECNORMALIZE_FILE = "vecnormalize" + STATS_SUFFIX
+BEST_VECNORMALIZE_FILE = "best_vecnormalize" + STATS_SUFFIX
 EVALUATIONS_FILE = "evaluations.npz"
 CHECKPOINT_DIR = "checkpoints"
 CHECKPOINT_PREFIX = "rl_model"  # SB3 CheckpointCallback's default, so its tools apply
@@ -45,7 +59,7 @@ TENSORBOARD_DIR = "tb"
 LEARNING_CURVE_FILE = "learning_curve.png"
 RUN_FILES = (MODEL_FILE, BEST_MODEL_FILE, VECNORMALIZE_FILE, BEST_VECNORMALIZE_FILE)
 
-# SB3 CheckpointCallback's names: <prefix>_<N>_steps.zip, <prefix>_vecnormalize_<N>_steps.pkl.
+# SB3 CheckpointCallback's names: <prefix>_<N>_steps.zip, <prefix>_vecnormalize_<N>_steps.*.
 _CHECKPOINT_RE = re.compile(r"(.+)_(\d+)_steps")
 
 
@@ -64,6 +78,39 @@ def is_run_folder(path: str | os.PathLike[str]) -> bool:
     return any((path / name).exists() for name in (RUN_MARKER, CHECKPOINT_DIR, *RUN_FILES))
 
 
+class RunLockedError(ValueError):
+    """Another process is writing to the run folder."""
+
+
+@contextmanager
+def run_lock(run_dir: str | os.PathLike[str]) -> Iterator[Path]:
+    """Hold ``run_dir``'s exclusive lock for the block; refuse at once if another holds it.
+
+    The lock is an ``fcntl.flock`` on the marker file, so the kernel drops it when its
+    holder dies, SIGKILL included: a killed run never leaves a stale lock. Two
+    ``simplecar train`` into one folder would otherwise both run and interleave their files.
+    """
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    marker = run_dir / RUN_MARKER
+    fd = os.open(marker, os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0), 0o644)
+    try:
+        if fcntl is not None:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                holder = marker.read_text(errors="replace").strip()[:200]
+                raise RunLockedError(
+                    f"{run_dir} is in use by another simplecar train ({holder or 'locked'}); "
+                    "wait for it to finish, or pick another --run-dir"
+                ) from None
+        os.ftruncate(fd, 0)
+        os.write(fd, f"simplecar run folder; locked by pid {os.getpid()}\n".encode())
+        yield marker
+    finally:
+        os.close(fd)  # releases the lock
+
+
 def default_run_dir(seed: int, root: str | os.PathLike[str] = "runs") -> Path:
     """``runs/<YYYYmmdd-HHMMSS>-seed<N>``, with a ``-2``, ``-3``… suffix if that exists."""
     stem = f"{datetime.now():%Y%m%d-%H%M%S}-seed{seed}"
@@ -75,22 +122,6 @@ def default_run_dir(seed: int, root: str | os.PathLike[str] = "runs") -> Path:
     return path
 
 
-# ---------------------------------------------------------------------------------------
-# Atomic writes.
-
-
-def save_model(model: Any, path: str | os.PathLike[str]) -> None:
-    """``model.save`` to ``path``, atomically."""
-    with atomic_open(path) as fh:
-        model.save(fh)
-
-
-def save_vecnormalize(vec_normalize: Any, path: str | os.PathLike[str]) -> None:
-    """``VecNormalize.save`` to ``path``, atomically (it pickles itself without its venv)."""
-    with atomic_open(path) as fh:
-        pickle.dump(vec_normalize, fh)
-
-
 def remove_stale_tmp(run_dir: str | os.PathLike[str]) -> list[Path]:
     """Delete the temporary files a killed run left behind; returns what was removed."""
     run_dir = Path(run_dir)
@@ -100,23 +131,24 @@ def remove_stale_tmp(run_dir: str | os.PathLike[str]) -> list[Path]:
     return stale
 
 
-def vecnormalize_path(model_path: str | os.PathLike[str]) -> Path:
+def vecnormalize_path(model_path: str | os.PathLike[str], suffix: str = STATS_SUFFIX) -> Path:
     """The normalisation statistics that belong to the model file ``model_path``.
 
-    ``model.zip`` → ``vecnormalize.pkl``; ``best_model.zip`` → ``best_vecnormalize.pkl``;
-    an SB3 checkpoint ``P_<N>_steps.zip`` → ``P_vecnormalize_<N>_steps.pkl``; any other
-    ``X.zip`` → ``X_vecnormalize.pkl`` if that exists, else ``vecnormalize.pkl``.
+    ``model.zip`` → ``vecnormalize.npz``; ``best_model.zip`` → ``best_vecnormalize.npz``;
+    an SB3 checkpoint ``P_<N>_steps.zip`` → ``P_vecnormalize_<N>_steps.npz``; any other
+    ``X.zip`` → ``X_vecnormalize.npz`` if that exists, else ``vecnormalize.npz``. With
+    ``suffix=".pkl"``, the same names in the old pickled format.
     """
     model_path = Path(model_path)
     folder, stem = model_path.parent, model_path.stem
     if model_path.name == MODEL_FILE:
-        return folder / VECNORMALIZE_FILE
+        return folder / f"vecnormalize{suffix}"
     if model_path.name == BEST_MODEL_FILE:
-        return folder / BEST_VECNORMALIZE_FILE
+        return folder / f"best_vecnormalize{suffix}"
     if m := _CHECKPOINT_RE.fullmatch(stem):
-        return folder / f"{m[1]}_vecnormalize_{m[2]}_steps.pkl"
-    own = folder / f"{stem}_vecnormalize.pkl"
-    return own if own.is_file() else folder / VECNORMALIZE_FILE
+        return folder / f"{m[1]}_vecnormalize_{m[2]}_steps{suffix}"
+    own = folder / f"{stem}_vecnormalize{suffix}"
+    return own if own.is_file() else folder / f"vecnormalize{suffix}"
 
 
 # ---------------------------------------------------------------------------------------
@@ -165,6 +197,53 @@ def latest_checkpoint(run_dir: str | os.PathLike[str], normalize: bool) -> Check
             f"checkpoint {newest.model} has no normalisation statistics {newest.vecnormalize}"
         )
     return newest
+
+
+# ---------------------------------------------------------------------------------------
+# The run's config.yaml
+
+# The sections of a resolved run config, and the dataclass each must fill completely.
+_SECTIONS: dict[type, dict[str, type]] = {
+    TrainConfig: {"ppo": PPOConfig, "policy": PolicyConfig, "env": EnvConfig},
+    EnvConfig: {"car": CarParams},
+}
+
+
+def _missing_keys(cls: type, data: Any, prefix: str = "") -> list[str]:
+    from dataclasses import fields
+
+    if not isinstance(data, dict):
+        return [prefix.rstrip(".") or "(the whole file)"]
+    missing = []
+    for f in fields(cls):
+        if f.name not in data:
+            missing.append(prefix + f.name)
+        elif f.name in _SECTIONS.get(cls, {}):
+            missing += _missing_keys(_SECTIONS[cls][f.name], data[f.name], f"{prefix}{f.name}.")
+    return missing
+
+
+def load_run_config(run_dir: str | os.PathLike[str]) -> TrainConfig:
+    """The run's ``config.yaml``, which must hold every key: a damaged file is refused.
+
+    A run folder's config is written resolved, so a missing key means the file was cut short
+    or edited; filling the gap with a default would train another run than the one begun.
+    """
+    path = Path(run_dir) / CONFIG_FILE
+    data = read_yaml(path, "run config")
+    missing = _missing_keys(TrainConfig, data)
+    if missing:
+        shown = ", ".join(missing[:8]) + (
+            f" and {len(missing) - 8} more" if len(missing) > 8 else ""
+        )
+        raise ValueError(
+            f"{path}: damaged run config, missing {shown}; a run folder's config.yaml holds "
+            "every key (restore it, or start a new run in another folder)"
+        )
+    try:
+        return TrainConfig.from_dict(data)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
 
 
 # ---------------------------------------------------------------------------------------

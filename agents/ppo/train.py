@@ -26,6 +26,7 @@ import argparse
 import math
 import os
 import shlex
+import shutil
 import sys
 import time
 from dataclasses import dataclass
@@ -37,23 +38,22 @@ import numpy as np
 from agents.atomic import write_text
 from agents.options import add_options, given
 from agents.ppo.config import TrainConfig, policy_class_name
+from agents.ppo.model_io import save_model, save_stats
+from agents.ppo.resume import check_fresh, check_same_run, load_checkpoint, plan_resume
 from agents.ppo.run import (
     COMMAND_FILE,
     CONFIG_FILE,
     EVALUATIONS_FILE,
     LEARNING_CURVE_FILE,
     MODEL_FILE,
-    RUN_FILES,
     TENSORBOARD_DIR,
     VECNORMALIZE_FILE,
-    Checkpoint,
     EvalHistory,
     default_run_dir,
-    latest_checkpoint,
+    load_run_config,
     plot_learning_curve,
     remove_stale_tmp,
-    save_model,
-    save_vecnormalize,
+    run_lock,
 )
 from agents.provenance import provenance_line
 
@@ -126,78 +126,27 @@ def ppo_kwargs(cfg: TrainConfig) -> dict[str, Any]:
     return kwargs
 
 
-def _load_checkpoint(checkpoint: Checkpoint, venv: Any, cfg: TrainConfig, run_dir: Path) -> Any:
-    """The model and VecNormalize of ``checkpoint`` around ``venv``; errors name the file."""
-    import zipfile
-
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import VecNormalize
-
-    env = venv
-    if cfg.normalize:
-        try:
-            env = VecNormalize.load(str(checkpoint.vecnormalize), venv)
-        except Exception as exc:  # unpickling fails in many ways on a damaged file
-            raise ValueError(
-                f"normalisation statistics are corrupt: {checkpoint.vecnormalize}: {exc}"
-            ) from exc
-        env.training = True
-        env.norm_reward = cfg.normalize_reward
-    if not zipfile.is_zipfile(checkpoint.model):
-        raise ValueError(f"checkpoint is corrupt (not a zip archive): {checkpoint.model}")
-    try:
-        model = PPO.load(
-            checkpoint.model,
-            env=env,
-            device=cfg.device,
-            tensorboard_log=str(run_dir / TENSORBOARD_DIR),
-        )
-    except Exception as exc:  # SB3 raises many types on a damaged archive
-        raise ValueError(f"checkpoint could not be loaded: {checkpoint.model}: {exc}") from exc
-    # The saved last observation belongs to envs that no longer exist: start new episodes.
-    model._last_obs = None
-    return model
-
-
-_RESUME_MAY_CHANGE = ("total_timesteps", "progress_bar", "verbose")
-
-
-def _check_same_run(saved: TrainConfig, cfg: TrainConfig) -> None:
-    old, new = saved.resolved().to_dict(), cfg.to_dict()
-    changed = sorted(k for k in old if k not in _RESUME_MAY_CHANGE and old[k] != new[k])
-    if changed:
-        raise ValueError(
-            f"resuming needs the run's own config; {changed} differ from its {CONFIG_FILE}"
-        )
-
-
-def _check_resumable(run_dir: Path, cfg: TrainConfig) -> Checkpoint:
-    """The checkpoint to resume from; errors if there is none or nothing is left to train."""
-    checkpoint = latest_checkpoint(run_dir, cfg.normalize)
-    if checkpoint.timesteps >= cfg.total_timesteps:
-        raise ValueError(
-            f"{run_dir} has already trained {checkpoint.timesteps:,} of total_timesteps "
-            f"{cfg.total_timesteps:,}; pass a larger --total-timesteps to go on"
-        )
-    return checkpoint
-
-
 def train(
     config: TrainConfig,
     run_dir: str | os.PathLike[str],
     *,
     resume: bool = False,
     callback_after_eval: Any = None,
+    command: str | None = None,
+    trust_pickle: bool = False,
+    say: Any = print,
 ) -> TrainResult:
     """Train (or, with ``resume``, continue training) PPO into ``run_dir``.
 
-    Writes the whole run folder but ``command.txt`` (:func:`run` adds that, and refuses a
-    folder that already holds a run; this function does not check). ``resume``
-    continues from the newest checkpoint with the timestep count carried on, up to
-    ``config.total_timesteps``; ``config`` must then be the run's own ``config.yaml``, of
-    which only ``total_timesteps``, ``progress_bar`` and ``verbose`` may differ.
-    ``callback_after_eval`` is an SB3 callback run after each evaluation (returning False
-    stops training).
+    Holds the folder's lock throughout (a second writer is refused at once) and checks
+    everything before writing anything: a fresh run refuses a folder that holds a run;
+    ``resume`` goes on as :func:`agents.ppo.resume.plan_resume` decides (from the newest
+    usable checkpoint, over from 0, or only finishing), with the timestep count carried on
+    up to ``config.total_timesteps``; ``config`` must then be the run's own ``config.yaml``,
+    of which only ``total_timesteps``, ``progress_bar`` and ``verbose`` may differ.
+    ``command`` is appended to ``command.txt``. ``callback_after_eval`` is an SB3 callback
+    run after each evaluation (returning False stops training). ``say`` gets the notes on
+    what a resume had to work around.
     """
     import torch
     from stable_baselines3 import PPO
@@ -208,82 +157,102 @@ def train(
 
     cfg = config.resolved()
     run_dir = Path(run_dir)
-    best_mean_reward = -np.inf
-    history = EvalHistory.empty()
-    if resume:
-        _check_same_run(TrainConfig.from_yaml(run_dir / CONFIG_FILE), cfg)
+    with run_lock(run_dir):
+        best_mean_reward = -np.inf
+        history = EvalHistory.empty()
+        plan = None
+        if resume:
+            check_same_run(load_run_config(run_dir), cfg)
+            plan = plan_resume(run_dir, cfg, trust_pickle=trust_pickle)
+            for note in plan.notes:
+                say(f"note: {note}")
+            if plan.checkpoint is None:  # over from 0: drop what the lost start left behind
+                shutil.rmtree(run_dir / TENSORBOARD_DIR, ignore_errors=True)
+                (run_dir / EVALUATIONS_FILE).unlink(missing_ok=True)
+            elif (run_dir / EVALUATIONS_FILE).is_file():
+                full = EvalHistory.load(run_dir / EVALUATIONS_FILE)
+                # best_model.zip is the best of every evaluation on record, lost ones included.
+                best_mean_reward = float(full.mean_returns.max()) if full.timesteps else -np.inf
+                history = full.until(plan.start)
+        else:
+            check_fresh(run_dir)
+        start = 0 if plan is None else plan.start
+        # Every check has passed: only now is anything in the folder written.
         remove_stale_tmp(run_dir)
-        checkpoint = _check_resumable(run_dir, cfg)
-        start = checkpoint.timesteps
-        if (run_dir / EVALUATIONS_FILE).is_file():
-            full = EvalHistory.load(run_dir / EVALUATIONS_FILE)
-            # best_model.zip is the best of every evaluation on record, lost ones included.
-            best_mean_reward = float(full.mean_returns.max()) if full.timesteps else -np.inf
-            history = full.until(start)
-    else:
-        start = 0
-    run_dir.mkdir(parents=True, exist_ok=True)
-    write_text(run_dir / CONFIG_FILE, cfg.to_yaml())
-    torch.set_num_threads(cfg.torch_threads)
-    lib_seed, env_seed = _seeds(cfg.seed, start)
-    set_random_seed(lib_seed)
-    venv = _make_env(cfg, cfg.n_envs, env_seed)
-    if resume:
-        model = _load_checkpoint(checkpoint, venv, cfg, run_dir)
-    else:
-        env = venv
-        if cfg.normalize:
-            env = VecNormalize(
-                venv,
-                norm_obs=True,
-                norm_reward=cfg.normalize_reward,
-                clip_obs=cfg.clip_obs,
-                gamma=cfg.ppo.gamma,
+        write_text(run_dir / CONFIG_FILE, cfg.to_yaml())
+        if command is not None:
+            _append_command(run_dir, command)
+        torch.set_num_threads(cfg.torch_threads)
+        lib_seed, env_seed = _seeds(cfg.seed, start)
+        set_random_seed(lib_seed)
+        venv = _make_env(cfg, cfg.n_envs, env_seed)
+
+        def build(env: Any) -> Any:
+            return PPO(
+                env=env,
+                tensorboard_log=str(run_dir / TENSORBOARD_DIR),
+                device=cfg.device,
+                verbose=cfg.verbose,
+                **ppo_kwargs(cfg),
             )
-        model = PPO(
-            env=env,
-            tensorboard_log=str(run_dir / TENSORBOARD_DIR),
-            device=cfg.device,
-            verbose=cfg.verbose,
-            **ppo_kwargs(cfg),
+
+        if plan is not None and plan.checkpoint is not None:
+            model = load_checkpoint(plan.checkpoint, venv, cfg, build, trust_pickle=trust_pickle)
+        elif cfg.normalize:
+            model = build(
+                VecNormalize(
+                    venv,
+                    norm_obs=True,
+                    norm_reward=cfg.normalize_reward,
+                    clip_obs=cfg.clip_obs,
+                    gamma=cfg.ppo.gamma,
+                )
+            )
+        else:
+            model = build(venv)
+        train_env = model.get_env()
+
+        eval_env = _make_env(cfg, cfg.n_eval_episodes, EVAL_SEED)
+        if cfg.normalize:
+            eval_env = VecNormalize(
+                eval_env, training=False, norm_reward=False, clip_obs=cfg.clip_obs
+            )
+        eval_callback = RunEvalCallback(
+            eval_env,
+            eval_freq=cfg.eval_freq,
+            n_eval_episodes=cfg.n_eval_episodes,
+            seed=EVAL_SEED,
+            run_dir=run_dir,
+            config=cfg,
+            history=history,
+            best_mean_reward=best_mean_reward,
+            callback_after_eval=callback_after_eval,
+            verbose=1 if cfg.verbose else 0,
         )
-    train_env = model.get_env()
+        checkpoints = RunCheckpointCallback(cfg.checkpoint_freq, run_dir, cfg, verbose=cfg.verbose)
 
-    eval_env = _make_env(cfg, cfg.n_eval_episodes, EVAL_SEED)
-    if cfg.normalize:
-        eval_env = VecNormalize(eval_env, training=False, norm_reward=False, clip_obs=cfg.clip_obs)
-    eval_callback = RunEvalCallback(
-        eval_env,
-        eval_freq=cfg.eval_freq,
-        n_eval_episodes=cfg.n_eval_episodes,
-        seed=EVAL_SEED,
-        run_dir=run_dir,
-        dt=cfg.env_config().car.dt,
-        history=history,
-        best_mean_reward=best_mean_reward,
-        callback_after_eval=callback_after_eval,
-        verbose=1 if cfg.verbose else 0,
-    )
-    checkpoint_callback = RunCheckpointCallback(cfg.checkpoint_freq, run_dir, verbose=cfg.verbose)
+        t0 = time.perf_counter()
+        finishing = plan is not None and plan.finish_only
+        model.learn(
+            total_timesteps=max(0, cfg.total_timesteps - start),
+            callback=[checkpoints, eval_callback],
+            reset_num_timesteps=start == 0,
+            tb_log_name=TB_LOG_NAME,
+            progress_bar=cfg.progress_bar and not finishing,
+        )
+        wall = time.perf_counter() - t0
 
-    t0 = time.perf_counter()
-    model.learn(
-        total_timesteps=cfg.total_timesteps - start,
-        callback=[checkpoint_callback, eval_callback],
-        reset_num_timesteps=not resume,
-        tb_log_name=TB_LOG_NAME,
-        progress_bar=cfg.progress_bar,
-    )
-    wall = time.perf_counter() - t0
-
-    if cfg.normalize:
-        save_vecnormalize(train_env, run_dir / VECNORMALIZE_FILE)
-    save_model(model, run_dir / MODEL_FILE)
-    plot_learning_curve(
-        eval_callback.history, run_dir / LEARNING_CURVE_FILE, cfg.env_config().car.dt, run_dir.name
-    )
-    train_env.close()
-    eval_env.close()
+        if cfg.normalize:
+            save_stats(train_env, run_dir / VECNORMALIZE_FILE)
+        save_model(model, run_dir / MODEL_FILE, cfg)
+        plot_learning_curve(
+            eval_callback.history,
+            run_dir / LEARNING_CURVE_FILE,
+            cfg.env_config().car.dt,
+            run_dir.name,
+        )
+        train_env.close()
+        eval_env.close()
     return TrainResult(
         run_dir=run_dir,
         start_timesteps=start,
@@ -324,6 +293,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="KEY=VALUE",
         dest="overrides",
         help="override any config field, e.g. --set ppo.learning_rate=1.0e-4 (VALUE is YAML)",
+    )
+    parser.add_argument(
+        "--trust-pickle",
+        action="store_true",
+        help="with --resume: also load checkpoints in the old pickled format, which run code "
+        "when loaded (only for runs you made yourself)",
     )
 
 
@@ -369,25 +344,18 @@ def prepare(args: argparse.Namespace) -> tuple[TrainConfig, Path, bool]:
         run_dir = args.resume
         if not (run_dir / CONFIG_FILE).is_file():
             raise FileNotFoundError(f"not a run folder (no {CONFIG_FILE}): {run_dir}")
-        cfg = TrainConfig.from_yaml(run_dir / CONFIG_FILE).override(updates)
-        _check_resumable(run_dir, cfg)
+        cfg = load_run_config(run_dir).override(updates)
+        plan_resume(run_dir, cfg, trust_pickle=args.trust_pickle)  # refuses what cannot go on
         return cfg, run_dir, True
     base = TrainConfig.from_yaml(args.config) if args.config is not None else TrainConfig()
     cfg = base.override(updates).resolved()
     run_dir = args.run_dir if args.run_dir is not None else default_run_dir(cfg.seed)
-    taken = [n for n in (CONFIG_FILE, *RUN_FILES) if (run_dir / n).exists()]
-    if taken:
-        raise ValueError(
-            f"{run_dir} already holds a run ({taken[0]}); use --resume {run_dir} "
-            "to continue it, or another --run-dir"
-        )
+    check_fresh(run_dir)
     return cfg, run_dir, False
 
 
 def run(args: argparse.Namespace) -> int:
     cfg, run_dir, resume = prepare(args)
-    run_dir.mkdir(parents=True, exist_ok=True)
-    _append_command(run_dir, getattr(args, "command_line", None) or shlex.join(sys.argv))
     verb = "resuming" if resume else "training"
     print(
         f"simplecar train: {verb} {run_dir} to {cfg.total_timesteps:,} timesteps "
@@ -395,7 +363,13 @@ def run(args: argparse.Namespace) -> int:
         flush=True,
     )
     try:
-        result = train(cfg, run_dir, resume=resume)
+        result = train(
+            cfg,
+            run_dir,
+            resume=resume,
+            command=getattr(args, "command_line", None) or shlex.join(sys.argv),
+            trust_pickle=args.trust_pickle,
+        )
     except KeyboardInterrupt:
         print(
             f"\ninterrupted; continue with: simplecar train --resume {shlex.quote(str(run_dir))}",

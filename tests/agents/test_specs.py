@@ -8,25 +8,6 @@ from agents.controller import ProportionalDampingController, load_presets
 from agents.specs import SHIPPED_MODEL_DIR, inference_threads, parse_policy_spec
 
 
-@pytest.fixture(scope="module")
-def tiny_ppo(tmp_path_factory):
-    """An untrained PPO model folder (model.zip only): loads like any other."""
-    from stable_baselines3 import PPO
-
-    from agents.ppo.vec_env import SimpleCarVecEnv
-
-    folder = tmp_path_factory.mktemp("tiny-ppo")
-    PPO(
-        "MlpPolicy",
-        SimpleCarVecEnv(2),
-        n_steps=8,
-        batch_size=16,
-        policy_kwargs={"net_arch": [8]},
-        seed=0,
-    ).save(folder / "model.zip")
-    return folder
-
-
 def test_controller_specs():
     spec = parse_policy_spec("controller")
     assert (spec.kind, spec.target, spec.label) == (

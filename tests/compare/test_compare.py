@@ -1,7 +1,6 @@
 import argparse
 import json
 import math
-import pickle
 import subprocess
 import sys
 from pathlib import Path
@@ -31,23 +30,6 @@ from simplecar_env.config import EnvConfig
 EPISODES = 20
 ROOT = Path(__file__).resolve().parents[2]
 ENV = EnvConfig()
-
-
-@pytest.fixture(scope="module")
-def tiny_ppo(tmp_path_factory):
-    """An untrained PPO model with VecNormalize statistics beside it, as training saves them."""
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import VecNormalize
-
-    from agents.ppo.vec_env import SimpleCarVecEnv
-
-    folder = tmp_path_factory.mktemp("tiny-ppo")
-    env = VecNormalize(SimpleCarVecEnv(2), norm_reward=False)
-    model = PPO("MlpPolicy", env, n_steps=8, batch_size=16, policy_kwargs={"net_arch": [8]}, seed=0)
-    model.save(folder / "model.zip")
-    with open(folder / "vecnormalize.pkl", "wb") as fh:
-        pickle.dump(env, fh)
-    return folder
 
 
 @pytest.fixture(scope="module")

@@ -66,7 +66,7 @@ def set_flags(updates: dict[str, object]) -> list[str]:
 
 def parameters(model_path: Path) -> dict[str, np.ndarray]:
     policy = PPOPolicy.load(model_path)
-    return {k: v.numpy().copy() for k, v in policy.model.policy.state_dict().items()}
+    return {k: v.numpy().copy() for k, v in policy.policy.state_dict().items()}
 
 
 def cli_train(run_dir: Path, updates: dict[str, object]) -> Path:
@@ -227,11 +227,13 @@ def test_atomic_open_leaves_the_old_file_when_the_write_fails(tmp_path):
 
 
 def test_vecnormalize_path_pairs_each_model_with_its_statistics(tmp_path):
-    assert vecnormalize_path(tmp_path / "model.zip").name == "vecnormalize.pkl"
-    assert vecnormalize_path(tmp_path / "best_model.zip").name == "best_vecnormalize.pkl"
+    assert vecnormalize_path(tmp_path / "model.zip").name == "vecnormalize.npz"
+    assert vecnormalize_path(tmp_path / "best_model.zip").name == "best_vecnormalize.npz"
     ckpt = checkpoint_at(tmp_path, 4096)
     assert vecnormalize_path(ckpt.model) == ckpt.vecnormalize
-    assert vecnormalize_path(tmp_path / "other.zip").name == "vecnormalize.pkl"
+    assert ckpt.vecnormalize.name == "rl_model_vecnormalize_4096_steps.npz"
+    assert vecnormalize_path(tmp_path / "other.zip").name == "vecnormalize.npz"
+    assert vecnormalize_path(tmp_path / "model.zip", ".pkl").name == "vecnormalize.pkl"
 
 
 def test_eval_history_round_trip_and_truncation(tmp_path):
@@ -256,14 +258,14 @@ def test_smoke_run_writes_the_whole_run_folder(smoke_run):
         "config.yaml",
         "command.txt",
         "model.zip",
-        "vecnormalize.pkl",
+        "vecnormalize.npz",
         "best_model.zip",
-        "best_vecnormalize.pkl",
+        "best_vecnormalize.npz",
         "evaluations.npz",
         "learning_curve.png",
     ):
         assert (smoke_run / name).is_file(), name
-    assert not list(smoke_run.rglob("*.tmp"))
+    assert not list(smoke_run.rglob("*.tmp")) and not list(smoke_run.rglob("*.pkl"))
     cfg = TrainConfig.from_yaml(smoke_run / "config.yaml")
     assert cfg == TrainConfig().override(NORMALIZED).resolved()
     command = (smoke_run / "command.txt").read_text().splitlines()
@@ -292,15 +294,14 @@ def test_smoke_run_logs_eval_success_rate_to_tensorboard(smoke_run):
 
 def test_trained_model_loads_and_predicts(smoke_run):
     policy = PPOPolicy.load(smoke_run)
-    assert policy.model.num_timesteps == 4096
-    assert policy.vecnormalize is not None and policy.vecnormalize.training is False
+    assert policy.num_timesteps == 4096 and policy.normalizer is not None
     obs = np.zeros((5, 8), dtype=np.float32)
     action, _ = policy.predict(obs)
     assert action.shape == (5, 2) and np.all(np.abs(action) <= 1.0)
     result = evaluate(policy, 20, seed=0)
     assert result.episodes == 20 and np.all(result.steps >= 1)
     best = PPOPolicy.load(smoke_run / "best_model.zip")
-    assert best.vecnormalize is not None
+    assert best.normalizer is not None
     assert (smoke_run / "model.zip").stat().st_size < 1_000_000
 
 
@@ -309,10 +310,10 @@ def test_shipped_config_trains_a_mirror_policy_without_statistics(mirror_run):
 
     for name in ("config.yaml", "model.zip", "best_model.zip", "evaluations.npz"):
         assert (mirror_run / name).is_file(), name
-    assert not list(mirror_run.rglob("*vecnormalize*.pkl"))
+    assert not list(mirror_run.rglob("*vecnormalize*"))
     policy = PPOPolicy.load(mirror_run)
-    assert isinstance(policy.model.policy, MirrorPolicy) and policy.vecnormalize is None
-    assert policy.model.num_timesteps == 4096
+    assert isinstance(policy.policy, MirrorPolicy) and policy.normalizer is None
+    assert policy.num_timesteps == 4096
     obs = np.random.default_rng(0).uniform(-1, 1, (64, 8)).astype(np.float32) * [
         [400, 400, 1, 1, 200, 4, 600, 600]
     ]
@@ -329,18 +330,18 @@ def test_missing_or_corrupt_files_are_named(smoke_run, tmp_path):
     (tmp_path / "empty").mkdir()
     with pytest.raises(FileNotFoundError, match=re.escape(str(tmp_path / "empty" / "model.zip"))):
         PPOPolicy.load(tmp_path / "empty")
-    (run / "vecnormalize.pkl").unlink()
-    with pytest.raises(FileNotFoundError, match=re.escape(str(run / "vecnormalize.pkl"))):
-        PPOPolicy.load(run)  # config.yaml says normalize: true
-    (run / "best_vecnormalize.pkl").write_bytes(b"not a pickle")
-    with pytest.raises(ValueError, match=re.escape(str(run / "best_vecnormalize.pkl"))):
+    (run / "vecnormalize.npz").unlink()
+    with pytest.raises(FileNotFoundError, match=re.escape(str(run / "vecnormalize.npz"))):
+        PPOPolicy.load(run)  # the manifest's config says normalize: true
+    (run / "best_vecnormalize.npz").write_bytes(b"not an npz")
+    with pytest.raises(ValueError, match=re.escape(str(run / "best_vecnormalize.npz"))):
         PPOPolicy.load(run / "best_model.zip")
     (run / "model.zip").write_bytes(b"PK\x03\x04 truncated")
     with pytest.raises(ValueError, match=re.escape(str(run / "model.zip"))):
         PPOPolicy.load(run)
-    newest = checkpoint_at(run, 4096).model
-    newest.write_bytes(b"\0" * 100)
-    with pytest.raises(ValueError, match=re.escape(str(newest))):
+    for steps in (4096, 3072, 2048, 1024, 0):  # no checkpoint left that loads
+        checkpoint_at(run, steps).model.write_bytes(b"\0" * 100)
+    with pytest.raises(ValueError, match=r"no usable checkpoint.*rl_model_4096_steps.zip"):
         train(TrainConfig.from_yaml(run / "config.yaml").override({"total_timesteps": 8192}),
               run, resume=True)  # fmt: skip
 
@@ -360,7 +361,7 @@ def test_resume_continues_the_timestep_count(smoke_run, tmp_path):
     shutil.copytree(smoke_run, run)
     argv = ["train", "--resume", str(run), "--total-timesteps", "6144", "--no-progress-bar"]
     assert cli.main(argv) == 0
-    assert PPOPolicy.load(run).model.num_timesteps == 6144
+    assert PPOPolicy.load(run).num_timesteps == 6144
     steps = [c.timesteps for c in list_checkpoints(run)]
     assert steps == [0, 1024, 2048, 3072, 4096, 5120, 6144]
     history = EvalHistory.load(run / "evaluations.npz")
@@ -423,7 +424,7 @@ def test_sigkill_loses_at_most_one_checkpoint_interval(tmp_path):
     )  # fmt: skip
     assert done.returncode == 0, done.stdout + done.stderr
     assert f"done: {target:,} timesteps" in done.stdout
-    assert PPOPolicy.load(run).model.num_timesteps == target
+    assert PPOPolicy.load(run).num_timesteps == target
     steps = [c.timesteps for c in list_checkpoints(run)]
     assert steps[-3:] == [newest, newest + interval, target]
     assert not list(run.rglob("*.tmp"))
@@ -456,7 +457,9 @@ def test_rl_zoo_trains_the_zoo_config(tmp_path):
 def test_pretrained_model_is_small_and_reaches_every_goal():
     files = sorted(p.name for p in PRETRAINED.iterdir() if not p.name.startswith("."))
     # MirrorPolicy scales observations itself: no VecNormalize statistics to ship.
-    assert {"model.zip", "config.yaml"} <= set(files) and "vecnormalize.pkl" not in files
+    assert {"model.zip", "config.yaml"} <= set(files) and not any(
+        "vecnormalize" in f for f in files
+    )
     assert sum((PRETRAINED / f).stat().st_size for f in files) < 1_000_000
     # Trained from configs/ppo.yaml as it stands, selected on seeds off the test block.
     assert (
