@@ -18,6 +18,18 @@ from pathlib import Path
 
 TMP_SUFFIX = ".tmp"
 
+# mkstemp creates 0600 files; an output should get the mode a plain open() would give it.
+# The umask can only be read by setting it, so it is read once, at import.
+_UMASK = os.umask(0o022)
+os.umask(_UMASK)
+_FILE_MODE = 0o666 & ~_UMASK
+
+
+def _mkstemp(path: Path, suffix: str) -> tuple[int, Path]:
+    fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
+    os.fchmod(fd, _FILE_MODE)
+    return fd, Path(name)
+
 __all__ = ["TMP_SUFFIX", "atomic_open", "atomic_path", "write_text"]
 
 
@@ -31,11 +43,8 @@ def atomic_path(path: str | os.PathLike[str], suffix: str = "") -> Iterator[Path
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, name = tempfile.mkstemp(
-        prefix=f".{path.name}.", suffix=TMP_SUFFIX + suffix, dir=path.parent
-    )
+    fd, tmp = _mkstemp(path, TMP_SUFFIX + suffix)
     os.close(fd)
-    tmp = Path(name)
     try:
         yield tmp
         with tmp.open("rb") as fh:  # what the writer wrote reaches the disk before the swap
@@ -50,8 +59,7 @@ def atomic_open(path: str | os.PathLike[str]) -> Iterator[io.BufferedWriter]:
     """Open ``path`` for binary writing; it appears, complete, only if the block succeeds."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=TMP_SUFFIX, dir=path.parent)
-    tmp = Path(name)
+    fd, tmp = _mkstemp(path, TMP_SUFFIX)
     try:
         with os.fdopen(fd, "wb") as fh:
             yield fh

@@ -3,12 +3,17 @@
 Each subcommand lives in its own module with ``add_arguments(parser)`` and ``run(args)``;
 modules are imported only when their subcommand runs, so ``simplecar response`` never pays
 for importing torch. ``python -m agents.<module>`` runs the same through :func:`main`.
+
+A user error (a bad value, a missing or wrong file, an output that cannot be written) is one
+line, ``simplecar COMMAND: error: …``, and exit status 2, like argparse's own; each command
+checks its inputs and outputs before it starts the work, so that line comes at once.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import shlex
 import sys
 from collections.abc import Sequence
@@ -42,15 +47,27 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     selected = next((a for a in argv if a in SUBCOMMANDS), None)
-    args = build_parser(selected).parse_args(argv)
+    try:
+        parser = build_parser(selected)
+    except ModuleNotFoundError as exc:  # a missing extra (torch for train), not a bug of ours
+        return _error(selected or "", exc)
+    args = parser.parse_args(argv)
     args.command_line = shlex.join(["simplecar", *argv])  # for the command.txt files
     module = importlib.import_module(SUBCOMMANDS[args.command][0])
     try:
         result = module.run(args)
-    except (ValueError, FileNotFoundError, ImportError) as exc:  # ImportError: a missing extra
-        print(f"simplecar {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+    # ImportError: a missing extra; OSError (FileNotFoundError included): a file the user
+    # named, or an output the commands' own checks could not foresee (a full disk).
+    except (ValueError, OSError, ImportError) as exc:
+        return _error(args.command, exc)
     return int(result or 0)
+
+
+def _error(command: str, exc: BaseException) -> int:
+    """Print ``exc`` as argparse prints its errors, on one line; the exit status 2."""
+    text = re.sub(r"\s*\n\s*", " ", str(exc).strip()) or type(exc).__name__
+    print(f"simplecar {command}: error: {text}", file=sys.stderr)
+    return 2
 
 
 if __name__ == "__main__":

@@ -9,11 +9,17 @@ without the dependency).
 
 Flags default to ``None`` so that an omitted flag never overrides a YAML value; bools become
 ``--x/--no-x`` pairs and tuples repeatable flags (no ``type=bool``, rl-zoo's pitfall).
+
+It also holds the checks that several commands' options share, so that they refuse a value the
+same way, before any work: the seed range (:func:`check_seed_range`) and output paths
+(:func:`check_output_path`, :func:`probe_folder`).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import tempfile
 import types
 import typing
 from collections.abc import Iterable
@@ -21,7 +27,23 @@ from dataclasses import MISSING, Field, dataclass, fields
 from pathlib import Path
 from typing import Any
 
-__all__ = ["OptionSpec", "add_options", "given", "option"]
+from simplecar_env.configfile import shorten
+from simplecar_env.validate import echo
+
+__all__ = [
+    "MAX_SEED",
+    "OptionSpec",
+    "add_options",
+    "check_output_path",
+    "check_seed_range",
+    "given",
+    "option",
+    "probe_folder",
+]
+
+# Episode k's seed is SEED + k, and compare stores the episode seeds as numpy int64
+# (episodes.npz): the last one must fit. The env itself takes any non-negative int.
+MAX_SEED = 2**63 - 1
 
 
 @dataclass(frozen=True)
@@ -129,3 +151,63 @@ def given(
         if value is not None:
             values[f.name] = tuple(value) if isinstance(value, list) else value
     return values
+
+
+# ---------------------------------------------------------------------------------------
+# Checks several commands' options share
+
+
+def check_seed_range(label: str, seed: int, episodes: int) -> None:
+    """Refuse a first seed whose last episode's seed, ``seed + episodes - 1``, passes MAX_SEED."""
+    if seed + episodes - 1 > MAX_SEED:
+        raise ValueError(
+            f"{label} must be at most 2**63 - episodes = {MAX_SEED - episodes + 1} with "
+            f"{episodes} episode(s) (episode seeds are stored as 64-bit ints), got {echo(seed)}"
+        )
+
+
+def check_output_path(label: str, path: str | os.PathLike[str], *, folder: bool) -> None:
+    """Refuse an output ``path`` that cannot be written, before any work is done.
+
+    ``folder``: whether the output is a folder (else a file). Refused: a file where a folder
+    goes and a folder where a file goes; a path under an existing file; a nearest existing
+    folder we may not write to. The write itself can still fail (a full disk, a read-only
+    mount): :func:`probe_folder` tries one where it is cheap.
+    """
+    path = Path(path)
+    name = shorten(path)  # a path from a YAML config may be any string
+    try:
+        if path.exists() or path.is_symlink():
+            if folder and not path.is_dir():
+                raise ValueError(f"{label}: {name} exists and is not a folder")
+            if not folder and path.is_dir():
+                raise ValueError(f"{label}: {name} is a folder; name a file inside it")
+            if not folder and not (path.is_file() or path.is_symlink()):
+                raise ValueError(f"{label}: {name} exists and is not a regular file")
+        # The nearest existing ancestor is where the first folder (or the file) gets created.
+        parent = path if folder else path.parent
+        while not parent.exists() and parent != parent.parent:
+            parent = parent.parent
+    except OSError as exc:  # a name too long for the file system, a loop of links
+        raise ValueError(f"{label}: cannot use {name}: {exc.strerror or exc}") from None
+    if not parent.is_dir():
+        raise ValueError(f"{label}: cannot create {name}: {shorten(parent)} is not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ValueError(f"{label}: cannot create {name}: {shorten(parent)} is not writable")
+
+
+def probe_folder(label: str, folder: str | os.PathLike[str]) -> None:
+    """Create ``folder`` if needed and write (then remove) a temporary file there.
+
+    Runs just before a long computation whose results go there, so that a folder we cannot
+    write to fails now, not after the work (as root, :func:`os.access` always says yes).
+    """
+    folder = Path(folder)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        raise ValueError(
+            f"{label}: cannot write to {shorten(folder)}: {exc.strerror or exc}"
+        ) from None

@@ -13,7 +13,8 @@ names the policy and, once its episode ended, how it ended.
 
 The video plays in real time: ``render_fps`` = 1/dt frames per second (20 by default). MP4
 goes through imageio-ffmpeg (libx264, yuv420p); ``.gif`` through Pillow with one global
-palette. The file appears complete or not at all (temp file + ``os.replace``).
+palette. The file appears complete or not at all: both write an exclusively created temporary
+file of unpredictable name beside it (:mod:`agents.atomic`), then ``os.replace`` it into place.
 """
 
 from __future__ import annotations
@@ -28,11 +29,18 @@ from typing import Any
 
 import numpy as np
 
-from agents.atomic import atomic_open
-from agents.options import add_options, given, option
+from agents.atomic import atomic_open, atomic_path
+from agents.options import (
+    add_options,
+    check_output_path,
+    check_seed_range,
+    given,
+    option,
+    probe_folder,
+)
 from agents.specs import PolicySpec, inference_threads, parse_policy_spec, unique_labels
 from simplecar_env.config import EnvConfig, env_reference, resolve_config
-from simplecar_env.validate import check, integer
+from simplecar_env.validate import check, echo, flag, integer
 
 __all__ = [
     "BAND_HEIGHT",
@@ -199,13 +207,9 @@ class Recorder:
 
 
 # ---------------------------------------------------------------------------------------
-# Writers. Both write a temp file in the target folder and os.replace it into place
-# (ffmpeg needs a path with the real suffix, so MP4 makes its own temp name).
-
-
-def _temp_path(path: Path) -> Path:
-    # Keep the suffix: ffmpeg picks the container from it.
-    return path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
+# Writers. Both go through agents.atomic: a temp file created exclusively under an
+# unpredictable name in the target folder, then os.replace'd into place, so a link planted in
+# a shared output folder is never written through.
 
 
 def write_mp4(path: str | os.PathLike[str], frames: Iterator[np.ndarray], fps: int) -> int:
@@ -217,10 +221,10 @@ def write_mp4(path: str | os.PathLike[str], frames: Iterator[np.ndarray], fps: i
             "writing MP4 needs imageio and imageio-ffmpeg: pip install 'simplecar[video]'"
         ) from exc
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = _temp_path(path)
     count = 0
-    try:
+    # ffmpeg picks the container from the name, so the temp file keeps the real suffix; it
+    # exists (empty, ours) before ffmpeg opens it, and ffmpeg overwrites it (-y).
+    with atomic_path(path, suffix=path.suffix) as tmp:
         writer = imageio.get_writer(
             tmp,
             format="FFMPEG",
@@ -236,9 +240,6 @@ def write_mp4(path: str | os.PathLike[str], frames: Iterator[np.ndarray], fps: i
                 count += 1
         finally:
             writer.close()
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
     return count
 
 
@@ -301,17 +302,31 @@ class RecordConfig:
         None, "a second policy, driven on the same seeds and shown to the right", metavar="SPEC2"
     )
     episodes: int = option(3, "episodes back to back; episode k is reset(seed=SEED + k)")
-    seed: int = option(0, "the first episode's seed (0: the first episodes of compare)")
+    seed: int = option(
+        0, "the first episode's seed, at most 2**63 - EPISODES (0: the first episodes of compare)"
+    )
     out: str = option("results/run.mp4", "output file: .mp4 (H.264) or .gif", metavar="FILE")
     env: str | None = option(None, "EnvConfig YAML (default: SimpleCar-v0's)", metavar="YAML")
+    trust_pickle: bool = option(
+        False,
+        "also load PPO model files in the old pickled format, which run code when loaded: "
+        "only for files you made yourself",
+    )
     specs: tuple[PolicySpec, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         check(self, "episodes", integer, ge=1)
         check(self, "seed", integer, ge=0)
+        # The same bound as compare's, so that --seed S shows compare's episodes S, S + 1…
+        check_seed_range("RecordConfig.seed", self.seed, self.episodes)
+        if not isinstance(self.out, (str, os.PathLike)) or not os.fspath(self.out):
+            raise ValueError(f"out must be a file path, got {echo(self.out)}")
+        object.__setattr__(self, "out", os.fspath(self.out))
         suffix = Path(self.out).suffix.lower()
         if suffix not in VIDEO_SUFFIXES:
-            raise ValueError(f"out must end in .mp4 or .gif, got {self.out!r}")
+            raise ValueError(f"out must end in .mp4 or .gif, got {echo(self.out)}")
+        check_output_path("RecordConfig.out", self.out, folder=False)
+        check(self, "trust_pickle", flag)
         object.__setattr__(self, "env", env_reference("RecordConfig.env", self.env))
         specs = [parse_policy_spec(self.policy)]
         if self.side_by_side is not None:
@@ -327,8 +342,12 @@ def record(config: RecordConfig, *, verbose: bool = True) -> list[list[EpisodeOu
     env_config = config.env_config()
     labels = unique_labels([s.label for s in config.specs])
     policies = [
-        (label, spec.load(env_config)) for label, spec in zip(labels, config.specs, strict=True)
+        (label, spec.load(env_config, trust_pickle=config.trust_pickle))
+        for label, spec in zip(labels, config.specs, strict=True)
     ]
+    # Before rendering: the GIF is written only once every frame is drawn.
+    check_output_path("RecordConfig.out", config.out, folder=False)
+    probe_folder("RecordConfig.out", Path(config.out).parent)
     recorder = Recorder(policies, env_config)
     seeds = [config.seed + k for k in range(config.episodes)]
     try:

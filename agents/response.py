@@ -45,12 +45,12 @@ from agents.controller import (
     analyze,
     load_gains,
 )
-from agents.options import add_options, given, option
+from agents.options import add_options, check_output_path, given, option, probe_folder
 from agents.plotting import preset_color, preset_label, save_figure
 from simplecar_env.config import EnvConfig
 from simplecar_env.dynamics import THETA, CarParams
 from simplecar_env.env import SimpleCarEnv
-from simplecar_env.validate import check, number
+from simplecar_env.validate import check, echo, number
 
 DEFAULT_OUT = Path("results/step_response.png")
 SETTLING_BAND = 0.02  # the 2 % settling criterion
@@ -152,11 +152,14 @@ def _check_theta_d(theta_d: Any) -> float:
 
 def _check_duration(duration: Any, dt: float) -> int:
     duration = number("duration", duration, gt=0.0)
-    steps = round(duration / dt)
+    ratio = duration / dt
+    if ratio > 2_000_000:  # as a float first: 1e300 / 1e-300 is inf, which round() refuses
+        raise ValueError(f"duration / dt = {ratio:.3g} steps is too many (at most 1,000,000)")
+    steps = round(ratio)
     if steps < 2:
         raise ValueError(f"duration ({duration} s) must span at least 2 steps of dt = {dt} s")
     if steps > 1_000_000:
-        raise ValueError(f"duration / dt = {steps} steps is too many (at most 1,000,000)")
+        raise ValueError(f"duration / dt = {steps:,} steps is too many (at most 1,000,000)")
     return steps
 
 
@@ -184,8 +187,11 @@ class ResponseArgs:
         _check_duration(self.duration, EnvConfig().car.dt)
         if not self.presets:
             raise ValueError("presets must name at least one preset")
+        for name in self.presets:  # the file and the names, before anything is simulated
+            load_gains(name, self.config)
         if Path(self.out).suffix.lower() != ".png":
-            raise ValueError(f"out must be a .png path, got {str(self.out)!r}")
+            raise ValueError(f"out must be a .png path, got {echo(str(self.out))}")
+        check_output_path("out", self.out, folder=False)
 
 
 def compute_responses(
@@ -294,6 +300,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     opts = ResponseArgs(**given(args, ResponseArgs))
+    probe_folder("out", Path(opts.out).parent)  # a folder we cannot write fails before the work
     linear, env = compute_responses(opts)
     path = plot_step_responses(linear, env, opts.out, opts.dt)
     print(f"{'preset':<18} {'zeta':>5} {'overshoot':>20} {'settling (2 %)':>22}")

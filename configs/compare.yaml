@@ -1,7 +1,7 @@
-# `simplecar compare` settings (agents/compare.py: CompareConfig). These are the defaults;
+# `simplecar compare` settings (agents/compare/config.py: CompareConfig). These are the defaults;
 # `simplecar compare --config configs/compare.yaml` equals `simplecar compare`, and flags
-# (--episodes, --seed, --policy, --baseline, --out, --env, --[no-]plots, --[no-]gif) override.
-# Unknown keys are refused.
+# (every key is also a flag: --episodes, --policy, --no-gif, ...) override.
+# Unknown keys are refused. --trust-pickle is a flag only: no file can switch it on.
 
 episodes: 1000          # episodes per policy; episode k is reset(seed=seed + k)
 seed: 0                 # first episode's seed (PPO training evaluates on other seeds)

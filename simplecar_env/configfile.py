@@ -4,19 +4,36 @@ Every config dataclass of the project (EnvConfig, CarParams, the controller's Ga
 train and compare configs) derives from :class:`ConfigFile`, so a typo is an error that names
 the key and the file everywhere, instead of a value silently left at its default, and every
 config writes the same plain YAML.
+
+Every YAML file is read strictly, so that a config cannot mean something its author did not see
+and a wrong file fails at once with one line naming it: a key given twice is an error (PyYAML
+keeps the last silently); aliases may add at most :data:`MAX_ALIAS_NODES` nodes (a 340-byte
+"billion laughs" file expands to half a billion, and its error message alone filled 3 GB);
+nesting stops at :data:`MAX_DEPTH` levels (the parser recurses: 10,000 levels overflowed the
+stack); files over :data:`MAX_FILE_BYTES`, folders, devices and non-UTF-8 files are refused
+before parsing. Paths and parser messages in errors are cut like :func:`echo`'s values.
 """
 
 from __future__ import annotations
 
+import functools
 import os
+import re
+import stat
 from collections.abc import Mapping
 from dataclasses import asdict, fields
 from pathlib import Path
 from typing import Any, ClassVar, TypeVar
 
-from simplecar_env.validate import echo
+from simplecar_env.validate import MAX_ECHO, echo
 
 T = TypeVar("T", bound="ConfigFile")
+
+# A config file is a few hundred bytes and nests three levels deep; the limits sit far above
+# any real config and far below what hurts (memory, the parser's recursion, error messages).
+MAX_FILE_BYTES = 1 << 20  # 1 MiB
+MAX_DEPTH = 100  # nesting levels, aliases expanded
+MAX_ALIAS_NODES = 10_000  # nodes that expanding the aliases may add to a document
 
 
 def check_keys(
@@ -42,26 +59,200 @@ def check_keys(
             raise ValueError(f"missing {name} key(s) {missing}; required keys are {valid}")
 
 
-def parse_yaml(text: str, source: str) -> Any:
-    """The parsed YAML ``text`` (None if empty); ``ValueError`` naming ``source`` if invalid."""
+class _Refused(ValueError):
+    """A YAML document the strict loader will not build (duplicate key, bomb, too deep)."""
+
+
+def shorten(text: Any) -> str:
+    """``str(text)`` on one line, cut to :data:`MAX_ECHO` characters (``echo`` without quotes)."""
+    text = re.sub(r"\s*\n\s*", " ", str(text).strip())  # YAML's messages span lines
+    return text if len(text) <= MAX_ECHO else f"{text[:MAX_ECHO]}… ({len(text):,} characters)"
+
+
+def _line(node: Any) -> int:
+    return int(node.start_mark.line) + 1
+
+
+def _where(node: Any, other: Any) -> str:
+    """Where ``node`` starts: its line, and its column when ``other`` is on the same line."""
+    mark = node.start_mark
+    same = other.start_mark.line == mark.line
+    return f"line {mark.line + 1}" + (f", column {mark.column + 1}" if same else "")
+
+
+@functools.cache
+def _strict_loader() -> type:
+    """``yaml.SafeLoader`` that refuses duplicate keys, deep nesting and alias bombs."""
     import yaml
 
+    class StrictLoader(yaml.SafeLoader):
+        _depth = 0
+
+        def compose_node(self, parent: Any, index: Any) -> Any:
+            # The composer recurses once per level: stop long before Python's stack does.
+            if self._depth >= MAX_DEPTH:
+                line = int(self.peek_event().start_mark.line) + 1
+                raise _Refused(f"nested more than {MAX_DEPTH} levels deep (line {line})")
+            self._depth += 1
+            try:
+                return super().compose_node(parent, index)
+            finally:
+                self._depth -= 1
+
+        def compose_mapping_node(self, anchor: Any) -> Any:
+            node = super().compose_mapping_node(anchor)
+            # Checked on the composed node, before merge keys (<<) are flattened into it:
+            # a key a merge brings in may be overridden, a key written twice may not.
+            first: dict[Any, Any] = {}
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge" or not isinstance(
+                    key_node, yaml.ScalarNode
+                ):
+                    continue  # a non-scalar key is refused as unhashable when constructed
+                key = self.construct_object(key_node)  # so `1` and `0x1`, `yes` and `true` match
+                if key in first:
+                    raise _Refused(
+                        f"duplicate key {echo(key)} at {_where(key_node, first[key])} (first "
+                        f"at {_where(first[key], key_node)}); a YAML mapping keeps only the "
+                        "last, so say it once"
+                    )
+                first[key] = key_node
+            return node
+
+        def get_single_data(self) -> Any:
+            node = self.get_single_node()
+            if node is None:
+                return None
+            _check_expansion(node)  # before anything is built from the node graph
+            return self.construct_document(node)
+
+    return StrictLoader
+
+
+def _check_expansion(root: Any) -> None:
+    """Refuse a node graph whose aliases expand past the limits, or that contains itself.
+
+    Aliases share nodes, so the graph stays small while its expansion (what ``repr``, YAML
+    dumps and every recursive walk see) can be exponential. The expanded size and depth are
+    counted once per distinct node, so this costs time linear in the file.
+    """
+    size: dict[int, int] = {}
+    depth: dict[int, int] = {}
+    ancestors: set[int] = set()
+    stack: list[tuple[Any, bool]] = [(root, False)]
+    while stack:  # iterative post-order: the expanded depth may exceed Python's stack
+        node, leaving = stack.pop()
+        key = id(node)
+        children = _children(node)
+        if leaving:
+            ancestors.discard(key)
+            size[key] = 1 + sum(size[id(c)] for c in children)
+            depth[key] = 1 + max((depth[id(c)] for c in children), default=0)
+            continue
+        if key in size:
+            continue
+        if key in ancestors:
+            raise _Refused(f"the node at line {_line(node)} contains itself (a recursive alias)")
+        ancestors.add(key)
+        stack.append((node, True))
+        stack.extend((c, False) for c in children if id(c) not in size)
+    added = size[id(root)] - len(size)
+    if added > MAX_ALIAS_NODES:
+        raise _Refused(
+            f"its aliases expand to {added:,} more nodes (at most {MAX_ALIAS_NODES:,}); "
+            "a YAML alias bomb?"
+        )
+    if depth[id(root)] > MAX_DEPTH:
+        raise _Refused(f"nested more than {MAX_DEPTH} levels deep once its aliases are expanded")
+
+
+def _children(node: Any) -> list[Any]:
+    if node.id == "mapping":  # (key, value) pairs
+        return [n for pair in node.value for n in pair]
+    return list(node.value) if node.id == "sequence" else []
+
+
+def _yaml_error(exc: Exception) -> str:
+    """One line for a PyYAML error: what, where (line, column), and while doing what."""
+    from yaml import MarkedYAMLError
+    from yaml.reader import ReaderError
+
+    def at(mark: Any) -> str:
+        return f" (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else ""
+
+    if isinstance(exc, MarkedYAMLError):
+        # A problem may quote a tag or an escape from the file: each part is cut.
+        parts = [shorten(exc.problem) + at(exc.problem_mark)] if exc.problem else []
+        if exc.context:
+            parts.append(shorten(exc.context) + at(exc.context_mark))
+        return "; ".join(parts) or shorten(exc)
+    if isinstance(exc, ReaderError):  # its own text names "<unicode string>", not the file
+        return f"{exc.reason} (character #x{exc.character:04x} at offset {exc.position:,})"
+    return shorten(exc)
+
+
+def parse_yaml(text: str, source: str) -> Any:
+    """The parsed YAML ``text`` (None if empty); ``ValueError`` naming ``source`` if invalid.
+
+    Strict (see the module doc): duplicate keys, alias bombs and deep nesting are refused too.
+    """
+    import yaml
+
+    if len(text) > MAX_FILE_BYTES:
+        raise ValueError(f"{source}: {len(text):,} characters is too long for a config")
+    loader = None
     try:
-        return yaml.safe_load(text)
+        loader = _strict_loader()(text)  # the reader refuses control characters here
+        return loader.get_single_data()
+    except _Refused as exc:
+        raise ValueError(f"{source}: refused YAML: {exc}") from None
     except yaml.YAMLError as exc:
-        raise ValueError(f"{source}: not valid YAML: {exc}") from None
+        raise ValueError(f"{source}: not valid YAML: {_yaml_error(exc)}") from None
+    except ValueError as exc:  # a constructor's own: `2001-02-30`, an int of 5,000 digits
+        raise ValueError(f"{source}: not valid YAML: {_yaml_error(exc)}") from None
+    except RecursionError:  # the depth limit should prevent it; never a traceback though
+        raise ValueError(f"{source}: refused YAML: nested too deeply") from None
+    finally:
+        if loader is not None:
+            loader.dispose()
 
 
 def read_yaml(path: str | os.PathLike[str], what: str) -> Any:
     """The parsed YAML of ``path`` (None for an empty file).
 
     Raises ``FileNotFoundError`` naming ``what`` and the path if it is missing, and
-    ``ValueError`` naming the path if it is not valid YAML.
+    ``ValueError`` naming the path if it is not a readable UTF-8 file of at most
+    :data:`MAX_FILE_BYTES`, or not valid YAML.
     """
     path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"{what} not found: {path}")
-    return parse_yaml(path.read_text(), str(path))
+    name = shorten(path)  # a path read from a config may be any string, a whole file's worth
+    try:
+        mode = path.stat().st_mode
+    except (FileNotFoundError, NotADirectoryError):
+        raise FileNotFoundError(f"{what} not found: {name}") from None
+    except OSError as exc:  # a name too long for the file system, a loop of links
+        raise ValueError(f"{name}: cannot read {what}: {exc.strerror or exc}") from None
+    if stat.S_ISDIR(mode):
+        raise ValueError(f"{name}: {what} is a folder, not a file")
+    if not stat.S_ISREG(mode):  # a FIFO or a device (/dev/zero) would block or never end
+        raise ValueError(f"{name}: {what} is not a regular file")
+    try:
+        with path.open("rb") as fh:
+            data = fh.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise ValueError(f"{name}: cannot read {what}: {exc.strerror or exc}") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise ValueError(
+            f"{name}: {what} is larger than {MAX_FILE_BYTES >> 20} MiB; is it the right file?"
+        )
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(
+            f"{name}: {what} is not UTF-8 text (byte 0x{data[exc.start]:02x} at offset "
+            f"{exc.start:,}); is it the right file?"
+        ) from None
+    return parse_yaml(text, name)
 
 
 def load_yaml(cls: type[T], path: str | os.PathLike[str], what: str) -> T:
@@ -70,7 +261,7 @@ def load_yaml(cls: type[T], path: str | os.PathLike[str], what: str) -> T:
     try:
         return cls.from_dict({} if data is None else data)
     except ValueError as exc:
-        raise ValueError(f"{path}: {exc}") from None
+        raise ValueError(f"{shorten(path)}: {exc}") from None
 
 
 def plain(value: Any) -> Any:
@@ -87,21 +278,34 @@ class ConfigFile:
 
     Subclasses may set ``_config_name`` (how messages name them; default the class name),
     ``_key_prefix`` (a nested section's dotted prefix, e.g. ``"ppo."``), ``_required_keys``
-    (refuse missing keys too) and ``_file_kind`` (what a missing file is called).
+    (refuse missing keys too), ``_file_kind`` (what a missing file is called) and
+    ``_cli_only`` (fields a file may never set, nor is written with: a config someone sent
+    must not be able to switch on ``trust_pickle``).
     """
 
     _config_name: ClassVar[str] = ""
     _key_prefix: ClassVar[str] = ""
     _required_keys: ClassVar[bool] = False
     _file_kind: ClassVar[str] = "config file"
+    _cli_only: ClassVar[tuple[str, ...]] = ()
 
     def to_dict(self) -> dict[str, Any]:
-        """Every field as plain data (lists, dicts, numbers, strings)."""
-        return plain(asdict(self))  # type: ignore[call-overload, no-any-return]
+        """Every field but the command-line-only ones, as plain data (lists, dicts, numbers)."""
+        data: dict[str, Any] = plain(asdict(self))  # type: ignore[call-overload]
+        for name in self._cli_only:
+            data.pop(name, None)
+        return data
 
     @classmethod
     def from_dict(cls: type[T], data: Mapping[str, Any]) -> T:
         """Build from a mapping; unknown (and, if required, missing) keys are refused."""
+        given = sorted(set(cls._cli_only) & set(data)) if isinstance(data, Mapping) else []
+        if given:
+            flags = ", ".join("--" + name.replace("_", "-") for name in given)
+            raise ValueError(
+                f"{cls._config_name or cls.__name__}: {given} can only be set on the command "
+                f"line ({flags}), never in a file"
+            )
         check_keys(
             cls,
             data,

@@ -115,15 +115,23 @@ def _bounds(
     )
     if ok:
         return
-    lower = (f"({gt:g}", f"> {gt:g}") if gt is not None else None
-    lower = lower or ((f"[{ge:g}", f">= {ge:g}") if ge is not None else None)
-    upper = (f"{lt:g})", f"< {lt:g}") if lt is not None else None
-    upper = upper or ((f"{le:g}]", f"<= {le:g}") if le is not None else None)
+    f = _plain
+    lower = (f"({f(gt)}", f"> {f(gt)}") if gt is not None else None
+    lower = lower or ((f"[{f(ge)}", f">= {f(ge)}") if ge is not None else None)
+    upper = (f"{f(lt)})", f"< {f(lt)}") if lt is not None else None
+    upper = upper or ((f"{f(le)}]", f"<= {f(le)}") if le is not None else None)
     if lower and upper:
         wanted = f"in {lower[0]}, {upper[0]}"
     else:
         wanted = (lower or upper)[1]  # type: ignore[index]
-    raise ValueError(f"{label} must be {wanted}, got {x:g}")
+    raise ValueError(f"{label} must be {wanted}, got {f(x)}")
+
+
+def _plain(x: float) -> str:
+    """Whole numbers in full (a seed limit of 4294967295, not 4.29497e+09), others as %g."""
+    if float(x).is_integer() and abs(x) < 1e16:
+        return str(int(x))
+    return f"{x:g}"
 
 
 def check(obj: Any, name: str, kind: Callable[..., Any], *, label: str = "", **bounds: Any) -> Any:

@@ -13,10 +13,11 @@ from typing import Any
 
 from agents.compare import stats
 from agents.controller import DEFAULT_PRESET, TUNED, load_presets
-from agents.options import option
+from agents.options import check_output_path, check_seed_range, option
+from agents.ppo.run import is_run_folder
 from agents.specs import CONTROLLER, PPO, PolicySpec, parse_policy_spec
 from simplecar_env.config import EnvConfig, env_reference, resolve_config
-from simplecar_env.configfile import ConfigFile
+from simplecar_env.configfile import ConfigFile, shorten
 from simplecar_env.validate import check, echo, flag, integer
 
 __all__ = [
@@ -24,6 +25,7 @@ __all__ = [
     "MAX_PANELS",
     "TUNED_SPEC",
     "CompareConfig",
+    "check_out_folder",
     "default_policies",
     "output_files",
 ]
@@ -50,6 +52,21 @@ def is_compare_folder(path: str | os.PathLike[str]) -> bool:
     return (Path(path) / SUMMARY_JSON).is_file()
 
 
+def check_out_folder(out: str | os.PathLike[str]) -> None:
+    """Refuse an output folder compare cannot or must not write, before any work.
+
+    A ``simplecar train`` run folder is refused: compare would write its config.yaml and
+    command.txt over the run's, and the run could no longer resume.
+    """
+    check_output_path("CompareConfig.out", out, folder=True)
+    if is_run_folder(out):
+        raise ValueError(
+            f"CompareConfig.out: {shorten(out)} is a `simplecar train` run folder; writing "
+            "the comparison there would replace the run's config.yaml and command.txt, so "
+            "it could no longer resume: choose another folder"
+        )
+
+
 def default_policies() -> tuple[str, ...]:
     """Every shipped law preset, in file order, then the shipped PPO model."""
     return (*(f"{CONTROLLER}:{name}" for name in load_presets()), PPO)
@@ -60,7 +77,11 @@ class CompareConfig(ConfigFile):
     """One ``simplecar compare`` run. Loaded from YAML; flags override fields."""
 
     episodes: int = option(1000, "episodes per policy; episode k is reset(seed=SEED + k)")
-    seed: int = option(0, "the first episode's seed (PPO training evaluates on other seeds)")
+    seed: int = option(
+        0,
+        "the first episode's seed, at most 2**63 - EPISODES (PPO training evaluates on other "
+        "seeds)",
+    )
     policies: tuple[str, ...] = option(
         (),
         "a policy spec, controller[:PRESET] or ppo[:PATH], repeatable (none: every law preset "
@@ -85,12 +106,19 @@ class CompareConfig(ConfigFile):
     bootstrap_seed: int = option(
         stats.BOOTSTRAP_SEED, "the bootstrap's RNG seed: same data, same intervals"
     )
+    trust_pickle: bool = option(
+        False,
+        "also load PPO model files in the old pickled format, which run code when loaded: "
+        "only for files you made yourself",
+    )
 
     _file_kind = "compare config"
+    _cli_only = ("trust_pickle",)
 
     def __post_init__(self) -> None:
         check(self, "episodes", integer, ge=1)
         check(self, "seed", integer, ge=0)
+        check_seed_range("CompareConfig.seed", self.seed, self.episodes)
         if isinstance(self.policies, str) or not isinstance(self.policies, (list, tuple)):
             raise ValueError(f"CompareConfig.policies must be a list, got {echo(self.policies)}")
         object.__setattr__(self, "policies", tuple(self.policies))
@@ -111,6 +139,7 @@ class CompareConfig(ConfigFile):
         if not isinstance(self.out, (str, os.PathLike)) or not os.fspath(self.out):
             raise ValueError(f"CompareConfig.out must be a folder path, got {echo(self.out)}")
         object.__setattr__(self, "out", os.fspath(self.out))
+        check_out_folder(self.out)
         object.__setattr__(self, "env", env_reference("CompareConfig.env", self.env))
         check(self, "plots", flag)
         check(self, "gif", flag)
@@ -118,6 +147,7 @@ class CompareConfig(ConfigFile):
         check(self, "gif_episodes", integer, ge=1, le=MAX_PANELS)
         check(self, "bootstrap_resamples", integer, ge=1)
         check(self, "bootstrap_seed", integer, ge=0)
+        check(self, "trust_pickle", flag)
 
     # -- derived ----------------------------------------------------------------------------
     def env_config(self) -> EnvConfig:

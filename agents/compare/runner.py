@@ -16,10 +16,12 @@ from agents.compare.config import (
     TIME_TO_GOAL_PNG,
     TRAJECTORIES_PNG,
     CompareConfig,
+    check_out_folder,
     output_files,
 )
 from agents.compare.metrics import PolicyRun, pick_showcase
 from agents.evaluate import evaluate
+from agents.options import probe_folder
 from agents.specs import PolicySpec, inference_threads, parse_policy_spec, unique_labels
 from simplecar_env.config import EnvConfig
 
@@ -67,8 +69,12 @@ def compare(
 
     env_config = config.env_config()
     out = Path(config.out)
+    check_out_folder(out)  # again: the folder may have changed since the config was made
     notes: list[str] = []
     loaded = _load_policies(config, env_config, notes, say)
+    # Only now is the folder created (a missing model leaves none behind), and written to
+    # once, so that an unwritable one fails before the evaluation rather than after it.
+    probe_folder("CompareConfig.out", out)
     lap("load")
 
     runs = []
@@ -131,7 +137,7 @@ def _load_policies(
     loaded = []
     for spec, label in zip(specs, labels, strict=True):
         try:
-            policy = spec.load(env_config)
+            policy = spec.load(env_config, trust_pickle=config.trust_pickle)
         except ImportError as exc:
             raise ImportError(
                 f"policy {spec} needs stable-baselines3 and torch: pip install "

@@ -140,7 +140,8 @@ class TrainConfig(ConfigFile):
     _file_kind = "train config"
 
     def __post_init__(self) -> None:
-        check(self, "seed", integer, ge=0, label="seed")
+        # SB3 seeds numpy's legacy generator, which takes 32-bit seeds only.
+        check(self, "seed", integer, ge=0, le=2**32 - 1, label="seed")
         check(self, "total_timesteps", integer, ge=1, label="total_timesteps")
         check(self, "n_envs", integer, ge=1, label="n_envs")
         if isinstance(self.ppo, Mapping):

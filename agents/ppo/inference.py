@@ -17,6 +17,7 @@ import numpy as np
 from agents.evaluate import Policy
 from agents.ppo.model_io import ObsNormalizer, UntrustedFileError, load_policy, untrusted
 from agents.ppo.run import CONFIG_FILE, LEGACY_STATS_SUFFIX, MODEL_FILE, vecnormalize_path
+from simplecar_env.configfile import read_yaml
 
 __all__ = ["PPOPolicy"]
 
@@ -115,11 +116,9 @@ def _trained_with_normalisation(folder: Path) -> bool:
     config = folder / CONFIG_FILE
     if not config.is_file():
         return False
-    import yaml
-
     try:
-        data = yaml.safe_load(config.read_text())
-    except yaml.YAMLError:
+        data = read_yaml(config, "run config")
+    except ValueError:
         return False  # not ours to judge; the model itself loaded fine
     return isinstance(data, dict) and data.get("normalize") is True
 

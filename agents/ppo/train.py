@@ -56,6 +56,8 @@ from agents.ppo.run import (
     run_lock,
 )
 from agents.provenance import provenance_line
+from simplecar_env.configfile import parse_yaml
+from simplecar_env.validate import echo
 
 EVAL_SEED = 1_000_000  # evaluation episode k during training uses seed EVAL_SEED + k
 TRAIN_SEED_OFFSET = 2_000_000  # training seeds are this plus a 32-bit mix (see _seeds)
@@ -303,17 +305,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _overrides(args: argparse.Namespace) -> dict[str, Any]:
-    import yaml
-
     updates: dict[str, Any] = {}
     for item in args.overrides:
         key, sep, value = item.partition("=")
         if not sep or not key:
-            raise ValueError(f"--set expects KEY=VALUE, got {item!r}")
-        try:
-            updates[key.strip()] = yaml.safe_load(value)
-        except yaml.YAMLError as exc:
-            raise ValueError(f"--set {key}: VALUE is not valid YAML: {exc}") from None
+            raise ValueError(f"--set expects KEY=VALUE, got {echo(item)}")
+        updates[key.strip()] = parse_yaml(value, f"--set {echo(key.strip())}")
     updates.update(given(args, TrainConfig, only=_FLAGS))
     return updates
 

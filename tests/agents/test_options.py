@@ -60,3 +60,40 @@ def test_labels_and_colours_have_one_home():
     specs = [parse_policy_spec(f"controller:{name}") for name in PRESET_COLORS]
     assert policy_colors(specs) == [preset_color(name) for name in PRESET_COLORS]
     assert len(set(PRESET_COLORS.values())) == len(PRESET_COLORS)
+
+
+@pytest.mark.parametrize("command", ["compare", "record"])
+@pytest.mark.parametrize("trusted", [False, True])
+def test_trust_pickle_is_a_flag_that_reaches_the_model_loader(
+    tmp_path, monkeypatch, capsys, command, trusted
+):
+    from agents.specs import PolicySpec
+
+    model = tmp_path / "model.zip"
+    model.write_bytes(b"")
+
+    real_load = PolicySpec.load
+
+    def load(self, config=None, *, trust_pickle=False):
+        if self.kind == "controller":  # compare's baseline, loaded first
+            return real_load(self, config, trust_pickle=trust_pickle)
+        raise ValueError(f"load {self.target} trust_pickle={trust_pickle}")  # stop right here
+
+    monkeypatch.setattr(PolicySpec, "load", load)
+    out = tmp_path / ("out" if command == "compare" else "out.gif")
+    argv = [command, "--policy", f"ppo:{model}", "--out", str(out)]
+    assert cli.main(argv + (["--trust-pickle"] if trusted else [])) == 2
+    assert f"load {model} trust_pickle={trusted}" in capsys.readouterr().err
+
+
+def test_trust_pickle_is_off_by_default_and_only_a_flag(tmp_path):
+    assert CompareConfig().trust_pickle is False
+    assert RecordConfig(policy="controller").trust_pickle is False
+    with pytest.raises(ValueError, match="CompareConfig.trust_pickle must be true or false"):
+        CompareConfig(trust_pickle="yes")
+    # A config file someone sent cannot switch on code execution, nor is it written with it.
+    sent = tmp_path / "sent.yaml"
+    sent.write_text("episodes: 5\ntrust_pickle: true\n")
+    with pytest.raises(ValueError, match=r"can only be set on the command line \(--trust-pickle\)"):
+        CompareConfig.from_yaml(sent)
+    assert "trust_pickle" not in CompareConfig(trust_pickle=True).to_yaml()

@@ -132,3 +132,36 @@ def test_record_missing_model_is_an_error(tmp_path, capsys):
     assert code == 2
     assert str(missing) in capsys.readouterr().err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("suffix", [".mp4", ".gif"])
+def test_writers_never_follow_a_link_planted_in_the_output_folder(tmp_path, suffix):
+    """The temp file is made exclusively under an unpredictable name: a planted link at the
+    name the MP4 writer used to pick (.<stem>.<pid>.tmp<suffix>), or at names of the
+    .<name>.* pattern the temp files have now, is neither written through nor moved."""
+    import os
+
+    from agents.record import write_gif, write_mp4
+
+    victim = tmp_path / "victim.txt"
+    victim.write_text("precious")
+    out = tmp_path / f"run{suffix}"
+    planted = [
+        tmp_path / f".run.{os.getpid()}.tmp{suffix}",
+        tmp_path / f".{out.name}.tmp{suffix}",
+        tmp_path / f".{out.name}.tmp",
+        tmp_path / f".{out.name}.AAAAAAAA.tmp{suffix}",
+    ]
+    for link in planted:
+        link.symlink_to(victim)
+    frames = [np.full((32, 48, 3), 40 * k, dtype=np.uint8) for k in range(4)]
+    if suffix == ".mp4":
+        assert write_mp4(out, iter(frames), fps=20) == 4
+        assert len(read_video(out)[0]) == 4
+    else:
+        assert write_gif(out, frames, fps=20) == 4
+    assert out.is_file() and not out.is_symlink()
+    assert victim.read_text() == "precious"
+    assert all(link.is_symlink() and link.resolve() == victim for link in planted)
+    leftovers = set(tmp_path.iterdir()) - {victim, out, *planted}
+    assert not leftovers

@@ -110,7 +110,7 @@ def test_ppo_fields_are_ppo_arguments():
         ({"sed": 1}, r"unknown TrainConfig key\(s\) \['sed'\]"),
         ({"ppo": {"learning_rte": 1.0}}, r"\['ppo.learning_rte'\]"),
         ({"policy": {"layers": [8]}}, r"\['policy.layers'\]"),
-        ({"seed": -1}, r"^seed must be >= 0"),
+        ({"seed": -1}, r"^seed must be in \[0, 4294967295\], got -1"),
         ({"n_envs": 0}, r"^n_envs must be >= 1"),
         ({"total_timesteps": 1.5}, r"^total_timesteps must be an int"),
         ({"ppo": {"gamma": 1.5}}, r"^ppo.gamma must be in"),
