@@ -45,6 +45,7 @@ __all__ = [
     "load_manifest",
     "load_parameters",
     "load_stats",
+    "new_vec_normalize",
     "save_model",
     "save_stats",
 ]
@@ -194,6 +195,19 @@ def load_policy(path: str | os.PathLike[str], device: str = "cpu") -> tuple[Any,
 
 # ---------------------------------------------------------------------------------------
 # Normalisation statistics
+
+
+def new_vec_normalize(venv: Any, config: TrainConfig) -> Any:
+    """The training ``VecNormalize`` of ``config`` around ``venv``, with fresh statistics."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    return VecNormalize(
+        venv,
+        norm_obs=True,
+        norm_reward=config.normalize_reward,
+        clip_obs=config.clip_obs,
+        gamma=config.ppo.gamma,
+    )
 
 
 def save_stats(vec_normalize: Any, path: str | os.PathLike[str]) -> None:

@@ -29,6 +29,7 @@ from agents.ppo.model_io import (
     load_manifest,
     load_parameters,
     load_stats,
+    new_vec_normalize,
     restore_stats,
     untrusted,
 )
@@ -186,17 +187,9 @@ def load_checkpoint(
     ``build(env)`` makes a fresh PPO for the run's config; the checkpoint's parameters and
     optimiser state are then loaded into it as data, and its timestep count restored.
     """
-    from stable_baselines3.common.vec_env import VecNormalize
-
     env = venv
     if cfg.normalize:
-        env = VecNormalize(
-            venv,
-            norm_obs=True,
-            norm_reward=cfg.normalize_reward,
-            clip_obs=cfg.clip_obs,
-            gamma=cfg.ppo.gamma,
-        )
+        env = new_vec_normalize(venv, cfg)
         if checkpoint.vecnormalize.is_file():
             restore_stats(env, load_stats(checkpoint.vecnormalize))
         else:  # checked by plan_resume: an old pickled file, trusted

@@ -38,7 +38,7 @@ import numpy as np
 from agents.atomic import write_text
 from agents.options import add_options, given
 from agents.ppo.config import TrainConfig, policy_class_name
-from agents.ppo.model_io import save_model, save_stats
+from agents.ppo.model_io import new_vec_normalize, save_model, save_stats
 from agents.ppo.resume import check_fresh, check_same_run, load_checkpoint, plan_resume
 from agents.ppo.run import (
     COMMAND_FILE,
@@ -200,18 +200,8 @@ def train(
 
         if plan is not None and plan.checkpoint is not None:
             model = load_checkpoint(plan.checkpoint, venv, cfg, build, trust_pickle=trust_pickle)
-        elif cfg.normalize:
-            model = build(
-                VecNormalize(
-                    venv,
-                    norm_obs=True,
-                    norm_reward=cfg.normalize_reward,
-                    clip_obs=cfg.clip_obs,
-                    gamma=cfg.ppo.gamma,
-                )
-            )
         else:
-            model = build(venv)
+            model = build(new_vec_normalize(venv, cfg) if cfg.normalize else venv)
         train_env = model.get_env()
 
         eval_env = _make_env(cfg, cfg.n_eval_episodes, EVAL_SEED)
