@@ -1,15 +1,24 @@
-# rl-baselines3-zoo hyperparameters for SimpleCar-v0, equivalent to configs/ppo.yaml
-# (a test keeps the two equal; regenerate with agents.ppo.config.rl_zoo_hyperparams):
+# rl-baselines3-zoo hyperparameters for SimpleCar-v0: configs/ppo.yaml in rl-zoo's terms, with
+# one change. The same entry ships as the module agents.ppo.rl_zoo (computed from TrainConfig; a
+# test keeps this file equal to it), which works from any folder; this file is the copy to edit:
 #   python -m rl_zoo3.train --algo ppo --env SimpleCar-v0 --gym-packages simplecar_env \
-#       --conf-file configs/rl_zoo/ppo.yml
-# rl-zoo steps a DummyVecEnv of single envs, so it learns the same thing as `simplecar train`,
-# more slowly, and its evaluations use its own seeds. The strings are evaluated by rl-zoo.
+#       --conf-file agents.ppo.rl_zoo          # or --conf-file path/to/this/ppo.yml
+# The change: 8 envs × 512 steps instead of 64 × 64. rl-zoo's -optimize samples n_steps per env
+# (32 to 4096) and keeps n_envs, and a trial always collects a full rollout, so with 64 envs a
+# trial ran 65k steps on average (up to 262k) whatever --n-timesteps said; with 8, at most 32k.
+# The rollout (4,096 transitions), minibatches, epochs and schedule are unchanged; plain training
+# is slower for it (8-9.5k frames/s against 13-14k on 2 cores, and 100 % eval success after
+# 102k-184k steps against 61k-82k): `--hyperparams n_envs:64 n_steps:64` when not tuning.
+# -optimize also replaces policy_kwargs whole, so its trials scale observations by their bounds,
+# and it tunes a constant learning rate. rl-zoo steps a DummyVecEnv of single envs, so it learns
+# what `simplecar train` learns, more slowly, and its evaluations use its own seeds. The strings
+# are evaluated by rl-zoo.
 SimpleCar-v0:
-  n_envs: 64
+  n_envs: 8
   n_timesteps: 2000000.0
   policy: agents.ppo.networks.MirrorPolicy
   learning_rate: lin_0.0003
-  n_steps: 64
+  n_steps: 512
   batch_size: 512
   n_epochs: 10
   gamma: 0.99

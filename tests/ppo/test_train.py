@@ -186,9 +186,22 @@ def test_flags_override_the_config_file(tmp_path):
 
 
 def test_rl_zoo_config_matches_configs_ppo_yaml():
+    from agents.ppo.rl_zoo import hyperparams
+
     entry = yaml.safe_load(RL_ZOO_YML.read_text())
+    assert entry == hyperparams  # the file to edit is the module rl-zoo imports
     assert list(entry) == ["SimpleCar-v0"]
-    assert entry["SimpleCar-v0"] == rl_zoo_hyperparams(TrainConfig.from_yaml(PPO_YAML))
+    zoo, config = entry["SimpleCar-v0"], TrainConfig.from_yaml(PPO_YAML)
+    ours = rl_zoo_hyperparams(config)
+    # Only how the rollout is cut differs (fewer envs, for -optimize; see the file's comments):
+    # its size and everything else agree.
+    shape = {"n_envs", "n_steps"}
+    assert list(zoo) == list(ours)
+    assert {k: v for k, v in zoo.items() if k not in shape} == {
+        k: v for k, v in ours.items() if k not in shape
+    }
+    assert zoo["n_envs"] * zoo["n_steps"] == config.rollout_size
+    assert zoo["n_envs"] == 8 < config.n_envs
 
 
 def test_mirror_is_a_symmetry_of_the_env():
@@ -433,15 +446,19 @@ def test_sigkill_loses_at_most_one_checkpoint_interval(tmp_path):
 @pytest.mark.slow
 def test_rl_zoo_trains_the_zoo_config(tmp_path):
     pytest.importorskip("rl_zoo3")
+    # The YAML copy, passed by path from outside the checkout: one rollout of 8 × 64.
     command = [
         sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "SimpleCar-v0",
         "--gym-packages", "simplecar_env", "--conf-file", str(RL_ZOO_YML),
-        "-n", "512", "--seed", "0", "--log-folder", str(tmp_path), "--eval-freq", "-1",
-        "--hyperparams", "n_envs:2", "n_steps:128", "batch_size:128",
+        "-n", "512", "--seed", "0", "--log-folder", "logs", "--eval-freq", "-1",
+        "--hyperparams", "n_steps:64",
     ]  # fmt: skip
-    done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    done = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True,
+                          timeout=300)  # fmt: skip
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
-    (model,) = tmp_path.glob("ppo/SimpleCar-v0_*/SimpleCar-v0.zip")
+    assert "Using 8 environments" in done.stdout
+    (model,) = tmp_path.glob("logs/ppo/SimpleCar-v0_*/SimpleCar-v0.zip")
     assert zipfile.is_zipfile(model)
     from stable_baselines3 import PPO
 
