@@ -30,6 +30,7 @@ def _mkstemp(path: Path, suffix: str) -> tuple[int, Path]:
     os.fchmod(fd, _FILE_MODE)
     return fd, Path(name)
 
+
 __all__ = ["TMP_SUFFIX", "atomic_open", "atomic_path", "write_text"]
 
 

@@ -19,23 +19,34 @@ from simplecar_env.validate import check, echo, integer, number
 
 __all__ = ["EnvConfig", "EnvConfigLike", "env_reference", "resolve_config"]
 
+# Upper limits. The arena's keeps every observation bound finite and resolved to 1/8 cm or
+# better in float32 (with dynamics.CAR_LIMITS); the frame's keeps a frame within 48 MiB.
+MAX_ARENA_HALF_SIZE = 1e5  # 1 km [cm]
+MAX_REWARD_WEIGHT = 1e6  # every reward weight, bonus and penalty [reward]
+MAX_EPISODE_STEPS = 10**9  # [steps]
+MAX_SCREEN_SIZE = 4096  # [px]
+
 
 @dataclass(frozen=True)
 class EnvConfig(ConfigFile):
-    """Every constant of SimpleCar-v0. Refuses bad values and unknown keys at construction."""
+    """Every constant of SimpleCar-v0, within the limits in the field comments.
+
+    Refuses bad values, values beyond those limits and unknown keys at construction.
+    """
 
     car: CarParams = field(default_factory=CarParams)
-    arena_half_size: float = 500.0  # the arena is [-L, L]²; leaving it terminates [cm]
-    spawn_margin: float = 100.0  # starts and goals keep this far inside the walls [cm]
-    goal_radius: float = 20.0  # reached when distance <= this [cm]
-    min_goal_distance: float = 100.0  # sampled goals are at least this far from the start [cm]
-    max_episode_steps: int = 400  # truncation (TimeLimit / the vector env's counter) [steps]
-    progress_weight: float = 0.01  # reward per cm of distance closed [1/cm]
-    time_penalty: float = 0.01  # paid every step [reward/step]
-    control_weight: float = 0.001  # times ‖u‖² of the normalised action [reward/step]
-    success_bonus: float = 10.0  # paid on the step that reaches the goal [reward]
-    out_of_bounds_penalty: float = 10.0  # paid on the step that leaves the arena [reward]
-    screen_size: int = 512  # rgb_array frames are screen_size² pixels, a multiple of 16 [px]
+    arena_half_size: float = 500.0  # the arena is [-L, L]², L <= 1e5; leaving it terminates [cm]
+    spawn_margin: float = 100.0  # starts and goals keep this far inside the walls, < L [cm]
+    goal_radius: float = 20.0  # reached when distance <= this, < min_goal_distance [cm]
+    # Sampled goals are at least this far from the start; < √2·(L − spawn_margin) [cm].
+    min_goal_distance: float = 100.0
+    max_episode_steps: int = 400  # truncation (TimeLimit / vector env's counter), <= 1e9 [steps]
+    progress_weight: float = 0.01  # reward per cm of distance closed, <= 1e6 [1/cm]
+    time_penalty: float = 0.01  # paid every step, <= 1e6 [reward/step]
+    control_weight: float = 0.001  # times ‖u‖² of the normalised action, <= 1e6 [reward/step]
+    success_bonus: float = 10.0  # paid on the step that reaches the goal, <= 1e6 [reward]
+    out_of_bounds_penalty: float = 10.0  # paid on the step that leaves the arena, <= 1e6 [reward]
+    screen_size: int = 512  # rgb_array frames are screen_size², a multiple of 16 <= 4096 [px]
 
     _file_kind = "env config file"
 
@@ -44,19 +55,20 @@ class EnvConfig(ConfigFile):
             object.__setattr__(self, "car", CarParams.from_dict(self.car))
         if not isinstance(self.car, CarParams):
             raise ValueError(f"EnvConfig.car must be CarParams or a mapping, got {echo(self.car)}")
-        for name in ("arena_half_size", "goal_radius", "min_goal_distance"):
+        check(self, "arena_half_size", number, gt=0.0, le=MAX_ARENA_HALF_SIZE)
+        for name in ("goal_radius", "min_goal_distance"):
             check(self, name, number, gt=0.0)
+        check(self, "spawn_margin", number, ge=0.0)
         for name in (
-            "spawn_margin",
             "progress_weight",
             "time_penalty",
             "control_weight",
             "success_bonus",
             "out_of_bounds_penalty",
         ):
-            check(self, name, number, ge=0.0)
-        for name in ("max_episode_steps", "screen_size"):
-            check(self, name, integer, ge=1)
+            check(self, name, number, ge=0.0, le=MAX_REWARD_WEIGHT)
+        check(self, "max_episode_steps", integer, ge=1, le=MAX_EPISODE_STEPS)
+        check(self, "screen_size", integer, ge=16, le=MAX_SCREEN_SIZE)
         if self.screen_size % 16:
             raise ValueError(
                 f"EnvConfig.screen_size must be a multiple of 16 (video codecs), "
@@ -65,13 +77,17 @@ class EnvConfig(ConfigFile):
         inner = self.arena_half_size - self.spawn_margin
         if inner <= 0:
             raise ValueError(
-                f"EnvConfig.spawn_margin ({self.spawn_margin}) must be smaller than "
-                f"arena_half_size ({self.arena_half_size})"
+                f"EnvConfig.spawn_margin ({self.spawn_margin:g}) must be smaller than "
+                f"arena_half_size ({self.arena_half_size:g})"
             )
-        if self.min_goal_distance >= 2.0 * math.sqrt(2.0) * inner * 0.9:
+        # From a start at the centre of the spawn square no goal in it is farther than a
+        # corner, √2·inner away: a larger distance would leave that start no goal at all.
+        # hypot, as reach.farthest_goal_distance computes it for a given start.
+        if self.min_goal_distance >= math.hypot(inner, inner):
             raise ValueError(
-                f"EnvConfig.min_goal_distance ({self.min_goal_distance}) is too large for a "
-                f"spawn square of half-size {inner}"
+                f"EnvConfig.min_goal_distance ({self.min_goal_distance:g}) must be smaller "
+                f"than √2·(arena_half_size − spawn_margin) = {math.hypot(inner, inner):g}: from "
+                "a start at the centre of the spawn square no goal in it is farther"
             )
         if self.goal_radius >= self.min_goal_distance:
             raise ValueError(

@@ -38,6 +38,20 @@ STATE_NAMES = ("x", "y", "theta", "v", "omega")
 FORCE, TORQUE = range(2)
 ACTION_DIM = 2
 
+# Upper limits of the CarParams fields. With EnvConfig's arena limit they keep every observation
+# bound of the env finite and resolved to 1/8 cm or better in float32; 1e6 is generous enough for
+# the unsaturated torque and turn rate of agents.response's linear panel.
+CAR_LIMITS = {
+    "mass": 1e6,  # [kg]
+    "inertia": 1e6,  # [kg·cm²]
+    "dt": 1.0,  # [s]
+    "max_force": 1e6,  # [kg·cm/s²]
+    "max_torque": 1e6,  # [kg·cm²/s²]
+    "max_speed": 1e6,  # [cm/s]
+    "max_turn_rate": 1e6,  # [rad/s]
+}
+MIN_DT = 1e-4  # [s]
+
 # Layout of the packed float64 parameter vector the compiled kernels read.
 P_INV_MASS, P_INV_INERTIA, P_DT, P_MAX_SPEED, P_MAX_TURN_RATE, P_MAX_FORCE, P_MAX_TORQUE = range(7)
 CAR_PARAM_DIM = 7
@@ -45,20 +59,23 @@ CAR_PARAM_DIM = 7
 
 @dataclass(frozen=True)
 class CarParams(ConfigFile):
-    """Physical parameters of the car. All fields must be finite and > 0."""
+    """Physical parameters of the car: finite, > 0 and at most :data:`CAR_LIMITS` (dt ≥ 1e-4)."""
 
-    mass: float = 1.0  # m [kg]
-    inertia: float = 1.0  # I about z [kg·cm²]
-    dt: float = 0.05  # integration step Δt [s]
-    max_force: float = 200.0  # |f| limit, used to scale the env's action [kg·cm/s²]
-    max_torque: float = 40.0  # |τ| limit, used to scale the env's action [kg·cm²/s²]
-    max_speed: float = 200.0  # |v| saturates here after each update [cm/s]
-    max_turn_rate: float = 4.0  # |ω| saturates here after each update [rad/s]
+    mass: float = 1.0  # m, ≤ 1e6 [kg]
+    inertia: float = 1.0  # I about z, ≤ 1e6 [kg·cm²]
+    dt: float = 0.05  # integration step Δt, in [1e-4, 1] [s]
+    max_force: float = 200.0  # |f| limit, scales the env's action; ≤ 1e6 [kg·cm/s²]
+    max_torque: float = 40.0  # |τ| limit, scales the env's action; ≤ 1e6 [kg·cm²/s²]
+    max_speed: float = 200.0  # |v| saturates here after each update; ≤ 1e6 [cm/s]
+    max_turn_rate: float = 4.0  # |ω| saturates here after each update; ≤ 1e6 [rad/s]
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            # m and I are divided by: a subnormal one would make 1/m infinite.
-            check(self, f.name, number, gt=0.0, invertible=f.name in ("mass", "inertia"))
+            # m and I are divided by: a subnormal one would make 1/m infinite. The env's
+            # render_fps is round(1 / dt): dt >= MIN_DT keeps it <= 10,000, never an overflow.
+            gt, ge = (None, MIN_DT) if f.name == "dt" else (0.0, None)
+            invertible = f.name in ("mass", "inertia")
+            check(self, f.name, number, gt=gt, ge=ge, le=CAR_LIMITS[f.name], invertible=invertible)
 
     @property
     def max_acceleration(self) -> float:

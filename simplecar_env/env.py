@@ -11,13 +11,21 @@ import numpy as np
 from simplecar_env import reach
 from simplecar_env.config import EnvConfigLike, resolve_config
 from simplecar_env.dynamics import ACTION_DIM, STATE_DIM
-from simplecar_env.reach import CAR_DIM, GX, O_FORCE, O_TORQUE, OBS_DIM, OUT_DIM, OUTPUTS
+from simplecar_env.reach import (
+    CAR_DIM,
+    GX,
+    KERNEL_DTYPES,
+    O_FORCE,
+    O_TORQUE,
+    OBS_DIM,
+    OUT_DIM,
+    OUTPUTS,
+)
+from simplecar_env.validate import echo
 
 _transition = reach.transition
 _single_step = OUTPUTS.single_step
 _ACTION_SHAPE = (ACTION_DIM,)
-# The dtypes the kernel is compiled for; a tuple test is ~30 ns cheaper than `dtype.char`.
-_KERNEL_DTYPES = (np.dtype(np.float32), np.dtype(np.float64))
 
 
 class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -39,6 +47,9 @@ class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
 
     Out-of-range actions are clipped to [-1, 1]; NaN/inf or a shape other than (2,) raise
     ``ValueError``. The physical (f, τ) applied are in ``info["force"]``, ``info["torque"]``.
+    Lists, ints and floats of any precision or byte order are converted (a float32/float64
+    ndarray is the fast path); bools, complex numbers, strings (numeric ones too), datetimes,
+    timedeltas and objects raise ``ValueError`` naming the dtype, instead of being coerced.
 
     ## Observation space
     ``Box(-high, high, (8,), float32)``; every bound holds on every step:
@@ -70,9 +81,13 @@ class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Starting state
     At rest (v = ω = 0) at a uniform position in the spawn square
     ``[-(L − spawn_margin), L − spawn_margin]²`` (±400 cm) with a uniform heading in
-    [-π, π); the goal is uniform in the same square, at least ``min_goal_distance``
-    (100 cm) away. ``reset(options={"start": [x, y, θ, v, ω], "goal": [gx, gy]})`` sets
-    either or both exactly (start inside the arena, |v| ≤ max_speed, |ω| ≤ max_turn_rate).
+    [-π, π); the goal is uniform over the points of the same square at least
+    ``min_goal_distance`` (100 cm) away: drawn by rejection at most 64 times, then
+    constructed directly, so every reset takes bounded time.
+    ``reset(options={"start": [x, y, θ, v, ω], "goal": [gx, gy]})`` sets either or both
+    exactly (start inside the arena, |v| ≤ max_speed, |ω| ≤ max_turn_rate; a start with no
+    such goal is refused). A refused ``reset`` raises ``ValueError`` and changes nothing,
+    not even the RNG that ``seed`` would have reseeded.
 
     ## Episode end
     - terminated, success: distance ≤ ``goal_radius`` (20 cm); ``info["is_success"]`` is
@@ -88,6 +103,26 @@ class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
     mapping), e.g. ``gym.make("SimpleCar-v0", goal_radius=30, car={"mass": 2.0})``.
     Unknown keys and bad values raise ``ValueError``. ``render_mode`` is ``"human"`` or
     ``"rgb_array"`` (uint8 H×W×3, H = W = ``screen_size``).
+
+    Limits, beyond which a value is refused naming the field and the limit: they keep every
+    observation bound finite and resolved to 1/8 cm or better in float32, and a frame small.
+
+    | field                                       | limit                                |
+    |---------------------------------------------|--------------------------------------|
+    | ``arena_half_size`` L                       | (0, 1e5] cm                          |
+    | ``spawn_margin``                            | [0, L)                               |
+    | ``min_goal_distance``                       | (goal_radius, √2·(L − spawn_margin)) |
+    | ``goal_radius``                             | (0, min_goal_distance)               |
+    | ``max_episode_steps``                       | [1, 1e9]                             |
+    | reward weights, bonus, penalty              | [0, 1e6]                             |
+    | ``screen_size``                             | [16, 4096] px, a multiple of 16      |
+    | ``car.mass``, ``car.inertia``               | (0, 1e6] kg, kg·cm²                  |
+    | ``car.dt``                                  | [1e-4, 1] s                          |
+    | ``car.max_force``, ``car.max_torque``       | (0, 1e6]                             |
+    | ``car.max_speed``, ``car.max_turn_rate``    | (0, 1e6] cm/s, rad/s                 |
+
+    ``min_goal_distance`` must stay below √2·(L − spawn_margin) (566 cm by default): from a
+    start at the centre of the spawn square, no point of it is farther than a corner.
 
     ## Info
     ``distance`` [cm], ``force``, ``torque`` (physical), ``is_success``, ``out_of_bounds``,
@@ -131,8 +166,9 @@ class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        super().reset(seed=seed)
+        # Options first: a refused reset must leave everything as it was, the RNG included.
         start, goal = reach.parse_reset_options(options, self.config)
+        super().reset(seed=seed)
         self._cars[0] = reach.sample_car(self.np_random, self.config, start, goal)
         obs = reach.observe(self._cars)
         self._out[:] = 0.0
@@ -149,13 +185,14 @@ class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if not self._has_reset:
             raise RuntimeError("SimpleCarEnv.step() called before reset()")
-        a = action if type(action) is np.ndarray else np.asarray(action, dtype=np.float64)
+        # The fast path is a float32/float64 ndarray; every other input takes the slow one.
+        a = action if type(action) is np.ndarray else reach.kernel_actions(action)
         if a.shape != _ACTION_SHAPE:
             raise ValueError(f"action must have shape {_ACTION_SHAPE}, got {a.shape}")
-        if a.dtype not in _KERNEL_DTYPES:
-            a = a.astype(np.float64)
+        if a.dtype not in KERNEL_DTYPES:
+            a = reach.kernel_actions(a)
         if _transition(self._cars, a, self._params, self._obs, self._out) >= 0:
-            raise ValueError(f"action must be finite, got {action!r}")
+            raise ValueError(f"action must be finite, got {echo(action)}")
         self._elapsed_steps += 1
         reward, terminated, info = _single_step(self._out)
         if self.render_mode == "human":

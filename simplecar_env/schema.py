@@ -8,10 +8,12 @@ car in the layout::
 
 with the column indices from :meth:`OutputSchema.term`, :meth:`~OutputSchema.value`,
 :meth:`~OutputSchema.flag` and the ``reward`` attribute, so nothing is coupled by position.
-The schema also names the flags that end an episode (``terminal``). Every ``info`` is built
-from that row by the builders here: the single env's (Python scalars), the vector env's
-(``(N,)`` arrays) and the SB3 adapter's (a dict per env). Adding a reward term is one line in
-the schema plus its computation (and its place in the sum) in the kernel.
+The schema also names the flags that end an episode (``terminal``) and the keys a reset's
+``info`` carries (``reset``). Every ``info`` is built from that row by the builders here: the
+single env's (Python scalars), the vector env's (``(N,)`` arrays with Gymnasium's ``_key``
+masks, shaped exactly as its sync vector env builds them) and the SB3 adapter's (a dict per
+env). Adding a reward term is one line in the schema plus its computation (and its place in
+the sum) in the kernel.
 
 The builders are generated from the schema as straight-line code, the
 way :mod:`dataclasses` generates ``__init__``: a single env step costs ~2 µs, and a dict built
@@ -68,6 +70,8 @@ class OutputSchema:
         values: float entries of ``info``.
         flags: bool entries of ``info``, stored as 0.0 / 1.0.
         terminal: the names of the flags that terminate the episode (any of them).
+        reset: the values and flags a reset's ``info`` carries (a flag False there), in the
+            step info's order.
     """
 
     def __init__(
@@ -76,6 +80,7 @@ class OutputSchema:
         values: Sequence[Field],
         flags: Sequence[Field],
         terminal: Sequence[str] = (),
+        reset: Sequence[str] = (),
     ) -> None:
         self.terms = FieldList(terms)
         self.values = FieldList(values)
@@ -86,6 +91,10 @@ class OutputSchema:
         clash = set(self.values.names) & set(self.flags.names)
         if clash or {"reward_terms"} & set(self.values.names + self.flags.names):
             raise ValueError(f"info keys must be unique, got {sorted(clash) or ['reward_terms']}")
+        self.reset = tuple(k for k in (*self.values.names, *self.flags.names) if k in reset)
+        unknown = sorted(set(reset) - set(self.reset))
+        if unknown:
+            raise KeyError(f"reset keys must be values or flags, got {unknown}")
         self.reward = len(self.terms)  # column of the summed reward
         self._first_value = self.reward + 1
         self._first_flag = self._first_value + len(self.values)
@@ -94,7 +103,14 @@ class OutputSchema:
             self._compile_single_step()
         )
         """``(reward, terminated, info)`` of one car's row, as Python scalars (a single env's)."""
-        self._batched_step = self._compile_batched_step()
+        self._batched_step = self._compile_batched("batched_step", "out[:, {}]")
+        self._batched_columns = self._compile_batched("batched_columns", "out[{}]")
+        self._flag_names = self.flags.names
+        names = (*self.values.names, *self.flags.names, "reward_terms")
+        self._step_only = tuple(f"_{k}" for k in names if k not in self.reset)
+        self._term_masks = tuple(f"_{k}" for k in self.terms.names)
+        self._batched_reset = self._compile_batched_reset()
+        self._reset_first = self._compile_reset_first()
         self._per_env: dict[tuple[str, ...], Callable[..., list[dict[str, Any]]]] = {}
 
     # -- columns ----------------------------------------------------------------------------
@@ -116,18 +132,59 @@ class OutputSchema:
         return (*self.values.names, *self.flags.names, "reward_terms")
 
     # -- info builders ----------------------------------------------------------------------
-    def batched_step(self, out: np.ndarray) -> tuple[dict[str, Any], np.ndarray]:
+    def batched_step(
+        self, out: np.ndarray, stepped: np.ndarray, everyone: np.ndarray
+    ) -> tuple[dict[str, Any], np.ndarray]:
         """``(info, terminated)`` of N cars from their ``(N, width)`` rows, as ``(N,)`` arrays.
 
         The info's values and reward terms are views of ``out``; its flags and ``terminated``
-        (any terminal flag) are new bool arrays.
+        (any terminal flag) are new bool arrays. Every key ``k`` has its Gymnasium mask
+        ``_k`` (``reward_terms``' inside it too): ``everyone`` for the :attr:`reset` keys,
+        ``stepped`` for the rest, as ``VectorEnv._add_info`` marks a step in which the cars
+        ``stepped`` stepped and the others were reset (their rows hold the reset values
+        and zeros). The mask arrays are used as given, not copied.
         """
-        return self._batched_step(out)  # type: ignore[no-any-return]
+        return self._batched_step(out, stepped, everyone)  # type: ignore[no-any-return]
 
-    def clear_flags(self, info: dict[str, Any], rows: np.ndarray) -> None:
-        """Set every flag of cars ``rows`` False in a :meth:`batched_step` info (reset cars)."""
-        for name in self.flags.names:
+    def batched_columns(
+        self, cols: np.ndarray, stepped: np.ndarray, everyone: np.ndarray
+    ) -> tuple[dict[str, Any], np.ndarray]:
+        """:meth:`batched_step` of results stored column-major, ``(width, N)``.
+
+        Each value is then a contiguous row of ``cols``: the layout to fill when most of it
+        is zeros (a vector env's ``final_info``), since zeroing it is one memset.
+        """
+        return self._batched_columns(cols, stepped, everyone)  # type: ignore[no-any-return]
+
+    def restarted(self, info: dict[str, Any], rows: np.ndarray, stepped: np.ndarray) -> None:
+        """Mark cars ``rows`` of a :meth:`batched_step` info as reset after it was built.
+
+        In place: sets their flags False (the values, views of ``out``, follow when the caller
+        clears those rows) and the masks of the keys a reset info lacks to ``stepped``, as
+        :meth:`batched_step` would have built them: cheaper than building the info again.
+        """
+        for name in self._flag_names:
             info[name][rows] = False
+        for key in self._step_only:
+            info[key] = stepped
+        terms = info["reward_terms"]
+        for key in self._term_masks:
+            terms[key] = stepped
+
+    def batched_reset(self, out: np.ndarray, everyone: np.ndarray) -> dict[str, Any]:
+        """The info of N cars that were all reset: the :attr:`reset` keys of ``out``'s rows.
+
+        Values are views of ``out``, flags new bool arrays; every mask is ``everyone``.
+        """
+        return self._batched_reset(out, everyone)  # type: ignore[no-any-return]
+
+    def reset_first(self, info: dict[str, Any]) -> dict[str, Any]:
+        """A :meth:`batched_step` info with the :attr:`reset` keys (and masks) moved first.
+
+        ``VectorEnv._add_info`` orders keys as it first meets them: this is its order when
+        env 0 was reset and a later env stepped.
+        """
+        return self._reset_first(info)  # type: ignore[no-any-return]
 
     def per_env_infos(self, info: dict[str, Any], **extra: np.ndarray) -> list[dict[str, Any]]:
         """One dict per car from a :meth:`batched_step` info (values, flags) and ``extra`` arrays.
@@ -160,20 +217,56 @@ class OutputSchema:
         )
         return _compile(source, "single_step")  # type: ignore[no-any-return]
 
-    def _compile_batched_step(self) -> Callable[[np.ndarray], tuple[dict[str, Any], Any]]:
+    def _masked_entries(self, keys: Sequence[str], column: str, masks: Callable[[str], str]) -> str:
+        """Entries ``'k': column, '_k': mask`` of a batched info, for ``keys`` in that order.
+
+        ``column`` formats a column index ``{}`` (a value's; a flag is its local ``f{}``).
+        """
+        entries = []
+        for k in keys:
+            item = column.format(self.value(k)) if k in self.values.names else f"f{self.flag(k)}"
+            entries.append(f"{k!r}: {item}, {'_' + k!r}: {masks(k)}")
+        return ", ".join(entries)
+
+    def _compile_batched(self, name: str, column: str) -> Callable[..., tuple[dict[str, Any], Any]]:
+        """``name(out, stepped, everyone)``, reading column k of ``out`` as ``column``."""
         # Each flag is compared once, into a local the info and `terminated` share.
         cols = [self.flag(n) for n in self.flags.names]
-        flags = "".join(f"    f{c} = out[:, {c}] > 0.0\n" for c in cols)
+        flags = "".join(f"    f{c} = {column.format(c)} > 0.0\n" for c in cols)
         ended = " | ".join(f"f{self.flag(n)}" for n in self.terminal)
         if len(self.terminal) == 1:
             ended += ".copy()"  # never the info's own array
         elif not self.terminal:
-            ended = "np.zeros(len(out), dtype=bool)"
-        source = (
-            f"def batched_step(out):\n{flags}"
-            f"    return {self._entries('out[:, {}]', 'f{}')}, {ended}\n"
+            ended = f"np.zeros({column.format(self.reward)}.shape, dtype=bool)"
+        entries = self._masked_entries(
+            (*self.values.names, *self.flags.names),
+            column,
+            lambda k: "everyone" if k in self.reset else "stepped",
         )
-        return _compile(source, "batched_step")  # type: ignore[no-any-return]
+        terms = ", ".join(
+            f"{f.name!r}: {column.format(self.term(f.name))}, {'_' + f.name!r}: stepped"
+            for f in self.terms
+        )
+        source = (
+            f"def {name}(out, stepped, everyone):\n{flags}"
+            f"    return {{{entries}, 'reward_terms': {{{terms}}}, '_reward_terms': stepped}}, "
+            f"{ended}\n"
+        )
+        return _compile(source, name)  # type: ignore[no-any-return]
+
+    def _compile_batched_reset(self) -> Callable[..., dict[str, Any]]:
+        cols = [self.flag(n) for n in self.flags.names if n in self.reset]
+        flags = "".join(f"    f{c} = out[:, {c}] > 0.0\n" for c in cols)
+        entries = self._masked_entries(self.reset, "out[:, {}]", lambda k: "everyone")
+        source = f"def batched_reset(out, everyone):\n{flags}    return {{{entries}}}\n"
+        return _compile(source, "batched_reset")  # type: ignore[no-any-return]
+
+    def _compile_reset_first(self) -> Callable[[dict[str, Any]], dict[str, Any]]:
+        rest = [k for k in (*self.values.names, *self.flags.names) if k not in self.reset]
+        keys = [*self.reset, *rest, "reward_terms"]
+        items = ", ".join(f"{k!r}: info[{k!r}], {'_' + k!r}: info[{'_' + k!r}]" for k in keys)
+        source = f"def reset_first(info):\n    return {{{items}}}\n"
+        return _compile(source, "reset_first")  # type: ignore[no-any-return]
 
     def _compile_per_env_infos(self, extra: tuple[str, ...]) -> Callable[..., list[dict[str, Any]]]:
         keys = (*self.values.names, *self.flags.names)

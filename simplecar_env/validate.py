@@ -64,7 +64,10 @@ def number(
         )
     if not _is_number(value):
         raise ValueError(f"{label} must be a number, got {echo(value)}")
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:  # an int beyond the float range (10**400)
+        x = math.inf
     if not math.isfinite(x):
         raise ValueError(f"{label} must be finite, got {echo(value)}")
     _bounds(label, x, gt, ge, lt, le)
@@ -129,7 +132,9 @@ def _bounds(
 
 def _plain(x: float) -> str:
     """Whole numbers in full (a seed limit of 4294967295, not 4.29497e+09), others as %g."""
-    if float(x).is_integer() and abs(x) < 1e16:
+    if isinstance(x, int):
+        return echo(x, 40)  # an int may be of any size: 10**400 is no float
+    if x.is_integer() and abs(x) < 1e16:
         return str(int(x))
     return f"{x:g}"
 

@@ -9,6 +9,7 @@ it reproduces N single envs transition for transition, across autoresets.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -19,11 +20,12 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from simplecar_env import reach
-from simplecar_env.config import EnvConfigLike, resolve_config
+from simplecar_env.config import MAX_EPISODE_STEPS, EnvConfigLike, resolve_config
 from simplecar_env.dynamics import ACTION_DIM, PARALLEL_MIN_CARS, STATE_DIM
 from simplecar_env.reach import (
     CAR_DIM,
     GX,
+    KERNEL_DTYPES,
     O_DISTANCE,
     O_FORCE,
     O_REWARD,
@@ -32,13 +34,15 @@ from simplecar_env.reach import (
     OUT_DIM,
     OUTPUTS,
 )
-from simplecar_env.validate import integer
+from simplecar_env.validate import echo, integer
 
 _AUTORESET_MODES = {
     AutoresetMode.NEXT_STEP: AutoresetMode.NEXT_STEP,
     AutoresetMode.SAME_STEP: AutoresetMode.SAME_STEP,
     "next_step": AutoresetMode.NEXT_STEP,
     "same_step": AutoresetMode.SAME_STEP,
+    AutoresetMode.NEXT_STEP.value: AutoresetMode.NEXT_STEP,  # "NextStep", as sync spells it
+    AutoresetMode.SAME_STEP.value: AutoresetMode.SAME_STEP,
 }
 
 
@@ -46,10 +50,18 @@ class SimpleCarVectorEnv(VectorEnv):
     """``num_envs`` independent SimpleCar-v0 episodes, batched.
 
     Spaces, reward, termination and info keys are those of
-    :class:`~simplecar_env.env.SimpleCarEnv`, batched: ``info`` is a dict of ``(N,)`` arrays
-    (``distance``, ``force``, ``torque``, ``is_success``, ``out_of_bounds``) and
-    ``info["reward_terms"]`` a dict of ``(N,)`` arrays. Every key is present for every car, so
-    no ``_key`` masks are added.
+    :class:`~simplecar_env.env.SimpleCarEnv`, batched. ``info`` is exactly what
+    ``gym.make_vec("SimpleCar-v0", num_envs=N, vectorization_mode="sync")`` returns with the
+    same seeds, in both autoreset modes: the same keys in the same order, the same values
+    and dtypes, with Gymnasium's ``_key`` masks (``VectorEnv._add_info``'s layout). A step
+    carries ``distance``, ``force``, ``torque`` (float64), ``is_success``, ``out_of_bounds``
+    (bool) and ``reward_terms`` (a dict of float64 arrays with masks of its own), each
+    ``(N,)``. A car that is reset within the step contributes its reset info instead,
+    ``distance`` and ``is_success`` (False): its mask is False and its value zero for the
+    other keys, and a step in which every car is reset carries only those two keys. The
+    masks are read-only (arrays where every car has the key are shared between steps);
+    the values are fresh arrays (views of one buffer) every step. ``reset()`` returns
+    ``distance`` and ``is_success`` with their masks.
 
     Truncation comes from this env's own step counter: car i is truncated on its
     ``max_episode_steps``-th step (default: the config's, 400), as ``TimeLimit`` does it.
@@ -57,18 +69,27 @@ class SimpleCarVectorEnv(VectorEnv):
     Autoreset (``autoreset_mode``):
 
     - ``"next_step"`` (default, Gymnasium's): the step after a car's episode ends resets it,
-      ignoring its action and returning its first observation with reward 0 and both flags
-      False; ``info`` of that car then holds its reset values.
+      ignoring its action (even a NaN) and returning its first observation with reward 0,
+      both flags False and its reset info.
     - ``"same_step"``: a finished car is reset within the step that ended it; the returned
-      observation is the new episode's first, the last one is in ``info["final_obs"]``
-      (``(N, 8)``, valid where ``info["_final_obs"]``). SB3's VecEnv works this way.
+      observation is the new episode's first and the info is its reset info, while the
+      reward and flags are the ended step's. As in the sync vector env,
+      ``info["final_obs"]`` is an ``(N,)`` object array holding the last observation of each
+      finished car (None elsewhere) and ``info["final_info"]`` the info dict of their last
+      step (zeros elsewhere), both valid where ``info["_final_obs"]`` / ``["_final_info"]``.
+      SB3's VecEnv works this way.
 
     Args:
         num_envs: number of cars N.
         render_mode: ``"rgb_array"`` or None; ``render()`` returns a tuple of frames.
-        render_cars: how many cars ``render()`` draws, from car 0 (default 1).
-        max_episode_steps: truncation length; ``gym.make_vec`` passes the registered one.
-        autoreset_mode: ``"next_step"`` or ``"same_step"`` (or an ``AutoresetMode``).
+        render_cars: how many cars ``render()`` draws, from car 0. Default (None): all N,
+            a frame per env as Gymnasium's vector wrappers (``RecordVideo``,
+            ``HumanRendering``) require; fewer, e.g. 1, is the fast path for a quick look,
+            which those wrappers refuse.
+        max_episode_steps: truncation length, at most 1e9; ``gym.make_vec`` passes the
+            registered one.
+        autoreset_mode: ``"next_step"`` or ``"same_step"`` (or an ``AutoresetMode``, or its
+            value ``"NextStep"`` / ``"SameStep"``).
         config, **overrides: as for :class:`~simplecar_env.env.SimpleCarEnv`.
     """
 
@@ -84,7 +105,7 @@ class SimpleCarVectorEnv(VectorEnv):
         render_mode: str | None = None,
         max_episode_steps: int | None = None,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
-        render_cars: int = 1,
+        render_cars: int | None = None,
         config: EnvConfigLike = None,
         **overrides: Any,
     ) -> None:
@@ -92,7 +113,9 @@ class SimpleCarVectorEnv(VectorEnv):
         self.config = resolve_config(config, **overrides)
         if max_episode_steps is None:
             max_episode_steps = self.config.max_episode_steps
-        max_episode_steps = integer("max_episode_steps", max_episode_steps, ge=1)
+        max_episode_steps = integer(
+            "max_episode_steps", max_episode_steps, ge=1, le=MAX_EPISODE_STEPS
+        )
         mode = _AUTORESET_MODES.get(autoreset_mode)  # type: ignore[call-overload]
         if mode is None:
             raise ValueError(
@@ -100,6 +123,8 @@ class SimpleCarVectorEnv(VectorEnv):
             )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be 'rgb_array' or None, got {render_mode!r}")
+        if render_cars is None:
+            render_cars = num_envs
         render_cars = integer("render_cars", render_cars, ge=1, le=num_envs)
 
         self.num_envs = num_envs
@@ -125,6 +150,11 @@ class SimpleCarVectorEnv(VectorEnv):
         self._transition = reach.transition_parallel if n >= PARALLEL_MIN_CARS else reach.transition
         self._steps = np.zeros(n, dtype=np.int64)
         self._done = np.zeros(n, dtype=bool)
+        # The `_key` mask of a key every car has. Read-only, so that one array can serve
+        # every key of every step: a fresh mask per key (np.ones, ~0.8 µs) would cost ~9 µs
+        # a step, about what a whole step costs at N = 16 (measured).
+        self._everyone = np.ones(n, dtype=bool)
+        self._everyone.setflags(write=False)
         self._rngs: list[np.random.Generator] | None = None
         self._options: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
         self.render_cars = render_cars
@@ -140,9 +170,9 @@ class SimpleCarVectorEnv(VectorEnv):
         """Reset every car. ``seed=s`` seeds car i with s + i; a list gives one seed per car.
 
         ``options`` (``start`` / ``goal``) apply to every car, as the sync vector env passes
-        them to each sub-env; they are used for this reset only, not for autoresets.
+        them to each sub-env; they are used for this reset only, not for autoresets. A
+        refused reset (bad options or seeds) raises and changes nothing, generators included.
         """
-        super().reset(seed=seed if isinstance(seed, int) else None)
         n = self.num_envs
         if seed is None:
             seeds: Sequence[int | None] = [None] * n
@@ -152,43 +182,58 @@ class SimpleCarVectorEnv(VectorEnv):
             seeds = list(seed)
             if len(seeds) != n:
                 raise ValueError(f"reset got {len(seeds)} seeds for {n} envs")
+        parsed = reach.parse_reset_options(options, self.config)
+        # New generators before any is replaced, so that a bad seed replaces none.
+        fresh = [None if s is None else seeding.np_random(s)[0] for s in seeds]
+        super().reset(seed=seed if isinstance(seed, int) else None)
         if self._rngs is None:
-            self._rngs = [seeding.np_random(s)[0] for s in seeds]
+            self._rngs = [seeding.np_random(None)[0] if g is None else g for g in fresh]
         else:
-            for i, s in enumerate(seeds):
-                if s is not None:
-                    self._rngs[i] = seeding.np_random(s)[0]
-        self._options = reach.parse_reset_options(options, self.config)
+            self._rngs = [old if g is None else g for g, old in zip(fresh, self._rngs, strict=True)]
+        self._options = parsed
         obs = np.empty((n, OBS_DIM), dtype=np.float32)
-        self._reset_rows(np.arange(n), obs, self._options)
+        self._out = np.zeros((n, OUT_DIM))
+        self._out[:, O_DISTANCE] = self._reset_rows(np.arange(n), obs, parsed)
         self._steps[:] = 0
         self._done[:] = False
-        self._out = np.zeros((n, OUT_DIM))
         for renderer in self._renderers:
             renderer.reset()
-        info = {
-            "distance": self._distances(),
-            "is_success": np.zeros(n, dtype=bool),
-        }
-        return obs, info
+        return obs, OUTPUTS.batched_reset(self._out, self._everyone)
 
     def _reset_rows(
         self,
         rows: np.ndarray,
         obs: np.ndarray,
         options: tuple[np.ndarray | None, np.ndarray | None] = (None, None),
-    ) -> None:
-        """Start new episodes for cars ``rows``, writing their observations into ``obs``."""
+    ) -> list[float]:
+        """Start new episodes for cars ``rows``, writing their observations into ``obs``.
+
+        Returns their distances to the goal, computed as ``SimpleCarEnv.reset`` computes its
+        ``info["distance"]`` (``math.hypot``, which can differ from ``np.hypot`` in the last
+        bit), so that the infos equal the sync vector env's.
+        """
         assert self._rngs is not None
         start, goal = options
         cars, rngs, config = self._cars, self._rngs, self.config
+        distances = []
         for i in rows.tolist():
-            cars[i] = reach.sample_car(rngs[i], config, start, goal)
+            row = reach.sample_car(rngs[i], config, start, goal)
+            cars[i] = row
+            x, y, _, _, _, gx, gy = row.tolist()
+            distances.append(math.hypot(gx - x, gy - y))
         reach.observe_rows(cars, rows, obs)
+        return distances
 
-    def _distances(self, rows: Any = slice(None)) -> np.ndarray:
-        offset = self._goal[rows] - self._state[rows, :2]
-        return np.hypot(offset[:, 0], offset[:, 1])
+    def _restart(self, rows: np.ndarray, obs: np.ndarray, out: np.ndarray) -> None:
+        """Reset cars ``rows`` within a step: their observations, counters and results.
+
+        Their rows of ``out`` then hold what their reset info holds: the new distance, zeros
+        (flags False) for the rest, as Gymnasium's vector envs fill the keys a car lacks.
+        """
+        distances = self._reset_rows(rows, obs)
+        out[rows] = 0.0
+        out[rows, O_DISTANCE] = distances
+        self._steps[rows] = 0
 
     # -- stepping ---------------------------------------------------------------------------
     def step(
@@ -196,55 +241,87 @@ class SimpleCarVectorEnv(VectorEnv):
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         if self._rngs is None:
             raise RuntimeError("SimpleCarVectorEnv.step() called before reset()")
-        a = np.asarray(actions)
-        if a.shape != (self.num_envs, ACTION_DIM):
-            raise ValueError(
-                f"actions must have shape ({self.num_envs}, {ACTION_DIM}), got {a.shape}"
-            )
-        if a.dtype.char not in "fd":  # the kernel is compiled for float32 and float64
-            a = a.astype(np.float64)
+        n = self.num_envs
+        # The fast path is a float32/float64 ndarray; every other input takes the slow one.
+        a = actions if type(actions) is np.ndarray else reach.kernel_actions(actions, "actions")
+        if a.shape != (n, ACTION_DIM):
+            raise ValueError(f"actions must have shape ({n}, {ACTION_DIM}), got {a.shape}")
+        if a.dtype not in KERNEL_DTYPES:
+            a = reach.kernel_actions(a, "actions")
+        next_step = self.autoreset_mode is AutoresetMode.NEXT_STEP
+        if next_step:
+            resetting = np.flatnonzero(self._done)
+            if len(resetting):
+                # Their actions are ignored (the sync vector env never passes them on), so a
+                # NaN there is no error. A copy: the caller's array stays as it was.
+                a = a.copy()
+                a[resetting] = 0.0
         if not a.flags.c_contiguous:
             a = np.ascontiguousarray(a)
-        n = self.num_envs
         flat_obs = np.empty(n * OBS_DIM, dtype=np.float32)
         flat_out = np.empty(n * OUT_DIM)
         bad = self._transition(self._cars, a, self._params, flat_obs, flat_out)
         if bad >= 0:
-            raise ValueError(f"actions must be finite, got {a[bad]!r} for env {bad}")
+            raise ValueError(f"actions must be finite, got {echo(a[bad])} for env {bad}")
         # Fresh arrays every step: everything handed out below is a view nobody else writes.
         obs = flat_obs.reshape(n, OBS_DIM)
         out = self._out = flat_out.reshape(n, OUT_DIM)
-        info, terminated = OUTPUTS.batched_step(out)  # info's values are views of `out`
         self._steps += 1
-        truncated = self._steps >= self.max_episode_steps
+        everyone = self._everyone
 
-        if self.autoreset_mode is AutoresetMode.NEXT_STEP:
-            rows = np.flatnonzero(self._done)
-            if len(rows):
-                self._reset_rows(rows, obs)
-                out[rows] = 0.0
-                out[rows, O_DISTANCE] = self._distances(rows)
-                OUTPUTS.clear_flags(info, rows)
-                terminated[rows] = False
-                truncated[rows] = False
-                self._steps[rows] = 0
+        if next_step:
+            if not len(resetting):
+                info, terminated = OUTPUTS.batched_step(out, everyone, everyone)
+            elif len(resetting) == n:  # only reset infos: only their keys
+                self._restart(resetting, obs, out)
+                info, terminated = OUTPUTS.batched_reset(out, everyone), np.zeros(n, dtype=bool)
+            else:
+                stepped = ~self._done
+                stepped.setflags(write=False)
+                self._restart(resetting, obs, out)  # their rows: reset values, flags False
+                info, terminated = OUTPUTS.batched_step(out, stepped, everyone)
+                if resetting[0] == 0:  # sync orders the keys as it first meets them
+                    info = OUTPUTS.reset_first(info)
+            truncated = self._steps >= self.max_episode_steps
             self._done = terminated | truncated
             return obs, out[:, O_REWARD], terminated, truncated, info
 
+        info, terminated = OUTPUTS.batched_step(out, everyone, everyone)
+        truncated = self._steps >= self.max_episode_steps
         done = terminated | truncated
+        if not done.any():
+            return obs, out[:, O_REWARD], terminated, truncated, info
         rows = np.flatnonzero(done)
-        if len(rows):
-            info["final_obs"] = obs.copy()
-            info["_final_obs"] = done
-            self._reset_rows(rows, obs)
-            self._steps[rows] = 0
-        return obs, out[:, O_REWARD], terminated, truncated, info
+        # The ended episodes' last step, laid out as the sync vector env lays it out: their
+        # observations in an object array (None elsewhere), their infos with zeros elsewhere.
+        done.setflags(write=False)
+        final_cols = np.zeros((OUT_DIM, n))  # column-major: zeroing it is one memset
+        final_cols[:, rows] = out[rows].T
+        final_info, _ = OUTPUTS.batched_columns(final_cols, done, done)
+        final_obs = np.empty(n, dtype=object)
+        for i in rows.tolist():
+            final_obs[i] = obs[i].copy()
+        final = {"final_obs": final_obs, "_final_obs": done, "final_info": final_info}
+        final["_final_info"] = done
+        self._restart(rows, obs, out)
+        out[rows, O_REWARD] = final_cols[O_REWARD, rows]  # the ended step's reward is returned
+        rewards = out[:, O_REWARD]
+        if len(rows) == n:
+            info = {**final, **OUTPUTS.batched_reset(out, everyone)}
+        else:
+            stepped = ~done
+            stepped.setflags(write=False)
+            OUTPUTS.restarted(info, rows, stepped)  # its values are views of `out`: cleared
+            info = {**final, **OUTPUTS.reset_first(info)} if done[0] else {**info, **final}
+        return obs, rewards, terminated, truncated, info
 
     # -- rendering --------------------------------------------------------------------------
     def render(self) -> tuple[np.ndarray, ...] | None:
         """Frames of cars 0 … ``render_cars`` − 1, a tuple, as Gymnasium's vector API has it.
 
-        Each car keeps its own trail; a car's trail restarts when its episode does.
+        By default a frame per car, as ``make_vec(..., "sync")`` renders and Gymnasium's
+        vector ``RecordVideo`` and ``HumanRendering`` require. Each car keeps its own trail;
+        a car's trail restarts when its episode does.
         """
         if self.render_mode is None:
             gym.logger.warn("SimpleCarVectorEnv.render() called without render_mode='rgb_array'")

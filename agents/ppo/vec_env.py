@@ -25,6 +25,8 @@ from stable_baselines3.common.vec_env.base_vec_env import (
 from simplecar_env.reach import OUTPUTS
 from simplecar_env.vector import SimpleCarVectorEnv
 
+_STEP_KEYS = (*OUTPUTS.values.names, *OUTPUTS.flags.names)  # what per_env_infos reads
+
 
 class SimpleCarVecEnv(VecEnv):
     """``SimpleCarVecEnv(n_envs, **env_kwargs)``: n cars for SB3, in one compiled step.
@@ -33,8 +35,9 @@ class SimpleCarVecEnv(VecEnv):
     ``max_episode_steps``, ``render_mode``, EnvConfig overrides). Per-env infos carry the
     task's info values and flags (``distance``, ``force``, ``torque``, ``is_success``,
     ``out_of_bounds``; :data:`simplecar_env.reach.OUTPUTS`) and ``TimeLimit.truncated``, plus
-    ``terminal_observation`` when an episode ends; wrap it in ``VecMonitor`` for episode
-    returns and lengths.
+    ``terminal_observation`` when an episode ends (that env's values are then its last
+    step's, as DummyVecEnv's); wrap it in ``VecMonitor`` for episode returns and lengths.
+    ``render_mode="rgb_array"`` gives a frame per env (``render_cars=k``: the first k).
     """
 
     def __init__(self, n_envs: int, **env_kwargs: Any) -> None:
@@ -64,8 +67,18 @@ class SimpleCarVecEnv(VecEnv):
         obs, rewards, terminated, truncated, info = self.venv.step(self._actions)
         self._actions = None
         dones = terminated | truncated
-        infos = OUTPUTS.per_env_infos(info, **{"TimeLimit.truncated": truncated & ~terminated})
-        for i in np.flatnonzero(dones):
+        extra = {"TimeLimit.truncated": truncated & ~terminated}
+        final = info.get("final_info")
+        if final is None:  # no episode ended
+            return obs, rewards.astype(np.float32), dones, OUTPUTS.per_env_infos(info, **extra)
+        # A finished env's info is its last step's, as DummyVecEnv reports it: the top level
+        # holds the new episode's reset info there (and only that if every env finished).
+        ended = np.flatnonzero(dones).tolist()
+        every = len(ended) == self.num_envs
+        infos = OUTPUTS.per_env_infos(final if every else info, **extra)
+        for i in ended:
+            if not every:
+                infos[i].update({k: final[k][i].item() for k in _STEP_KEYS})
             infos[i]["terminal_observation"] = info["final_obs"][i]
         return obs, rewards.astype(np.float32), dones, infos
 
@@ -73,7 +86,7 @@ class SimpleCarVecEnv(VecEnv):
         self.venv.close()
 
     def get_images(self) -> Sequence[np.ndarray | None]:
-        """Frames of the first ``render_cars`` cars (env kwarg, default 1)."""
+        """A frame per env, as DummyVecEnv's; the env kwarg ``render_cars=k`` draws only k."""
         frames = self.venv.render()
         return list(frames) if frames is not None else [None]
 

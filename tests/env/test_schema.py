@@ -31,8 +31,11 @@ def test_the_single_env_info_is_the_batched_info_of_its_row():
     for key in (*OUTPUTS.values.names, *OUTPUTS.flags.names):
         assert info[key] == batched[key][0], key
         assert type(info[key]) is (bool if key in OUTPUTS.flags.names else float)
-    assert info["reward_terms"] == {k: v[0] for k, v in batched["reward_terms"].items()}
+    terms = {k: v[0] for k, v in batched["reward_terms"].items() if not k.startswith("_")}
+    assert info["reward_terms"] == terms
     assert sum(info["reward_terms"].values()) == pytest.approx(reward, abs=1e-12)
+    _, reset_info = env.reset(seed=3)
+    assert tuple(reset_info) == OUTPUTS.reset  # the keys the vector env's reset masks
 
 
 def test_the_sb3_infos_carry_the_schema_values_and_flags():
@@ -57,8 +60,10 @@ def test_adding_a_reward_term_is_one_line():
     assert info["reward_terms"]["heading"] == schema.term("heading")
     assert info["is_success"] is True and info["out_of_bounds"] is True
     assert info["distance"] == schema.value("distance")
-    batched, ended = schema.batched_step(row[None])
+    mask = np.ones(1, dtype=bool)
+    batched, ended = schema.batched_step(row[None], mask, mask)
     assert batched["reward_terms"]["heading"][0] == schema.term("heading")
+    assert batched["reward_terms"]["_heading"] is mask
     assert ended.tolist() == [True] and ended is not batched["is_success"]
     per_env = schema.per_env_infos(batched, **{"TimeLimit.truncated": np.array([True])})
     assert per_env == [{**{k: info[k] for k in (*schema.values.names, *schema.flags.names)},
@@ -74,3 +79,37 @@ def test_names_must_be_unique():
         OUTPUTS.value("nope")
     with pytest.raises(KeyError, match="no field 'distance'"):
         OutputSchema((), OUTPUTS.values, OUTPUTS.flags, terminal=("distance",))
+
+
+def test_batched_infos_carry_gymnasium_masks_in_its_order():
+    n = 4
+    out = np.arange(n * OUTPUTS.width, dtype=float).reshape(n, OUTPUTS.width)
+    out[:, OUTPUTS.flag("is_success")] = [1.0, 0.0, 0.0, 1.0]
+    out[:, OUTPUTS.flag("out_of_bounds")] = 0.0
+    stepped, everyone = np.array([False, True, True, False]), np.ones(n, dtype=bool)
+    info, ended = OUTPUTS.batched_step(out, stepped, everyone)
+    keys = [*OUTPUTS.values.names, *OUTPUTS.flags.names, "reward_terms"]
+    assert list(info) == [k for key in keys for k in (key, f"_{key}")]
+    for key in keys:
+        assert info[f"_{key}"] is (everyone if key in OUTPUTS.reset else stepped), key
+    assert list(info["reward_terms"]) == [k for t in REWARD_TERMS for k in (t, f"_{t}")]
+    assert ended.tolist() == [True, False, False, True]
+    first = OUTPUTS.reset_first(info)
+    assert list(first)[:4] == ["distance", "_distance", "is_success", "_is_success"]
+    assert first == info  # the same entries, reordered
+    reset = OUTPUTS.batched_reset(out, everyone)
+    assert list(reset) == ["distance", "_distance", "is_success", "_is_success"]
+    assert reset["is_success"].tolist() == [True, False, False, True]
+    columns, _ = OUTPUTS.batched_columns(np.ascontiguousarray(out.T), stepped, everyone)
+    assert list(columns) == list(info)
+    for key in OUTPUTS.values.names + OUTPUTS.flags.names:
+        assert np.array_equal(columns[key], info[key]) and columns[key].flags.c_contiguous
+    rows = np.array([0, 3])
+    OUTPUTS.restarted(info, rows, ~everyone)
+    assert not info["is_success"].any() and info["_force"] is not stepped
+    assert info["_distance"] is everyone and info["reward_terms"]["_time"] is info["_force"]
+
+
+def test_reset_keys_must_be_values_or_flags():
+    with pytest.raises(KeyError, match="nope"):
+        OutputSchema(OUTPUTS.terms, OUTPUTS.values, OUTPUTS.flags, reset=("distance", "nope"))

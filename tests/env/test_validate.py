@@ -71,3 +71,12 @@ def test_echoed_values_are_capped():
     with pytest.raises(ValueError) as err:
         number("v", [huge])
     assert len(str(err.value)) < MAX_ECHO + 80
+
+
+def test_ints_beyond_the_float_range_are_refused_cleanly():
+    with pytest.raises(ValueError, match="EnvConfig.arena_half_size must be finite"):
+        EnvConfig(arena_half_size=10**400)
+    with pytest.raises(
+        ValueError, match=r"screen_size must be in \[16, 4096\], got 1000.*401 char"
+    ):
+        EnvConfig(screen_size=10**400)

@@ -1,12 +1,48 @@
+import sys
+import types
+
 import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
 
 import simplecar_env  # noqa: F401
+from simplecar_env.reach import OUTPUTS
 from simplecar_env.vector import SimpleCarVectorEnv
 
 KEYS = ("is_success", "distance", "out_of_bounds")
+MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
+
+
+def assert_identical(got, want, path="info"):
+    """Equal in structure, key order, types, dtypes, shapes and bits (so -0.0 is not 0.0)."""
+    assert type(got) is type(want), (path, type(got), type(want))
+    if isinstance(want, dict):
+        assert list(got) == list(want), (path, list(got), list(want))
+        for key in want:
+            assert_identical(got[key], want[key], f"{path}[{key!r}]")
+    elif isinstance(want, np.ndarray):
+        assert (got.dtype, got.shape) == (want.dtype, want.shape), (path, got.dtype, want.dtype)
+        if want.dtype == object:
+            for i, (g, w) in enumerate(zip(got, want, strict=True)):
+                assert (g is None) == (w is None), (path, i)
+                if w is not None:
+                    assert_identical(g, w, f"{path}[{i}]")
+        else:
+            assert got.tobytes() == want.tobytes(), (path, got, want)
+    else:
+        assert got == want, path
+
+
+def native_and_sync(n, mode=AutoresetMode.NEXT_STEP, **kwargs):
+    native = gym.make_vec(
+        "SimpleCar-v0", n, vectorization_mode="vector_entry_point", autoreset_mode=mode, **kwargs
+    )
+    sync = gym.make_vec(
+        "SimpleCar-v0", n, vectorization_mode="sync", vector_kwargs={"autoreset_mode": mode},
+        **kwargs,
+    )  # fmt: skip
+    return native, sync
 
 
 def single_envs(n, seed, **kwargs):
@@ -51,9 +87,70 @@ def test_native_and_sync_equal_single_envs_across_autoresets(n):
             for k in range(4):
                 assert np.array_equal(got[k], expected[k])
             assert np.array_equal(got[4]["is_success"], expected[4])
+        assert_identical(got_n[4], got_y[4])  # the whole info, masks included
         done = expected[2] | expected[3]
         resets += done.sum()
     assert resets >= 5 * n
+
+
+# Small arena, big goal: episodes end by success, by leaving and by truncation, mixed.
+MIXED = {
+    "arena_half_size": 200.0,
+    "spawn_margin": 50.0,
+    "goal_radius": 50.0,
+    "min_goal_distance": 60.0,
+    "max_episode_steps": 40,
+}
+
+
+@pytest.mark.parametrize("mode", MODES, ids=lambda m: m.value)
+@pytest.mark.parametrize("n", [1, 3, 10])
+def test_every_info_is_identical_to_the_sync_vector_envs(n, mode):
+    native, sync = native_and_sync(n, mode, **MIXED)
+    got, want = native.reset(seed=7), sync.reset(seed=7)
+    assert_identical(got[0], want[0], "obs")
+    assert_identical(got[1], want[1], "reset info")
+    rng = np.random.default_rng(n)
+    seen = {"success": 0, "out_of_bounds": 0, "truncated": 0, "some": 0, "all": 0, "car 0": 0}
+    for t in range(600):
+        # At rest first, so that every car is truncated on the same step; then mostly full
+        # ahead, so that cars reach goals and walls within the short episodes.
+        actions = rng.uniform((0.2, -1.0), (1.0, 1.0), (n, 2)).astype(np.float32) * (t > 45)
+        got, want = native.step(actions), sync.step(actions)
+        for k, name in enumerate(("obs", "reward", "terminated", "truncated")):
+            assert_identical(got[k], want[k], f"step {t}: {name}")
+        assert_identical(got[4], want[4], f"step {t}: info")
+        info = want[4]
+        # Which cars were reset within this step: the keys a reset info lacks are masked.
+        reset = ~info["_force"] if "force" in info else np.ones(n, bool)
+        seen["some"] += 0 < reset.sum() < n
+        seen["all"] += reset.all()
+        seen["car 0"] += reset[0] and not reset.all()
+        ended = info.get("final_info", info)
+        seen["success"] += ended.get("is_success", np.zeros(n, bool)).sum()
+        seen["out_of_bounds"] += ended.get("out_of_bounds", np.zeros(n, bool)).sum()
+        seen["truncated"] += (want[3] & ~want[2]).sum()
+    # Every layout of a step happened: the test saw what it checks.
+    assert seen["success"] and seen["out_of_bounds"] and seen["truncated"] and seen["all"]
+    if n > 1:
+        assert seen["some"] and seen["car 0"]
+
+
+@pytest.mark.parametrize("mode", MODES, ids=lambda m: m.value)
+def test_masks_are_read_only_and_values_fresh_every_step(mode):
+    env = SimpleCarVectorEnv(3, max_episode_steps=2, autoreset_mode=mode)
+    env.reset(seed=0)
+    first = env.step(np.zeros((3, 2)))[4]
+    kept = first["distance"].copy()
+    for _ in range(3):
+        info = env.step(np.ones((3, 2)))[4]
+        assert {"_distance", "_is_success"} <= set(info)
+        for key, value in info.items():
+            if key.startswith("_"):
+                assert not value.flags.writeable, key
+                with pytest.raises(ValueError, match="read-only"):
+                    value[0] = False
+    assert np.array_equal(first["distance"], kept)  # later steps never write an earlier info
 
 
 def test_same_step_mode_returns_final_obs():
@@ -62,8 +159,11 @@ def test_same_step_mode_returns_final_obs():
     for _t in range(5):
         obs, _, _, trunc, info = env.step(np.zeros((2, 2)))
     assert trunc.all()
-    assert info["_final_obs"].all()
-    assert not np.array_equal(info["final_obs"], obs)  # obs is the new episode's first
+    assert info["_final_obs"].all() and info["final_obs"].dtype == object
+    final = np.stack(info["final_obs"])
+    assert final.shape == (2, 8) and not np.array_equal(final, obs)  # obs is the new first
+    assert set(info) == {"final_obs", "_final_obs", "final_info", "_final_info", *OUTPUTS.reset,
+                         *(f"_{k}" for k in OUTPUTS.reset)}  # fmt: skip
     _, _, _, trunc, info = env.step(np.zeros((2, 2)))
     assert not trunc.any() and "final_obs" not in info
 
@@ -75,7 +175,8 @@ def test_info_is_a_dict_of_arrays_with_reward_terms():
     for key in ("distance", "force", "torque", "is_success", "out_of_bounds"):
         assert info[key].shape == (4,)
     terms = info["reward_terms"]
-    assert np.allclose(sum(terms.values()), reward)
+    assert np.allclose(sum(v for k, v in terms.items() if not k.startswith("_")), reward)
+    assert all(info[f"_{key}"].all() for key in ("distance", "force", "reward_terms"))
 
 
 def test_seeding_list_and_default():
@@ -120,9 +221,14 @@ def test_observations_stay_in_the_space():
 def test_rgb_array_render_returns_a_frame_per_rendered_car():
     env = SimpleCarVectorEnv(4, render_mode="rgb_array")
     env.reset(seed=0)
-    (frame,) = env.render()
-    assert frame.shape == (512, 512, 3) and frame.dtype == np.uint8
+    frames = env.render()  # by default one per car, as Gymnasium's vector wrappers expect
+    assert len(frames) == 4
+    assert all(f.shape == (512, 512, 3) and f.dtype == np.uint8 for f in frames)
     env.close()
+    env = SimpleCarVectorEnv(4, render_mode="rgb_array", render_cars=1)  # the fast look
+    env.reset(seed=0)
+    (frame,) = env.render()
+    assert np.array_equal(frame, frames[0])
     env = SimpleCarVectorEnv(4, render_mode="rgb_array", render_cars=2)
     env.reset(seed=0)
     frames = env.render()
@@ -175,3 +281,85 @@ def test_env_follows_dynamics_step_exactly():
         assert np.array_equal(env.unwrapped.state, state)
         if term:
             break
+
+
+def test_frames_are_the_sync_vector_envs_across_autoresets():
+    native, sync = native_and_sync(3, render_mode="rgb_array", max_episode_steps=4)
+    native.reset(seed=2)
+    sync.reset(seed=2)
+    for _ in range(6):  # through an autoreset: trails restart with the episode
+        native.step(np.full((3, 2), 0.8))
+        sync.step(np.full((3, 2), 0.8))
+        got, want = native.render(), sync.render()
+        assert len(got) == len(want) == 3
+        assert all(np.array_equal(g, w) for g, w in zip(got, want, strict=True))
+
+
+def vector_env_to_record(n):
+    return gym.make_vec(
+        "SimpleCar-v0", num_envs=n, vectorization_mode="vector_entry_point",
+        render_mode="rgb_array", max_episode_steps=6,
+    )  # fmt: skip
+
+
+def test_gymnasium_record_video_records_the_native_vector_env(tmp_path):
+    pytest.importorskip("moviepy")  # comes with the dev extra (rl_zoo3)
+    from gymnasium.wrappers.vector import RecordVideo
+
+    folder = tmp_path / "videos"
+    env = RecordVideo(
+        vector_env_to_record(3), str(folder), episode_trigger=lambda k: True, disable_logger=True
+    )
+    env.reset(seed=0)
+    for _ in range(15):
+        env.step(np.zeros((3, 2), dtype=np.float32))
+    env.close()
+    videos = sorted(folder.glob("*.mp4"))
+    assert len(videos) >= 2 and all(v.stat().st_size > 1000 for v in videos)
+
+
+def test_gymnasium_human_rendering_shows_the_native_vector_env(monkeypatch):
+    from gymnasium.wrappers.vector import HumanRendering
+
+    # HumanRendering tiles the frames with cv2.resize; OpenCV is no dependency of the project,
+    # so a nearest-neighbour stand-in with its signature, resize(image, (width, height)).
+    def resize(image, size):
+        width, height = size
+        rows = np.arange(height) * image.shape[0] // height
+        cols = np.arange(width) * image.shape[1] // width
+        return image[rows][:, cols]
+
+    monkeypatch.setitem(sys.modules, "cv2", types.SimpleNamespace(resize=resize))
+    env = HumanRendering(vector_env_to_record(4))
+    env.reset(seed=0)
+    for _ in range(3):
+        env.step(np.zeros((4, 2), dtype=np.float32))
+    assert env.window is not None and env.num_rows * env.num_cols == 4
+    env.close()
+
+
+def test_a_nan_action_of_a_car_being_autoreset_is_ignored_as_sync_ignores_it():
+    # All cars start facing a goal 30 cm ahead; car 1 drives to it, the others back away.
+    native, sync = native_and_sync(3)
+    options = {"start": [0, 0, 0, 0, 0], "goal": [30, 0]}
+    native.reset(seed=0, options=options)
+    sync.reset(seed=0, options=options)
+    drive = np.array([[-1, 0], [1, 0], [-1, 0]], dtype=np.float32)
+    for _ in range(20):
+        got, want = native.step(drive), sync.step(drive)
+        if want[2][1]:
+            break
+    assert want[2].tolist() == [False, True, False]
+    nan = drive.copy()
+    nan[1] = np.nan  # car 1 is reset on this step: its action is ignored
+    got, want = native.step(nan), sync.step(nan)
+    for k in range(4):
+        assert_identical(got[k], want[k])
+    assert_identical(got[4], want[4])
+    assert np.isnan(nan[1]).all()  # the caller's array is left alone
+    before = native.states
+    nan = drive.copy()
+    nan[0, 1] = np.nan  # car 0 is live: still an error
+    with pytest.raises(ValueError, match="env 0"):
+        native.step(nan)
+    assert np.array_equal(native.states, before)

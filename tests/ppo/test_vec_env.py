@@ -6,19 +6,27 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
 import simplecar_env  # noqa: F401
 from agents.ppo.vec_env import SimpleCarVecEnv
 
+# A small arena and a big goal, driven mostly ahead: episodes end on different steps.
+MIXED = {"arena_half_size": 200.0, "spawn_margin": 50.0, "goal_radius": 50.0,
+         "min_goal_distance": 60.0}  # fmt: skip
 
+
+@pytest.mark.parametrize("config", [{}, MIXED], ids=["default", "mixed"])
 @pytest.mark.parametrize("n", [1, 4])
-def test_adapter_matches_dummy_vec_env_transition_for_transition(n):
+def test_adapter_matches_dummy_vec_env_transition_for_transition(n, config):
     steps = 60
-    ours = SimpleCarVecEnv(n, max_episode_steps=steps)
-    ref = DummyVecEnv([lambda: gym.make("SimpleCar-v0", max_episode_steps=steps) for _ in range(n)])
+    ours = SimpleCarVecEnv(n, max_episode_steps=steps, **config)
+    ref = DummyVecEnv(
+        [lambda: gym.make("SimpleCar-v0", max_episode_steps=steps, **config) for _ in range(n)]
+    )
     ours.seed(11)
     ref.seed(11)
     assert np.array_equal(ours.reset(), ref.reset())
     rng = np.random.default_rng(0)
+    low = (0.2, -1.0) if config else (-1.0, -1.0)
     dones = 0
     for _ in range(400):
-        actions = rng.uniform(-1, 1, (n, 2)).astype(np.float32)
+        actions = rng.uniform(low, (1.0, 1.0), (n, 2)).astype(np.float32)
         got, want = ours.step(actions), ref.step(actions)
         for k in range(3):
             assert np.array_equal(got[k], want[k]) and got[k].dtype == want[k].dtype
@@ -48,4 +56,6 @@ def test_attribute_plumbing():
     assert env.get_attr("render_mode") == ["rgb_array"] * 3
     assert env.env_is_wrapped(gym.Wrapper) == [False] * 3
     env.reset()
-    assert env.get_images()[0].shape == (512, 512, 3)
+    images = env.get_images()  # a frame per env, as DummyVecEnv's
+    assert len(images) == 3 and all(i.shape == (512, 512, 3) for i in images)
+    assert len(SimpleCarVecEnv(3, render_mode="rgb_array", render_cars=1).get_images()) == 1

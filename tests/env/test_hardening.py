@@ -1,0 +1,295 @@
+"""Hardening: bounded goal sampling, refused inputs that change nothing, limits on the config."""
+
+import math
+import re
+import signal
+from contextlib import contextmanager
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils import seeding
+
+import simplecar_env  # noqa: F401
+from simplecar_env import CarParams, EnvConfig, SimpleCarEnv, reach
+from simplecar_env.vector import SimpleCarVectorEnv
+
+LIMIT = math.hypot(400.0, 400.0)  # √2·(arena_half_size − spawn_margin) of the defaults
+
+
+def todays_sample_car(rng, config, start=None, goal=None):
+    """reach.sample_car as every published episode was drawn: unbounded rejection sampling."""
+    inner = config.spawn_half_size
+    if start is None and goal is None:
+        ux, uy, uth, ugx, ugy = rng.random(5).tolist()
+    elif start is None:
+        ux, uy, uth = rng.random(3).tolist()
+    else:
+        ugx, ugy = rng.random(2).tolist() if goal is None else (0.0, 0.0)
+    if start is None:
+        x, y = inner * (2.0 * ux - 1.0), inner * (2.0 * uy - 1.0)
+        theta = math.pi * (2.0 * uth - 1.0)
+        v = omega = 0.0
+    else:
+        x, y, theta, v, omega = start.tolist()
+    if goal is not None:
+        gx, gy = goal.tolist()
+    else:
+        gx, gy = inner * (2.0 * ugx - 1.0), inner * (2.0 * ugy - 1.0)
+        while math.hypot(gx - x, gy - y) < config.min_goal_distance:
+            ugx, ugy = rng.random(2).tolist()
+            gx, gy = inner * (2.0 * ugx - 1.0), inner * (2.0 * ugy - 1.0)
+    return np.array([x, y, theta, v, omega, gx, gy])
+
+
+@contextmanager
+def deadline(seconds):
+    """Fail, rather than hang, if the block takes longer (where the OS has SIGALRM)."""
+    if not hasattr(signal, "SIGALRM"):
+        yield
+        return
+
+    def expire(*_):
+        raise TimeoutError(f"still running after {seconds} s")
+
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def car_row(env):
+    return np.hstack([env.unwrapped.state, env.unwrapped.goal])
+
+
+# -- 1. goal sampling that always ends ------------------------------------------------------
+
+
+def test_a_min_goal_distance_that_leaves_the_centre_no_goal_is_refused():
+    with pytest.raises(ValueError, match=r"min_goal_distance \(600\) must be smaller .*centre"):
+        gym.make("SimpleCar-v0", min_goal_distance=600)
+    with pytest.raises(ValueError, match="min_goal_distance"):
+        EnvConfig(min_goal_distance=LIMIT)
+    with pytest.raises(ValueError, match="min_goal_distance"):
+        EnvConfig(arena_half_size=300.0, min_goal_distance=283.0)  # √2·200 = 282.8
+    assert EnvConfig(min_goal_distance=565.0).min_goal_distance == 565.0
+
+
+@pytest.mark.parametrize("fraction", [0.999, 1.0 - 1e-9])
+def test_ten_thousand_resets_finish_near_the_limit_with_feasible_goals(fraction):
+    env = SimpleCarEnv(min_goal_distance=LIMIT * fraction)
+    h, r = env.config.spawn_half_size, env.config.min_goal_distance
+    centre = {"start": [0.0, 0.0, 0.0, 0.0, 0.0]}  # the worst start: only the corners are far
+    with deadline(60):  # today's rejection loop needs ~1e6 draws from the centre at 0.999
+        for k in range(10_000):
+            env.reset(seed=k, options=centre if k % 2 else None)
+            (x, y), (gx, gy) = env.state[:2], env.goal
+            assert abs(gx) <= h and abs(gy) <= h
+            assert math.hypot(gx - x, gy - y) >= r
+
+
+@pytest.mark.parametrize("config", [{}, {"min_goal_distance": 400.0}], ids=["default", "far"])
+def test_episodes_are_exactly_todays_for_thousands_of_seeds(config):
+    env = SimpleCarEnv(**config)
+    cfg = env.config
+    places = np.random.default_rng(0)
+    for seed in range(4000):
+        env.reset(seed=seed)
+        rng = seeding.np_random(seed)[0]  # what reset(seed=seed) seeds
+        assert np.array_equal(car_row(env), todays_sample_car(rng, cfg)), seed
+        env.reset()  # the next episode continues the generator, as an autoreset does
+        assert np.array_equal(car_row(env), todays_sample_car(rng, cfg)), seed
+        start = np.array([*places.uniform(-500, 500, 2), 0.5, 0.0, 0.0])  # anywhere in the arena
+        env.reset(options={"start": start})  # a given start, a drawn goal
+        assert np.array_equal(car_row(env), todays_sample_car(rng, cfg, start=start)), seed
+
+
+@pytest.mark.parametrize(
+    "x, y, r",
+    [(100.0, -50.0, 300.0), (0.0, 0.0, 500.0), (450.0, -480.0, 700.0), (0.0, 0.0, 565.0)],
+)
+def test_the_direct_construction_is_uniform_over_the_feasible_region(x, y, r):
+    h, n = 400.0, 4000
+    rng = np.random.default_rng(0)
+    goals = np.array([reach.goal_beyond(rng, x, y, h, r) for _ in range(n)])
+    assert np.all(np.abs(goals) <= h)  # inside the spawn square
+    assert np.all(np.hypot(goals[:, 0] - x, goals[:, 1] - y) >= r)  # feasible
+    # Counts in a 5×5 grid against the region's area in each cell, estimated on a fine grid
+    # (exact by symmetry for the corner slivers of the last case): within 4.5 σ everywhere.
+    edges = np.linspace(-h, h, 6)
+    fine = np.linspace(-h, h, 2001)[:-1] + h / 2000
+    gx, gy = np.meshgrid(fine, fine, indexing="ij")
+    outside = np.hypot(gx - x, gy - y) >= r
+    area, _, _ = np.histogram2d(gx[outside], gy[outside], bins=[edges, edges])
+    counts, _, _ = np.histogram2d(goals[:, 0], goals[:, 1], bins=[edges, edges])
+    expected = n * area / area.sum()
+    assert np.all(np.abs(counts - expected) <= 4.5 * np.sqrt(expected) + 1.0)
+
+
+def test_the_direct_construction_takes_starts_outside_the_spawn_square_and_tiny_regions():
+    rng = np.random.default_rng(1)
+    for x, y, r in [(500.0, 500.0, 1200.0), (-500.0, 0.0, 900.0), (0.0, 0.0, LIMIT * 0.999999)]:
+        for _ in range(200):
+            gx, gy = reach.goal_beyond(rng, x, y, 400.0, r)
+            assert abs(gx) <= 400.0 and abs(gy) <= 400.0 and math.hypot(gx - x, gy - y) >= r
+
+
+def test_every_start_in_the_arena_has_a_goal_under_a_valid_config():
+    env = SimpleCarEnv(min_goal_distance=LIMIT * (1.0 - 1e-12))
+    with deadline(30):
+        for x, y in [(0, 0), (500, 500), (-500, 0), (3.5, -2.0)]:
+            env.reset(seed=0, options={"start": [x, y, 0, 0, 0]})
+            assert math.hypot(*(env.goal - [x, y])) >= env.config.min_goal_distance
+
+
+def test_a_start_with_no_goal_is_refused_at_reset_changing_nothing():
+    # Validation makes this impossible; forced past it, reset still refuses cleanly.
+    cfg = EnvConfig()
+    object.__setattr__(cfg, "min_goal_distance", 2000.0)
+    env = SimpleCarEnv(config=cfg)
+    env.reset(seed=1, options={"goal": [0.0, 0.0]})
+    before, generator = car_row(env), env.np_random.bit_generator.state
+    with deadline(30), pytest.raises(ValueError, match="'start' leaves no goal"):
+        env.reset(seed=5, options={"start": [0, 0, 0, 0, 0]})
+    assert np.array_equal(car_row(env), before)
+    assert env.np_random.bit_generator.state == generator
+    venv = SimpleCarVectorEnv(2, config=cfg)
+    with deadline(30), pytest.raises(ValueError, match="'start' leaves no goal"):
+        venv.reset(seed=5, options={"start": [0, 0, 0, 0, 0]})
+
+
+# -- 5. bad input, env side -------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("dtype", [">f8", ">f4", "<f2", np.longdouble, np.int32, ">i8", np.uint8])
+def test_actions_of_any_real_dtype_and_byte_order_are_converted(dtype):
+    action = np.array([1, 0], dtype=dtype)
+    env, ref = SimpleCarEnv(), SimpleCarEnv()
+    env.reset(seed=0)
+    ref.reset(seed=0)
+    assert np.array_equal(env.step(action)[0], ref.step(np.array([1.0, 0.0]))[0])
+    venv, vref = SimpleCarVectorEnv(3), SimpleCarVectorEnv(3)
+    venv.reset(seed=0)
+    vref.reset(seed=0)
+    batch = np.tile(action, (3, 1))
+    assert np.array_equal(venv.step(batch)[0], vref.step(np.tile([1.0, 0.0], (3, 1)))[0])
+
+
+BAD_ACTIONS = [
+    (np.array([0.5 + 1j, 0.1]), "complex"),
+    (["0.5", "0.1"], "<U3"),
+    (np.array(["0.5", "0.1"]), "<U3"),
+    (np.array([b"0.5", b"0.1"]), "S3"),
+    (np.array([1, 2], dtype="datetime64[s]"), "datetime64"),
+    (np.array([1, 2], dtype="timedelta64[s]"), "timedelta64"),
+    (np.array([0.5, 0.1], dtype=object), "object"),
+    ([True, False], "bool"),
+    (np.array([True, False]), "bool"),
+]
+
+
+@pytest.mark.parametrize("action, dtype", BAD_ACTIONS, ids=[d for _, d in BAD_ACTIONS])
+def test_actions_that_numpy_would_coerce_are_refused_naming_the_dtype(action, dtype):
+    env = SimpleCarEnv()
+    env.reset(seed=0)
+    before = car_row(env)
+    with pytest.raises(ValueError, match=f"action must be floats or ints, got .*{dtype}"):
+        env.step(action)
+    assert np.array_equal(car_row(env), before)
+    venv = SimpleCarVectorEnv(2)
+    venv.reset(seed=0)
+    states = venv.states
+    batch = [action, action] if isinstance(action, list) else np.stack([action, action])
+    with pytest.raises(ValueError, match=f"actions must be floats or ints, got .*{dtype}"):
+        venv.step(batch)
+    assert np.array_equal(venv.states, states)
+
+
+def test_ragged_actions_are_refused_cleanly():
+    env = SimpleCarEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="action must be an array of numbers"):
+        env.step([0.1, [0.2, 0.3]])
+
+
+@pytest.mark.parametrize(
+    "options", [{"bogus": 1}, {"start": [0, 0]}, {"goal": [1e9, 0]}, {"start": "here"}]
+)
+def test_a_refused_reset_changes_nothing_not_even_the_rng(options):
+    env, twin = SimpleCarEnv(), SimpleCarEnv()
+    env.reset(seed=1)
+    twin.reset(seed=1)
+    before = car_row(env)
+    with pytest.raises(ValueError):
+        env.reset(seed=5, options=options)
+    assert np.array_equal(car_row(env), before)
+    assert np.array_equal(env.reset()[0], twin.reset()[0])  # not reseeded with 5
+    venv, vtwin = SimpleCarVectorEnv(3), SimpleCarVectorEnv(3)
+    venv.reset(seed=1)
+    vtwin.reset(seed=1)
+    states = venv.states
+    with pytest.raises(ValueError):
+        venv.reset(seed=5, options=options)
+    assert np.array_equal(venv.states, states)
+    assert np.array_equal(venv.reset()[0], vtwin.reset()[0])
+
+
+def test_a_bad_seed_in_the_list_replaces_no_generator():
+    venv, twin = SimpleCarVectorEnv(3), SimpleCarVectorEnv(3)
+    venv.reset(seed=1)
+    twin.reset(seed=1)
+    with pytest.raises(gym.error.Error):
+        venv.reset(seed=[7, -1, 8])  # the first is valid, the second is not
+    assert np.array_equal(venv.reset()[0], twin.reset()[0])
+
+
+def shown(limit):
+    """The limit as a message may print it: %g or, when whole, in full."""
+    forms = {f"{limit:g}", str(int(limit))} if float(limit).is_integer() else {f"{limit:g}"}
+    return "(" + "|".join(re.escape(f) for f in sorted(forms)) + ")"
+
+
+# Every limit: the first value beyond it is refused naming the field and the limit.
+LIMITS = [
+    ({"screen_size": 65536}, "screen_size", shown(4096)),
+    ({"screen_size": 8}, "screen_size", shown(16)),
+    ({"arena_half_size": 1e308}, "arena_half_size", shown(1e5)),
+    ({"max_episode_steps": 10**9 + 1}, "max_episode_steps", shown(1e9)),
+    ({"progress_weight": 2e6}, "progress_weight", shown(1e6)),
+    ({"time_penalty": 2e6}, "time_penalty", shown(1e6)),
+    ({"control_weight": 2e6}, "control_weight", shown(1e6)),
+    ({"success_bonus": 2e6}, "success_bonus", shown(1e6)),
+    ({"out_of_bounds_penalty": 2e6}, "out_of_bounds_penalty", shown(1e6)),
+    ({"car": {"mass": 2e6}}, "CarParams.mass", shown(1e6)),
+    ({"car": {"inertia": 2e6}}, "CarParams.inertia", shown(1e6)),
+    ({"car": {"dt": 2.0}}, "CarParams.dt", shown(1)),
+    ({"car": {"dt": 1e-320}}, "CarParams.dt", shown(1e-4)),  # 1/dt overflows render_fps
+    ({"car": {"max_force": 2e6}}, "CarParams.max_force", shown(1e6)),
+    ({"car": {"max_torque": 2e6}}, "CarParams.max_torque", shown(1e6)),
+    ({"car": {"max_speed": 1e308}}, "CarParams.max_speed", shown(1e6)),
+    ({"car": {"max_turn_rate": 2e6}}, "CarParams.max_turn_rate", shown(1e6)),
+]
+
+
+@pytest.mark.parametrize("overrides, field, limit", LIMITS, ids=[f for _, f, _ in LIMITS])
+def test_values_beyond_the_limits_are_refused_naming_field_and_limit(overrides, field, limit):
+    with pytest.raises(ValueError, match=f"{field} must be .*{limit}") as err:
+        SimpleCarEnv(**overrides)
+    assert len(str(err.value)) < 200  # no huge value echoed
+
+
+def test_at_the_limits_every_observation_bound_is_finite_and_precise_in_float32():
+    car = {"max_speed": 1e6, "max_turn_rate": 1e6, "dt": 1.0, "max_force": 1e6, "mass": 1e6}
+    env = SimpleCarEnv(arena_half_size=1e5, screen_size=4096, max_episode_steps=10**9, car=car)
+    high = env.observation_space.high
+    assert np.all(np.isfinite(high)) and high.dtype == np.float32
+    assert np.all(np.spacing(high) <= 0.125)  # 1/8 cm (or rad/s) resolution or better
+    env.reset(seed=0)
+    for _ in range(50):
+        obs, *_ = env.step(np.array([1.0, 1.0]))
+        assert env.observation_space.contains(obs)
+    assert SimpleCarEnv(car={"dt": 1e-4}).metadata["render_fps"] == 10_000
+    assert CarParams(dt=1.0).dt == 1.0
