@@ -82,7 +82,7 @@ class EnvConfig(ConfigFile):
             )
         # From a start at the centre of the spawn square no goal in it is farther than a
         # corner, √2·inner away: a larger distance would leave that start no goal at all.
-        # hypot, as reach.farthest_goal_distance computes it for a given start.
+        # hypot, as starts.farthest_goal_distance computes it for a given start.
         if self.min_goal_distance >= math.hypot(inner, inner):
             raise ValueError(
                 f"EnvConfig.min_goal_distance ({self.min_goal_distance:g}) must be smaller "

@@ -8,7 +8,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from simplecar_env import reach
+from simplecar_env import reach, starts
 from simplecar_env.config import EnvConfigLike, resolve_config
 from simplecar_env.dynamics import ACTION_DIM, STATE_DIM
 from simplecar_env.reach import (
@@ -167,9 +167,9 @@ class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         # Options first: a refused reset must leave everything as it was, the RNG included.
-        start, goal = reach.parse_reset_options(options, self.config)
+        start, goal = starts.parse_reset_options(options, self.config)
         super().reset(seed=seed)
-        self._cars[0] = reach.sample_car(self.np_random, self.config, start, goal)
+        self._cars[0] = starts.sample_car(self.np_random, self.config, start, goal)
         obs = reach.observe(self._cars)
         self._out[:] = 0.0
         self._has_reset = True

@@ -1,7 +1,7 @@
 """SimpleCarVectorEnv: N cars stepped by one compiled call, no Python loop per car.
 
 It runs the same :func:`simplecar_env.reach.transition` kernel (hence the same
-:func:`simplecar_env.dynamics.integrate`) and the same :func:`~simplecar_env.reach.sample_car`
+:func:`simplecar_env.dynamics.integrate`) and the same :func:`~simplecar_env.starts.sample_car`
 as :class:`~simplecar_env.env.SimpleCarEnv`, with one random generator per car seeded as
 Gymnasium's sync vector env seeds its sub-envs (``reset(seed=s)`` → car i gets ``s + i``), so
 it reproduces N single envs transition for transition, across autoresets.
@@ -19,7 +19,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from simplecar_env import reach
+from simplecar_env import reach, starts
 from simplecar_env.config import MAX_EPISODE_STEPS, EnvConfigLike, resolve_config
 from simplecar_env.dynamics import ACTION_DIM, PARALLEL_MIN_CARS, STATE_DIM
 from simplecar_env.reach import (
@@ -182,7 +182,7 @@ class SimpleCarVectorEnv(VectorEnv):
             seeds = list(seed)
             if len(seeds) != n:
                 raise ValueError(f"reset got {len(seeds)} seeds for {n} envs")
-        parsed = reach.parse_reset_options(options, self.config)
+        parsed = starts.parse_reset_options(options, self.config)
         # New generators before any is replaced, so that a bad seed replaces none.
         fresh = [None if s is None else seeding.np_random(s)[0] for s in seeds]
         super().reset(seed=seed if isinstance(seed, int) else None)
@@ -217,7 +217,7 @@ class SimpleCarVectorEnv(VectorEnv):
         cars, rngs, config = self._cars, self._rngs, self.config
         distances = []
         for i in rows.tolist():
-            row = reach.sample_car(rngs[i], config, start, goal)
+            row = starts.sample_car(rngs[i], config, start, goal)
             cars[i] = row
             x, y, _, _, _, gx, gy = row.tolist()
             distances.append(math.hypot(gx - x, gy - y))

@@ -11,14 +11,14 @@ import pytest
 from gymnasium.utils import seeding
 
 import simplecar_env  # noqa: F401
-from simplecar_env import CarParams, EnvConfig, SimpleCarEnv, reach
+from simplecar_env import CarParams, EnvConfig, SimpleCarEnv, starts
 from simplecar_env.vector import SimpleCarVectorEnv
 
 LIMIT = math.hypot(400.0, 400.0)  # √2·(arena_half_size − spawn_margin) of the defaults
 
 
 def todays_sample_car(rng, config, start=None, goal=None):
-    """reach.sample_car as every published episode was drawn: unbounded rejection sampling."""
+    """starts.sample_car as every published episode was drawn: unbounded rejection sampling."""
     inner = config.spawn_half_size
     if start is None and goal is None:
         ux, uy, uth, ugx, ugy = rng.random(5).tolist()
@@ -114,7 +114,7 @@ def test_episodes_are_exactly_todays_for_thousands_of_seeds(config):
 def test_the_direct_construction_is_uniform_over_the_feasible_region(x, y, r):
     h, n = 400.0, 4000
     rng = np.random.default_rng(0)
-    goals = np.array([reach.goal_beyond(rng, x, y, h, r) for _ in range(n)])
+    goals = np.array([starts.goal_beyond(rng, x, y, h, r) for _ in range(n)])
     assert np.all(np.abs(goals) <= h)  # inside the spawn square
     assert np.all(np.hypot(goals[:, 0] - x, goals[:, 1] - y) >= r)  # feasible
     # Counts in a 5×5 grid against the region's area in each cell, estimated on a fine grid
@@ -133,7 +133,7 @@ def test_the_direct_construction_takes_starts_outside_the_spawn_square_and_tiny_
     rng = np.random.default_rng(1)
     for x, y, r in [(500.0, 500.0, 1200.0), (-500.0, 0.0, 900.0), (0.0, 0.0, LIMIT * 0.999999)]:
         for _ in range(200):
-            gx, gy = reach.goal_beyond(rng, x, y, 400.0, r)
+            gx, gy = starts.goal_beyond(rng, x, y, 400.0, r)
             assert abs(gx) <= 400.0 and abs(gy) <= 400.0 and math.hypot(gx - x, gy - y) >= r
 
 
