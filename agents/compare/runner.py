@@ -143,5 +143,10 @@ def _load_policies(
                 f"policy {spec} needs stable-baselines3 and torch: pip install "
                 f"'simplecar[train]' ({exc})"
             ) from exc
+        trained_on = getattr(policy, "train_config", None)
+        if trained_on is not None and trained_on.env_config() != env_config:
+            note = f"note: {label} was trained on another env config than the one compared on"
+            notes.append(note)
+            say(note)
         loaded.append((spec, label, policy))
     return loaded

@@ -96,7 +96,7 @@ class RunEvalCallback(EvalCallback):
     runs ``n_eval_episodes`` deterministic episodes, the same ones every time (episode k is
     seeded ``seed + k``), logs ``eval/mean_reward``, ``eval/mean_ep_length``,
     ``eval/success_rate`` (from the infos' ``is_success``) and ``eval/mean_time_to_goal``,
-    appends to ``evaluations.npz`` and saves ``best_model.zip`` with ``best_vecnormalize.pkl``
+    appends to ``evaluations.npz`` and saves ``best_model.zip`` with ``best_vecnormalize.npz``
     when the mean return beats the best so far.
 
     ``eval_env`` should be a ``VecNormalize`` (``training=False``, ``norm_reward=False``)

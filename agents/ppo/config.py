@@ -24,8 +24,19 @@ from simplecar_env.validate import check, choice, echo, flag, integer, number
 ACTIVATIONS = ("tanh", "relu")
 LR_SCHEDULES = ("constant", "linear")
 DEVICES = ("cpu", "cuda", "auto")
-# The networks of agents.ppo.networks, by the names a config may ask for.
-POLICY_CLASSES = ("MirrorPolicy", "ScaledMlpPolicy")
+# The policy classes a config (and so a model file's manifest) may name: SB3's MLP and the
+# project's own networks (agents.ppo.networks.policy_class maps the names to the classes).
+POLICY_CLASSES = (
+    "MlpPolicy",
+    "agents.ppo.networks.MirrorPolicy",
+    "agents.ppo.networks.ScaledMlpPolicy",
+)
+# Upper limits: a model file's manifest names its network, and a width of 10**12 would ask for
+# memory before any weight is read. Far above what this env needs (64 × 64).
+MAX_LAYER_WIDTH = 1024
+MAX_LAYERS = 8
+MAX_ENVS = 1 << 16  # cars per vector env [cars]
+MAX_TORCH_THREADS = 256
 
 
 @dataclass(frozen=True)
@@ -52,7 +63,11 @@ class PolicyConfig(ConfigFile):
         arch = self.net_arch
         if isinstance(arch, (str, bytes)) or not isinstance(arch, (list, tuple)) or not arch:
             raise ValueError(f"policy.net_arch must be a non-empty list of ints, got {echo(arch)}")
-        net_arch = tuple(integer("policy.net_arch[]", width, ge=1) for width in arch)
+        if len(arch) > MAX_LAYERS:
+            raise ValueError(f"policy.net_arch has {len(arch)} layers, at most {MAX_LAYERS}")
+        net_arch = tuple(
+            integer("policy.net_arch[]", width, ge=1, le=MAX_LAYER_WIDTH) for width in arch
+        )
         object.__setattr__(self, "net_arch", net_arch)
         check(self, "activation", choice, label="policy.activation", choices=ACTIVATIONS)
         check(self, "log_std_init", number, label="policy.log_std_init")
@@ -143,7 +158,7 @@ class TrainConfig(ConfigFile):
         # SB3 seeds numpy's legacy generator, which takes 32-bit seeds only.
         check(self, "seed", integer, ge=0, le=2**32 - 1, label="seed")
         check(self, "total_timesteps", integer, ge=1, label="total_timesteps")
-        check(self, "n_envs", integer, ge=1, label="n_envs")
+        check(self, "n_envs", integer, ge=1, le=MAX_ENVS, label="n_envs")
         if isinstance(self.ppo, Mapping):
             object.__setattr__(self, "ppo", PPOConfig.from_dict(self.ppo))
         if isinstance(self.policy, Mapping):
@@ -163,8 +178,10 @@ class TrainConfig(ConfigFile):
                 "observations; VecNormalize's mean shift would break its symmetry)"
             )
         check(self, "clip_obs", number, gt=0.0, label="clip_obs")
-        for name in ("eval_freq", "n_eval_episodes", "checkpoint_freq", "torch_threads"):
+        for name in ("eval_freq", "checkpoint_freq"):
             check(self, name, integer, ge=1, label=name)
+        check(self, "n_eval_episodes", integer, ge=1, le=MAX_ENVS, label="n_eval_episodes")
+        check(self, "torch_threads", integer, ge=1, le=MAX_TORCH_THREADS, label="torch_threads")
         check(self, "device", choice, choices=DEVICES, label="device")
         check(self, "progress_bar", flag, label="progress_bar")
         check(self, "verbose", integer, ge=0, label="verbose")

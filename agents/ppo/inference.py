@@ -15,7 +15,13 @@ from typing import Any
 import numpy as np
 
 from agents.evaluate import Policy
-from agents.ppo.model_io import ObsNormalizer, UntrustedFileError, load_policy, untrusted
+from agents.ppo.model_io import (
+    ObsNormalizer,
+    UntrustedFileError,
+    load_policy,
+    read_pickled_vecnormalize,
+    untrusted,
+)
 from agents.ppo.run import CONFIG_FILE, LEGACY_STATS_SUFFIX, MODEL_FILE, vecnormalize_path
 from simplecar_env.configfile import read_yaml
 
@@ -30,15 +36,22 @@ class PPOPolicy(Policy):
         normalizer: the frozen observation statistics, or None.
         num_timesteps: how long the model was trained [timesteps].
         path: the model file.
+        train_config: the :class:`~agents.ppo.config.TrainConfig` it was trained with, or None.
     """
 
     def __init__(
-        self, policy: Any, normalizer: Any = None, path: Path | None = None, num_timesteps: int = 0
+        self,
+        policy: Any,
+        normalizer: Any = None,
+        path: Path | None = None,
+        num_timesteps: int = 0,
+        train_config: Any = None,
     ) -> None:
         self.policy = policy
         self.normalizer = normalizer
         self.path = path
         self.num_timesteps = int(num_timesteps)
+        self.train_config = train_config  # the TrainConfig it was trained with (None: old file)
 
     @classmethod
     def load(
@@ -61,20 +74,20 @@ class PPOPolicy(Policy):
             raise
         normalizer = None
         stats = vecnormalize_path(model_path)
+        legacy = vecnormalize_path(model_path, LEGACY_STATS_SUFFIX)
         if manifest.config.normalize:
-            if not stats.is_file():
-                legacy = vecnormalize_path(model_path, LEGACY_STATS_SUFFIX)
-                if legacy.is_file() and not trust_pickle:
-                    raise untrusted(legacy, "these normalisation statistics are a pickle")
-                if not legacy.is_file():
-                    raise FileNotFoundError(
-                        f"normalisation statistics not found: {stats} (the model was "
-                        "trained with normalize: true)"
-                    )
+            if stats.is_file():
+                normalizer = ObsNormalizer.load(stats)
+            elif not legacy.is_file():
+                raise FileNotFoundError(
+                    f"normalisation statistics not found: {stats} (the model was trained "
+                    "with normalize: true)"
+                )
+            elif trust_pickle:
                 normalizer = _load_pickled_stats(legacy)
             else:
-                normalizer = ObsNormalizer.load(stats)
-        return cls(policy, normalizer, model_path, manifest.num_timesteps)
+                raise untrusted(legacy, "these normalisation statistics are a pickle")
+        return cls(policy, normalizer, model_path, manifest.num_timesteps, manifest.config)
 
     @classmethod
     def _load_pickled(cls, model_path: Path, device: str) -> PPOPolicy:
@@ -123,15 +136,9 @@ def _trained_with_normalisation(folder: Path) -> bool:
     return isinstance(data, dict) and data.get("normalize") is True
 
 
-def _load_pickled_stats(path: Path) -> Any:
-    """Unpickle old ``VecNormalize`` statistics (trusted files only) into an ObsNormalizer."""
-    import pickle
-
-    try:
-        with path.open("rb") as fh:
-            vn = pickle.load(fh)  # noqa: S301 - only reached with trust_pickle
-    except Exception as exc:
-        raise ValueError(f"normalisation statistics are corrupt: {path}: {exc}") from exc
-    if not hasattr(vn, "obs_rms"):
-        raise ValueError(f"{path} does not hold VecNormalize statistics")
-    return ObsNormalizer(vn.obs_rms.mean, vn.obs_rms.var, vn.clip_obs, vn.epsilon, vn.norm_obs)
+def _load_pickled_stats(path: Path) -> ObsNormalizer:
+    """Old pickled statistics as an ObsNormalizer: callers check ``trust_pickle`` first."""
+    vn = read_pickled_vecnormalize(path)
+    return ObsNormalizer(
+        vn.obs_rms.mean, vn.obs_rms.var, vn.clip_obs, vn.epsilon, getattr(vn, "norm_obs", True)
+    )

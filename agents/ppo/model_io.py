@@ -10,8 +10,9 @@ its ``data`` entry, so ``PPO.load`` of a crafted file runs the crafter's code, a
 - loading reads that manifest as JSON, validates the config, takes the policy class from an
   allowlist of the project's own classes (:data:`POLICY_CLASSES`), rebuilds the spaces from
   the env config and the network from the config, and reads the parameters with
-  ``torch.load(weights_only=True)`` (SB3's ``load_from_zip_file(load_data=False)``, which
-  never touches ``data``);
+  ``torch.load(weights_only=True)`` entry by entry, never touching ``data`` (torch >= 2.10:
+  older weights-only unpicklers had code-execution and memory-corruption flaws,
+  CVE-2025-32434 and CVE-2026-24747);
 - normalisation statistics are an ``.npz`` of plain arrays, read with ``allow_pickle=False``.
 
 A file without a manifest (an SB3 or rl-zoo model, or one saved before simplecar 0.2) or a
@@ -25,7 +26,6 @@ import io
 import json
 import os
 import zipfile
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -33,36 +33,39 @@ from typing import Any
 import numpy as np
 
 from agents.atomic import atomic_open
-from agents.ppo.config import TrainConfig, policy_class_name
+from agents.ppo.config import POLICY_CLASSES, TrainConfig, policy_class_name
 from simplecar_env.validate import echo
 
 __all__ = [
     "MANIFEST",
     "MODEL_FORMAT",
+    "Manifest",
     "ObsNormalizer",
     "UntrustedFileError",
+    "archive_timesteps",
     "build_policy",
+    "fit_parameters",
     "load_manifest",
     "load_parameters",
+    "load_policy",
     "load_stats",
     "new_vec_normalize",
+    "read_pickled_vecnormalize",
+    "restore_stats",
     "save_model",
     "save_stats",
+    "untrusted",
 ]
 
 MANIFEST = "simplecar.json"  # the archive entry that makes a model file data
 MODEL_FORMAT = "simplecar-model/1"
 STATS_FORMAT = "simplecar-vecnormalize/1"
 MAX_MANIFEST_BYTES = 1 << 20  # a manifest is a config, a few KB: refuse anything huge
+MAX_ARCHIVE_BYTES = 1 << 28  # unpacked; the largest network a config allows is ~70 MB
+MAX_ENTRIES = 64
+PARAMETER_ENTRIES = ("policy", "policy.optimizer")  # what PPO saves and set_parameters takes
 MAX_STATS_BYTES = 1 << 24
 TRUST_FLAG = "--trust-pickle"
-
-# The policy classes a manifest may name: SB3's MLP and the project's own networks.
-POLICY_CLASSES = (
-    "MlpPolicy",
-    "agents.ppo.networks.MirrorPolicy",
-    "agents.ppo.networks.ScaledMlpPolicy",
-)
 
 
 class UntrustedFileError(ValueError):
@@ -108,27 +111,47 @@ class Manifest:
     config: TrainConfig
 
 
-def load_manifest(path: str | os.PathLike[str]) -> Manifest:
-    """The checked manifest of the model archive ``path``.
-
-    ``FileNotFoundError`` if it is missing, ``ValueError`` naming the file if it is not a
-    model archive or its manifest is damaged, :class:`UntrustedFileError` if it has none.
-    """
-    path = Path(path)
+def _open_archive(path: Path) -> zipfile.ZipFile:
+    """``path`` as a zip archive whose entries are few and small enough to read in full."""
     if not path.is_file():
         raise FileNotFoundError(f"PPO model not found: {path}")
     if not zipfile.is_zipfile(path):
         raise ValueError(f"PPO model file is corrupt (not a zip archive): {path}")
-    try:
-        with zipfile.ZipFile(path) as archive:
-            if MANIFEST not in archive.namelist():
-                raise untrusted(path, f"this model archive has no {MANIFEST} manifest")
-            info = archive.getinfo(MANIFEST)
-            if info.file_size > MAX_MANIFEST_BYTES:
-                raise ValueError(f"{path}: {MANIFEST} is {info.file_size:,} bytes, not a manifest")
+    archive = zipfile.ZipFile(path)
+    entries = archive.infolist()
+    total = sum(info.file_size for info in entries)
+    if len(entries) > MAX_ENTRIES or total > MAX_ARCHIVE_BYTES:
+        archive.close()
+        raise ValueError(
+            f"{path}: {len(entries)} entries, {total:,} bytes unpacked: not a model of this "
+            f"project (at most {MAX_ENTRIES} entries and {MAX_ARCHIVE_BYTES:,} bytes)"
+        )
+    return archive
+
+
+def _corrupt(path: Path, exc: BaseException) -> ValueError:
+    return ValueError(f"PPO model file is corrupt: {path}: {type(exc).__name__}: {echo(exc)}")
+
+
+def load_manifest(path: str | os.PathLike[str]) -> Manifest:
+    """The checked manifest of the model archive ``path``.
+
+    ``FileNotFoundError`` if it is missing, ``ValueError`` naming the file if it is not a
+    model archive or its manifest is damaged or incomplete, :class:`UntrustedFileError` if it
+    has none.
+    """
+    from agents.ppo.run import missing_keys
+
+    path = Path(path)
+    with _open_archive(path) as archive:
+        if MANIFEST not in archive.namelist():
+            raise untrusted(path, f"this model archive has no {MANIFEST} manifest")
+        if archive.getinfo(MANIFEST).file_size > MAX_MANIFEST_BYTES:
+            raise ValueError(f"{path}: {MANIFEST} is too large to be a manifest")
+        try:
             data = json.loads(archive.read(MANIFEST).decode("utf-8"))
-    except (zipfile.BadZipFile, OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ValueError(f"PPO model file is corrupt: {path}: {exc}") from None
+        except Exception as exc:  # zlib, encryption, deep nesting, bad UTF-8 or JSON alike
+            raise _corrupt(path, exc) from None
     if not isinstance(data, dict) or data.get("format") != MODEL_FORMAT:
         raise ValueError(f"{path}: {MANIFEST} is not a {MODEL_FORMAT} manifest")
     policy, steps = data.get("policy"), data.get("num_timesteps")
@@ -136,8 +159,12 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
         raise ValueError(f"{path}: policy {echo(policy)} is not one of {list(POLICY_CLASSES)}")
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
         raise ValueError(f"{path}: num_timesteps must be an int >= 0, got {echo(steps)}")
+    # As strict as a run folder's config.yaml: every key, the env spelled out (never a path).
+    missing = missing_keys(TrainConfig, data.get("config"))
+    if missing:
+        raise ValueError(f"{path}: the manifest's config is incomplete, missing {missing[:8]}")
     try:
-        config = TrainConfig.from_dict(data.get("config"))  # type: ignore[arg-type]
+        config = TrainConfig.from_dict(data["config"])
     except (ValueError, FileNotFoundError) as exc:
         raise ValueError(f"{path}: the manifest's config: {exc}") from None
     if policy_class_name(config) != policy:
@@ -145,50 +172,87 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
     return Manifest(path, policy, steps, config)
 
 
-def load_parameters(path: str | os.PathLike[str], device: str = "cpu") -> dict[str, Any]:
-    """The state dicts of the archive (``policy``, ``policy.optimizer``), as weights only."""
-    from stable_baselines3.common.save_util import load_from_zip_file
+def archive_timesteps(path: str | os.PathLike[str]) -> int:
+    """The timestep count an SB3 archive records in the plain JSON of its ``data`` entry.
 
-    try:
-        # load_data=False: the pickled `data` entry is never read; every .pth goes through
-        # torch.load(weights_only=True), which refuses anything but tensors and containers.
-        _, params, _ = load_from_zip_file(Path(path), device=device, load_data=False)
-    except Exception as exc:  # a damaged archive raises many types
-        raise ValueError(f"PPO model file could not be read: {path}: {exc}") from None
-    if "policy" not in params:
+    For old-format files: the number is read as JSON, none of the entry's pickles are.
+    """
+    path = Path(path)
+    with _open_archive(path) as archive:
+        try:
+            steps = json.loads(archive.read("data").decode("utf-8")).get("num_timesteps")
+        except Exception as exc:
+            raise _corrupt(path, exc) from None
+    if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
+        raise ValueError(f"{path}: no timestep count in its data")
+    return steps
+
+
+def load_parameters(path: str | os.PathLike[str], device: str = "cpu") -> dict[str, Any]:
+    """The state dicts of the archive (``policy``, ``policy.optimizer``), as weights only.
+
+    Each ``.pth`` entry goes through ``torch.load(weights_only=True)``, whose unpickler
+    builds tensors and plain containers and refuses everything else; the pickled ``data``
+    entry is never read.
+    """
+    import torch
+
+    path = Path(path)
+    params: dict[str, Any] = {}
+    with _open_archive(path) as archive:
+        for name in archive.namelist():
+            stem, suffix = os.path.splitext(name)
+            if suffix != ".pth" or stem not in PARAMETER_ENTRIES:  # PPO saves no variables
+                continue
+            try:
+                blob = io.BytesIO(archive.read(name))
+                params[stem] = torch.load(blob, map_location=device, weights_only=True)
+            except Exception as exc:  # torch refuses a pickle that is not plain weights
+                raise ValueError(
+                    f"PPO model file could not be read: {path}: {name}: {echo(exc)}"
+                ) from None
+    if not isinstance(params.get("policy"), dict):
         raise ValueError(f"PPO model file has no policy parameters: {path}")
-    return params  # type: ignore[no-any-return]
+    return params
 
 
 def build_policy(config: TrainConfig, device: str = "cpu") -> Any:
     """A fresh SB3 actor-critic for ``config``: spaces from its env, network from its policy."""
-    from stable_baselines3.common.policies import ActorCriticPolicy
-
-    from agents.ppo import networks
+    from agents.ppo.networks import policy_class
     from agents.ppo.train import ppo_kwargs
     from simplecar_env.reach import spaces_of
 
     observation_space, action_space = spaces_of(config.env_config())
     kwargs = ppo_kwargs(config)
-    classes: dict[str, Callable[..., Any]] = {
-        "MlpPolicy": ActorCriticPolicy,
-        "agents.ppo.networks.MirrorPolicy": networks.MirrorPolicy,
-        "agents.ppo.networks.ScaledMlpPolicy": networks.ScaledMlpPolicy,
-    }
-    policy = classes[policy_class_name(config)](
+    policy = policy_class(policy_class_name(config))(
         observation_space, action_space, lambda _: 0.0, **kwargs["policy_kwargs"]
     )
     return policy.to(device)
+
+
+def fit_parameters(policy: Any, params: dict[str, Any], path: Path) -> None:
+    """Load ``params["policy"]`` into ``policy``; ``ValueError`` if they do not fit or are bad."""
+    import torch
+
+    state = params["policy"]
+    bad = [k for k, v in state.items() if not isinstance(v, torch.Tensor)]
+    bad += [k for k, v in state.items() if isinstance(v, torch.Tensor) and v.is_floating_point()
+            and not bool(torch.isfinite(v).all())]  # fmt: skip
+    if bad:
+        raise ValueError(f"{path}: parameters {bad[:5]} are not finite tensors")
+    try:
+        policy.load_state_dict(state)
+    except Exception as exc:  # names or shapes that do not fit the config's network
+        raise ValueError(
+            f"{path}: parameters do not fit the config's network: {echo(exc)}"
+        ) from None
 
 
 def load_policy(path: str | os.PathLike[str], device: str = "cpu") -> tuple[Any, Manifest]:
     """The trained policy network of model file ``path`` and its manifest, as data only."""
     manifest = load_manifest(path)
     policy = build_policy(manifest.config, device)
-    try:
-        policy.load_state_dict(load_parameters(path, device)["policy"])
-    except RuntimeError as exc:  # shapes or names that do not fit the config's network
-        raise ValueError(f"{path}: parameters do not fit the manifest's network: {exc}") from None
+    fit_parameters(policy, load_parameters(path, device), Path(path))
     policy.set_training_mode(False)
     return policy, manifest
 
@@ -232,8 +296,15 @@ def save_stats(vec_normalize: Any, path: str | os.PathLike[str]) -> None:
         np.savez(fh, **arrays)  # type: ignore[arg-type]
 
 
+_STATS_SCALARS = ("obs_count", "ret_mean", "ret_var", "ret_count", "clip_obs", "clip_reward",
+                  "epsilon", "gamma")  # fmt: skip
+_STATS_FLAGS = ("norm_obs", "norm_reward")
+
+
 def load_stats(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
-    """The arrays of a statistics file written by :func:`save_stats`, checked."""
+    """The arrays of a statistics file written by :func:`save_stats`, every one checked."""
+    from simplecar_env.reach import OBS_DIM
+
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"normalisation statistics not found: {path}")
@@ -243,14 +314,36 @@ def load_stats(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
         with np.load(path, allow_pickle=False) as data:
             stats = {k: data[k] for k in data.files}
     except Exception as exc:  # zip, format and pickle refusals alike
-        raise ValueError(f"normalisation statistics are corrupt: {path}: {exc}") from None
+        raise ValueError(f"normalisation statistics are corrupt: {path}: {echo(exc)}") from None
+
+    def bad(why: str) -> ValueError:
+        return ValueError(f"normalisation statistics are corrupt: {path}: {why}")
+
     if str(stats.get("format", "")) != STATS_FORMAT:
-        raise ValueError(f"{path} is not a {STATS_FORMAT} file")
-    mean, var = stats.get("obs_mean"), stats.get("obs_var")
-    if mean is None or var is None or mean.shape != var.shape or not np.all(np.isfinite(var)):
-        raise ValueError(f"normalisation statistics are corrupt: {path}: bad obs_mean/obs_var")
-    if np.any(var < 0) or not np.all(np.isfinite(mean)):
-        raise ValueError(f"normalisation statistics are corrupt: {path}: non-finite or negative")
+        raise bad(f"not a {STATS_FORMAT} file")
+    missing = [k for k in ("obs_mean", "obs_var", "returns", *_STATS_SCALARS, *_STATS_FLAGS)
+               if k not in stats]  # fmt: skip
+    if missing:
+        raise bad(f"missing {missing}")
+    for key in ("obs_mean", "obs_var", "returns", *_STATS_SCALARS):
+        a = stats[key]
+        if a.dtype.kind != "f" or not np.all(np.isfinite(a)):
+            raise bad(f"{key} must hold finite floats, got {a.dtype} {echo(a)}")
+    for key, shape in (("obs_mean", (OBS_DIM,)), ("obs_var", (OBS_DIM,))):
+        if stats[key].shape != shape:
+            raise bad(f"{key} must have shape {shape}, got {stats[key].shape}")
+    if stats["returns"].ndim != 1:
+        raise bad("returns must be one-dimensional")
+    for key in _STATS_SCALARS:
+        if stats[key].shape != ():
+            raise bad(f"{key} must be a scalar, got shape {stats[key].shape}")
+    for key in _STATS_FLAGS:
+        if stats[key].dtype != np.bool_ or stats[key].shape != ():
+            raise bad(f"{key} must be a bool")
+    if np.any(stats["obs_var"] < 0) or stats["ret_var"] < 0 or not stats["epsilon"] > 0:
+        raise bad("a variance is negative or epsilon is not positive")
+    if not (stats["clip_obs"] > 0 and stats["clip_reward"] > 0):
+        raise bad("clip_obs and clip_reward must be positive")
     return stats
 
 
@@ -269,6 +362,21 @@ def restore_stats(vec_normalize: Any, stats: dict[str, np.ndarray]) -> None:
     vec_normalize.ret_rms.count = float(stats["ret_count"])
     if stats["returns"].shape == vec_normalize.returns.shape:
         vec_normalize.returns = stats["returns"].copy()
+
+
+def read_pickled_vecnormalize(path: Path) -> Any:
+    """Unpickle an old ``vecnormalize.pkl``. It runs any code in the file: callers check
+    ``trust_pickle`` right before calling this, never earlier."""
+    import pickle
+
+    try:
+        with path.open("rb") as fh:
+            old = pickle.load(fh)  # noqa: S301 - the caller holds trust_pickle
+    except Exception as exc:
+        raise ValueError(f"normalisation statistics are corrupt: {path}: {echo(exc)}") from None
+    if not all(hasattr(old, k) for k in ("obs_rms", "ret_rms", "clip_obs", "epsilon")):
+        raise ValueError(f"{path} does not hold VecNormalize statistics")
+    return old
 
 
 class ObsNormalizer:

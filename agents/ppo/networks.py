@@ -155,3 +155,15 @@ class MirrorPolicy(ScaledMlpPolicy):
 
     def predict_values(self, obs: PyTorchObs) -> th.Tensor:
         return super().predict_values(self._canonical(obs)[0])
+
+
+def policy_class(name: str) -> type[ActorCriticPolicy]:
+    """The class of a :data:`~agents.ppo.config.POLICY_CLASSES` name: the one allowlist."""
+    classes: dict[str, type[ActorCriticPolicy]] = {
+        "MlpPolicy": ActorCriticPolicy,
+        "agents.ppo.networks.MirrorPolicy": MirrorPolicy,
+        "agents.ppo.networks.ScaledMlpPolicy": ScaledMlpPolicy,
+    }
+    if name not in classes:
+        raise ValueError(f"policy {name!r} is not one of {sorted(classes)}")
+    return classes[name]

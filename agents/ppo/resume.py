@@ -3,22 +3,24 @@
 A run killed at any moment must continue (the README promises SIGKILL-safe resume), so
 :func:`plan_resume` reads the folder as it is and decides, before anything is written:
 
+- finished (its ``model.zip`` reached ``total_timesteps``): refuse, asking for a larger
+  ``--total-timesteps``;
 - no checkpoint yet (killed after ``config.yaml``, before the first checkpoint): start the
   run over from 0 in the same folder;
 - a usable newest checkpoint: continue from it; a damaged one: fall back to the one before,
   saying so;
 - the last checkpoint already at ``total_timesteps`` but no final ``model.zip`` (killed
-  between the two): finish, i.e. write the final files without training further;
-- finished: refuse, asking for a larger ``--total-timesteps``.
+  between the two): finish, i.e. write the final files without training further.
 
-The model is rebuilt from the run's validated config and its parameters are loaded as data
-(:mod:`agents.ppo.model_io`); old pickled checkpoints only with ``trust_pickle``.
+The plan holds what it read (parameters and statistics), so what was checked is what is
+used. The model is rebuilt from the run's validated config and the parameters are loaded as
+data (:mod:`agents.ppo.model_io`); old pickled statistics only with ``trust_pickle``.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -26,16 +28,21 @@ from agents.compare.config import is_compare_folder
 from agents.ppo.config import TrainConfig
 from agents.ppo.model_io import (
     UntrustedFileError,
+    archive_timesteps,
+    build_policy,
+    fit_parameters,
     load_manifest,
     load_parameters,
     load_stats,
     new_vec_normalize,
+    read_pickled_vecnormalize,
     restore_stats,
     untrusted,
 )
 from agents.ppo.run import (
     BEST_MODEL_FILE,
     CHECKPOINT_DIR,
+    COMMAND_FILE,
     CONFIG_FILE,
     EVALUATIONS_FILE,
     LEGACY_STATS_SUFFIX,
@@ -46,19 +53,30 @@ from agents.ppo.run import (
     vecnormalize_path,
 )
 
-__all__ = ["ResumePlan", "check_fresh", "check_same_run", "load_checkpoint", "plan_resume"]
+__all__ = [
+    "ConfigMismatchError",
+    "ResumePlan",
+    "check_fresh",
+    "check_same_run",
+    "load_checkpoint",
+    "plan_resume",
+]
 
 # What a resume may change: how far to train and how to show it.
 RESUME_MAY_CHANGE = ("total_timesteps", "progress_bar", "verbose")
 
 
-def check_same_run(saved: TrainConfig, cfg: TrainConfig) -> None:
-    """Refuse ``cfg`` unless it is the run's own config up to :data:`RESUME_MAY_CHANGE`."""
+class ConfigMismatchError(ValueError):
+    """A config that is not the run's own: not a damaged checkpoint to fall back from."""
+
+
+def check_same_run(saved: TrainConfig, cfg: TrainConfig, where: str = CONFIG_FILE) -> None:
+    """Refuse ``cfg`` unless it is ``saved`` up to :data:`RESUME_MAY_CHANGE`."""
     old, new = saved.resolved().to_dict(), cfg.resolved().to_dict()
     changed = sorted(k for k in old if k not in RESUME_MAY_CHANGE and old[k] != new[k])
     if changed:
-        raise ValueError(
-            f"resuming needs the run's own config; {changed} differ from its {CONFIG_FILE}"
+        raise ConfigMismatchError(
+            f"resuming needs the run's own config; {changed} differ from its {where}"
         )
 
 
@@ -70,7 +88,8 @@ def check_fresh(run_dir: Path) -> None:
         raise ValueError(
             f"{run_dir} holds the results of simplecar compare; train into another --run-dir"
         )
-    taken = [n for n in (CONFIG_FILE, *RUN_FILES, CHECKPOINT_DIR) if (run_dir / n).exists()]
+    names = (CONFIG_FILE, COMMAND_FILE, *RUN_FILES, CHECKPOINT_DIR)
+    taken = [n for n in names if (run_dir / n).exists() or (run_dir / n).is_symlink()]
     if taken:
         raise ValueError(
             f"{run_dir} already holds a run ({taken[0]}); use --resume {run_dir} "
@@ -80,47 +99,65 @@ def check_fresh(run_dir: Path) -> None:
 
 @dataclass(frozen=True)
 class ResumePlan:
-    """How a resumed run goes on (see the module docstring)."""
+    """How a resumed run goes on (see the module docstring), with what it read."""
 
     checkpoint: Checkpoint | None  # None: start over from 0
     finish_only: bool  # the checkpoint reached total_timesteps: write the final files only
     notes: tuple[str, ...]  # what the plan had to work around, to tell the user
+    timesteps: int = 0  # the checkpoint's count
+    params: dict[str, Any] = field(default_factory=dict, repr=False)  # its state dicts
+    stats: Any = field(default=None, repr=False)  # its statistics: .npz arrays or (rms, rms)
 
     @property
     def start(self) -> int:
-        return 0 if self.checkpoint is None else self.checkpoint.timesteps
+        return 0 if self.checkpoint is None else self.timesteps
 
 
-def _check_checkpoint(checkpoint: Checkpoint, cfg: TrainConfig, trust_pickle: bool) -> None:
-    """Raise ``ValueError``/``FileNotFoundError`` unless ``checkpoint`` can be loaded."""
+def _read_checkpoint(checkpoint: Checkpoint, cfg: TrainConfig, trust_pickle: bool) -> ResumePlan:
+    """Everything ``checkpoint`` holds, checked against ``cfg``; raises if it cannot serve.
+
+    ``ValueError``/``FileNotFoundError``: damaged, fall back. :class:`ConfigMismatchError`
+    and :class:`UntrustedFileError`: the folder, not this file, is wrong; do not.
+    """
     try:
         manifest = load_manifest(checkpoint.model)
     except UntrustedFileError:
         if not trust_pickle:
             raise
+        steps = archive_timesteps(checkpoint.model)
     else:
-        if manifest.num_timesteps != checkpoint.timesteps:
-            raise ValueError(
-                f"{checkpoint.model}: it says {manifest.num_timesteps} timesteps, its name "
-                f"{checkpoint.timesteps}"
-            )
-    load_parameters(checkpoint.model)
+        steps = manifest.num_timesteps
+        check_same_run(manifest.config, cfg, where=f"checkpoint {checkpoint.model.name}")
+    if steps != checkpoint.timesteps:
+        raise ValueError(f"{checkpoint.model}: it says {steps} timesteps, its name otherwise")
+    params = load_parameters(checkpoint.model, cfg.device)
+    fit_parameters(build_policy(cfg, cfg.device), params, checkpoint.model)
+    stats: Any = None
     if cfg.normalize:
+        legacy = vecnormalize_path(checkpoint.model, LEGACY_STATS_SUFFIX)
         if checkpoint.vecnormalize.is_file():
-            load_stats(checkpoint.vecnormalize)
-        elif not (trust_pickle and _legacy_stats(checkpoint).is_file()):
+            stats = load_stats(checkpoint.vecnormalize)
+        elif legacy.is_file():
+            if not trust_pickle:
+                raise untrusted(legacy, "these normalisation statistics are a pickle")
+            old = read_pickled_vecnormalize(legacy)
+            stats = (old.obs_rms, old.ret_rms)
+        else:
             raise FileNotFoundError(
                 f"checkpoint {checkpoint.model} has no normalisation statistics "
                 f"{checkpoint.vecnormalize}"
             )
-
-
-def _legacy_stats(checkpoint: Checkpoint) -> Path:
-    return vecnormalize_path(checkpoint.model, LEGACY_STATS_SUFFIX)
+    return ResumePlan(checkpoint, False, (), steps, params, stats)
 
 
 def plan_resume(run_dir: Path, cfg: TrainConfig, *, trust_pickle: bool = False) -> ResumePlan:
     """Decide how ``run_dir`` goes on under ``cfg`` (its own, checked config); writes nothing."""
+    final = _final_model_steps(run_dir)
+    if final >= cfg.total_timesteps:
+        raise ValueError(
+            f"{run_dir} has already trained {final:,} of total_timesteps "
+            f"{cfg.total_timesteps:,}; pass a larger --total-timesteps to go on"
+        )
     notes: list[str] = []
     checkpoints = list_checkpoints(run_dir)
     if not checkpoints:
@@ -137,80 +174,57 @@ def plan_resume(run_dir: Path, cfg: TrainConfig, *, trust_pickle: bool = False) 
             "starting it over from 0"
         )
         return ResumePlan(None, False, tuple(notes))
-    chosen = None
     for checkpoint in reversed(checkpoints):
         try:
-            _check_checkpoint(checkpoint, cfg, trust_pickle)
-        except UntrustedFileError:
+            read = _read_checkpoint(checkpoint, cfg, trust_pickle)
+        except (ConfigMismatchError, UntrustedFileError):
             raise
         except (ValueError, FileNotFoundError) as exc:
             notes.append(f"checkpoint {checkpoint.model.name} is unusable ({exc}); falling back")
             continue
-        chosen = checkpoint
         break
-    if chosen is None:
+    else:
         raise ValueError(f"{run_dir}: no usable checkpoint to resume from; " + "; ".join(notes))
-    if chosen.timesteps >= cfg.total_timesteps:
-        if _final_model_steps(run_dir) >= chosen.timesteps:
-            raise ValueError(
-                f"{run_dir} has already trained {chosen.timesteps:,} of total_timesteps "
-                f"{cfg.total_timesteps:,}; pass a larger --total-timesteps to go on"
-            )
+    finish = read.timesteps >= cfg.total_timesteps
+    if finish:
         notes.append(
-            f"{run_dir}: training reached {chosen.timesteps:,} timesteps but the final model "
+            f"{run_dir}: training reached {read.timesteps:,} timesteps but the final model "
             "was not written: finishing the run"
         )
-        return ResumePlan(chosen, True, tuple(notes))
-    return ResumePlan(chosen, False, tuple(notes))
+    return ResumePlan(read.checkpoint, finish, tuple(notes), read.timesteps, read.params,
+                      read.stats)  # fmt: skip
 
 
 def _final_model_steps(run_dir: Path) -> int:
     """The final ``model.zip``'s timestep count; -1 if it is missing or unreadable."""
+    path = run_dir / MODEL_FILE
     try:
-        return load_manifest(run_dir / MODEL_FILE).num_timesteps
-    except UntrustedFileError:
-        return 1 << 62  # an old-format final model: the run finished under the old version
+        return load_manifest(path).num_timesteps
+    except UntrustedFileError:  # an old-format final model: its count is plain JSON
+        try:
+            return archive_timesteps(path)
+        except ValueError:
+            return -1
     except (ValueError, FileNotFoundError):
         return -1
 
 
 def load_checkpoint(
-    checkpoint: Checkpoint,
-    venv: Any,
-    cfg: TrainConfig,
-    build: Callable[[Any], Any],
-    *,
-    trust_pickle: bool = False,
+    plan: ResumePlan, venv: Any, cfg: TrainConfig, build: Callable[..., Any]
 ) -> Any:
-    """The model of ``checkpoint`` around ``venv``, ready to go on training.
+    """The model of ``plan``'s checkpoint around ``venv``, ready to go on training.
 
-    ``build(env)`` makes a fresh PPO for the run's config; the checkpoint's parameters and
-    optimiser state are then loaded into it as data, and its timestep count restored.
+    ``build(env)`` makes a fresh PPO for the run's config; the parameters and optimiser state
+    the plan read are loaded into it, and its timestep count restored.
     """
     env = venv
     if cfg.normalize:
         env = new_vec_normalize(venv, cfg)
-        if checkpoint.vecnormalize.is_file():
-            restore_stats(env, load_stats(checkpoint.vecnormalize))
-        else:  # checked by plan_resume: an old pickled file, trusted
-            _restore_pickled_stats(env, _legacy_stats(checkpoint))
+        if isinstance(plan.stats, dict):
+            restore_stats(env, plan.stats)
+        else:  # old pickled statistics, read by _read_checkpoint only under trust_pickle
+            env.obs_rms, env.ret_rms = plan.stats
     model = build(env)
-    try:
-        manifest = load_manifest(checkpoint.model)
-    except UntrustedFileError:
-        if not trust_pickle:
-            raise untrusted(checkpoint.model, "this checkpoint is in the old format") from None
-        steps = checkpoint.timesteps
-    else:
-        steps = manifest.num_timesteps
-    model.set_parameters(load_parameters(checkpoint.model, cfg.device), exact_match=True)
-    model.num_timesteps = steps
+    model.set_parameters(plan.params, exact_match=True)
+    model.num_timesteps = plan.timesteps
     return model
-
-
-def _restore_pickled_stats(env: Any, path: Path) -> None:
-    import pickle
-
-    with path.open("rb") as fh:
-        old = pickle.load(fh)  # noqa: S301 - only reached with trust_pickle
-    env.obs_rms, env.ret_rms = old.obs_rms, old.ret_rms

@@ -93,16 +93,24 @@ def run_lock(run_dir: str | os.PathLike[str]) -> Iterator[Path]:
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     marker = run_dir / RUN_MARKER
-    fd = os.open(marker, os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0), 0o644)
+    try:
+        fd = os.open(marker, os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0), 0o644)
+    except OSError as exc:  # ELOOP: a link planted at the marker
+        raise ValueError(f"cannot open {marker}: {exc.strerror}") from None
     try:
         if fcntl is not None:
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except OSError:
+            except BlockingIOError:
                 holder = marker.read_text(errors="replace").strip()[:200]
                 raise RunLockedError(
                     f"{run_dir} is in use by another simplecar train ({holder or 'locked'}); "
                     "wait for it to finish, or pick another --run-dir"
+                ) from None
+            except OSError as exc:  # no locks on this file system (some NFS, FUSE)
+                raise ValueError(
+                    f"cannot lock {marker} ({exc.strerror}): this file system does not "
+                    "support file locks; train into a local folder"
                 ) from None
         os.ftruncate(fd, 0)
         os.write(fd, f"simplecar run folder; locked by pid {os.getpid()}\n".encode())
@@ -209,7 +217,8 @@ _SECTIONS: dict[type, dict[str, type]] = {
 }
 
 
-def _missing_keys(cls: type, data: Any, prefix: str = "") -> list[str]:
+def missing_keys(cls: type, data: Any, prefix: str = "") -> list[str]:
+    """The dotted keys of ``cls`` (and its sections, in full) that ``data`` lacks."""
     from dataclasses import fields
 
     if not isinstance(data, dict):
@@ -219,7 +228,7 @@ def _missing_keys(cls: type, data: Any, prefix: str = "") -> list[str]:
         if f.name not in data:
             missing.append(prefix + f.name)
         elif f.name in _SECTIONS.get(cls, {}):
-            missing += _missing_keys(_SECTIONS[cls][f.name], data[f.name], f"{prefix}{f.name}.")
+            missing += missing_keys(_SECTIONS[cls][f.name], data[f.name], f"{prefix}{f.name}.")
     return missing
 
 
@@ -231,7 +240,7 @@ def load_run_config(run_dir: str | os.PathLike[str]) -> TrainConfig:
     """
     path = Path(run_dir) / CONFIG_FILE
     data = read_yaml(path, "run config")
-    missing = _missing_keys(TrainConfig, data)
+    missing = missing_keys(TrainConfig, data)
     if missing:
         shown = ", ".join(missing[:8]) + (
             f" and {len(missing) - 8} more" if len(missing) > 8 else ""
@@ -269,7 +278,7 @@ class EvalHistory:
         if not path.is_file():
             raise FileNotFoundError(f"evaluations not found: {path}")
         try:
-            with np.load(path) as data:
+            with np.load(path, allow_pickle=False) as data:
                 history = cls(
                     [int(t) for t in data["timesteps"]],
                     [list(map(float, r)) for r in data["results"]],

@@ -27,6 +27,7 @@ import math
 import os
 import shlex
 import shutil
+import stat
 import sys
 import time
 from dataclasses import dataclass
@@ -62,6 +63,7 @@ from simplecar_env.validate import echo
 EVAL_SEED = 1_000_000  # evaluation episode k during training uses seed EVAL_SEED + k
 TRAIN_SEED_OFFSET = 2_000_000  # training seeds are this plus a 32-bit mix (see _seeds)
 TB_LOG_NAME = "PPO"
+MAX_COMMANDS_BYTES = 1 << 20
 
 
 @dataclass(frozen=True)
@@ -118,11 +120,8 @@ def ppo_kwargs(cfg: TrainConfig) -> dict[str, Any]:
         "log_std_init": cfg.policy.log_std_init,
         "ortho_init": cfg.policy.ortho_init,
     }
-    name = policy_class_name(cfg)
-    if cfg.normalize:
-        kwargs["policy"] = name
-    else:
-        kwargs["policy"] = getattr(networks, name.rsplit(".", 1)[1])
+    kwargs["policy"] = networks.policy_class(policy_class_name(cfg))
+    if not cfg.normalize:
         policy_kwargs["features_extractor_kwargs"] = {"divisors": cfg.policy.obs_scale}
     kwargs["policy_kwargs"] = policy_kwargs
     return kwargs
@@ -159,6 +158,12 @@ def train(
 
     cfg = config.resolved()
     run_dir = Path(run_dir)
+    # Checked before the lock creates the folder (a refused call leaves no trace), and again
+    # under it, where no other writer can change the answer.
+    if resume:
+        load_run_config(run_dir)
+    else:
+        check_fresh(run_dir)
     with run_lock(run_dir):
         best_mean_reward = -np.inf
         history = EvalHistory.empty()
@@ -166,12 +171,7 @@ def train(
         if resume:
             check_same_run(load_run_config(run_dir), cfg)
             plan = plan_resume(run_dir, cfg, trust_pickle=trust_pickle)
-            for note in plan.notes:
-                say(f"note: {note}")
-            if plan.checkpoint is None:  # over from 0: drop what the lost start left behind
-                shutil.rmtree(run_dir / TENSORBOARD_DIR, ignore_errors=True)
-                (run_dir / EVALUATIONS_FILE).unlink(missing_ok=True)
-            elif (run_dir / EVALUATIONS_FILE).is_file():
+            if plan.checkpoint is not None and (run_dir / EVALUATIONS_FILE).is_file():
                 full = EvalHistory.load(run_dir / EVALUATIONS_FILE)
                 # best_model.zip is the best of every evaluation on record, lost ones included.
                 best_mean_reward = float(full.mean_returns.max()) if full.timesteps else -np.inf
@@ -179,11 +179,7 @@ def train(
         else:
             check_fresh(run_dir)
         start = 0 if plan is None else plan.start
-        # Every check has passed: only now is anything in the folder written.
-        remove_stale_tmp(run_dir)
-        write_text(run_dir / CONFIG_FILE, cfg.to_yaml())
-        if command is not None:
-            _append_command(run_dir, command)
+        previous_commands = _read_commands(run_dir)
         torch.set_num_threads(cfg.torch_threads)
         lib_seed, env_seed = _seeds(cfg.seed, start)
         set_random_seed(lib_seed)
@@ -198,8 +194,9 @@ def train(
                 **ppo_kwargs(cfg),
             )
 
-        if plan is not None and plan.checkpoint is not None:
-            model = load_checkpoint(plan.checkpoint, venv, cfg, build, trust_pickle=trust_pickle)
+        continuing = plan is not None and plan.checkpoint is not None
+        if continuing:
+            model = load_checkpoint(plan, venv, cfg, build)  # type: ignore[arg-type]
         else:
             model = build(new_vec_normalize(venv, cfg) if cfg.normalize else venv)
         train_env = model.get_env()
@@ -223,12 +220,26 @@ def train(
         )
         checkpoints = RunCheckpointCallback(cfg.checkpoint_freq, run_dir, cfg, verbose=cfg.verbose)
 
+        # Every check has passed and everything is built: only now is the folder written.
+        for note in () if plan is None else plan.notes:
+            say(f"note: {note}")
+        remove_stale_tmp(run_dir)
+        if plan is not None and plan.checkpoint is None:  # over from 0: drop the lost start
+            shutil.rmtree(run_dir / TENSORBOARD_DIR, ignore_errors=True)
+        if continuing:  # SB3 continues the newest PPO_<n>; the first one if there is none
+            (run_dir / TENSORBOARD_DIR / f"{TB_LOG_NAME}_1").mkdir(parents=True, exist_ok=True)
+        write_text(run_dir / CONFIG_FILE, cfg.to_yaml())
+        if command is not None:
+            write_text(
+                run_dir / COMMAND_FILE, f"{previous_commands}{provenance_line()}\n{command}\n"
+            )
+
         t0 = time.perf_counter()
         finishing = plan is not None and plan.finish_only
         model.learn(
             total_timesteps=max(0, cfg.total_timesteps - start),
             callback=[checkpoints, eval_callback],
-            reset_num_timesteps=start == 0,
+            reset_num_timesteps=not continuing,
             tb_log_name=TB_LOG_NAME,
             progress_bar=cfg.progress_bar and not finishing,
         )
@@ -305,10 +316,22 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
     return updates
 
 
-def _append_command(run_dir: Path, command: str) -> None:
+def _read_commands(run_dir: Path) -> str:
+    """The run's ``command.txt`` so far, read without following a link planted there."""
     path = run_dir / COMMAND_FILE
-    previous = path.read_text() if path.is_file() else ""
-    write_text(path, f"{previous}{provenance_line()}\n{command}\n")
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0))
+    except FileNotFoundError:
+        return ""
+    except OSError as exc:  # ELOOP: a link
+        raise ValueError(f"{path} is not a plain file ({exc.strerror}); remove it") from None
+    with os.fdopen(fd, "rb") as fh:
+        if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
+            raise ValueError(f"{path} is not a plain file; remove it")
+        text = fh.read(MAX_COMMANDS_BYTES + 1)
+    if len(text) > MAX_COMMANDS_BYTES:
+        raise ValueError(f"{path} is over {MAX_COMMANDS_BYTES:,} bytes; not this run's record")
+    return text.decode("utf-8", errors="replace")
 
 
 def prepare(args: argparse.Namespace) -> tuple[TrainConfig, Path, bool]:

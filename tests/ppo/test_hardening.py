@@ -305,3 +305,155 @@ def test_train_refuses_a_compare_folder_and_compare_a_run_folder(run, tmp_path):
     assert cli.main(argv) == 2
     assert {p: p.read_bytes() for p in results.iterdir()} == before
     assert is_run_folder(run) and not is_run_folder(results)
+
+
+# ---------------------------------------------------------------------------------------
+# Found in review: each of these failed before its fix
+
+
+def test_pickled_statistics_never_load_on_resume_without_trust(run, tmp_path):
+    marker = tmp_path / "pwned"
+    folder = tmp_path / "run"
+    shutil.copytree(run, folder)
+    for checkpoint in list_checkpoints(folder):
+        checkpoint.vecnormalize.unlink()
+        legacy = checkpoint.vecnormalize.with_suffix(".pkl")
+        legacy.write_bytes(pickle.dumps(Payload(marker)))
+    assert cli.main(["train", "--resume", str(folder), "--total-timesteps", "4096"]) == 2
+    from agents.ppo.resume import plan_resume
+
+    with pytest.raises(UntrustedFileError):
+        cfg = TrainConfig.from_yaml(folder / CONFIG_FILE).override({"total_timesteps": 4096})
+        plan_resume(folder, cfg, trust_pickle=False)
+    assert not marker.exists()
+
+
+def test_a_finished_run_with_a_damaged_checkpoint_is_not_retrained(run, tmp_path):
+    folder = tmp_path / "run"
+    shutil.copytree(run, folder)
+    list_checkpoints(folder)[-1].model.write_bytes(b"junk")
+    model = (folder / "model.zip").read_bytes()
+    assert cli.main(["train", "--resume", str(folder)]) == 2  # same total: done is done
+    assert (folder / "model.zip").read_bytes() == model
+
+
+@pytest.mark.parametrize(
+    "change", [{"ppo": {"learning_rate": 1.0e-3}}, {"policy": {"net_arch": [32, 32]}}]
+)
+def test_an_edited_run_config_does_not_train_other_weights(run, tmp_path, change):
+    folder = tmp_path / "run"
+    shutil.copytree(run, folder)
+    data = yaml.safe_load((folder / CONFIG_FILE).read_text())
+    for section, values in change.items():
+        data[section].update(values)
+    (folder / CONFIG_FILE).write_text(yaml.safe_dump(data))
+    before = {p: p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+    argv = ["train", "--resume", str(folder), "--total-timesteps", "4096"]
+    assert cli.main(argv) == 2
+    assert {p: p.read_bytes() for p in folder.rglob("*") if p.is_file()} == before
+
+
+def test_refusals_leave_no_trace(run, tmp_path):
+    results = tmp_path / "results"
+    results.mkdir()
+    (results / "summary.json").write_text("{}")
+    with pytest.raises(ValueError, match="results of simplecar compare"):
+        train(tiny(), results)
+    assert sorted(p.name for p in results.iterdir()) == ["summary.json"]  # no marker
+    with pytest.raises(ValueError, match="torch_threads must be in"):
+        tiny(torch_threads=10**10)
+    # A link planted at command.txt is refused, and what it points to is never copied.
+    secret = tmp_path / "secret"
+    secret.write_text("do not copy")
+    fresh = tmp_path / "fresh"
+    fresh.mkdir()
+    (fresh / "command.txt").symlink_to(secret)
+    argv = ["train", "--run-dir", str(fresh), "--total-timesteps", "512"]
+    assert cli.main(argv) == 2
+    assert not (fresh / CONFIG_FILE).exists()
+
+
+def test_damaged_files_raise_a_clean_error_and_a_checkpoint_falls_back(run, tmp_path, capsys):
+    from agents.ppo.model_io import load_stats
+
+    folder = tmp_path / "run"
+    shutil.copytree(run, folder)
+    newest = list_checkpoints(folder)[-1]
+    with zipfile.ZipFile(newest.model) as archive:
+        entries = {name: archive.read(name) for name in archive.namelist()}
+    entries[MANIFEST] = b"[" * 200_000 + b"]" * 200_000  # deep JSON: RecursionError
+    with zipfile.ZipFile(newest.model, "w") as archive:
+        for name, content in entries.items():
+            archive.writestr(name, content)
+    with pytest.raises(ValueError, match="corrupt"):
+        load_manifest(newest.model)
+    assert cli.main(["train", "--resume", str(folder), "--total-timesteps", "2560"]) == 0
+    assert f"checkpoint {newest.model.name} is unusable" in capsys.readouterr().out
+    stats = tmp_path / "stats.npz"
+    good = dict(np.load(folder / "vecnormalize.npz"))
+    for broken in ({**good, "obs_mean": good["obs_mean"][:1]},
+                   {k: v for k, v in good.items() if k != "clip_obs"},
+                   {**good, "obs_var": good["obs_var"].astype(complex)},
+                   {**good, "epsilon": np.array([1e-8, 1e-8])}):  # fmt: skip
+        np.savez(stats, **broken)
+        with pytest.raises(ValueError, match="normalisation statistics are corrupt"):
+            load_stats(stats)
+
+
+@pytest.mark.parametrize(
+    "manifest_change",
+    [
+        {"config": {}},
+        {"config_env": "/etc/passwd"},
+        {"config_net_arch": [10**12]},
+        {"policy": "builtins.eval"},
+    ],
+)
+def test_a_crafted_manifest_is_refused_before_anything_is_built(run, tmp_path, manifest_change):
+    folder = tmp_path / "m"
+    shutil.copytree(run, folder)
+    path = folder / "model.zip"
+    with zipfile.ZipFile(path) as archive:
+        entries = {name: archive.read(name) for name in archive.namelist()}
+    manifest = json.loads(entries[MANIFEST])
+    if "config" in manifest_change:
+        manifest["config"] = {}
+    if "config_env" in manifest_change:
+        manifest["config"]["env"] = manifest_change["config_env"]
+    if "config_net_arch" in manifest_change:
+        manifest["config"]["policy"]["net_arch"] = manifest_change["config_net_arch"]
+    if "policy" in manifest_change:
+        manifest["policy"] = manifest_change["policy"]
+    entries[MANIFEST] = json.dumps(manifest).encode()
+    with zipfile.ZipFile(path, "w") as archive:
+        for name, content in entries.items():
+            archive.writestr(name, content)
+    with pytest.raises(ValueError) as err:
+        PPOPolicy.load(folder)
+    assert "passwd" not in str(err.value) or "root:" not in str(err.value)
+
+
+def test_weights_only_predictions_equal_sb3s_loader(run):
+    from stable_baselines3 import PPO
+
+    ours = PPOPolicy.load(run)
+    theirs = PPO.load(run / "model.zip", device="cpu")  # our own file: trusted here
+    obs = np.random.default_rng(0).normal(0, 200, (500, 8)).astype(np.float32)
+    normalised = ours.normalizer.normalize_obs(obs)
+    assert np.array_equal(ours.policy.predict(normalised, deterministic=True)[0],
+                          theirs.predict(normalised, deterministic=True)[0])  # fmt: skip
+    shipped = PPOPolicy.load(PRETRAINED)
+    theirs = PPO.load(PRETRAINED / "model.zip", device="cpu")
+    assert np.array_equal(shipped.predict(obs)[0],
+                          np.clip(theirs.predict(obs, deterministic=True)[0], -1, 1))  # fmt: skip
+
+
+def test_compare_notes_a_model_trained_on_another_env(run, tmp_path):
+    env = tmp_path / "env.yaml"
+    env.write_text("goal_radius: 30.0\n")
+    out = tmp_path / "out"
+    argv = ["compare", "--policy", f"ppo:{run}", "--episodes", "2", "--env", str(env),
+            "--no-plots", "--no-gif", "--out", str(out)]  # fmt: skip
+    assert cli.main(argv) == 0
+    notes = json.loads((out / "summary.json").read_text())["notes"]
+    assert any("trained on another env config" in n for n in notes)

@@ -111,7 +111,7 @@ def test_ppo_fields_are_ppo_arguments():
         ({"ppo": {"learning_rte": 1.0}}, r"\['ppo.learning_rte'\]"),
         ({"policy": {"layers": [8]}}, r"\['policy.layers'\]"),
         ({"seed": -1}, r"^seed must be in \[0, 4294967295\], got -1"),
-        ({"n_envs": 0}, r"^n_envs must be >= 1"),
+        ({"n_envs": 0}, r"^n_envs must be in \[1, 65536\], got 0"),
         ({"total_timesteps": 1.5}, r"^total_timesteps must be an int"),
         ({"ppo": {"gamma": 1.5}}, r"^ppo.gamma must be in"),
         ({"ppo": {"learning_rate": "3e-4"}}, r"write 3.0e-4"),
