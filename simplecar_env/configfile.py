@@ -31,7 +31,8 @@ T = TypeVar("T", bound="ConfigFile")
 
 # A config file is a few hundred bytes and nests three levels deep; the limits sit far above
 # any real config and far below what hurts (memory, the parser's recursion, error messages).
-MAX_FILE_BYTES = 1 << 20  # 1 MiB
+# 64 KiB: a config is a few hundred bytes, and a 1 MiB file of 100k keys took ~40 s to parse.
+MAX_FILE_BYTES = 1 << 16
 MAX_DEPTH = 100  # nesting levels, aliases expanded
 MAX_ALIAS_NODES = 10_000  # nodes that expanding the aliases may add to a document
 
@@ -208,7 +209,8 @@ def parse_yaml(text: str, source: str) -> Any:
         raise ValueError(f"{source}: refused YAML: {exc}") from None
     except yaml.YAMLError as exc:
         raise ValueError(f"{source}: not valid YAML: {_yaml_error(exc)}") from None
-    except ValueError as exc:  # a constructor's own: `2001-02-30`, an int of 5,000 digits
+    except (ValueError, ArithmeticError) as exc:  # a constructor's own: `2001-02-30`, an
+        # int of 5,000 digits, a sexagesimal float of 175 groups (OverflowError)
         raise ValueError(f"{source}: not valid YAML: {_yaml_error(exc)}") from None
     except RecursionError:  # the depth limit should prevent it; never a traceback though
         raise ValueError(f"{source}: refused YAML: nested too deeply") from None
@@ -243,7 +245,7 @@ def read_yaml(path: str | os.PathLike[str], what: str) -> Any:
         raise ValueError(f"{name}: cannot read {what}: {exc.strerror or exc}") from None
     if len(data) > MAX_FILE_BYTES:
         raise ValueError(
-            f"{name}: {what} is larger than {MAX_FILE_BYTES >> 20} MiB; is it the right file?"
+            f"{name}: {what} is larger than {MAX_FILE_BYTES >> 10} KiB; is it the right file?"
         )
     try:
         text = data.decode("utf-8")

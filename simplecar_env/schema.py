@@ -28,7 +28,12 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Field", "FieldList", "OutputSchema"]
+__all__ = ["RESERVED_INFO_KEYS", "Field", "FieldList", "OutputSchema"]
+
+# Keys the vector APIs put into info themselves (Gymnasium's autoreset, SB3's adapter).
+RESERVED_INFO_KEYS = frozenset(
+    {"reward_terms", "final_obs", "final_info", "episode", "terminal_observation"}
+)
 
 
 @dataclass(frozen=True)
@@ -45,6 +50,11 @@ class FieldList(tuple[Field, ...]):
 
     def __new__(cls, fields: Sequence[Field]) -> FieldList:
         names = [f.name for f in fields]
+        # Names are written into generated code (by repr) and become info keys: keep them
+        # plain identifiers that cannot collide with Gymnasium's `_key` masks.
+        odd = [n for n in names if type(n) is not str or not n.isidentifier() or n[:1] == "_"]
+        if odd:
+            raise ValueError(f"field names must be identifiers not starting with _, got {odd}")
         twice = sorted({n for n in names if names.count(n) > 1})
         if twice:
             raise ValueError(f"field names must be unique, got {twice} twice")
@@ -89,8 +99,11 @@ class OutputSchema:
         for name in self.terminal:
             self.flags.index(name)  # KeyError naming it if it is not a flag
         clash = set(self.values.names) & set(self.flags.names)
-        if clash or {"reward_terms"} & set(self.values.names + self.flags.names):
-            raise ValueError(f"info keys must be unique, got {sorted(clash) or ['reward_terms']}")
+        clash |= set(self.values.names + self.flags.names) & RESERVED_INFO_KEYS
+        if clash:
+            raise ValueError(f"info keys must be unique and not reserved, got {sorted(clash)}")
+        if not self.values and not self.flags:
+            raise ValueError("an OutputSchema needs at least one value or flag")
         self.reset = tuple(k for k in (*self.values.names, *self.flags.names) if k in reset)
         unknown = sorted(set(reset) - set(self.reset))
         if unknown:

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import reprlib
 import sys
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -30,10 +31,32 @@ __all__ = ["MAX_ECHO", "check", "choice", "echo", "flag", "integer", "number"]
 MAX_ECHO = 200  # characters of an offending value shown in an error message
 
 
+def _bounded_repr(limit: int) -> reprlib.Repr:
+    # reprlib abbreviates while it builds, so a list of 10,000 copies of a 900 KB string
+    # (a YAML alias trick) is never turned into gigabytes of text first.
+    r = reprlib.Repr()
+    r.maxstring = r.maxother = r.maxlong = limit
+    r.maxlist = r.maxtuple = r.maxdict = r.maxset = r.maxfrozenset = r.maxdeque = 12
+    r.maxarray = 12
+    r.maxlevel = 4
+    return r
+
+
 def echo(value: Any, limit: int = MAX_ECHO) -> str:
-    """``repr(value)``, cut to ``limit`` characters with a note of how long it was."""
+    """A ``repr`` of ``value`` of at most about ``limit`` characters, built in bounded memory.
+
+    Plain numbers and short strings come out exactly as ``repr`` gives them; anything long
+    is abbreviated (with ``...``) and then cut, noting how long the cut text was.
+    """
     try:
-        text = repr(value)
+        if isinstance(value, str) and len(value) > limit:
+            return f"{repr(value[:limit])[:limit]}… ({len(value):,} characters)"
+        if isinstance(value, (int, float, bool, type(None))) and not (
+            isinstance(value, int) and value.bit_length() > 4 * limit
+        ):
+            text = repr(value)
+        else:
+            text = _bounded_repr(limit).repr(value)
     except Exception:  # a repr that raises must not hide the real error
         text = f"<{type(value).__name__}>"
     if len(text) <= limit:

@@ -127,7 +127,7 @@ def test_a_folder_a_fifo_and_a_huge_file_are_refused(tmp_path):
         read_yaml(fifo, "env config")
     big = tmp_path / "big.txt"
     big.write_text(("x" * 999 + "\n") * (MAX_FILE_BYTES // 1000 + 1))
-    with pytest.raises(ValueError, match=r"big\.txt: env config is larger than 1 MiB"):
+    with pytest.raises(ValueError, match=r"big\.txt: env config is larger than 64 KiB"):
         read_yaml(big, "env config")
     with pytest.raises(FileNotFoundError, match="env config not found"):
         read_yaml(tmp_path / "missing.yaml", "env config")
@@ -162,3 +162,10 @@ def test_a_syntax_error_is_one_line_with_where():
 def test_the_shipped_configs_read_as_before():
     for path in sorted((ROOT / "configs").rglob("*.y*ml")):
         assert read_yaml(path, "config") == yaml.safe_load(path.read_text()), path
+
+
+def test_a_float_too_large_for_python_is_a_clean_error(tmp_path):
+    path = tmp_path / "env.yaml"
+    path.write_text("arena_half_size: " + ":".join(["1"] + ["0"] * 180) + ".5\n")
+    with pytest.raises(ValueError, match="env.yaml: not valid YAML"):
+        read_yaml(path, "env config")

@@ -75,6 +75,13 @@ def test_names_must_be_unique():
         OutputSchema((Field("a", "", ""), Field("a", "", "")), (), ())
     with pytest.raises(ValueError, match="info keys must be unique"):
         OutputSchema((), (Field("x", "", ""),), (Field("x", "", ""),))
+    with pytest.raises(ValueError, match="not reserved"):
+        OutputSchema((), (Field("final_info", "", ""),), ())
+    for name in ("_x", "a b", "x')\nimport os#"):  # a mask's name; not identifiers
+        with pytest.raises(ValueError, match="identifiers"):
+            OutputSchema((), (Field(name, "", ""),), ())
+    with pytest.raises(ValueError, match="at least one value or flag"):
+        OutputSchema((Field("r", "", ""),), (), ())
     with pytest.raises(KeyError, match="no field 'nope'"):
         OUTPUTS.value("nope")
     with pytest.raises(KeyError, match="no field 'distance'"):

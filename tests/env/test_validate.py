@@ -67,16 +67,27 @@ def test_ints_refuse_whole_floats_and_strings_get_the_yaml_hint():
 def test_echoed_values_are_capped():
     huge = "x" * 10_000
     text = echo(huge)
-    assert len(text) < MAX_ECHO + 40 and "10,002 characters" in text
+    assert len(text) < MAX_ECHO + 40 and "10,000 characters" in text
     with pytest.raises(ValueError) as err:
         number("v", [huge])
     assert len(str(err.value)) < MAX_ECHO + 80
+    # Abbreviated while it is built: 400 references to a 900 KB string (a YAML alias
+    # trick) never become 360 MB of text first.
+    import tracemalloc
+
+    many = ["y" * 900_000] * 400
+    tracemalloc.start()
+    try:
+        assert len(echo(many)) < MAX_ECHO + 40
+        assert tracemalloc.get_traced_memory()[1] < 5_000_000
+    finally:
+        tracemalloc.stop()
 
 
 def test_ints_beyond_the_float_range_are_refused_cleanly():
     with pytest.raises(ValueError, match="EnvConfig.arena_half_size must be finite"):
         EnvConfig(arena_half_size=10**400)
     with pytest.raises(
-        ValueError, match=r"screen_size must be in \[16, 4096\], got 1000.*401 char"
+        ValueError, match=r"screen_size must be in \[16, 4096\], got 1000+\.\.\.0+$"
     ):
         EnvConfig(screen_size=10**400)
