@@ -85,8 +85,8 @@ class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
     ``min_goal_distance`` (100 cm) away: drawn by rejection at most 64 times, then
     constructed directly, so every reset takes bounded time.
     ``reset(options={"start": [x, y, θ, v, ω], "goal": [gx, gy]})`` sets either or both
-    exactly (start inside the arena, |v| ≤ max_speed, |ω| ≤ max_turn_rate; a start with no
-    such goal is refused). A refused ``reset`` raises ``ValueError`` and changes nothing,
+    exactly (start inside the arena, |v| ≤ max_speed, |ω| ≤ max_turn_rate; a heading outside
+    [-π, π) is wrapped into it; a start with no such goal is refused). A refused ``reset`` raises ``ValueError`` and changes nothing,
     not even the RNG that ``seed`` would have reseeded.
 
     ## Episode end

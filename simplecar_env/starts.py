@@ -24,6 +24,7 @@ __all__ = [
     "goal_beyond",
     "parse_reset_options",
     "sample_car",
+    "wrap_heading",
 ]
 
 # Rejection draws of a goal before sample_car constructs one directly. The draws are exactly
@@ -104,24 +105,32 @@ def goal_beyond(
     Inverse-transform sampling, without rejection: gx from its marginal (the density at gx is
     the length of that column outside the disk) by solving CDF(gx) = u on the exact CDF
     (Newton's method kept inside a bisection bracket, at most :data:`_SOLVER_STEPS` steps);
-    then gy uniform on the column's part outside the disk. Two draws of ``rng``. The region
-    must have positive area; where rounding defeats the construction (a region a few ulps
-    wide) the farthest corner is returned, which always qualifies.
+    then gy uniform on the column's part outside the disk. Two draws of ``rng``. The CDF is
+    the area outside the disk itself, summed over the corners it lies in
+    (:func:`_outside`), not the square's area less the disk's, which loses every digit when
+    the region is a sliver (r within 1e-9 of the farthest corner's distance). The region must
+    have positive area; where rounding still defeats the construction (a region a few ulps
+    wide) a corner of the square at least r away is returned, drawn uniformly among those
+    with a third draw (the farthest corner if none is, as for a region of no area).
     """
     u_x, u_y = rng.random(2).tolist()
-    top, bottom = h - y, -h - y  # the square's rows relative to the disk's centre
-    left = _disk_quadrant(-h - x, top, r) - _disk_quadrant(-h - x, bottom, r)
+    left, right = -h - x, h - x  # the square's columns and rows relative to the disk's centre
+    bottom, top = -h - y, h - y
 
     def cdf(t: float) -> float:  # area of the region left of the column at t
-        inside = _disk_quadrant(t - x, top, r) - _disk_quadrant(t - x, bottom, r) - left
-        return 2.0 * h * (t + h) - inside
+        return _outside(left, t - x, bottom, top, r)
 
     def column(t: float) -> tuple[float, float]:  # lengths of the column below, above the disk
         dx = t - x
-        s = math.sqrt(r * r - dx * dx) if abs(dx) < r else 0.0
-        return min(max(y - s, -h), h) + h, h - max(min(y + s, h), -h)
+        if abs(dx) >= r:
+            return min(max(y, -h), h) + h, h - max(min(y, h), -h)
+        s = math.sqrt((r - dx) * (r + dx))
+        # (−bottom) − s and top − s, as excess / sum: precise where the disk nearly fills it.
+        below = max(_excess(bottom, dx, r), 0.0) / (s - bottom) if bottom < 0.0 else 0.0
+        above = max(_excess(top, dx, r), 0.0) / (top + s) if top > 0.0 else 0.0
+        return min(below, 2.0 * h), min(above, 2.0 * h)
 
-    total = cdf(h)
+    total = _outside(left, right, bottom, top, r)
     target = u_x * total
     lo, hi = -h, h
     t = -h + 2.0 * h * u_x  # exact when the disk misses the square
@@ -146,35 +155,126 @@ def goal_beyond(
     v = u_y * (below + above)
     gy = -h + v if v < below else h - above + (v - below)
     if not (total > 0.0 and below + above > 0.0 and math.hypot(gx - x, gy - y) >= r):
-        gx, gy = -math.copysign(h, x), -math.copysign(h, y)
+        gx, gy = _corner_beyond(rng, x, y, h, r)
     return gx, gy
 
 
-def _disk_quadrant(a: float, b: float, r: float) -> float:
-    """Signed area of the disk of radius r at the origin inside the rectangle (0, 0)–(a, b).
+def _corner_beyond(
+    rng: np.random.Generator, x: float, y: float, h: float, r: float
+) -> tuple[float, float]:
+    """A corner of [-h, h]² at least r from (x, y), uniform among those; else the farthest."""
+    corners = [(cx, cy) for cx in (-h, h) for cy in (-h, h)]
+    far = [(cx, cy) for cx, cy in corners if math.hypot(cx - x, cy - y) >= r]
+    if not far:
+        return -math.copysign(h, x), -math.copysign(h, y)
+    return far[int(rng.integers(len(far)))]
 
-    Negative when exactly one of a, b is; inclusion–exclusion over four of these gives the
-    disk's area inside any axis-aligned rectangle.
+
+def _outside(u1: float, u2: float, w1: float, w2: float, r: float) -> float:
+    """Area of the rectangle [u1, u2] × [w1, w2] outside the disk of radius r at the origin.
+
+    The rectangle is cut along the axes into parts, each folded into the first quadrant (the
+    disk is symmetric), and each part's area by inclusion–exclusion over
+    :func:`_corner_outside`. None of its four terms exceeds the one at the part's far corner,
+    itself the area outside the disk near that corner: so the error stays relative to the
+    area outside the disk, however small, rather than to the square's.
     """
-    sign = math.copysign(1.0, a) * math.copysign(1.0, b)
-    a, b = min(abs(a), r), abs(b)
-    if b >= r:
-        return sign * _under_circle(a, r)
-    tb = math.sqrt(r * r - b * b)  # where the circle crosses the height b
-    if a <= tb:
-        return sign * a * b
-    return sign * (b * tb + _under_circle(a, r) - _under_circle(tb, r))
+    area = 0.0
+    for a1, a2 in _folded(u1, u2):
+        for b1, b2 in _folded(w1, w2):
+            area += (
+                _corner_outside(a2, b2, r)
+                - _corner_outside(a1, b2, r)
+                - _corner_outside(a2, b1, r)
+                + _corner_outside(a1, b1, r)
+            )
+    return max(area, 0.0)
 
 
-def _under_circle(t: float, r: float) -> float:
-    """∫₀ᵗ √(r² − u²) du for 0 <= t <= r: the area under a quarter circle up to t."""
-    return 0.5 * (t * math.sqrt(max(r * r - t * t, 0.0)) + r * r * math.asin(min(t / r, 1.0)))
+def _folded(lo: float, hi: float) -> list[tuple[float, float]]:
+    """[lo, hi] cut at 0, its parts mirrored onto [0, ∞) as (low, high) pairs."""
+    if lo >= 0.0:
+        return [(lo, hi)]
+    if hi <= 0.0:
+        return [(-hi, -lo)]
+    return [(0.0, -lo), (0.0, hi)]
+
+
+def _corner_outside(a: float, b: float, r: float) -> float:
+    """Area of [0, a] × [0, b] (a, b >= 0) outside the disk of radius r at the origin.
+
+    The region between the circle's arc, from P1 (on the top or left side) to P2 (on the
+    right or bottom side), and the rectangle's far corner: the polygon P1 … P2 that the
+    rectangle's sides close, less the circular segment between the chord P1P2 and the arc.
+    Each term is computed without cancellation (the chord's sides as excess / sum, the
+    segment by its series when short), so a sliver comes out as precise as its inputs
+    allow, where ab − (the disk's part) would be all rounding error.
+    """
+    if a <= 0.0 or b <= 0.0:
+        return 0.0
+    excess = _excess(a, b, r)  # a² + b² − r², > 0 iff the corner is outside the disk
+    if excess <= 0.0:
+        return 0.0
+    if a < r and b < r:  # P1 = (u0, b), P2 = (a, w0): the triangle with the corner
+        du = excess / (a + math.sqrt((r - b) * (r + b)))  # a − u0
+        dw = excess / (b + math.sqrt((r - a) * (r + a)))  # b − w0
+        polygon = 0.5 * du * dw
+    elif a < r:  # P1 = (0, r), P2 = (a, w0): the trapezoid (0, r), (0, b), (a, b), (a, w0)
+        du = a
+        dw = a * a / (r + math.sqrt((r - a) * (r + a)))  # r − w0
+        polygon = 0.5 * a * ((b - r) + (b - r + dw))
+    elif b < r:  # P1 = (u0, b), P2 = (r, 0): the trapezoid (u0, b), (a, b), (a, 0), (r, 0)
+        du = b * b / (r + math.sqrt((r - b) * (r + b)))  # r − u0
+        polygon = 0.5 * b * ((a - r + du) + (a - r))
+        dw = b
+    else:  # P1 = (0, r), P2 = (r, 0): the rectangle less the triangle under the chord
+        return a * b - 0.25 * math.pi * r * r
+    return max(polygon - _segment(math.hypot(du, dw), r), 0.0)
+
+
+def _segment(chord: float, r: float) -> float:
+    """Area between a chord of length ``chord`` of the circle of radius r and its arc."""
+    phi = 2.0 * math.asin(min(0.5 * chord / r, 1.0))  # the angle the chord subtends
+    if phi < 0.1:  # φ − sin φ by its series: the difference cancels for a short chord
+        p2 = phi * phi
+        excess = phi * p2 / 6.0 * (1.0 - p2 / 20.0 * (1.0 - p2 / 42.0 * (1.0 - p2 / 72.0)))
+    else:
+        excess = phi - math.sin(phi)
+    return 0.5 * r * r * excess
+
+
+def _excess(a: float, b: float, r: float) -> float:
+    """a² + b² − r², within ~1e-9 of its value, correctly rounded where it nearly cancels.
+
+    Where it is within 1e-6·r² of zero (a point near the circle), each square is split
+    exactly into two floats (Dekker's product by Veltkamp's split) and the six summed
+    exactly; elsewhere the plain sum's rounding (<= 3 ulps of a² + b² + r²) is already that
+    small, at a fraction of the cost.
+    """
+    plain = a * a + b * b - r * r
+    if abs(plain) > 1e-6 * r * r:
+        return plain
+    return math.fsum((*_square(a), *_square(b), *(-p for p in _square(r))))
+
+
+def _square(a: float) -> tuple[float, float]:
+    """(hi, lo) with hi + lo = a² exactly."""
+    hi = a * a
+    c = 134217729.0 * a  # 2^27 + 1: splits a into two 26-bit halves
+    big = c - (c - a)
+    small = a - big
+    lo = ((big * big - hi) + 2.0 * big * small) + small * small
+    return hi, lo
 
 
 def parse_reset_options(
     options: Mapping[str, Any] | None, config: EnvConfig
 ) -> tuple[np.ndarray | None, np.ndarray | None]:
-    """Validate ``reset(options=...)``: ``start`` [x, y, θ, v, ω] and/or ``goal`` [gx, gy]."""
+    """Validate ``reset(options=...)``: ``start`` [x, y, θ, v, ω] and/or ``goal`` [gx, gy].
+
+    Both are returned as given, as float64 arrays, except a heading outside [-π, π), which
+    is wrapped into it (:func:`wrap_heading`).
+    """
     if options is None:
         return None, None
     if not isinstance(options, Mapping):
@@ -196,7 +296,7 @@ def parse_reset_options(
             raise ValueError(
                 f"reset option 'start': |omega| must be <= max_turn_rate {config.car.max_turn_rate}"
             )
-        start[THETA] = (start[THETA] + math.pi) % (2.0 * math.pi) - math.pi
+        start[THETA] = wrap_heading(start[THETA])
     if options.get("goal") is not None:
         goal = _vector_option("goal", options["goal"], 2)
         if abs(goal[0]) > L or abs(goal[1]) > L:
@@ -213,6 +313,19 @@ def parse_reset_options(
                 f"{config.min_goal_distance:g}; pass a 'goal' too"
             )
     return start, goal
+
+
+def wrap_heading(theta: float) -> float:
+    """``theta`` itself if it lies in [-π, π), else the angle equal to it modulo 2π there.
+
+    A heading already in range is kept bit for bit (wrapping it anyway moves it by an ulp:
+    0.1 would become 0.10000000000000009). The wrap formula alone rounds a value just below
+    -π up to +π, so that case is mapped to -π.
+    """
+    if -math.pi <= theta < math.pi:
+        return theta
+    wrapped = (theta + math.pi) % (2.0 * math.pi) - math.pi  # in [-π, π] after rounding
+    return -math.pi if wrapped >= math.pi else wrapped
 
 
 def _vector_option(name: str, value: Any, size: int) -> np.ndarray:

@@ -10,7 +10,7 @@ it reproduces N single envs transition for transition, across autoresets.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -36,14 +36,33 @@ from simplecar_env.reach import (
 )
 from simplecar_env.validate import echo, integer
 
+# Each mode by the enum, by a snake-case name and by its value ("NextStep", as sync spells it).
 _AUTORESET_MODES = {
-    AutoresetMode.NEXT_STEP: AutoresetMode.NEXT_STEP,
-    AutoresetMode.SAME_STEP: AutoresetMode.SAME_STEP,
-    "next_step": AutoresetMode.NEXT_STEP,
-    "same_step": AutoresetMode.SAME_STEP,
-    AutoresetMode.NEXT_STEP.value: AutoresetMode.NEXT_STEP,  # "NextStep", as sync spells it
-    AutoresetMode.SAME_STEP.value: AutoresetMode.SAME_STEP,
+    key: mode for mode in AutoresetMode for key in (mode, mode.name.lower(), mode.value)
 }
+# For step(): reading a member off the enum class costs ~0.1 µs in Python 3.11, a global ~0.01.
+_NEXT_STEP, _DISABLED = AutoresetMode.NEXT_STEP, AutoresetMode.DISABLED
+
+
+def _reset_mask(mask: Any, n: int) -> np.ndarray:
+    """``options["reset_mask"]`` checked as the sync vector env checks it, with its errors.
+
+    Returns a read-only copy, the masks of the reset info: the caller's array is not aliased.
+    """
+    if not isinstance(mask, np.ndarray):
+        raise TypeError(f"`options['reset_mask']` must be a numpy array, got {type(mask)}")
+    if mask.shape != (n,):
+        raise ValueError(f"`options['reset_mask']` must have shape `({n},)`, got {mask.shape}")
+    if mask.dtype != np.bool_:
+        raise TypeError(f"`options['reset_mask']` must have `dtype=np.bool_`, got {mask.dtype}")
+    if not mask.any():
+        raise ValueError(
+            "`options['reset_mask']` must contain a boolean array with at least one True "
+            f"value, got reset_mask={echo(mask)}"
+        )
+    mask = mask.copy()
+    mask.setflags(write=False)
+    return mask
 
 
 class SimpleCarVectorEnv(VectorEnv):
@@ -52,19 +71,20 @@ class SimpleCarVectorEnv(VectorEnv):
     Spaces, reward, termination and info keys are those of
     :class:`~simplecar_env.env.SimpleCarEnv`, batched. ``info`` is exactly what
     ``gym.make_vec("SimpleCar-v0", num_envs=N, vectorization_mode="sync")`` returns with the
-    same seeds, in both autoreset modes: the same keys in the same order, the same values
-    and dtypes, with Gymnasium's ``_key`` masks (``VectorEnv._add_info``'s layout). A step
-    carries ``distance``, ``force``, ``torque`` (float64), ``is_success``, ``out_of_bounds``
-    (bool) and ``reward_terms`` (a dict of float64 arrays with masks of its own), each
-    ``(N,)``. A car that is reset within the step contributes its reset info instead,
-    ``distance`` and ``is_success`` (False): its mask is False and its value zero for the
-    other keys, and a step in which every car is reset carries only those two keys. The
-    masks are read-only (arrays where every car has the key are shared between steps);
-    the values are fresh arrays (views of one buffer) every step. ``reset()`` returns
-    ``distance`` and ``is_success`` with their masks.
+    same seeds, in every autoreset mode and on partial resets: the same keys in the same
+    order, the same values and dtypes, with Gymnasium's ``_key`` masks
+    (``VectorEnv._add_info``'s layout). A step carries ``distance``, ``force``, ``torque``
+    (float64), ``is_success``, ``out_of_bounds`` (bool) and ``reward_terms`` (a dict of
+    float64 arrays with masks of its own), each ``(N,)``. A car that is reset within the
+    step contributes its reset info instead, ``distance`` and ``is_success`` (False): its
+    mask is False and its value zero for the other keys, and a step in which every car is
+    reset carries only those two keys. The masks are read-only (arrays where every car has
+    the key are shared between steps); the values are fresh arrays (views of one buffer)
+    every step. ``reset()`` returns ``distance`` and ``is_success`` with their masks.
 
     Truncation comes from this env's own step counter: car i is truncated on its
-    ``max_episode_steps``-th step (default: the config's, 400), as ``TimeLimit`` does it.
+    ``max_episode_steps``-th step since its last reset (default: the config's, 400), as
+    ``TimeLimit`` does it.
 
     Autoreset (``autoreset_mode``):
 
@@ -78,6 +98,24 @@ class SimpleCarVectorEnv(VectorEnv):
       finished car (None elsewhere) and ``info["final_info"]`` the info dict of their last
       step (zeros elsewhere), both valid where ``info["_final_obs"]`` / ``["_final_info"]``.
       SB3's VecEnv works this way.
+    - ``"disabled"``: ``step()`` never resets a car; the caller resets finished cars with a
+      partial reset, ``reset(options={"reset_mask": terminated | truncated})``. Stepping
+      while a finished car has not been reset raises ``RuntimeError`` and changes nothing:
+      the sync vector env refuses it too (an ``AssertionError``, after stepping the cars
+      before that one).
+
+    Partial resets, in every mode: ``reset(options={"reset_mask": mask})`` with ``mask`` a
+    bool ndarray ``(N,)`` with at least one True resets only those cars, as the sync vector
+    env does (and raising its errors for a bad mask). Their seeds and the other options apply
+    to them alone; the others keep their episodes, step counters, pending next-step autoresets
+    and trails, and their rows of the returned observation are those of the last one this env
+    returned. It keeps that array rather than a copy, which would cost every step: an
+    in-place change the caller made to it shows in those rows. The info is the sync vector
+    env's: ``distance`` and ``is_success`` masked by ``mask``, zero for the other cars. The
+    caller's ``options`` dict is left as it was (sync pops ``reset_mask`` from it).
+
+    Copies and pickles (``copy.deepcopy``, ``pickle``, subprocess vector envs) carry on
+    exactly where the original was; renderers are not copied, so a copy's trails restart.
 
     Args:
         num_envs: number of cars N.
@@ -88,8 +126,8 @@ class SimpleCarVectorEnv(VectorEnv):
             which those wrappers refuse.
         max_episode_steps: truncation length, at most 1e9; ``gym.make_vec`` passes the
             registered one.
-        autoreset_mode: ``"next_step"`` or ``"same_step"`` (or an ``AutoresetMode``, or its
-            value ``"NextStep"`` / ``"SameStep"``).
+        autoreset_mode: ``"next_step"``, ``"same_step"`` or ``"disabled"`` (or an
+            ``AutoresetMode``, or its value ``"NextStep"`` / ``"SameStep"`` / ``"Disabled"``).
         config, **overrides: as for :class:`~simplecar_env.env.SimpleCarEnv`.
     """
 
@@ -116,10 +154,14 @@ class SimpleCarVectorEnv(VectorEnv):
         max_episode_steps = integer(
             "max_episode_steps", max_episode_steps, ge=1, le=MAX_EPISODE_STEPS
         )
-        mode = _AUTORESET_MODES.get(autoreset_mode)  # type: ignore[call-overload]
+        try:
+            mode = _AUTORESET_MODES.get(autoreset_mode)  # type: ignore[call-overload]
+        except TypeError:  # unhashable: no mode, and a bad value is a ValueError here
+            mode = None
         if mode is None:
             raise ValueError(
-                f"autoreset_mode must be 'next_step' or 'same_step', got {autoreset_mode!r}"
+                "autoreset_mode must be 'next_step', 'same_step' or 'disabled', "
+                f"got {echo(autoreset_mode)}"
             )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be 'rgb_array' or None, got {render_mode!r}")
@@ -144,21 +186,44 @@ class SimpleCarVectorEnv(VectorEnv):
         self._params = reach.pack_params(self.config)
         # Row i is car i's (x, y, θ, v, ω, gx, gy): the kernels take state and goal as one.
         self._cars = np.zeros((n, CAR_DIM))
+        self._out = np.zeros((n, OUT_DIM))  # the last step's results, a row per car
+        self._obs: np.ndarray | None = None  # the last observation returned, for partial resets
+        self._steps = np.zeros(n, dtype=np.int64)
+        # Cars whose episode has ended and that no reset has restarted yet (next-step and
+        # disabled autoreset; same-step restarts them within the step).
+        self._done = np.zeros(n, dtype=bool)
+        self._rngs: list[np.random.Generator] | None = None
+        self.render_cars = render_cars
+        self._renderers: list[Any] = []
+        self._derive()
+
+    def _derive(self) -> None:
+        """Set the attributes that follow from the others: views, shared masks, the kernel.
+
+        Called by ``__init__`` and ``__setstate__``: a copy or a pickle would turn views into
+        detached arrays and make read-only arrays writeable.
+        """
         self._state = self._cars[:, :STATE_DIM]  # views, for reading
         self._goal = self._cars[:, GX:]
-        self._out = np.zeros((n, OUT_DIM))  # the last step's results, a row per car
-        self._transition = reach.transition_parallel if n >= PARALLEL_MIN_CARS else reach.transition
-        self._steps = np.zeros(n, dtype=np.int64)
-        self._done = np.zeros(n, dtype=bool)
         # The `_key` mask of a key every car has. Read-only, so that one array can serve
         # every key of every step: a fresh mask per key (np.ones, ~0.8 µs) would cost ~9 µs
         # a step, about what a whole step costs at N = 16 (measured).
-        self._everyone = np.ones(n, dtype=bool)
+        self._everyone = np.ones(self.num_envs, dtype=bool)
         self._everyone.setflags(write=False)
-        self._rngs: list[np.random.Generator] | None = None
-        self._options: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
-        self.render_cars = render_cars
-        self._renderers: list[Any] = []
+        self._transition = (
+            reach.transition_parallel if self.num_envs >= PARALLEL_MIN_CARS else reach.transition
+        )
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_renderers"] = []  # pygame surfaces don't pickle; new ones are made lazily
+        for key in ("_state", "_goal", "_everyone", "_transition"):
+            del state[key]  # rebuilt by _derive, so that views stay views
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._derive()
 
     # -- seeding and resets ---------------------------------------------------------------
     def reset(
@@ -167,11 +232,15 @@ class SimpleCarVectorEnv(VectorEnv):
         seed: int | Sequence[int | None] | None = None,
         options: dict[str, Any] | None = None,
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Reset every car. ``seed=s`` seeds car i with s + i; a list gives one seed per car.
+        """Reset every car, or those of ``options["reset_mask"]``; as the sync vector env does.
 
-        ``options`` (``start`` / ``goal``) apply to every car, as the sync vector env passes
-        them to each sub-env; they are used for this reset only, not for autoresets. A
-        refused reset (bad options or seeds) raises and changes nothing, generators included.
+        ``seed=s`` seeds car i with s + i; a list gives one seed per car (None: that car's
+        generator continues). ``options`` (``start`` / ``goal``) apply to every car reset,
+        as the sync vector env passes them to each sub-env; they are used for this reset
+        only, not for autoresets. ``options["reset_mask"]`` makes it a partial reset (see the
+        class docstring): only the cars where the mask is True are reset and seeded. A
+        refused reset (bad options, mask or seeds) raises and changes nothing, generators
+        included.
         """
         n = self.num_envs
         if seed is None:
@@ -182,23 +251,51 @@ class SimpleCarVectorEnv(VectorEnv):
             seeds = list(seed)
             if len(seeds) != n:
                 raise ValueError(f"reset got {len(seeds)} seeds for {n} envs")
+        mask = None
+        if isinstance(options, Mapping) and "reset_mask" in options:
+            options = dict(options)  # a copy: the caller's dict keeps its mask
+            mask = _reset_mask(options.pop("reset_mask"), n)
+            if self._rngs is None:
+                raise RuntimeError(
+                    "SimpleCarVectorEnv: a partial reset (reset_mask) needs a full reset() first"
+                )
         parsed = starts.parse_reset_options(options, self.config)
-        # New generators before any is replaced, so that a bad seed replaces none.
-        fresh = [None if s is None else seeding.np_random(s)[0] for s in seeds]
-        super().reset(seed=seed if isinstance(seed, int) else None)
+        rows = np.arange(n) if mask is None else np.flatnonzero(mask)
+        # New generators before any is replaced, so that a bad seed replaces none. A partial
+        # reset seeds the cars it resets only, as sync passes seeds to those sub-envs only.
+        fresh: list[np.random.Generator | None] = [None] * n
+        for i in rows.tolist():
+            s = seeds[i]
+            fresh[i] = None if s is None else seeding.np_random(s)[0]
+        # VectorEnv's own generator, from an int seed, as VectorEnv.reset seeds it.
+        super().reset(seed=int(seed) if isinstance(seed, (int, np.integer)) else None)
         if self._rngs is None:
             self._rngs = [seeding.np_random(None)[0] if g is None else g for g in fresh]
         else:
             self._rngs = [old if g is None else g for g, old in zip(fresh, self._rngs, strict=True)]
-        self._options = parsed
-        obs = np.empty((n, OBS_DIM), dtype=np.float32)
-        self._out = np.zeros((n, OUT_DIM))
-        self._out[:, O_DISTANCE] = self._reset_rows(np.arange(n), obs, parsed)
-        self._steps[:] = 0
-        self._done[:] = False
-        for renderer in self._renderers:
-            renderer.reset()
-        return obs, OUTPUTS.batched_reset(self._out, self._everyone)
+        self._reset_renderers(rows)
+        self._steps[rows] = 0
+        self._done[rows] = False
+        if mask is None:
+            obs = np.empty((n, OBS_DIM), dtype=np.float32)
+            self._out = np.zeros((n, OUT_DIM))
+            self._out[:, O_DISTANCE] = self._reset_rows(rows, obs, parsed)
+            self._obs = obs
+            return obs, OUTPUTS.batched_reset(self._out, self._everyone)
+        # The other cars' rows: their last observation, as sync concatenates its sub-envs'.
+        assert self._obs is not None
+        obs = self._obs.copy()
+        distances = self._reset_rows(rows, obs, parsed)
+        # Their results (the renderer's readout) stay; the reset cars' are cleared. A copy:
+        # the last step's info holds views of the old array.
+        self._out = self._out.copy()
+        self._out[rows] = 0.0
+        self._out[rows, O_DISTANCE] = distances
+        # The info sync's _add_info builds from the reset cars' infos: zeros elsewhere.
+        reset_out = np.zeros((n, OUT_DIM))
+        reset_out[rows, O_DISTANCE] = distances
+        self._obs = obs
+        return obs, OUTPUTS.batched_reset(reset_out, mask)
 
     def _reset_rows(
         self,
@@ -234,6 +331,14 @@ class SimpleCarVectorEnv(VectorEnv):
         out[rows] = 0.0
         out[rows, O_DISTANCE] = distances
         self._steps[rows] = 0
+        if self._renderers:  # their trails restart now, whether or not render() runs now
+            self._reset_renderers(rows)
+
+    def _reset_renderers(self, rows: np.ndarray) -> None:
+        renderers = self._renderers
+        for i in rows.tolist():
+            if i < len(renderers):
+                renderers[i].reset()
 
     # -- stepping ---------------------------------------------------------------------------
     def step(
@@ -248,7 +353,8 @@ class SimpleCarVectorEnv(VectorEnv):
             raise ValueError(f"actions must have shape ({n}, {ACTION_DIM}), got {a.shape}")
         if a.dtype not in KERNEL_DTYPES:
             a = reach.kernel_actions(a, "actions")
-        next_step = self.autoreset_mode is AutoresetMode.NEXT_STEP
+        mode = self.autoreset_mode
+        next_step = mode is _NEXT_STEP
         if next_step:
             resetting = np.flatnonzero(self._done)
             if len(resetting):
@@ -256,6 +362,12 @@ class SimpleCarVectorEnv(VectorEnv):
                 # NaN there is no error. A copy: the caller's array stays as it was.
                 a = a.copy()
                 a[resetting] = 0.0
+        elif mode is _DISABLED and self._done.any():
+            raise RuntimeError(
+                f"autoreset_mode='disabled': env(s) {np.flatnonzero(self._done).tolist()} "
+                "finished and were not reset; reset them with "
+                "reset(options={'reset_mask': terminated | truncated}) before stepping"
+            )
         if not a.flags.c_contiguous:
             a = np.ascontiguousarray(a)
         flat_obs = np.empty(n * OBS_DIM, dtype=np.float32)
@@ -264,7 +376,7 @@ class SimpleCarVectorEnv(VectorEnv):
         if bad >= 0:
             raise ValueError(f"actions must be finite, got {echo(a[bad])} for env {bad}")
         # Fresh arrays every step: everything handed out below is a view nobody else writes.
-        obs = flat_obs.reshape(n, OBS_DIM)
+        obs = self._obs = flat_obs.reshape(n, OBS_DIM)
         out = self._out = flat_out.reshape(n, OUT_DIM)
         self._steps += 1
         everyone = self._everyone
@@ -289,6 +401,9 @@ class SimpleCarVectorEnv(VectorEnv):
         info, terminated = OUTPUTS.batched_step(out, everyone, everyone)
         truncated = self._steps >= self.max_episode_steps
         done = terminated | truncated
+        if mode is _DISABLED:  # no reset here: the next step refuses these cars
+            self._done = done
+            return obs, out[:, O_REWARD], terminated, truncated, info
         if not done.any():
             return obs, out[:, O_REWARD], terminated, truncated, info
         rows = np.flatnonzero(done)
@@ -321,7 +436,7 @@ class SimpleCarVectorEnv(VectorEnv):
 
         By default a frame per car, as ``make_vec(..., "sync")`` renders and Gymnasium's
         vector ``RecordVideo`` and ``HumanRendering`` require. Each car keeps its own trail;
-        a car's trail restarts when its episode does.
+        a car's trail restarts when its episode does, whether or not that step is drawn.
         """
         if self.render_mode is None:
             gym.logger.warn("SimpleCarVectorEnv.render() called without render_mode='rgb_array'")
@@ -335,8 +450,6 @@ class SimpleCarVectorEnv(VectorEnv):
             ]
         frames = []
         for i, renderer in enumerate(self._renderers):
-            if self._steps[i] == 0:
-                renderer.reset()
             frames.append(
                 renderer.draw(
                     self._state[i],

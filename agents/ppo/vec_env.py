@@ -23,6 +23,7 @@ from stable_baselines3.common.vec_env.base_vec_env import (
 )
 
 from simplecar_env.reach import OUTPUTS
+from simplecar_env.validate import echo
 from simplecar_env.vector import SimpleCarVectorEnv
 
 _STEP_KEYS = (*OUTPUTS.values.names, *OUTPUTS.flags.names)  # what per_env_infos reads
@@ -37,7 +38,14 @@ class SimpleCarVecEnv(VecEnv):
     ``out_of_bounds``; :data:`simplecar_env.reach.OUTPUTS`) and ``TimeLimit.truncated``, plus
     ``terminal_observation`` when an episode ends (that env's values are then its last
     step's, as DummyVecEnv's); wrap it in ``VecMonitor`` for episode returns and lengths.
+    ``reset_infos`` holds each env's latest reset info, autoresets included, as DummyVecEnv's.
     ``render_mode="rgb_array"`` gives a frame per env (``render_cars=k``: the first k).
+
+    Every car lives in the one vector env, so ``set_options`` must give every env the same
+    options (arrays compared by value; different ones raise ``ValueError`` at reset), and
+    ``set_attr`` and ``env_method`` act on every env at once: ``indices`` naming only some
+    envs raise ``ValueError`` rather than reaching all of them. ``get_attr`` and
+    ``env_is_wrapped`` take any indices.
     """
 
     def __init__(self, n_envs: int, **env_kwargs: Any) -> None:
@@ -49,11 +57,13 @@ class SimpleCarVecEnv(VecEnv):
 
     def reset(self) -> VecEnvObs:
         options = self._options[0] or None
-        if any(o != self._options[0] for o in self._options):
+        if not all(_same_options(o, self._options[0]) for o in self._options):
             raise ValueError("SimpleCarVecEnv applies one set of reset options to every env")
         obs, info = self.venv.reset(seed=list(self._seeds), options=options)
-        distances = info["distance"].tolist()
-        self.reset_infos = [{"distance": d, "is_success": False} for d in distances]
+        reset = zip(info["distance"].tolist(), info["_distance"].tolist(), strict=True)
+        for i, (d, was_reset) in enumerate(reset):  # all, unless options hold a reset_mask
+            if was_reset:
+                self.reset_infos[i] = {"distance": d, "is_success": False}
         self._reset_seeds()
         self._reset_options()
         return obs
@@ -76,10 +86,13 @@ class SimpleCarVecEnv(VecEnv):
         ended = np.flatnonzero(dones).tolist()
         every = len(ended) == self.num_envs
         infos = OUTPUTS.per_env_infos(final if every else info, **extra)
+        distances = info["distance"]  # of the new episodes, where one began
         for i in ended:
             if not every:
                 infos[i].update({k: final[k][i].item() for k in _STEP_KEYS})
             infos[i]["terminal_observation"] = info["final_obs"][i]
+            # DummyVecEnv keeps each env's latest reset info, autoresets included.
+            self.reset_infos[i] = {"distance": distances[i].item(), "is_success": False}
         return obs, rewards.astype(np.float32), dones, infos
 
     def close(self) -> None:
@@ -91,11 +104,15 @@ class SimpleCarVecEnv(VecEnv):
         return list(frames) if frames is not None else [None]
 
     # -- attribute plumbing: every car shares the one underlying env ------------------------
+    # Reading is per index (every env reads the same value); writing and calling reach every
+    # car at once, so they take only indices naming every env, rather than silently acting
+    # on cars the caller did not name.
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         value = getattr(self.venv, attr_name)
         return [value for _ in self._get_indices(indices)]
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        self._every_env(indices, f"set_attr({attr_name!r})")
         setattr(self.venv, attr_name, value)
 
     def env_method(
@@ -105,8 +122,29 @@ class SimpleCarVecEnv(VecEnv):
         indices: VecEnvIndices = None,
         **method_kwargs: Any,
     ) -> list[Any]:
+        targets = self._every_env(indices, f"env_method({method_name!r})")
         result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
-        return [result for _ in self._get_indices(indices)]
+        return [result for _ in targets]
+
+    def _every_env(self, indices: VecEnvIndices, what: str) -> list[int]:
+        """``indices`` as a list, if it names each env exactly once; else ``ValueError``."""
+        targets = list(self._get_indices(indices))
+        if sorted(targets) != list(range(self.num_envs)):
+            raise ValueError(
+                f"SimpleCarVecEnv: {what} acts on all {self.num_envs} envs at once (they share "
+                f"one vector env), so indices must name each env once; got {echo(targets)}"
+            )
+        return targets
 
     def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
         return [False for _ in self._get_indices(indices)]
+
+
+def _same_options(a: dict[str, Any], b: dict[str, Any]) -> bool:
+    """Whether two envs' reset options are equal, key by key; arrays compared by value.
+
+    ``a != b`` would raise on a numpy array value ("truth value ... is ambiguous").
+    """
+    # A value numpy cannot make an array of (a ragged list) compares unequal, even to itself:
+    # the env would refuse it anyway.
+    return a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)

@@ -137,6 +137,51 @@ def test_the_direct_construction_takes_starts_outside_the_spawn_square_and_tiny_
             assert abs(gx) <= 400.0 and abs(gy) <= 400.0 and math.hypot(gx - x, gy - y) >= r
 
 
+@pytest.mark.parametrize("fraction", [1e-7, 1e-9, 1e-12, 0.0])
+def test_goals_near_the_limit_spread_over_all_four_corner_slivers(fraction):
+    # From the centre with r = √2·h·(1 − fraction) the region is four slivers at the corners,
+    # each a near-right triangle with legs ℓ = h − √(r² − h²) ≈ 2h·fraction along the sides.
+    h, r, n = 400.0, LIMIT * (1.0 - fraction), 400
+    rng = np.random.default_rng(0)
+    goals = np.array([starts.goal_beyond(rng, 0.0, 0.0, h, r) for _ in range(n)])
+    assert np.all(np.abs(goals) <= h) and np.all(np.hypot(goals[:, 0], goals[:, 1]) >= r)
+    quadrants = (goals[:, 0] > 0) * 2 + (goals[:, 1] > 0)
+    assert np.all(np.bincount(quadrants, minlength=4) >= 60)  # 100 expected, 4.6 σ margin
+    if fraction == 0.0:  # no area: the corners themselves, uniformly
+        assert np.all(np.abs(goals) == h)
+        return
+    assert not np.any(np.all(np.abs(goals) == h, axis=1))  # never a fallback corner
+    # Uniform in a sliver: the distance to the nearer side (x or y), over ℓ, has density
+    # 2(1 − s) on [0, 1]: mean 1/3, standard deviation √(1/18).
+    leg = h - math.sqrt((r - h) * (r + h))
+    for axis in (0, 1):
+        s = (h - np.abs(goals[:, axis])) / leg
+        assert np.all(s <= 1.0 + 1e-4)
+        assert abs(s.mean() - 1.0 / 3.0) <= 4.5 * math.sqrt(1.0 / 18.0 / n)
+
+
+@pytest.mark.parametrize("theta", [0.1, -math.pi, math.nextafter(math.pi, 0.0), -3.0, 1e-300])
+def test_a_given_heading_in_range_is_kept_bit_for_bit(theta):
+    env, venv = SimpleCarEnv(), SimpleCarVectorEnv(2)
+    start = {"start": [10.0, -20.0, theta, 0.0, 0.0]}
+    env.reset(seed=0, options=start)
+    venv.reset(seed=0, options=start)
+    assert env.state[2] == theta and np.all(venv.states[:, 2] == theta)
+    assert starts.wrap_heading(theta) == theta
+
+
+@pytest.mark.parametrize(
+    "theta", [math.pi, math.nextafter(-math.pi, -4.0), 7.0, -7.0, 3 * math.pi, 1e6, -1e6]
+)
+def test_a_given_heading_out_of_range_is_wrapped_into_minus_pi_to_pi(theta):
+    env = SimpleCarEnv()
+    env.reset(seed=0, options={"start": [10.0, -20.0, theta, 0.0, 0.0]})
+    wrapped = env.state[2]
+    assert -math.pi <= wrapped < math.pi  # just below −π used to come out as +π
+    assert math.isclose(math.cos(wrapped), math.cos(theta), abs_tol=1e-9)
+    assert math.isclose(math.sin(wrapped), math.sin(theta), abs_tol=1e-9)
+
+
 def test_every_start_in_the_arena_has_a_goal_under_a_valid_config():
     env = SimpleCarEnv(min_goal_distance=LIMIT * (1.0 - 1e-12))
     with deadline(30):

@@ -1,3 +1,5 @@
+import copy
+import pickle
 import sys
 import types
 
@@ -11,7 +13,8 @@ from simplecar_env.reach import OUTPUTS
 from simplecar_env.vector import SimpleCarVectorEnv
 
 KEYS = ("is_success", "distance", "out_of_bounds")
-MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
+MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP, AutoresetMode.DISABLED)
+DISABLED = AutoresetMode.DISABLED
 
 
 def assert_identical(got, want, path="info"):
@@ -21,6 +24,10 @@ def assert_identical(got, want, path="info"):
         assert list(got) == list(want), (path, list(got), list(want))
         for key in want:
             assert_identical(got[key], want[key], f"{path}[{key!r}]")
+    elif isinstance(want, tuple):  # what reset returns
+        assert len(got) == len(want), path
+        for i, (g, w) in enumerate(zip(got, want, strict=True)):
+            assert_identical(g, w, f"{path}[{i}]")
     elif isinstance(want, np.ndarray):
         assert (got.dtype, got.shape) == (want.dtype, want.shape), (path, got.dtype, want.dtype)
         if want.dtype == object:
@@ -103,6 +110,22 @@ MIXED = {
 }
 
 
+def partial_reset(native, sync, rng, mask):
+    """The same partial reset of both envs, with a random seed and options; their results."""
+    n = len(mask)
+    seed = [
+        None,
+        int(rng.integers(1000)),
+        [int(s) if s < 500 else None for s in rng.integers(1000, size=n)],
+    ][rng.integers(3)]
+    start = [*rng.uniform(-150, 150, 2), rng.uniform(-4, 4), 0.0, 0.0]  # θ wraps, both ways
+    extra = [{}, {"goal": rng.uniform(-150, 150, 2)}, {"start": start}][rng.integers(3)]
+    # Fresh dicts: sync pops the mask from the one it is given.
+    got = native.reset(seed=seed, options={"reset_mask": mask.copy(), **extra})
+    want = sync.reset(seed=seed, options={"reset_mask": mask.copy(), **extra})
+    return got, want
+
+
 @pytest.mark.parametrize("mode", MODES, ids=lambda m: m.value)
 @pytest.mark.parametrize("n", [1, 3, 10])
 def test_every_info_is_identical_to_the_sync_vector_envs(n, mode):
@@ -112,6 +135,7 @@ def test_every_info_is_identical_to_the_sync_vector_envs(n, mode):
     assert_identical(got[1], want[1], "reset info")
     rng = np.random.default_rng(n)
     seen = {"success": 0, "out_of_bounds": 0, "truncated": 0, "some": 0, "all": 0, "car 0": 0}
+    seen |= {"partial": 0, "pending kept": 0, "pending reset": 0}
     for t in range(600):
         # At rest first, so that every car is truncated on the same step; then mostly full
         # ahead, so that cars reach goals and walls within the short episodes.
@@ -130,10 +154,32 @@ def test_every_info_is_identical_to_the_sync_vector_envs(n, mode):
         seen["success"] += ended.get("is_success", np.zeros(n, bool)).sum()
         seen["out_of_bounds"] += ended.get("out_of_bounds", np.zeros(n, bool)).sum()
         seen["truncated"] += (want[3] & ~want[2]).sum()
+        # Partial resets: of the finished cars where nothing else resets them, and now and
+        # then of random cars (finished ones among them, under next-step autoreset).
+        done = want[2] | want[3]
+        masks = [done] if mode is DISABLED and done.any() else []
+        if t > 45 and (t % 37 == 0 or (done.any() and t % 5 == 0)):  # after the rest
+            mask = rng.random(n) < 0.4
+            mask[rng.integers(n)] = True
+            masks.append(mask)
+            if mode is AutoresetMode.NEXT_STEP:
+                seen["pending kept"] += (done & ~mask).any()
+                seen["pending reset"] += (done & mask).any()
+        for mask in masks:
+            got, want = partial_reset(native, sync, rng, mask)
+            assert_identical(got[0], want[0], f"step {t}: partial reset obs")
+            assert_identical(got[1], want[1], f"step {t}: partial reset info")
+            seen["partial"] += 1
     # Every layout of a step happened: the test saw what it checks.
-    assert seen["success"] and seen["out_of_bounds"] and seen["truncated"] and seen["all"]
-    if n > 1:
-        assert seen["some"] and seen["car 0"]
+    assert seen["success"] and seen["out_of_bounds"] and seen["truncated"] and seen["partial"]
+    if mode is DISABLED:
+        assert not seen["all"] and not seen["some"]  # step() never resets a car
+    else:
+        assert seen["all"]
+        if n > 1:
+            assert seen["some"] and seen["car 0"]
+    if mode is AutoresetMode.NEXT_STEP and n > 1:
+        assert seen["pending kept"] and seen["pending reset"]
 
 
 @pytest.mark.parametrize("mode", MODES, ids=lambda m: m.value)
@@ -142,8 +188,12 @@ def test_masks_are_read_only_and_values_fresh_every_step(mode):
     env.reset(seed=0)
     first = env.step(np.zeros((3, 2)))[4]
     kept = first["distance"].copy()
-    for _ in range(3):
-        info = env.step(np.ones((3, 2)))[4]
+    for t in range(5):
+        if t in (1, 3):  # partial resets (masks of their own): disabled autoreset needs them
+            mask = np.array([True, t == 1, True])
+            info = env.reset(options={"reset_mask": mask})[1]
+        else:
+            info = env.step(np.ones((3, 2)))[4]
         assert {"_distance", "_is_success"} <= set(info)
         for key, value in info.items():
             if key.startswith("_"):
@@ -203,8 +253,12 @@ def test_bad_actions_and_args_are_refused():
         env.step(np.zeros((2, 2)))
     with pytest.raises(ValueError, match="num_envs"):
         SimpleCarVectorEnv(0)
-    with pytest.raises(ValueError, match="autoreset_mode"):
-        SimpleCarVectorEnv(2, autoreset_mode="disabled")
+    for mode in ("never", [], {"mode": "next_step"}):  # unhashable ones too: ValueError
+        with pytest.raises(ValueError, match="autoreset_mode"):
+            SimpleCarVectorEnv(2, autoreset_mode=mode)
+    for mode in ("disabled", "Disabled", DISABLED):
+        env = SimpleCarVectorEnv(2, autoreset_mode=mode)
+        assert env.autoreset_mode is DISABLED and env.metadata["autoreset_mode"] is DISABLED
     with pytest.raises(ValueError, match="goal_radus"):
         SimpleCarVectorEnv(2, goal_radus=3)
 
@@ -363,3 +417,144 @@ def test_a_nan_action_of_a_car_being_autoreset_is_ignored_as_sync_ignores_it():
     with pytest.raises(ValueError, match="env 0"):
         native.step(nan)
     assert np.array_equal(native.states, before)
+
+
+# -- partial resets and disabled autoreset ----------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "mask, error",
+    [
+        ([True, False, True], TypeError),  # not an ndarray
+        (np.ones(2, bool), ValueError),  # the wrong shape
+        (np.ones(3, int), TypeError),  # not bools
+        (np.zeros(3, bool), ValueError),  # resets no car
+    ],
+    ids=["list", "shape", "dtype", "none"],
+)
+def test_a_bad_reset_mask_is_refused_as_sync_refuses_it_changing_nothing(mask, error):
+    native, sync = native_and_sync(3)
+    twin = SimpleCarVectorEnv(3)
+    for env in (native, sync, twin):
+        env.reset(seed=0)
+    with pytest.raises(error, match="reset_mask"):
+        sync.reset(seed=5, options={"reset_mask": mask})
+    with pytest.raises(error, match="reset_mask"):
+        native.reset(seed=5, options={"reset_mask": mask})
+    assert np.array_equal(native.states, twin.states)
+    actions = np.full((3, 2), 0.5)
+    assert_identical(native.step(actions)[0], twin.step(actions)[0])  # generators untouched
+    assert np.array_equal(native.reset()[0], twin.reset()[0])
+
+
+def test_a_partial_reset_needs_a_full_one_first_and_leaves_the_callers_options_alone():
+    env = SimpleCarVectorEnv(2)
+    with pytest.raises(RuntimeError, match="full reset"):
+        env.reset(options={"reset_mask": np.array([True, False])})
+    env.reset(seed=0)
+    before = env.states
+    options = {"reset_mask": np.array([False, True]), "goal": [10.0, 20.0]}
+    obs, info = env.reset(seed=3, options=options)
+    assert list(options) == ["reset_mask", "goal"]  # sync would have popped the mask
+    assert np.array_equal(env.states[0], before[0]) and np.array_equal(env.goals[1], [10, 20])
+    assert info["_distance"].tolist() == [False, True] and info["distance"][0] == 0.0
+
+
+def test_disabled_autoreset_refuses_to_step_a_finished_car_as_sync_does():
+    native, sync = native_and_sync(2, DISABLED, max_episode_steps=3)
+    native.reset(seed=0)
+    sync.reset(seed=0)
+    actions = np.zeros((2, 2), dtype=np.float32)
+    for _ in range(3):
+        got, want = native.step(actions), sync.step(actions)
+        for g, w in zip(got, want, strict=True):
+            assert_identical(g, w)
+    assert want[3].all()  # both truncated, neither reset
+    before = native.states
+    with pytest.raises(AssertionError):
+        sync.step(actions)  # sync's refusal (it raises before stepping env 0 here)
+    with pytest.raises(RuntimeError, match=r"env\(s\) \[0, 1\].*reset_mask"):
+        native.step(actions)
+    assert np.array_equal(native.states, before)
+    got = native.reset(options={"reset_mask": np.array([True, False])})
+    want = sync.reset(options={"reset_mask": np.array([True, False])})
+    assert_identical(got, want)
+    with pytest.raises(RuntimeError, match=r"env\(s\) \[1\]"):
+        native.step(actions)  # car 1 is still finished (sync would step car 0, then refuse)
+    got = native.reset(seed=[None, 9], options={"reset_mask": np.array([False, True])})
+    want = sync.reset(seed=[None, 9], options={"reset_mask": np.array([False, True])})
+    assert_identical(got, want)
+    for t in range(3):  # both run new episodes of 3 steps, counted from their resets
+        got, want = native.step(actions), sync.step(actions)
+        for g, w in zip(got, want, strict=True):
+            assert_identical(g, w)
+        assert want[3].all() == (t == 2)
+
+
+def test_an_integer_seed_of_any_kind_seeds_the_envs_own_generator():
+    env, twin = SimpleCarVectorEnv(2), SimpleCarVectorEnv(2)
+    env.reset(seed=np.int64(5))
+    twin.reset(seed=5)
+    assert env.np_random_seed == twin.np_random_seed == 5  # as VectorEnv.reset seeds it
+    assert env.np_random.bit_generator.state == twin.np_random.bit_generator.state
+    assert np.array_equal(env.states, twin.states)
+
+
+# -- copies, pickles and frames -----------------------------------------------------------------
+
+
+def pickled(env):
+    return pickle.loads(pickle.dumps(env))
+
+
+def step_and_reset_finished(env, actions):
+    """A step; under disabled autoreset, then a partial reset of the cars that finished."""
+    result = env.step(actions)
+    done = result[2] | result[3]
+    if env.autoreset_mode is DISABLED and done.any():
+        env.reset(options={"reset_mask": done})
+    return result
+
+
+@pytest.mark.parametrize("mode", MODES, ids=lambda m: m.value)
+@pytest.mark.parametrize("clone", [copy.deepcopy, pickled], ids=["deepcopy", "pickle"])
+def test_a_copy_or_a_pickle_carries_on_exactly_as_the_original(clone, mode):
+    env = SimpleCarVectorEnv(3, render_mode="rgb_array", autoreset_mode=mode, **MIXED)
+    env.reset(seed=4)
+    rng = np.random.default_rng(0)
+    for _ in range(25):
+        step_and_reset_finished(env, rng.uniform((0.2, -1.0), (1.0, 1.0), (3, 2)))
+    env.render()  # its renderers hold pygame objects: the copy makes its own
+    twin = clone(env)
+    env.close_extras()  # the copy's trails start afresh, so for comparing frames, these too
+    for t in range(80):
+        actions = rng.uniform((0.2, -1.0), (1.0, 1.0), (3, 2))
+        if t == 30:  # a partial reset, from the last observation each one kept
+            mask = np.array([False, True, False])
+            got = twin.reset(seed=8, options={"reset_mask": mask})
+            want = env.reset(seed=8, options={"reset_mask": mask})
+            assert_identical(got, want)
+        got, want = step_and_reset_finished(twin, actions), step_and_reset_finished(env, actions)
+        for k, name in enumerate(("obs", "reward", "terminated", "truncated", "info")):
+            assert_identical(got[k], want[k], f"step {t}: {name}")
+        for key, value in got[4].items():
+            if key.startswith("_"):  # the shared mask is read-only in the copy too
+                assert not value.flags.writeable, key
+        assert np.array_equal(twin.states, env.states) and np.array_equal(twin.goals, env.goals)
+        if t % 9 == 0:
+            frames, expected = twin.render(), env.render()
+            assert all(np.array_equal(f, e) for f, e in zip(frames, expected, strict=True))
+
+
+@pytest.mark.parametrize("mode", MODES, ids=lambda m: m.value)
+def test_trails_restart_with_each_episode_however_seldom_frames_are_drawn(mode):
+    native, sync = native_and_sync(3, mode, render_mode="rgb_array", max_episode_steps=7)
+    native.reset(seed=2)
+    sync.reset(seed=2)
+    actions = np.full((3, 2), 0.8, dtype=np.float32)
+    for t in range(1, 31):
+        got, want = step_and_reset_finished(native, actions), step_and_reset_finished(sync, actions)
+        assert_identical(got[0], want[0])
+        if t % 5 == 0:  # never on a step that resets (7 and 5 are coprime)
+            frames, expected = native.render(), sync.render()
+            assert all(np.array_equal(f, e) for f, e in zip(frames, expected, strict=True)), t

@@ -22,6 +22,7 @@ def test_adapter_matches_dummy_vec_env_transition_for_transition(n, config):
     ours.seed(11)
     ref.seed(11)
     assert np.array_equal(ours.reset(), ref.reset())
+    assert ours.reset_infos == ref.reset_infos
     rng = np.random.default_rng(0)
     low = (0.2, -1.0) if config else (-1.0, -1.0)
     dones = 0
@@ -36,6 +37,7 @@ def test_adapter_matches_dummy_vec_env_transition_for_transition(n, config):
             assert ("terminal_observation" in gi) == ("terminal_observation" in wi)
             if "terminal_observation" in wi:
                 assert np.array_equal(gi["terminal_observation"], wi["terminal_observation"])
+        assert ours.reset_infos == ref.reset_infos  # autoresets refresh them
         dones += got[2].sum()
     assert dones >= 5 * n
 
@@ -59,3 +61,39 @@ def test_attribute_plumbing():
     images = env.get_images()  # a frame per env, as DummyVecEnv's
     assert len(images) == 3 and all(i.shape == (512, 512, 3) for i in images)
     assert len(SimpleCarVecEnv(3, render_mode="rgb_array", render_cars=1).get_images()) == 1
+
+
+def dummy(n, **kwargs):
+    return DummyVecEnv([lambda: gym.make("SimpleCar-v0", **kwargs) for _ in range(n)])
+
+
+def test_reset_options_holding_arrays_are_taken_as_dummy_vec_env_takes_them():
+    options = {"start": np.array([10.0, -20.0, 0.3, 0.0, 0.0]), "goal": np.array([100.0, 50.0])}
+    ours, ref = SimpleCarVecEnv(3), dummy(3)
+    for env in (ours, ref):
+        env.seed(3)
+        # Equal, but separate arrays: `!=` on the dicts would compare them elementwise.
+        env.set_options([{k: v.copy() for k, v in options.items()} for _ in range(3)])
+    assert np.array_equal(ours.reset(), ref.reset())
+    assert ours.reset_infos == ref.reset_infos
+    ours.set_options([options, options, {"goal": np.array([0.0, 0.0])}])
+    with pytest.raises(ValueError, match="one set of reset options"):
+        ours.reset()
+
+
+def test_set_attr_and_env_method_refuse_indices_naming_only_some_envs():
+    env = SimpleCarVecEnv(3)
+    env.seed(0)
+    env.reset()
+    states = env.venv.states
+    for indices in ([0], 1, [0, 0, 1], [0, 1, 2, 3]):
+        with pytest.raises(ValueError, match="indices must name each env once"):
+            env.env_method("reset", indices=indices)  # it would reset every car
+        with pytest.raises(ValueError, match="indices must name each env once"):
+            env.set_attr("max_episode_steps", 5, indices=indices)  # it would set every car's
+    assert np.array_equal(env.venv.states, states)
+    assert env.get_attr("max_episode_steps") == [400] * 3
+    # Indices naming every env, in any order, act on them all, as DummyVecEnv's would.
+    env.set_attr("max_episode_steps", 5, indices=[2, 0, 1])
+    assert env.get_attr("max_episode_steps", indices=[1]) == [5]
+    assert len(env.env_method("reset", seed=0, indices=range(3))) == 3
