@@ -15,6 +15,7 @@ from simplecar_env.reach import (
     CAR_DIM,
     GX,
     KERNEL_DTYPES,
+    O_DISTANCE,
     O_FORCE,
     O_TORQUE,
     OBS_DIM,
@@ -86,8 +87,9 @@ class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
     constructed directly, so every reset takes bounded time.
     ``reset(options={"start": [x, y, θ, v, ω], "goal": [gx, gy]})`` sets either or both
     exactly (start inside the arena, |v| ≤ max_speed, |ω| ≤ max_turn_rate; a heading outside
-    [-π, π) is wrapped into it; a start with no such goal is refused). A refused ``reset`` raises ``ValueError`` and changes nothing,
-    not even the RNG that ``seed`` would have reseeded.
+    [-π, π) is wrapped into it; a start with no such goal is refused). A refused ``reset``
+    raises ``ValueError`` and changes nothing, not even the RNG that ``seed`` would have
+    reseeded.
 
     ## Episode end
     - terminated, success: distance ≤ ``goal_radius`` (20 cm); ``info["is_success"]`` is
@@ -175,12 +177,12 @@ class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
         self._has_reset = True
         self._elapsed_steps = 0
         x, y, _, _, _, gx, gy = self._cars[0].tolist()
-        distance = math.hypot(gx - x, gy - y)
+        self._out[O_DISTANCE] = math.hypot(gx - x, gy - y)
         if self._renderer is not None:
             self._renderer.reset()
         if self.render_mode == "human":
             self.render()
-        return obs, {"distance": distance, "is_success": False}
+        return obs, OUTPUTS.row_reset_info(self._out)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if not self._has_reset:

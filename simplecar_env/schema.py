@@ -191,6 +191,18 @@ class OutputSchema:
         """
         return self._batched_reset(out, everyone)  # type: ignore[no-any-return]
 
+    def row_reset_info(self, row: np.ndarray) -> dict[str, Any]:
+        """One car's reset ``info`` from its row: the :attr:`reset` keys as Python scalars."""
+        v = row.tolist()
+        return {
+            k: v[self.flag(k)] > 0.0 if k in self.flags.names else v[self.value(k)]
+            for k in self.reset
+        }
+
+    def car_info(self, info: dict[str, Any], i: int, keys: Sequence[str]) -> dict[str, Any]:
+        """Car ``i``'s entries ``keys`` of a batched ``info``, as Python scalars."""
+        return {k: info[k][i].item() for k in keys}
+
     def reset_first(self, info: dict[str, Any]) -> dict[str, Any]:
         """A :meth:`batched_step` info with the :attr:`reset` keys (and masks) moved first.
 

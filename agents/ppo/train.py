@@ -355,7 +355,8 @@ def prepare(args: argparse.Namespace) -> tuple[TrainConfig, Path, bool]:
         if not (run_dir / CONFIG_FILE).is_file():
             raise FileNotFoundError(f"not a run folder (no {CONFIG_FILE}): {run_dir}")
         cfg = load_run_config(run_dir).override(updates)
-        plan_resume(run_dir, cfg, trust_pickle=args.trust_pickle)  # refuses what cannot go on
+        # Refuses early what cannot go on; train() plans again under the lock, where it counts.
+        plan_resume(run_dir, cfg, trust_pickle=args.trust_pickle)
         return cfg, run_dir, True
     base = TrainConfig.from_yaml(args.config) if args.config is not None else TrainConfig()
     cfg = base.override(updates).resolved()

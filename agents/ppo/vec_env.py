@@ -60,10 +60,9 @@ class SimpleCarVecEnv(VecEnv):
         if not all(_same_options(o, self._options[0]) for o in self._options):
             raise ValueError("SimpleCarVecEnv applies one set of reset options to every env")
         obs, info = self.venv.reset(seed=list(self._seeds), options=options)
-        reset = zip(info["distance"].tolist(), info["_distance"].tolist(), strict=True)
-        for i, (d, was_reset) in enumerate(reset):  # all, unless options hold a reset_mask
-            if was_reset:
-                self.reset_infos[i] = {"distance": d, "is_success": False}
+        first = OUTPUTS.reset[0]
+        for i in np.flatnonzero(info["_" + first]).tolist():  # all, unless a reset_mask
+            self.reset_infos[i] = OUTPUTS.car_info(info, i, OUTPUTS.reset)
         self._reset_seeds()
         self._reset_options()
         return obs
@@ -86,13 +85,12 @@ class SimpleCarVecEnv(VecEnv):
         ended = np.flatnonzero(dones).tolist()
         every = len(ended) == self.num_envs
         infos = OUTPUTS.per_env_infos(final if every else info, **extra)
-        distances = info["distance"]  # of the new episodes, where one began
         for i in ended:
             if not every:
-                infos[i].update({k: final[k][i].item() for k in _STEP_KEYS})
+                infos[i].update(OUTPUTS.car_info(final, i, _STEP_KEYS))
             infos[i]["terminal_observation"] = info["final_obs"][i]
             # DummyVecEnv keeps each env's latest reset info, autoresets included.
-            self.reset_infos[i] = {"distance": distances[i].item(), "is_success": False}
+            self.reset_infos[i] = OUTPUTS.car_info(info, i, OUTPUTS.reset)
         return obs, rewards.astype(np.float32), dones, infos
 
     def close(self) -> None:
