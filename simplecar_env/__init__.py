@@ -1,7 +1,9 @@
-"""simplecar_env: the 2D "simple car" as a Gymnasium environment.
+"""simplecar_env: the 2D "simple car" as a Gymnasium environment, and a suite of tasks.
 
-``import simplecar_env`` registers ``SimpleCar-v0``; ``gym.make("simplecar_env:SimpleCar-v0")``
-imports and registers it in one go.
+``import simplecar_env`` registers ``SimpleCar-v0`` (reach a goal point),
+``SimpleCarArrive-v0`` (reach it and stop), ``SimpleCarTour-v0`` (visit K goal points in order)
+and ``SimpleCarObstacles-v0`` (reach it past disk obstacles, with range sensing);
+``gym.make("simplecar_env:SimpleCar-v0")`` imports and registers them in one go.
 """
 
 from __future__ import annotations
@@ -11,38 +13,53 @@ from gymnasium.envs.registration import register, registry
 from simplecar_env.config import EnvConfig, resolve_config
 from simplecar_env.dynamics import CarParams, step
 from simplecar_env.env import SimpleCarEnv
+from simplecar_env.tasks import ENV_ID, TASK_IDS, task_of
 
 __all__ = [
     "ENV_ID",
+    "TASK_IDS",
     "CarParams",
     "EnvConfig",
     "SimpleCarEnv",
     "make_env",
     "resolve_config",
     "step",
+    "task_of",
 ]
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
-ENV_ID = "SimpleCar-v0"
+# The class names of each task's env and vector env, in simplecar_env.env / .vector.
+_CLASSES = {
+    "SimpleCar-v0": "SimpleCar",
+    "SimpleCarArrive-v0": "SimpleCarArrive",
+    "SimpleCarTour-v0": "SimpleCarTour",
+    "SimpleCarObstacles-v0": "SimpleCarObstacles",
+}
+for _env_id in TASK_IDS:
+    if _env_id not in registry:
+        register(
+            id=_env_id,
+            entry_point=f"simplecar_env.env:{_CLASSES[_env_id]}Env",
+            vector_entry_point=f"simplecar_env.vector:{_CLASSES[_env_id]}VectorEnv",
+            max_episode_steps=task_of(_env_id).config_class().max_episode_steps,
+        )
 
-if ENV_ID not in registry:
-    register(
-        id=ENV_ID,
-        entry_point="simplecar_env.env:SimpleCarEnv",
-        vector_entry_point="simplecar_env.vector:SimpleCarVectorEnv",
-        max_episode_steps=EnvConfig().max_episode_steps,
-    )
 
+def make_env(  # noqa: ANN201
+    config=None,  # noqa: ANN001
+    render_mode: str | None = None,
+    *,
+    task: str = ENV_ID,
+    **overrides,  # noqa: ANN003
+):
+    """``gym.make(task)`` with the config's own ``max_episode_steps`` applied.
 
-def make_env(config=None, render_mode: str | None = None, **overrides):  # noqa: ANN001, ANN201
-    """``gym.make("SimpleCar-v0")`` with the config's own ``max_episode_steps`` applied.
-
-    ``gym.make`` takes truncation from the registry (400 steps); this passes the config's
-    value instead, so a YAML file's ``max_episode_steps`` takes effect.
+    ``gym.make`` takes truncation from the registry (400 steps for SimpleCar-v0); this
+    passes the config's value instead, so a YAML file's ``max_episode_steps`` takes effect.
     """
     import gymnasium as gym
 
-    cfg = resolve_config(config, **overrides)
+    cfg = resolve_config(config, task_of(task).config_class, **overrides)
     return gym.make(
-        ENV_ID, render_mode=render_mode, max_episode_steps=cfg.max_episode_steps, config=cfg
+        task, render_mode=render_mode, max_episode_steps=cfg.max_episode_steps, config=cfg
     )

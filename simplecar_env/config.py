@@ -123,28 +123,39 @@ class EnvConfig(ConfigFile):
             CarParams.from_dict(car)  # names an unknown key before merging
             data["car"].update(car)
         data.update(overrides)
-        return EnvConfig.from_dict(data)
+        return type(self).from_dict(data)
 
 
 EnvConfigLike = EnvConfig | Mapping[str, Any] | str | os.PathLike[str] | None
 
 
-def resolve_config(config: EnvConfigLike, **overrides: Any) -> EnvConfig:
-    """An :class:`EnvConfig` from a config, mapping, YAML path or None, plus overrides."""
+def resolve_config(
+    config: EnvConfigLike, cls: type[EnvConfig] = EnvConfig, **overrides: Any
+) -> EnvConfig:
+    """A ``cls`` (a task's config class) from a config, mapping, YAML path or None, plus overrides.
+
+    A config of another class (SimpleCar-v0's for a task's) is converted through its fields,
+    so that one ``env.yaml`` of shared fields serves every task; a field ``cls`` lacks is
+    refused, naming it.
+    """
     if config is None:
-        base = EnvConfig()
-    elif isinstance(config, EnvConfig):
+        base = cls()
+    elif isinstance(config, cls):  # a task's config is also a SimpleCar-v0 one
         base = config
+    elif isinstance(config, EnvConfig):
+        base = cls.from_dict(config.to_dict())
     elif isinstance(config, Mapping):
-        base = EnvConfig.from_dict(config)
+        base = cls.from_dict(config)
     elif isinstance(config, (str, os.PathLike)):
-        base = EnvConfig.from_yaml(config)
+        base = cls.from_yaml(config)
     else:
         raise ValueError(f"config must be an EnvConfig, mapping or YAML path, got {echo(config)}")
     return base.replace(**overrides) if overrides else base
 
 
-def env_reference(label: str, value: Any) -> str | dict[str, Any] | None:
+def env_reference(
+    label: str, value: Any, cls: type[EnvConfig] = EnvConfig
+) -> str | dict[str, Any] | None:
     """A tool config's ``env`` field checked: a YAML path, a mapping or None, that resolves.
 
     Returns it as stored (a path as a string, a mapping as a plain dict); a bad value, or one
@@ -155,7 +166,7 @@ def env_reference(label: str, value: Any) -> str | dict[str, Any] | None:
     if value is not None and not isinstance(value, (str, Mapping)):
         raise ValueError(f"{label} must be a YAML path, a mapping or null, got {echo(value)}")
     try:
-        resolve_config(value)
+        resolve_config(value, cls)
     except (ValueError, FileNotFoundError) as exc:
         raise ValueError(f"{label}: {exc}") from None
     return dict(value) if isinstance(value, Mapping) else value

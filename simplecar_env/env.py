@@ -1,35 +1,173 @@
-"""SimpleCar-v0: the Gymnasium adapter around :mod:`simplecar_env.dynamics`."""
+"""The one Gymnasium adapter around :mod:`simplecar_env.dynamics`, for every task of the suite.
+
+:class:`TaskEnv` is generic: a :class:`~simplecar_env.task.Task` supplies the config class, the
+spaces, the compiled kernels and the episode starts. Each registered env is a subclass that
+names its task and carries its spec as its docstring; none adds behaviour.
+"""
 
 from __future__ import annotations
 
-import math
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
 
-from simplecar_env import reach, starts
+from simplecar_env import arrive, obstacles, reach, tour
 from simplecar_env.config import EnvConfigLike, resolve_config
 from simplecar_env.dynamics import ACTION_DIM, STATE_DIM
-from simplecar_env.reach import (
-    CAR_DIM,
-    GX,
-    KERNEL_DTYPES,
-    O_DISTANCE,
-    O_FORCE,
-    O_TORQUE,
-    OBS_DIM,
-    OUT_DIM,
-    OUTPUTS,
-)
+from simplecar_env.reach import KERNEL_DTYPES
+from simplecar_env.task import GX, Task
 from simplecar_env.validate import echo
 
-_transition = reach.transition
-_single_step = OUTPUTS.single_step
+__all__ = [
+    "SimpleCarArriveEnv",
+    "SimpleCarEnv",
+    "SimpleCarObstaclesEnv",
+    "SimpleCarTourEnv",
+    "TaskEnv",
+]
+
 _ACTION_SHAPE = (ACTION_DIM,)
+_ROWS = np.zeros(1, dtype=np.int64)  # observe_rows' rows argument for the one car
 
 
-class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
+class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
+    """One car on one :class:`~simplecar_env.task.Task` (the class attribute ``task``).
+
+    See the registered subclasses for the specs: :class:`SimpleCarEnv` (SimpleCar-v0),
+    :class:`SimpleCarArriveEnv`, :class:`SimpleCarTourEnv`, :class:`SimpleCarObstaclesEnv`.
+    """
+
+    task: ClassVar[Task]
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
+
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        config: EnvConfigLike = None,
+        **overrides: Any,
+    ) -> None:
+        task = self.task
+        self.config = resolve_config(config, task.config_class, **overrides)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be one of {self.metadata['render_modes']} or None, "
+                f"got {render_mode!r}"
+            )
+        self.render_mode = render_mode
+        # render_fps follows dt so recorded video plays in real time.
+        self.metadata = {**self.metadata, "render_fps": round(1.0 / self.config.car.dt)}
+        self.observation_space, self.action_space = task.spaces(self.config)
+
+        self._params = task.pack_params(self.config)
+        # One row (x, y, θ, v, ω, gx, gy, task columns …): the kernels take it as one buffer.
+        self._cars = np.zeros((1, task.row_dim(self.config)))
+        self._obs = np.zeros(task.obs_dim(self.config), dtype=np.float32)
+        self._out = np.zeros(task.outputs.width)  # the last step's results, for the readout
+        self._renderer: Any = None
+        self._has_reset = False
+        self._elapsed_steps = 0
+        self._derive()
+
+    def _derive(self) -> None:
+        """Views and the task's functions, held here for the step's fast path; not pickled."""
+        self._state = self._cars[:, :STATE_DIM]
+        self._goal = self._cars[:, GX : GX + 2]
+        self._transition = self.task.transition
+        self._single_step = self.task.outputs.single_step
+
+    # -- the Gymnasium API --------------------------------------------------------------
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        task = self.task
+        # Options first: a refused reset must leave everything as it was, the RNG included.
+        parsed = task.parse_options(options, self.config)
+        super().reset(seed=seed)
+        self._cars[0] = task.sample(self.np_random, self.config, parsed)
+        obs = np.empty_like(self._obs)
+        task.observe_rows(self._cars, _ROWS, obs.reshape(1, -1), self._params)
+        self._out[:] = 0.0
+        task.reset_outputs(self._cars[0], self._out, self.config)
+        self._has_reset = True
+        self._elapsed_steps = 0
+        if self._renderer is not None:
+            self._renderer.reset()
+        if self.render_mode == "human":
+            self.render()
+        return obs, task.outputs.row_reset_info(self._out)
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if not self._has_reset:
+            raise RuntimeError(f"{type(self).__name__}.step() called before reset()")
+        # The fast path is a float32/float64 ndarray; every other input takes the slow one.
+        a = action if type(action) is np.ndarray else reach.kernel_actions(action)
+        if a.shape != _ACTION_SHAPE:
+            raise ValueError(f"action must have shape {_ACTION_SHAPE}, got {a.shape}")
+        if a.dtype not in KERNEL_DTYPES:
+            a = reach.kernel_actions(a)
+        if self._transition(self._cars, a, self._params, self._obs, self._out) >= 0:
+            raise ValueError(f"action must be finite, got {echo(action)}")
+        self._elapsed_steps += 1
+        reward, terminated, info = self._single_step(self._out)
+        if self.render_mode == "human":
+            self.render()
+        return self._obs.copy(), reward, terminated, False, info
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn(
+                f"{type(self).__name__}.render() called without a render_mode; pass "
+                'render_mode="rgb_array" or "human" to gym.make.'
+            )
+            return None
+        if self._renderer is None:
+            from simplecar_env.rendering import Renderer
+
+            self._renderer = Renderer(
+                self.config, self.render_mode, self.metadata["render_fps"], self.task.env_id
+            )
+        outputs = self.task.outputs
+        return self._renderer.draw(
+            self._state[0],
+            self._goal[0],
+            self._elapsed_steps * self.config.car.dt,
+            self._out[outputs.value("force")],
+            self._out[outputs.value("torque")],
+            self.task.scene(self._cars[0], self.config),
+        )
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # -- read-only views for tools and tests --------------------------------------------
+    @property
+    def state(self) -> np.ndarray:
+        """The physical state (x, y, θ, v, ω), a copy."""
+        return self._state[0].copy()
+
+    @property
+    def goal(self) -> np.ndarray:
+        """The current target (gx, gy) [cm], a copy."""
+        return self._goal[0].copy()
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_renderer"] = None  # pygame surfaces don't pickle; a new one is made lazily
+        for key in ("_state", "_goal", "_transition", "_single_step"):
+            del state[key]  # rebuilt by _derive, so that views stay views
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._derive()
+
+
+# Each registered class names gym.Env among its direct bases again (the MRO is unchanged): tools
+# such as skrl's wrap_env recognise an env by its class's direct bases only.
+class SimpleCarEnv(TaskEnv, gym.Env):
     r"""Drive a rigid disk that always moves along its own heading to a goal point.
 
     ## Description
@@ -134,115 +272,29 @@ class SimpleCarEnv(gym.Env[np.ndarray, np.ndarray]):
     - v0: initial release.
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
+    task = reach.TASK
 
-    def __init__(
-        self,
-        render_mode: str | None = None,
-        config: EnvConfigLike = None,
-        **overrides: Any,
-    ) -> None:
-        self.config = resolve_config(config, **overrides)
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be one of {self.metadata['render_modes']} or None, "
-                f"got {render_mode!r}"
-            )
-        self.render_mode = render_mode
-        # render_fps follows dt so recorded video plays in real time.
-        self.metadata = {**self.metadata, "render_fps": round(1.0 / self.config.car.dt)}
-        self.observation_space, self.action_space = reach.spaces_of(self.config)
 
-        self._params = reach.pack_params(self.config)
-        # One row (x, y, θ, v, ω, gx, gy): the kernels take state and goal as one buffer.
-        self._cars = np.zeros((1, CAR_DIM))
-        self._state = self._cars[:, :STATE_DIM]  # views, for reading
-        self._goal = self._cars[:, GX:]
-        self._obs = np.zeros(OBS_DIM, dtype=np.float32)
-        self._out = np.zeros(OUT_DIM)  # the last step's results, for the renderer's readout
-        self._renderer: Any = None
-        self._has_reset = False
-        self._elapsed_steps = 0
+class SimpleCarArriveEnv(TaskEnv, gym.Env):
+    __doc__ = arrive.SPEC
+    task = arrive.TASK
 
-    # -- the Gymnasium API --------------------------------------------------------------
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict[str, Any]]:
-        # Options first: a refused reset must leave everything as it was, the RNG included.
-        start, goal = starts.parse_reset_options(options, self.config)
-        super().reset(seed=seed)
-        self._cars[0] = starts.sample_car(self.np_random, self.config, start, goal)
-        obs = reach.observe(self._cars)
-        self._out[:] = 0.0
-        self._has_reset = True
-        self._elapsed_steps = 0
-        x, y, _, _, _, gx, gy = self._cars[0].tolist()
-        self._out[O_DISTANCE] = math.hypot(gx - x, gy - y)
-        if self._renderer is not None:
-            self._renderer.reset()
-        if self.render_mode == "human":
-            self.render()
-        return obs, OUTPUTS.row_reset_info(self._out)
 
-    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        if not self._has_reset:
-            raise RuntimeError("SimpleCarEnv.step() called before reset()")
-        # The fast path is a float32/float64 ndarray; every other input takes the slow one.
-        a = action if type(action) is np.ndarray else reach.kernel_actions(action)
-        if a.shape != _ACTION_SHAPE:
-            raise ValueError(f"action must have shape {_ACTION_SHAPE}, got {a.shape}")
-        if a.dtype not in KERNEL_DTYPES:
-            a = reach.kernel_actions(a)
-        if _transition(self._cars, a, self._params, self._obs, self._out) >= 0:
-            raise ValueError(f"action must be finite, got {echo(action)}")
-        self._elapsed_steps += 1
-        reward, terminated, info = _single_step(self._out)
-        if self.render_mode == "human":
-            self.render()
-        return self._obs.copy(), reward, terminated, False, info
-
-    def render(self) -> np.ndarray | None:
-        if self.render_mode is None:
-            gym.logger.warn(
-                "SimpleCarEnv.render() called without a render_mode; pass "
-                'render_mode="rgb_array" or "human" to gym.make.'
-            )
-            return None
-        if self._renderer is None:
-            from simplecar_env.rendering import Renderer
-
-            self._renderer = Renderer(self.config, self.render_mode, self.metadata["render_fps"])
-        return self._renderer.draw(
-            self._state[0],
-            self._goal[0],
-            self._elapsed_steps * self.config.car.dt,
-            self._out[O_FORCE],
-            self._out[O_TORQUE],
-        )
-
-    def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
-
-    # -- read-only views for tools and tests --------------------------------------------
-    @property
-    def state(self) -> np.ndarray:
-        """The physical state (x, y, θ, v, ω), a copy."""
-        return self._state[0].copy()
+class SimpleCarTourEnv(TaskEnv, gym.Env):
+    __doc__ = tour.SPEC
+    task = tour.TASK
 
     @property
-    def goal(self) -> np.ndarray:
-        """The goal (gx, gy) [cm], a copy."""
-        return self._goal[0].copy()
+    def goals(self) -> np.ndarray:
+        """The tour's waypoints (K, 2) [cm], in order, a copy."""
+        return tour.waypoints(self._cars[0]).copy()
 
-    def __getstate__(self) -> dict[str, Any]:
-        state = self.__dict__.copy()
-        state["_renderer"] = None  # pygame surfaces don't pickle; a new one is made lazily
-        del state["_state"], state["_goal"]  # views of _cars: rebuilt so they stay views
-        return state
 
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__dict__.update(state)
-        self._state = self._cars[:, :STATE_DIM]
-        self._goal = self._cars[:, GX:]
+class SimpleCarObstaclesEnv(TaskEnv, gym.Env):
+    __doc__ = obstacles.SPEC
+    task = obstacles.TASK
+
+    @property
+    def obstacles(self) -> np.ndarray:
+        """The obstacles (M, 3): x, y, radius [cm], a copy; a radius-0 row is no obstacle."""
+        return obstacles.obstacle_rows(self._cars[0]).copy()

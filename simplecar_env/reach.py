@@ -1,11 +1,11 @@
 """The reach task of SimpleCar-v0: its observation, outputs, compiled kernels and episode starts.
 
-Shared by :class:`~simplecar_env.env.SimpleCarEnv` (N = 1) and
-:class:`~simplecar_env.vector.SimpleCarVectorEnv` (N cars): both call :func:`transition` and
+:data:`TASK` hands them to the generic :class:`~simplecar_env.env.TaskEnv` (N = 1) and
+:class:`~simplecar_env.vector.TaskVectorEnv` (N cars): both call :func:`transition` and
 :func:`observe_rows`, and draw episode starts with :mod:`simplecar_env.starts`, so there is one
-copy of each. The kernel's
-per-car results are declared once, in :data:`OUTPUTS`; its columns, the reward terms and every
-``info`` follow from that declaration (:mod:`simplecar_env.schema`).
+copy of each. The kernel's per-car results are declared once, in :data:`OUTPUTS`; its columns,
+the reward terms and every ``info`` follow from that declaration (:mod:`simplecar_env.schema`).
+The observation's first eight entries are every task's: the suite's tasks append to them.
 """
 
 from __future__ import annotations
@@ -32,10 +32,11 @@ from simplecar_env.dynamics import (
     integrate,
 )
 from simplecar_env.schema import Field, FieldList, OutputSchema
+from simplecar_env.starts import parse_reset_options, sample_car
+from simplecar_env.task import GX, GY, Task
 from simplecar_env.validate import echo
 
 # A car's row in the kernels' (N, 7) buffer: its state (dynamics.X … OMEGA), then its goal.
-GX, GY = STATE_DIM, STATE_DIM + 1
 CAR_DIM = STATE_DIM + 2
 
 OBSERVATION = FieldList(
@@ -56,23 +57,24 @@ OBS_X, OBS_Y, OBS_COS, OBS_SIN, OBS_V, OBS_OMEGA, OBS_GOAL_DX, OBS_GOAL_DY = (
     OBSERVATION.index(n) for n in OBS_NAMES
 )
 
+# The outputs every task shares (each task module declares its own schema with them).
+PROGRESS = Field("progress", "reward", "progress_weight · (d_prev − d): potential-based shaping")
+TIME = Field("time", "reward", "−time_penalty, every step")
+CONTROL = Field("control", "reward", "−control_weight · ‖u‖² of the clipped normalised action")
+SUCCESS = Field("success", "reward", "+success_bonus on the step that reaches the goal")
+LEAVING = Field("out_of_bounds", "reward", "−out_of_bounds_penalty on the step that leaves")
+VALUES = (
+    Field("distance", "cm", "distance to the goal after the step"),
+    Field("force", "kg·cm/s²", "the applied force f = u[0] · max_force"),
+    Field("torque", "kg·cm²/s²", "the applied torque τ = u[1] · max_torque"),
+)
+IS_SUCCESS = Field("is_success", "", "reached the goal on this step")
+OUT_OF_BOUNDS = Field("out_of_bounds", "", "left the arena on this step")
+
 OUTPUTS = OutputSchema(
-    terms=(
-        Field("progress", "reward", "progress_weight · (d_prev − d): potential-based shaping"),
-        Field("time", "reward", "−time_penalty, every step"),
-        Field("control", "reward", "−control_weight · ‖u‖² of the clipped normalised action"),
-        Field("success", "reward", "+success_bonus on the step that reaches the goal"),
-        Field("out_of_bounds", "reward", "−out_of_bounds_penalty on the step that leaves"),
-    ),
-    values=(
-        Field("distance", "cm", "distance to the goal after the step"),
-        Field("force", "kg·cm/s²", "the applied force f = u[0] · max_force"),
-        Field("torque", "kg·cm²/s²", "the applied torque τ = u[1] · max_torque"),
-    ),
-    flags=(
-        Field("is_success", "", "reached the goal on this step"),
-        Field("out_of_bounds", "", "left the arena on this step"),
-    ),
+    terms=(PROGRESS, TIME, CONTROL, SUCCESS, LEAVING),
+    values=VALUES,
+    flags=(IS_SUCCESS, OUT_OF_BOUNDS),
     terminal=("is_success", "out_of_bounds"),
     reset=("distance", "is_success"),  # what SimpleCarEnv.reset's info carries
 )
@@ -108,16 +110,25 @@ TASK_PARAMS = (
 TASK_PARAM_DIM = CAR_PARAM_DIM + len(TASK_PARAMS)
 
 
-def pack_params(config: EnvConfig) -> np.ndarray:
-    """Car and task constants in the float64 vector the kernels read (``P_*`` then ``T_*``)."""
-    p = np.empty(TASK_PARAM_DIM)
+def pack_fields(config: EnvConfig, names: tuple[str, ...], extra: int = 0) -> np.ndarray:
+    """The car's constants (``P_*``), then the config fields ``names``, then ``extra`` slots.
+
+    Every task packs its parameters so, with :data:`TASK_PARAMS` first: the ``T_*`` indices
+    above hold in every task's vector, and a task adds its own after them.
+    """
+    p = np.zeros(CAR_PARAM_DIM + len(names) + extra)
     p[:CAR_PARAM_DIM] = config.car.as_array()
-    p[CAR_PARAM_DIM:] = [getattr(config, name) for name in TASK_PARAMS]
+    p[CAR_PARAM_DIM : CAR_PARAM_DIM + len(names)] = [float(getattr(config, n)) for n in names]
     return p
 
 
-def observation_bounds(config: EnvConfig) -> tuple[np.ndarray, np.ndarray]:
-    """(low, high) of the observation; every bound holds on every step."""
+def pack_params(config: EnvConfig) -> np.ndarray:
+    """Car and task constants in the float64 vector the kernels read (``P_*`` then ``T_*``)."""
+    return pack_fields(config, TASK_PARAMS)
+
+
+def base_bounds(config: EnvConfig) -> list[float]:
+    """The bounds ±b of the eight observation entries every task shares, in order."""
     c = config.car
     bound = {
         "x": config.position_bound,
@@ -129,17 +140,35 @@ def observation_bounds(config: EnvConfig) -> tuple[np.ndarray, np.ndarray]:
         "goal_dx_body": config.goal_offset_bound,
         "goal_dy_body": config.goal_offset_bound,
     }
-    high = np.array([bound[name] for name in OBS_NAMES], dtype=np.float32)
+    return [bound[name] for name in OBS_NAMES]
+
+
+def observation_bounds(config: EnvConfig) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) of the observation; every bound holds on every step."""
+    high = np.array(base_bounds(config), dtype=np.float32)
     return -high, high
 
 
 def spaces_of(config: EnvConfig) -> tuple[spaces.Box, spaces.Box]:
     """(observation space, action space) of one car."""
-    low, high = observation_bounds(config)
-    return (
-        spaces.Box(low, high, dtype=np.float32),
-        spaces.Box(-1.0, 1.0, shape=(ACTION_DIM,), dtype=np.float32),
-    )
+    return TASK.spaces(config)
+
+
+# The front/back symmetry S (agents.ppo.networks): these entries change sign.
+MIRRORED_OBS = (OBS_COS, OBS_SIN, OBS_V, OBS_GOAL_DX, OBS_GOAL_DY)
+
+
+def mirror_signs(size: int, negated: Any = MIRRORED_OBS) -> np.ndarray:
+    """±1 per observation entry: −1 where S negates it (the base entries, then ``negated``)."""
+    signs = np.ones(size, dtype=np.float32)
+    signs[list(negated)] = -1.0
+    return signs
+
+
+def reset_distance(row: np.ndarray, out_row: np.ndarray, config: EnvConfig) -> None:
+    """A reset's ``info["distance"]``, as ``math.hypot`` computes it (np.hypot can differ)."""
+    x, y, gx, gy = float(row[X]), float(row[Y]), float(row[GX]), float(row[GY])
+    out_row[O_DISTANCE] = math.hypot(gx - x, gy - y)
 
 
 # ---------------------------------------------------------------------------------------
@@ -153,9 +182,14 @@ def spaces_of(config: EnvConfig) -> tuple[spaces.Box, spaces.Box]:
 
 @numba.njit(cache=True, inline="always")
 def _observe_row(x, y, c, s, v, w, gx, gy, obs, i):
+    observe_base(x, y, c, s, v, w, gx, gy, obs, i * OBS_DIM)
+
+
+@numba.njit(cache=True, inline="always")
+def observe_base(x, y, c, s, v, w, gx, gy, obs, j):
+    """The eight entries every task's observation starts with, into ``obs[j:j + 8]``."""
     dx = gx - x
     dy = gy - y
-    j = i * OBS_DIM
     obs[j] = x
     obs[j + 1] = y
     obs[j + 2] = c
@@ -168,7 +202,7 @@ def _observe_row(x, y, c, s, v, w, gx, gy, obs, i):
 
 
 @numba.njit(cache=True)
-def observe_rows(cars, rows, obs):
+def observe_rows(cars, rows, obs, p):
     """Write the observations of ``cars`` (N, 7) ``rows`` into ``obs`` (N, 8) in place."""
     flat = obs.reshape(-1)
     for i in rows:
@@ -185,14 +219,6 @@ def observe_rows(cars, rows, obs):
             flat,
             i,
         )
-
-
-@numba.njit(cache=True)
-def observe(cars):
-    """The observations (N·8,) float32 of ``cars`` (N, 7)."""
-    obs = np.empty(cars.shape[0] * OBS_DIM, dtype=np.float32)
-    observe_rows(cars, np.arange(cars.shape[0]), obs.reshape(-1, OBS_DIM))
-    return obs
 
 
 # The dtypes the kernels are compiled for, in native byte order; a tuple test is ~30 ns cheaper
@@ -220,25 +246,18 @@ def kernel_actions(actions: Any, label: str = "action") -> np.ndarray:
     raise ValueError(f"{label} must be floats or ints, got dtype {a.dtype}")
 
 
-@numba.njit(cache=True)
-def _first_non_finite(act):
-    for k in range(act.shape[0]):
-        if not math.isfinite(act[k]):
-            return k // ACTION_DIM
-    return -1
-
-
 @numba.njit(cache=True, inline="always")
-def _transition_row(cars, act, p, obs, out, n, i):
+def advance(cars, act, p, i):
+    """Car ``i``'s action clipped and scaled, and its row stepped in place by ``integrate``.
+
+    Every task's kernel moves its cars through this. Returns ``(a_f, a_t, force, torque, x,
+    y, v, ω, cos θ, sin θ)``: the clipped normalised action, the physical one and the new
+    state with its heading's cosine and sine.
+    """
     a_f = min(max(float(act[ACTION_DIM * i]), -1.0), 1.0)
     a_t = min(max(float(act[ACTION_DIM * i + 1]), -1.0), 1.0)
     force = a_f * p[P_MAX_FORCE]
     torque = a_t * p[P_MAX_TORQUE]
-    gx = cars[i, GX]
-    gy = cars[i, GY]
-    dx = gx - cars[i, X]
-    dy = gy - cars[i, Y]
-    d_prev = math.sqrt(dx * dx + dy * dy)
     x, y, th, v, w, c, s = integrate(
         cars[i, X],
         cars[i, Y],
@@ -254,6 +273,32 @@ def _transition_row(cars, act, p, obs, out, n, i):
     cars[i, THETA] = th
     cars[i, V] = v
     cars[i, OMEGA] = w
+    return a_f, a_t, force, torque, x, y, v, w, c, s
+
+
+@numba.njit(cache=True, inline="always")
+def target_distance(cars, i):
+    """Car ``i``'s distance to its current target (GX, GY) [cm]."""
+    dx = cars[i, GX] - cars[i, X]
+    dy = cars[i, GY] - cars[i, Y]
+    return math.sqrt(dx * dx + dy * dy)
+
+
+@numba.njit(cache=True)
+def first_non_finite(act):
+    """The first car whose action (N·2 values) is NaN or infinite, or -1."""
+    for k in range(act.shape[0]):
+        if not math.isfinite(act[k]):
+            return k // ACTION_DIM
+    return -1
+
+
+@numba.njit(cache=True, inline="always")
+def _transition_row(cars, act, p, obs, out, n, i):
+    gx = cars[i, GX]
+    gy = cars[i, GY]
+    d_prev = target_distance(cars, i)
+    a_f, a_t, force, torque, x, y, v, w, c, s = advance(cars, act, p, i)
     _observe_row(x, y, c, s, v, w, gx, gy, obs, i)
     dx = gx - x
     dy = gy - y
@@ -293,7 +338,7 @@ def transition(cars, action, p, obs, out):
     """
     n = cars.shape[0]
     act = action.ravel()
-    bad = _first_non_finite(act)
+    bad = first_non_finite(act)
     if bad >= 0:
         return bad
     for i in range(n):
@@ -306,9 +351,27 @@ def transition_parallel(cars, action, p, obs, out):
     """:func:`transition` with the cars split over threads; the same results, bit for bit."""
     n = cars.shape[0]
     act = action.ravel()
-    bad = _first_non_finite(act)
+    bad = first_non_finite(act)
     if bad >= 0:
         return bad
     for i in numba.prange(n):
         _transition_row(cars, act, p, obs, out, n, i)
     return -1
+
+
+TASK = Task(
+    env_id="SimpleCar-v0",
+    config_class=EnvConfig,
+    outputs=OUTPUTS,
+    observation=lambda config: OBSERVATION,
+    observation_bounds=observation_bounds,
+    row_dim=lambda config: CAR_DIM,
+    pack_params=pack_params,
+    transition=transition,
+    transition_parallel=transition_parallel,
+    observe_rows=observe_rows,
+    parse_options=parse_reset_options,
+    sample=lambda rng, config, parsed: sample_car(rng, config, *parsed),
+    reset_outputs=reset_distance,
+    mirror=lambda config: (np.arange(OBS_DIM), mirror_signs(OBS_DIM)),
+)

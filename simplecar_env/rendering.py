@@ -23,9 +23,14 @@ CAR = (31, 119, 180)
 HEADING = (255, 255, 255)
 TRAIL = (214, 39, 40)
 TEXT = (30, 30, 30)
+OBSTACLE = (120, 112, 100)
+WAYPOINT_DONE = (170, 200, 170)
+RAY = (250, 170, 40)
 RGB_MASKS = (0x0000FF, 0x00FF00, 0xFF0000, 0)  # little-endian: bytes in memory are R, G, B
 
-CAR_RADIUS_CM = 15.0  # drawn size of the disk; the physics treats the car as a point [cm]
+# Drawn size of the disk where the task treats the car as a point (the Obstacles task's
+# ``car_radius`` replaces it there) [cm].
+CAR_RADIUS_CM = 15.0
 TRAIL_LENGTH = 120  # positions kept for the trail [frames]
 TRAIL_SHADES = 6  # the trail fades in this many steps towards the background
 GRID_SPACING_CM = 100.0
@@ -43,14 +48,23 @@ def import_pygame() -> Any:
 
 
 class Renderer:
-    """Draws one car, its goal and trail; returns RGB frames or shows a window."""
+    """Draws one car, its target and trail, and the task's scene; RGB frames or a window.
 
-    def __init__(self, config: EnvConfig, render_mode: str, fps: int) -> None:
+    The scene (:attr:`simplecar_env.task.Task.scene`) may hold ``waypoints`` (K, 2) with the
+    index ``current`` (drawn numbered, those passed faded), ``obstacles`` (M, 3) of x, y, r
+    (rows with r = 0 skipped), ``car_radius`` [cm] and ``rays`` (R, 2), the world points
+    where the range readings end.
+    """
+
+    def __init__(
+        self, config: EnvConfig, render_mode: str, fps: int, title: str = "SimpleCar-v0"
+    ) -> None:
         if render_mode not in ("human", "rgb_array"):
             raise ValueError(f"render_mode must be 'human' or 'rgb_array', got {render_mode!r}")
         self.config = config
         self.render_mode = render_mode
         self.fps = fps
+        self.title = title
         self.size = config.screen_size
         # World→pixel: the view spans the arena, the one-step overshoot past a wall and a
         # band above the top wall for the readout.
@@ -86,7 +100,7 @@ class Renderer:
         self._font = pg.font.Font(None, max(11, self.size // 28))
         if self.render_mode == "human":
             pg.display.init()
-            pg.display.set_caption("SimpleCar-v0")
+            pg.display.set_caption(self.title)
             self._window = pg.display.set_mode((self.size, self.size))
             self._clock = pg.time.Clock()
         # 24-bit with R in the lowest byte: the pixel memory is already row-major RGB, so a
@@ -110,7 +124,13 @@ class Renderer:
         return bg
 
     def draw(
-        self, state: np.ndarray, goal: np.ndarray, t: float, force: float, torque: float
+        self,
+        state: np.ndarray,
+        goal: np.ndarray,
+        t: float,
+        force: float,
+        torque: float,
+        scene: dict[str, Any] | None = None,
     ) -> np.ndarray | None:
         """Draw one frame; an (H, W, 3) uint8 array in rgb_array mode, None in human mode."""
         if self._surface is None:
@@ -118,18 +138,29 @@ class Renderer:
         pg = self._pg
         surf = self._surface
         surf.blit(self._background, (0, 0))
-
-        gpx = self.to_pixels(float(goal[0]), float(goal[1]))
-        pg.draw.circle(surf, GOAL, gpx, max(2, round(self.config.goal_radius * self.scale)), 2)
-        pg.draw.circle(surf, GOAL, gpx, 3)
-
+        scene = scene or {}
         x, y, theta = float(state[X]), float(state[Y]), float(state[THETA])
         cpx = self.to_pixels(x, y)
+
+        for ox, oy, orad in scene.get("obstacles", ()):
+            if orad > 0.0:
+                opx = self.to_pixels(float(ox), float(oy))
+                pg.draw.circle(surf, OBSTACLE, opx, max(2, round(float(orad) * self.scale)))
+        for ex, ey in scene.get("rays", ()):
+            pg.draw.line(surf, RAY, cpx, self.to_pixels(float(ex), float(ey)), 1)
+        goal_px = max(2, round(self.config.goal_radius * self.scale))
+        waypoints = scene.get("waypoints")
+        if waypoints is not None:
+            self._draw_waypoints(surf, waypoints, int(scene.get("current", 0)), goal_px)
+        gpx = self.to_pixels(float(goal[0]), float(goal[1]))
+        pg.draw.circle(surf, GOAL, gpx, goal_px, 2)
+        pg.draw.circle(surf, GOAL, gpx, 3)
+
         if not self.trail or self.trail[-1] != cpx:
             self.trail.append(cpx)
         self._draw_trail(surf)
 
-        r = max(3, round(CAR_RADIUS_CM * self.scale))
+        r = max(3, round(float(scene.get("car_radius", CAR_RADIUS_CM)) * self.scale))
         pg.draw.circle(surf, CAR, cpx, r)
         tip = (cpx[0] + r * math.cos(theta), cpx[1] - r * math.sin(theta))
         pg.draw.line(surf, HEADING, cpx, tip, 2)
@@ -153,6 +184,18 @@ class Renderer:
             self._clock.tick(self.fps)
             return None
         return self._frame()
+
+    def _draw_waypoints(self, surf: Any, waypoints: Any, current: int, radius: int) -> None:
+        """Waypoints numbered from 1, joined in order; those already reached faded."""
+        pg = self._pg
+        points = [self.to_pixels(float(wx), float(wy)) for wx, wy in waypoints]
+        if len(points) > 1:
+            pg.draw.lines(surf, GRID, False, points, 1)
+        for k, px in enumerate(points):
+            color = WAYPOINT_DONE if k < current else GOAL
+            pg.draw.circle(surf, color, px, radius, 1 if k != current else 2)
+            label = self._font.render(str(k + 1), True, color)
+            surf.blit(label, (px[0] + radius // 2 + 2, px[1] - radius - 2))
 
     def _frame(self) -> np.ndarray:
         """A writable (H, W, 3) uint8 copy of the surface; the buffer view dies here."""

@@ -1,10 +1,10 @@
 """A task's named outputs, declared once: kernel columns, reward terms and info all follow.
 
 A task declares an :class:`OutputSchema`: its reward terms (the reward is their sum), the float
-values and the bool flags its ``info`` carries. The compiled kernel writes one float64 row per
-car in the layout::
+values, the bool flags and the integer counts its ``info`` carries. The compiled kernel writes
+one float64 row per car in the layout::
 
-    terms … | reward | values … | flags …
+    terms … | reward | values … | flags … | counts …
 
 with the column indices from :meth:`OutputSchema.term`, :meth:`~OutputSchema.value`,
 :meth:`~OutputSchema.flag` and the ``reward`` attribute, so nothing is coupled by position.
@@ -79,6 +79,7 @@ class OutputSchema:
         terms: reward terms, in the order they are summed; ``info["reward_terms"]``.
         values: float entries of ``info``.
         flags: bool entries of ``info``, stored as 0.0 / 1.0.
+        counts: int entries of ``info`` (an index, a tally), stored as whole floats.
         terminal: the names of the flags that terminate the episode (any of them).
         reset: the values and flags a reset's ``info`` carries (a flag False there), in the
             step info's order.
@@ -91,27 +92,30 @@ class OutputSchema:
         flags: Sequence[Field],
         terminal: Sequence[str] = (),
         reset: Sequence[str] = (),
+        counts: Sequence[Field] = (),
     ) -> None:
         self.terms = FieldList(terms)
         self.values = FieldList(values)
         self.flags = FieldList(flags)
+        self.counts = FieldList(counts)
         self.terminal = tuple(terminal)
         for name in self.terminal:
             self.flags.index(name)  # KeyError naming it if it is not a flag
-        clash = set(self.values.names) & set(self.flags.names)
-        clash |= set(self.values.names + self.flags.names) & RESERVED_INFO_KEYS
+        keys = self.values.names + self.flags.names + self.counts.names
+        clash = {k for k in keys if keys.count(k) > 1} | (set(keys) & RESERVED_INFO_KEYS)
         if clash:
             raise ValueError(f"info keys must be unique and not reserved, got {sorted(clash)}")
         if not self.values and not self.flags:
             raise ValueError("an OutputSchema needs at least one value or flag")
-        self.reset = tuple(k for k in (*self.values.names, *self.flags.names) if k in reset)
+        self.reset = tuple(k for k in keys if k in reset)
         unknown = sorted(set(reset) - set(self.reset))
         if unknown:
             raise KeyError(f"reset keys must be values or flags, got {unknown}")
         self.reward = len(self.terms)  # column of the summed reward
         self._first_value = self.reward + 1
         self._first_flag = self._first_value + len(self.values)
-        self.width = self._first_flag + len(self.flags)
+        self._first_count = self._first_flag + len(self.flags)
+        self.width = self._first_count + len(self.counts)
         self.single_step: Callable[[np.ndarray], tuple[float, bool, dict[str, Any]]] = (
             self._compile_single_step()
         )
@@ -119,7 +123,8 @@ class OutputSchema:
         self._batched_step = self._compile_batched("batched_step", "out[:, {}]")
         self._batched_columns = self._compile_batched("batched_columns", "out[{}]")
         self._flag_names = self.flags.names
-        names = (*self.values.names, *self.flags.names, "reward_terms")
+        self._count_columns = tuple((k, self.count(k)) for k in self.counts.names)
+        names = (*keys, "reward_terms")
         self._step_only = tuple(f"_{k}" for k in names if k not in self.reset)
         self._term_masks = tuple(f"_{k}" for k in self.terms.names)
         self._batched_reset = self._compile_batched_reset()
@@ -139,10 +144,22 @@ class OutputSchema:
         """Column of info flag ``name``."""
         return self._first_flag + self.flags.index(name)
 
+    def count(self, name: str) -> int:
+        """Column of info count ``name``."""
+        return self._first_count + self.counts.index(name)
+
     @property
     def info_keys(self) -> tuple[str, ...]:
         """The top-level keys of a step's ``info``, ``reward_terms`` last."""
-        return (*self.values.names, *self.flags.names, "reward_terms")
+        return (*self.values.names, *self.flags.names, *self.counts.names, "reward_terms")
+
+    def column(self, name: str) -> int:
+        """Column of info key ``name``, whichever kind it is."""
+        if name in self.values.names:
+            return self.value(name)
+        if name in self.flags.names:
+            return self.flag(name)
+        return self.count(name)
 
     # -- info builders ----------------------------------------------------------------------
     def batched_step(
@@ -169,15 +186,20 @@ class OutputSchema:
         """
         return self._batched_columns(cols, stepped, everyone)  # type: ignore[no-any-return]
 
-    def restarted(self, info: dict[str, Any], rows: np.ndarray, stepped: np.ndarray) -> None:
+    def restarted(
+        self, info: dict[str, Any], rows: np.ndarray, stepped: np.ndarray, out: np.ndarray
+    ) -> None:
         """Mark cars ``rows`` of a :meth:`batched_step` info as reset after it was built.
 
-        In place: sets their flags False (the values, views of ``out``, follow when the caller
-        clears those rows) and the masks of the keys a reset info lacks to ``stepped``, as
-        :meth:`batched_step` would have built them: cheaper than building the info again.
+        In place: sets their flags False and their counts to ``out``'s (which then holds
+        their reset rows; the values, views of ``out``, follow by themselves) and the masks of
+        the keys a reset info lacks to ``stepped``, as :meth:`batched_step` would have built
+        them: cheaper than building the info again.
         """
         for name in self._flag_names:
             info[name][rows] = False
+        for name, col in self._count_columns:
+            info[name][rows] = out[rows, col]
         for key in self._step_only:
             info[key] = stepped
         terms = info["reward_terms"]
@@ -194,10 +216,15 @@ class OutputSchema:
     def row_reset_info(self, row: np.ndarray) -> dict[str, Any]:
         """One car's reset ``info`` from its row: the :attr:`reset` keys as Python scalars."""
         v = row.tolist()
-        return {
-            k: v[self.flag(k)] > 0.0 if k in self.flags.names else v[self.value(k)]
-            for k in self.reset
-        }
+        info: dict[str, Any] = {}
+        for k in self.reset:
+            if k in self.flags.names:
+                info[k] = v[self.flag(k)] > 0.0
+            elif k in self.counts.names:
+                info[k] = int(v[self.count(k)])
+            else:
+                info[k] = v[self.value(k)]
+        return info
 
     def car_info(self, info: dict[str, Any], i: int, keys: Sequence[str]) -> dict[str, Any]:
         """Car ``i``'s entries ``keys`` of a batched ``info``, as Python scalars."""
@@ -224,10 +251,11 @@ class OutputSchema:
         return build(info, *extra.values())  # type: ignore[no-any-return]
 
     # -- code generation --------------------------------------------------------------------
-    def _entries(self, item: str, flag: str) -> str:
-        """The dict literal of ``info``; ``item``/``flag`` format a column index ``{}``."""
+    def _entries(self, item: str, flag: str, count: str) -> str:
+        """The dict literal of ``info``; ``item``/``flag``/``count`` format a column ``{}``."""
         entries = [f"{f.name!r}: {item.format(self.value(f.name))}" for f in self.values]
         entries += [f"{f.name!r}: {flag.format(self.flag(f.name))}" for f in self.flags]
+        entries += [f"{f.name!r}: {count.format(self.count(f.name))}" for f in self.counts]
         terms = ", ".join(f"{f.name!r}: {item.format(self.term(f.name))}" for f in self.terms)
         return f"{{{', '.join(entries)}, 'reward_terms': {{{terms}}}}}"
 
@@ -238,18 +266,24 @@ class OutputSchema:
         source = (
             "def single_step(row):\n"
             f"    {names}, = row.tolist()\n"
-            f"    return c{self.reward}, {ended}, {self._entries('c{}', 'c{} > 0.0')}\n"
+            f"    return c{self.reward}, {ended}, {self._entries('c{}', 'c{} > 0.0', 'int(c{})')}\n"
         )
         return _compile(source, "single_step")  # type: ignore[no-any-return]
 
     def _masked_entries(self, keys: Sequence[str], column: str, masks: Callable[[str], str]) -> str:
         """Entries ``'k': column, '_k': mask`` of a batched info, for ``keys`` in that order.
 
-        ``column`` formats a column index ``{}`` (a value's; a flag is its local ``f{}``).
+        ``column`` formats a column index ``{}`` (a value's; a flag or count is its local,
+        ``f{}`` or ``i{}``).
         """
         entries = []
         for k in keys:
-            item = column.format(self.value(k)) if k in self.values.names else f"f{self.flag(k)}"
+            if k in self.values.names:
+                item = column.format(self.value(k))
+            elif k in self.flags.names:
+                item = f"f{self.flag(k)}"
+            else:
+                item = f"i{self.count(k)}"
             entries.append(f"{k!r}: {item}, {'_' + k!r}: {masks(k)}")
         return ", ".join(entries)
 
@@ -258,13 +292,17 @@ class OutputSchema:
         # Each flag is compared once, into a local the info and `terminated` share.
         cols = [self.flag(n) for n in self.flags.names]
         flags = "".join(f"    f{c} = {column.format(c)} > 0.0\n" for c in cols)
+        flags += "".join(
+            f"    i{c} = {column.format(c)}.astype(np.int64)\n"
+            for c in map(self.count, self.counts.names)
+        )
         ended = " | ".join(f"f{self.flag(n)}" for n in self.terminal)
         if len(self.terminal) == 1:
             ended += ".copy()"  # never the info's own array
         elif not self.terminal:
             ended = f"np.zeros({column.format(self.reward)}.shape, dtype=bool)"
         entries = self._masked_entries(
-            (*self.values.names, *self.flags.names),
+            (*self.values.names, *self.flags.names, *self.counts.names),
             column,
             lambda k: "everyone" if k in self.reset else "stepped",
         )
@@ -282,19 +320,21 @@ class OutputSchema:
     def _compile_batched_reset(self) -> Callable[..., dict[str, Any]]:
         cols = [self.flag(n) for n in self.flags.names if n in self.reset]
         flags = "".join(f"    f{c} = out[:, {c}] > 0.0\n" for c in cols)
+        cols = [self.count(n) for n in self.counts.names if n in self.reset]
+        flags += "".join(f"    i{c} = out[:, {c}].astype(np.int64)\n" for c in cols)
         entries = self._masked_entries(self.reset, "out[:, {}]", lambda k: "everyone")
         source = f"def batched_reset(out, everyone):\n{flags}    return {{{entries}}}\n"
         return _compile(source, "batched_reset")  # type: ignore[no-any-return]
 
     def _compile_reset_first(self) -> Callable[[dict[str, Any]], dict[str, Any]]:
-        rest = [k for k in (*self.values.names, *self.flags.names) if k not in self.reset]
+        rest = [k for k in self.info_keys[:-1] if k not in self.reset]
         keys = [*self.reset, *rest, "reward_terms"]
         items = ", ".join(f"{k!r}: info[{k!r}], {'_' + k!r}: info[{'_' + k!r}]" for k in keys)
         source = f"def reset_first(info):\n    return {{{items}}}\n"
         return _compile(source, "reset_first")  # type: ignore[no-any-return]
 
     def _compile_per_env_infos(self, extra: tuple[str, ...]) -> Callable[..., list[dict[str, Any]]]:
-        keys = (*self.values.names, *self.flags.names)
+        keys = self.info_keys[:-1]
         columns = ", ".join(f"info[{k!r}].tolist()" for k in keys)
         columns += "".join(f", e{i}.tolist()" for i in range(len(extra)))
         names = [f"x{i}" for i in range(len(keys) + len(extra))]

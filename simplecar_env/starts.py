@@ -22,7 +22,12 @@ __all__ = [
     "GOAL_DRAWS",
     "farthest_goal_distance",
     "goal_beyond",
+    "goal_from",
+    "check_option_keys",
+    "check_start_has_goal",
+    "parse_points",
     "parse_reset_options",
+    "parse_start",
     "sample_car",
     "wrap_heading",
 ]
@@ -85,6 +90,23 @@ def sample_car(
             gx, gy = inner * (2.0 * ugx - 1.0), inner * (2.0 * ugy - 1.0)
             draws += 1
     return np.array([x, y, theta, v, omega, gx, gy])
+
+
+def goal_from(
+    rng: np.random.Generator, config: EnvConfig, x: float, y: float
+) -> tuple[float, float]:
+    """A goal uniform over the spawn square's points at least ``min_goal_distance`` from (x, y).
+
+    :func:`sample_car`'s goal draw on its own (two draws per try, at most :data:`GOAL_DRAWS`
+    tries, then :func:`goal_beyond`): what a tour chains from one waypoint to the next.
+    """
+    inner, r = config.spawn_half_size, config.min_goal_distance
+    for _ in range(GOAL_DRAWS):
+        ugx, ugy = rng.random(2).tolist()
+        gx, gy = inner * (2.0 * ugx - 1.0), inner * (2.0 * ugy - 1.0)
+        if math.hypot(gx - x, gy - y) >= r:
+            return gx, gy
+    return goal_beyond(rng, x, y, inner, r)
 
 
 def farthest_goal_distance(config: EnvConfig, x: float, y: float) -> float:
@@ -267,6 +289,59 @@ def _square(a: float) -> tuple[float, float]:
     return hi, lo
 
 
+def check_option_keys(options: Any, valid: tuple[str, ...]) -> Mapping[str, Any]:
+    """``reset(options=...)`` as a mapping (None: empty) with no key outside ``valid``."""
+    if options is None:
+        return {}
+    if not isinstance(options, Mapping):
+        raise ValueError(f"reset options must be a dict, got {type(options).__name__}")
+    unknown = sorted(set(map(str, options)) - set(valid))
+    if unknown:
+        raise ValueError(f"unknown reset option(s) {unknown}; valid: {sorted(valid)}")
+    return options
+
+
+def parse_start(value: Any, config: EnvConfig) -> np.ndarray:
+    """The reset option ``start`` [x, y, θ, v, ω], checked; a heading wrapped into [-π, π)."""
+    start = vector_option("start", value, STATE_DIM)
+    L = config.arena_half_size
+    if abs(start[X]) > L or abs(start[Y]) > L:
+        raise ValueError(f"reset option 'start' must lie in the arena [-{L}, {L}]²")
+    if abs(start[V]) > config.car.max_speed:
+        raise ValueError(f"reset option 'start': |v| must be <= max_speed {config.car.max_speed}")
+    if abs(start[OMEGA]) > config.car.max_turn_rate:
+        raise ValueError(
+            f"reset option 'start': |omega| must be <= max_turn_rate {config.car.max_turn_rate}"
+        )
+    start[THETA] = wrap_heading(start[THETA])
+    return start
+
+
+def parse_points(name: str, value: Any, shape: tuple[int, ...], config: EnvConfig) -> np.ndarray:
+    """A reset option of points [cm] (the last axis x, y) of ``shape``, each in the arena."""
+    points = vector_option(name, value, shape)
+    L = config.arena_half_size
+    if np.any(np.abs(points) > L):
+        raise ValueError(f"reset option {name!r} must lie in the arena [-{L}, {L}]²")
+    return points
+
+
+def check_start_has_goal(start: np.ndarray, config: EnvConfig) -> None:
+    """Refuse a ``start`` from which no goal can be drawn, before anything changes.
+
+    A validated config leaves every start in the arena a goal (farthest_goal_distance >=
+    √2·inner > min_goal_distance); this guards the invariant rather than drawing a goal from
+    an empty region.
+    """
+    farthest = farthest_goal_distance(config, start[X], start[Y])
+    if farthest <= config.min_goal_distance:
+        raise ValueError(
+            f"reset option 'start' leaves no goal: no point of the spawn square is more "
+            f"than {farthest:g} cm from it, min_goal_distance is "
+            f"{config.min_goal_distance:g}; pass a 'goal' too"
+        )
+
+
 def parse_reset_options(
     options: Mapping[str, Any] | None, config: EnvConfig
 ) -> tuple[np.ndarray | None, np.ndarray | None]:
@@ -277,41 +352,14 @@ def parse_reset_options(
     """
     if options is None:
         return None, None
-    if not isinstance(options, Mapping):
-        raise ValueError(f"reset options must be a dict, got {type(options).__name__}")
-    unknown = sorted(set(options) - {"start", "goal"})
-    if unknown:
-        raise ValueError(f"unknown reset option(s) {unknown}; valid: ['goal', 'start']")
+    options = check_option_keys(options, ("goal", "start"))
     start = goal = None
-    L = config.arena_half_size
     if options.get("start") is not None:
-        start = _vector_option("start", options["start"], STATE_DIM)
-        if abs(start[X]) > L or abs(start[Y]) > L:
-            raise ValueError(f"reset option 'start' must lie in the arena [-{L}, {L}]²")
-        if abs(start[V]) > config.car.max_speed:
-            raise ValueError(
-                f"reset option 'start': |v| must be <= max_speed {config.car.max_speed}"
-            )
-        if abs(start[OMEGA]) > config.car.max_turn_rate:
-            raise ValueError(
-                f"reset option 'start': |omega| must be <= max_turn_rate {config.car.max_turn_rate}"
-            )
-        start[THETA] = wrap_heading(start[THETA])
+        start = parse_start(options["start"], config)
     if options.get("goal") is not None:
-        goal = _vector_option("goal", options["goal"], 2)
-        if abs(goal[0]) > L or abs(goal[1]) > L:
-            raise ValueError(f"reset option 'goal' must lie in the arena [-{L}, {L}]²")
+        goal = parse_points("goal", options["goal"], (2,), config)
     if start is not None and goal is None:
-        # A validated config leaves every start in the arena a goal (farthest_goal_distance
-        # >= √2·inner > min_goal_distance); this refuses, before anything changes, a start
-        # that has none rather than drawing a goal from an empty region.
-        farthest = farthest_goal_distance(config, start[X], start[Y])
-        if farthest <= config.min_goal_distance:
-            raise ValueError(
-                f"reset option 'start' leaves no goal: no point of the spawn square is more "
-                f"than {farthest:g} cm from it, min_goal_distance is "
-                f"{config.min_goal_distance:g}; pass a 'goal' too"
-            )
+        check_start_has_goal(start, config)
     return start, goal
 
 
@@ -328,15 +376,16 @@ def wrap_heading(theta: float) -> float:
     return -math.pi if wrapped >= math.pi else wrapped
 
 
-def _vector_option(name: str, value: Any, size: int) -> np.ndarray:
+def vector_option(name: str, value: Any, size: int | tuple[int, ...]) -> np.ndarray:
+    shape = (size,) if isinstance(size, int) else size
     try:
         arr = np.array(value, dtype=np.float64)
     except (TypeError, ValueError):
         raise ValueError(
-            f"reset option {name!r} must be {size} numbers, got {echo(value)}"
+            f"reset option {name!r} must be an array of numbers of shape {shape}, got {echo(value)}"
         ) from None
-    if arr.shape != (size,):
-        raise ValueError(f"reset option {name!r} must have shape ({size},), got {arr.shape}")
+    if arr.shape != shape:
+        raise ValueError(f"reset option {name!r} must have shape {shape}, got {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"reset option {name!r} must be finite, got {echo(value)}")
     return arr

@@ -1,17 +1,16 @@
-"""SimpleCarVectorEnv: N cars stepped by one compiled call, no Python loop per car.
+"""TaskVectorEnv: N cars of one task stepped by one compiled call, no Python loop per car.
 
-It runs the same :func:`simplecar_env.reach.transition` kernel (hence the same
-:func:`simplecar_env.dynamics.integrate`) and the same :func:`~simplecar_env.starts.sample_car`
-as :class:`~simplecar_env.env.SimpleCarEnv`, with one random generator per car seeded as
-Gymnasium's sync vector env seeds its sub-envs (``reset(seed=s)`` → car i gets ``s + i``), so
-it reproduces N single envs transition for transition, across autoresets.
+It runs the same task kernels (hence the same :func:`simplecar_env.dynamics.integrate`) and
+the same episode starts as :class:`~simplecar_env.env.TaskEnv`, with one random generator per
+car seeded as Gymnasium's sync vector env seeds its sub-envs (``reset(seed=s)`` → car i gets
+``s + i``), so it reproduces N single envs transition for transition, across autoresets. Each
+registered task has a subclass that names its task; none adds behaviour.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -19,22 +18,22 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from simplecar_env import reach, starts
+from simplecar_env import arrive, obstacles, reach, tour
 from simplecar_env.config import MAX_EPISODE_STEPS, EnvConfigLike, resolve_config
 from simplecar_env.dynamics import ACTION_DIM, PARALLEL_MIN_CARS, STATE_DIM
-from simplecar_env.reach import (
-    CAR_DIM,
-    GX,
-    KERNEL_DTYPES,
-    O_DISTANCE,
-    O_FORCE,
-    O_REWARD,
-    O_TORQUE,
-    OBS_DIM,
-    OUT_DIM,
-    OUTPUTS,
-)
+from simplecar_env.reach import KERNEL_DTYPES
+from simplecar_env.task import GX, Task
 from simplecar_env.validate import echo, integer
+
+__all__ = [
+    "VECTOR_ENVS",
+    "SimpleCarArriveVectorEnv",
+    "SimpleCarObstaclesVectorEnv",
+    "SimpleCarTourVectorEnv",
+    "SimpleCarVectorEnv",
+    "TaskVectorEnv",
+    "vector_env_class",
+]
 
 # Each mode by the enum, by a snake-case name and by its value ("NextStep", as sync spells it).
 _AUTORESET_MODES = {
@@ -65,7 +64,364 @@ def _reset_mask(mask: Any, n: int) -> np.ndarray:
     return mask
 
 
-class SimpleCarVectorEnv(VectorEnv):
+class TaskVectorEnv(VectorEnv):
+    """``num_envs`` independent episodes of one task (the class attribute ``task``), batched.
+
+    What :class:`SimpleCarVectorEnv` documents holds for every task, with the task's own info
+    keys (its single env's) in place of SimpleCar-v0's.
+    """
+
+    task: ClassVar[Task]
+    metadata = {
+        "render_modes": ["rgb_array"],
+        "render_fps": 20,
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        render_mode: str | None = None,
+        max_episode_steps: int | None = None,
+        autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+        render_cars: int | None = None,
+        config: EnvConfigLike = None,
+        **overrides: Any,
+    ) -> None:
+        num_envs = integer("num_envs", num_envs, ge=1)
+        task = self.task
+        self.config = resolve_config(config, task.config_class, **overrides)
+        if max_episode_steps is None:
+            max_episode_steps = self.config.max_episode_steps
+        max_episode_steps = integer(
+            "max_episode_steps", max_episode_steps, ge=1, le=MAX_EPISODE_STEPS
+        )
+        try:
+            mode = _AUTORESET_MODES.get(autoreset_mode)  # type: ignore[call-overload]
+        except TypeError:  # unhashable: no mode, and a bad value is a ValueError here
+            mode = None
+        if mode is None:
+            raise ValueError(
+                "autoreset_mode must be 'next_step', 'same_step' or 'disabled', "
+                f"got {echo(autoreset_mode)}"
+            )
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be 'rgb_array' or None, got {render_mode!r}")
+        if render_cars is None:
+            render_cars = num_envs
+        render_cars = integer("render_cars", render_cars, ge=1, le=num_envs)
+
+        self.num_envs = num_envs
+        self.max_episode_steps = max_episode_steps
+        self.autoreset_mode = mode
+        self.render_mode = render_mode
+        self.metadata = {
+            **self.metadata,
+            "render_fps": round(1.0 / self.config.car.dt),
+            "autoreset_mode": mode,
+        }
+        self.single_observation_space, self.single_action_space = task.spaces(self.config)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+
+        n = self.num_envs
+        self._params = task.pack_params(self.config)
+        self._obs_dim = task.obs_dim(self.config)
+        self._width = task.outputs.width
+        # Row i is car i's (x, y, θ, v, ω, gx, gy, task columns …): the kernels take it as one.
+        self._cars = np.zeros((n, task.row_dim(self.config)))
+        self._out = np.zeros((n, self._width))  # the last step's results, a row per car
+        self._obs: np.ndarray | None = None  # the last observation returned, for partial resets
+        self._steps = np.zeros(n, dtype=np.int64)
+        # Cars whose episode has ended and that no reset has restarted yet (next-step and
+        # disabled autoreset; same-step restarts them within the step).
+        self._done = np.zeros(n, dtype=bool)
+        self._rngs: list[np.random.Generator] | None = None
+        self.render_cars = render_cars
+        self._renderers: list[Any] = []
+        self._derive()
+
+    def _derive(self) -> None:
+        """Set the attributes that follow from the others: views, shared masks, the kernel.
+
+        Called by ``__init__`` and ``__setstate__``: a copy or a pickle would turn views into
+        detached arrays and make read-only arrays writeable.
+        """
+        self._state = self._cars[:, :STATE_DIM]  # views, for reading
+        self._goal = self._cars[:, GX : GX + 2]
+        self._outputs = self.task.outputs
+        # The `_key` mask of a key every car has. Read-only, so that one array can serve
+        # every key of every step: a fresh mask per key (np.ones, ~0.8 µs) would cost ~9 µs
+        # a step, about what a whole step costs at N = 16 (measured).
+        self._everyone = np.ones(self.num_envs, dtype=bool)
+        self._everyone.setflags(write=False)
+        parallel = self.num_envs >= PARALLEL_MIN_CARS
+        self._transition = self.task.transition_parallel if parallel else self.task.transition
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_renderers"] = []  # pygame surfaces don't pickle; new ones are made lazily
+        for key in ("_state", "_goal", "_outputs", "_everyone", "_transition"):
+            del state[key]  # rebuilt by _derive, so that views stay views
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._derive()
+
+    # -- seeding and resets ---------------------------------------------------------------
+    def reset(
+        self,
+        *,
+        seed: int | Sequence[int | None] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset every car, or those of ``options["reset_mask"]``; as the sync vector env does.
+
+        ``seed=s`` seeds car i with s + i; a list gives one seed per car (None: that car's
+        generator continues). ``options`` (``start`` / ``goal``) apply to every car reset,
+        as the sync vector env passes them to each sub-env; they are used for this reset
+        only, not for autoresets. ``options["reset_mask"]`` makes it a partial reset (see the
+        class docstring): only the cars where the mask is True are reset and seeded. A
+        refused reset (bad options, mask or seeds) raises and changes nothing, generators
+        included.
+        """
+        n = self.num_envs
+        if seed is None:
+            seeds: Sequence[int | None] = [None] * n
+        elif isinstance(seed, (int, np.integer)):
+            seeds = [int(seed) + i for i in range(n)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != n:
+                raise ValueError(f"reset got {len(seeds)} seeds for {n} envs")
+        mask = None
+        if isinstance(options, Mapping) and "reset_mask" in options:
+            options = dict(options)  # a copy: the caller's dict keeps its mask
+            mask = _reset_mask(options.pop("reset_mask"), n)
+            if self._rngs is None:
+                raise RuntimeError(
+                    f"{type(self).__name__}: a partial reset (reset_mask) needs a full reset() "
+                    "first"
+                )
+        parsed = self.task.parse_options(options, self.config)
+        rows = np.arange(n) if mask is None else np.flatnonzero(mask)
+        # New generators before any is replaced, so that a bad seed replaces none. A partial
+        # reset seeds the cars it resets only, as sync passes seeds to those sub-envs only.
+        fresh: list[np.random.Generator | None] = [None] * n
+        for i in rows.tolist():
+            s = seeds[i]
+            fresh[i] = None if s is None else seeding.np_random(s)[0]
+        # VectorEnv's own generator, from an int seed, as VectorEnv.reset seeds it.
+        super().reset(seed=int(seed) if isinstance(seed, (int, np.integer)) else None)
+        if self._rngs is None:
+            self._rngs = [seeding.np_random(None)[0] if g is None else g for g in fresh]
+        else:
+            self._rngs = [old if g is None else g for g, old in zip(fresh, self._rngs, strict=True)]
+        self._reset_renderers(rows)
+        self._steps[rows] = 0
+        self._done[rows] = False
+        if mask is None:
+            obs = np.empty((n, self._obs_dim), dtype=np.float32)
+            self._out = np.zeros((n, self._width))
+            self._reset_rows(rows, obs, self._out, parsed)
+            self._obs = obs
+            return obs, self._outputs.batched_reset(self._out, self._everyone)
+        # The other cars' rows: their last observation, as sync concatenates its sub-envs'.
+        assert self._obs is not None
+        obs = self._obs.copy()
+        # The info sync's _add_info builds from the reset cars' infos: zeros elsewhere.
+        reset_out = np.zeros((n, self._width))
+        self._reset_rows(rows, obs, reset_out, parsed)
+        # The other cars' results (the renderer's readout) stay. A copy: the last step's info
+        # holds views of the old array.
+        self._out = self._out.copy()
+        self._out[rows] = reset_out[rows]
+        self._obs = obs
+        return obs, self._outputs.batched_reset(reset_out, mask)
+
+    def _reset_rows(
+        self, rows: np.ndarray, obs: np.ndarray, out: np.ndarray, parsed: Any = None
+    ) -> None:
+        """Start new episodes for cars ``rows``: their observations into ``obs``, their reset
+        results into ``out`` (zeros but the reset info's entries, as the single env's).
+
+        ``parsed`` is the task's parsed reset options (None: an autoreset, which has none).
+        """
+        assert self._rngs is not None
+        task, cars, rngs, config = self.task, self._cars, self._rngs, self.config
+        if parsed is None:
+            parsed = task.parse_options(None, config)
+        for i in rows.tolist():
+            cars[i] = task.sample(rngs[i], config, parsed)
+            out[i] = 0.0
+            task.reset_outputs(cars[i], out[i], config)
+        task.observe_rows(cars, rows, obs, self._params)
+
+    def _restart(self, rows: np.ndarray, obs: np.ndarray, out: np.ndarray) -> None:
+        """Reset cars ``rows`` within a step: their observations, counters and results.
+
+        Their rows of ``out`` then hold what their reset info holds: the new distance, zeros
+        (flags False) for the rest, as Gymnasium's vector envs fill the keys a car lacks.
+        """
+        self._reset_rows(rows, obs, out)
+        self._steps[rows] = 0
+        if self._renderers:  # their trails restart now, whether or not render() runs now
+            self._reset_renderers(rows)
+
+    def _reset_renderers(self, rows: np.ndarray) -> None:
+        renderers = self._renderers
+        for i in rows.tolist():
+            if i < len(renderers):
+                renderers[i].reset()
+
+    # -- stepping ---------------------------------------------------------------------------
+    def step(
+        self, actions: Any
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        if self._rngs is None:
+            raise RuntimeError(f"{type(self).__name__}.step() called before reset()")
+        n = self.num_envs
+        # The fast path is a float32/float64 ndarray; every other input takes the slow one.
+        a = actions if type(actions) is np.ndarray else reach.kernel_actions(actions, "actions")
+        if a.shape != (n, ACTION_DIM):
+            raise ValueError(f"actions must have shape ({n}, {ACTION_DIM}), got {a.shape}")
+        if a.dtype not in KERNEL_DTYPES:
+            a = reach.kernel_actions(a, "actions")
+        mode = self.autoreset_mode
+        next_step = mode is _NEXT_STEP
+        if next_step:
+            resetting = np.flatnonzero(self._done)
+            if len(resetting):
+                # Their actions are ignored (the sync vector env never passes them on), so a
+                # NaN there is no error. A copy: the caller's array stays as it was.
+                a = a.copy()
+                a[resetting] = 0.0
+        elif mode is _DISABLED and self._done.any():
+            raise RuntimeError(
+                f"autoreset_mode='disabled': env(s) {np.flatnonzero(self._done).tolist()} "
+                "finished and were not reset; reset them with "
+                "reset(options={'reset_mask': terminated | truncated}) before stepping"
+            )
+        if not a.flags.c_contiguous:
+            a = np.ascontiguousarray(a)
+        flat_obs = np.empty(n * self._obs_dim, dtype=np.float32)
+        flat_out = np.empty(n * self._width)
+        bad = self._transition(self._cars, a, self._params, flat_obs, flat_out)
+        if bad >= 0:
+            raise ValueError(f"actions must be finite, got {echo(a[bad])} for env {bad}")
+        # Fresh arrays every step: everything handed out below is a view nobody else writes.
+        obs = self._obs = flat_obs.reshape(n, self._obs_dim)
+        out = self._out = flat_out.reshape(n, self._width)
+        self._steps += 1
+        everyone = self._everyone
+        outputs = self._outputs
+        reward_col = outputs.reward
+
+        if next_step:
+            if not len(resetting):
+                info, terminated = outputs.batched_step(out, everyone, everyone)
+            elif len(resetting) == n:  # only reset infos: only their keys
+                self._restart(resetting, obs, out)
+                info, terminated = outputs.batched_reset(out, everyone), np.zeros(n, dtype=bool)
+            else:
+                stepped = ~self._done
+                stepped.setflags(write=False)
+                self._restart(resetting, obs, out)  # their rows: reset values, flags False
+                info, terminated = outputs.batched_step(out, stepped, everyone)
+                if resetting[0] == 0:  # sync orders the keys as it first meets them
+                    info = outputs.reset_first(info)
+            truncated = self._steps >= self.max_episode_steps
+            self._done = terminated | truncated
+            return obs, out[:, reward_col], terminated, truncated, info
+
+        info, terminated = outputs.batched_step(out, everyone, everyone)
+        truncated = self._steps >= self.max_episode_steps
+        done = terminated | truncated
+        if mode is _DISABLED:  # no reset here: the next step refuses these cars
+            self._done = done
+            return obs, out[:, reward_col], terminated, truncated, info
+        if not done.any():
+            return obs, out[:, reward_col], terminated, truncated, info
+        rows = np.flatnonzero(done)
+        # The ended episodes' last step, laid out as the sync vector env lays it out: their
+        # observations in an object array (None elsewhere), their infos with zeros elsewhere.
+        done.setflags(write=False)
+        final_cols = np.zeros((self._width, n))  # column-major: zeroing it is one memset
+        final_cols[:, rows] = out[rows].T
+        final_info, _ = outputs.batched_columns(final_cols, done, done)
+        final_obs = np.empty(n, dtype=object)
+        for i in rows.tolist():
+            final_obs[i] = obs[i].copy()
+        final = {"final_obs": final_obs, "_final_obs": done, "final_info": final_info}
+        final["_final_info"] = done
+        self._restart(rows, obs, out)
+        out[rows, reward_col] = final_cols[reward_col, rows]  # the ended step's reward is returned
+        rewards = out[:, reward_col]
+        if len(rows) == n:
+            info = {**final, **outputs.batched_reset(out, everyone)}
+        else:
+            stepped = ~done
+            stepped.setflags(write=False)
+            outputs.restarted(info, rows, stepped, out)  # its values are views of `out`: cleared
+            info = {**final, **outputs.reset_first(info)} if done[0] else {**info, **final}
+        return obs, rewards, terminated, truncated, info
+
+    # -- rendering --------------------------------------------------------------------------
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        """Frames of cars 0 … ``render_cars`` − 1, a tuple, as Gymnasium's vector API has it.
+
+        By default a frame per car, as ``make_vec(..., "sync")`` renders and Gymnasium's
+        vector ``RecordVideo`` and ``HumanRendering`` require. Each car keeps its own trail;
+        a car's trail restarts when its episode does, whether or not that step is drawn.
+        """
+        if self.render_mode is None:
+            gym.logger.warn(
+                f"{type(self).__name__}.render() called without render_mode='rgb_array'"
+            )
+            return None
+        if not self._renderers:
+            from simplecar_env.rendering import Renderer
+
+            fps = self.metadata["render_fps"]
+            self._renderers = [
+                Renderer(self.config, self.render_mode, fps, self.task.env_id)
+                for _ in range(self.render_cars)
+            ]
+        frames = []
+        force, torque = self._outputs.value("force"), self._outputs.value("torque")
+        for i, renderer in enumerate(self._renderers):
+            frames.append(
+                renderer.draw(
+                    self._state[i],
+                    self._goal[i],
+                    float(self._steps[i]) * self.config.car.dt,
+                    self._out[i, force],
+                    self._out[i, torque],
+                    self.task.scene(self._cars[i], self.config),
+                )
+            )
+        return tuple(frames)
+
+    def close_extras(self, **kwargs: Any) -> None:
+        for renderer in self._renderers:
+            renderer.close()
+        self._renderers = []
+
+    @property
+    def states(self) -> np.ndarray:
+        """The physical states (N, 5), a copy."""
+        return self._state.copy()
+
+    @property
+    def goals(self) -> np.ndarray:
+        """The goals (N, 2) [cm], a copy."""
+        return self._goal.copy()
+
+
+# Each registered class names VectorEnv among its direct bases again (the MRO is unchanged):
+# skrl's wrap_env(env) recognises a Gymnasium vector env by its class's direct bases only.
+class SimpleCarVectorEnv(TaskVectorEnv, VectorEnv):
     """``num_envs`` independent SimpleCar-v0 episodes, batched.
 
     Spaces, reward, termination and info keys are those of
@@ -131,347 +487,50 @@ class SimpleCarVectorEnv(VectorEnv):
         config, **overrides: as for :class:`~simplecar_env.env.SimpleCarEnv`.
     """
 
-    metadata = {
-        "render_modes": ["rgb_array"],
-        "render_fps": 20,
-        "autoreset_mode": AutoresetMode.NEXT_STEP,
-    }
+    task = reach.TASK
 
-    def __init__(
-        self,
-        num_envs: int = 1,
-        render_mode: str | None = None,
-        max_episode_steps: int | None = None,
-        autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
-        render_cars: int | None = None,
-        config: EnvConfigLike = None,
-        **overrides: Any,
-    ) -> None:
-        num_envs = integer("num_envs", num_envs, ge=1)
-        self.config = resolve_config(config, **overrides)
-        if max_episode_steps is None:
-            max_episode_steps = self.config.max_episode_steps
-        max_episode_steps = integer(
-            "max_episode_steps", max_episode_steps, ge=1, le=MAX_EPISODE_STEPS
-        )
-        try:
-            mode = _AUTORESET_MODES.get(autoreset_mode)  # type: ignore[call-overload]
-        except TypeError:  # unhashable: no mode, and a bad value is a ValueError here
-            mode = None
-        if mode is None:
-            raise ValueError(
-                "autoreset_mode must be 'next_step', 'same_step' or 'disabled', "
-                f"got {echo(autoreset_mode)}"
-            )
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be 'rgb_array' or None, got {render_mode!r}")
-        if render_cars is None:
-            render_cars = num_envs
-        render_cars = integer("render_cars", render_cars, ge=1, le=num_envs)
 
-        self.num_envs = num_envs
-        self.max_episode_steps = max_episode_steps
-        self.autoreset_mode = mode
-        self.render_mode = render_mode
-        self.metadata = {
-            **self.metadata,
-            "render_fps": round(1.0 / self.config.car.dt),
-            "autoreset_mode": mode,
-        }
-        self.single_observation_space, self.single_action_space = reach.spaces_of(self.config)
-        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
-        self.action_space = batch_space(self.single_action_space, self.num_envs)
+class SimpleCarArriveVectorEnv(TaskVectorEnv, VectorEnv):
+    """``num_envs`` independent SimpleCarArrive-v0 episodes, batched (see TaskVectorEnv)."""
 
-        n = self.num_envs
-        self._params = reach.pack_params(self.config)
-        # Row i is car i's (x, y, θ, v, ω, gx, gy): the kernels take state and goal as one.
-        self._cars = np.zeros((n, CAR_DIM))
-        self._out = np.zeros((n, OUT_DIM))  # the last step's results, a row per car
-        self._obs: np.ndarray | None = None  # the last observation returned, for partial resets
-        self._steps = np.zeros(n, dtype=np.int64)
-        # Cars whose episode has ended and that no reset has restarted yet (next-step and
-        # disabled autoreset; same-step restarts them within the step).
-        self._done = np.zeros(n, dtype=bool)
-        self._rngs: list[np.random.Generator] | None = None
-        self.render_cars = render_cars
-        self._renderers: list[Any] = []
-        self._derive()
+    task = arrive.TASK
 
-    def _derive(self) -> None:
-        """Set the attributes that follow from the others: views, shared masks, the kernel.
 
-        Called by ``__init__`` and ``__setstate__``: a copy or a pickle would turn views into
-        detached arrays and make read-only arrays writeable.
-        """
-        self._state = self._cars[:, :STATE_DIM]  # views, for reading
-        self._goal = self._cars[:, GX:]
-        # The `_key` mask of a key every car has. Read-only, so that one array can serve
-        # every key of every step: a fresh mask per key (np.ones, ~0.8 µs) would cost ~9 µs
-        # a step, about what a whole step costs at N = 16 (measured).
-        self._everyone = np.ones(self.num_envs, dtype=bool)
-        self._everyone.setflags(write=False)
-        self._transition = (
-            reach.transition_parallel if self.num_envs >= PARALLEL_MIN_CARS else reach.transition
-        )
+class SimpleCarTourVectorEnv(TaskVectorEnv, VectorEnv):
+    """``num_envs`` independent SimpleCarTour-v0 episodes, batched (see TaskVectorEnv)."""
 
-    def __getstate__(self) -> dict[str, Any]:
-        state = self.__dict__.copy()
-        state["_renderers"] = []  # pygame surfaces don't pickle; new ones are made lazily
-        for key in ("_state", "_goal", "_everyone", "_transition"):
-            del state[key]  # rebuilt by _derive, so that views stay views
-        return state
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__dict__.update(state)
-        self._derive()
-
-    # -- seeding and resets ---------------------------------------------------------------
-    def reset(
-        self,
-        *,
-        seed: int | Sequence[int | None] | None = None,
-        options: dict[str, Any] | None = None,
-    ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Reset every car, or those of ``options["reset_mask"]``; as the sync vector env does.
-
-        ``seed=s`` seeds car i with s + i; a list gives one seed per car (None: that car's
-        generator continues). ``options`` (``start`` / ``goal``) apply to every car reset,
-        as the sync vector env passes them to each sub-env; they are used for this reset
-        only, not for autoresets. ``options["reset_mask"]`` makes it a partial reset (see the
-        class docstring): only the cars where the mask is True are reset and seeded. A
-        refused reset (bad options, mask or seeds) raises and changes nothing, generators
-        included.
-        """
-        n = self.num_envs
-        if seed is None:
-            seeds: Sequence[int | None] = [None] * n
-        elif isinstance(seed, (int, np.integer)):
-            seeds = [int(seed) + i for i in range(n)]
-        else:
-            seeds = list(seed)
-            if len(seeds) != n:
-                raise ValueError(f"reset got {len(seeds)} seeds for {n} envs")
-        mask = None
-        if isinstance(options, Mapping) and "reset_mask" in options:
-            options = dict(options)  # a copy: the caller's dict keeps its mask
-            mask = _reset_mask(options.pop("reset_mask"), n)
-            if self._rngs is None:
-                raise RuntimeError(
-                    "SimpleCarVectorEnv: a partial reset (reset_mask) needs a full reset() first"
-                )
-        parsed = starts.parse_reset_options(options, self.config)
-        rows = np.arange(n) if mask is None else np.flatnonzero(mask)
-        # New generators before any is replaced, so that a bad seed replaces none. A partial
-        # reset seeds the cars it resets only, as sync passes seeds to those sub-envs only.
-        fresh: list[np.random.Generator | None] = [None] * n
-        for i in rows.tolist():
-            s = seeds[i]
-            fresh[i] = None if s is None else seeding.np_random(s)[0]
-        # VectorEnv's own generator, from an int seed, as VectorEnv.reset seeds it.
-        super().reset(seed=int(seed) if isinstance(seed, (int, np.integer)) else None)
-        if self._rngs is None:
-            self._rngs = [seeding.np_random(None)[0] if g is None else g for g in fresh]
-        else:
-            self._rngs = [old if g is None else g for g, old in zip(fresh, self._rngs, strict=True)]
-        self._reset_renderers(rows)
-        self._steps[rows] = 0
-        self._done[rows] = False
-        if mask is None:
-            obs = np.empty((n, OBS_DIM), dtype=np.float32)
-            self._out = np.zeros((n, OUT_DIM))
-            self._out[:, O_DISTANCE] = self._reset_rows(rows, obs, parsed)
-            self._obs = obs
-            return obs, OUTPUTS.batched_reset(self._out, self._everyone)
-        # The other cars' rows: their last observation, as sync concatenates its sub-envs'.
-        assert self._obs is not None
-        obs = self._obs.copy()
-        distances = self._reset_rows(rows, obs, parsed)
-        # Their results (the renderer's readout) stay; the reset cars' are cleared. A copy:
-        # the last step's info holds views of the old array.
-        self._out = self._out.copy()
-        self._out[rows] = 0.0
-        self._out[rows, O_DISTANCE] = distances
-        # The info sync's _add_info builds from the reset cars' infos: zeros elsewhere.
-        reset_out = np.zeros((n, OUT_DIM))
-        reset_out[rows, O_DISTANCE] = distances
-        self._obs = obs
-        return obs, OUTPUTS.batched_reset(reset_out, mask)
-
-    def _reset_rows(
-        self,
-        rows: np.ndarray,
-        obs: np.ndarray,
-        options: tuple[np.ndarray | None, np.ndarray | None] = (None, None),
-    ) -> list[float]:
-        """Start new episodes for cars ``rows``, writing their observations into ``obs``.
-
-        Returns their distances to the goal, computed as ``SimpleCarEnv.reset`` computes its
-        ``info["distance"]`` (``math.hypot``, which can differ from ``np.hypot`` in the last
-        bit), so that the infos equal the sync vector env's.
-        """
-        assert self._rngs is not None
-        start, goal = options
-        cars, rngs, config = self._cars, self._rngs, self.config
-        distances = []
-        for i in rows.tolist():
-            row = starts.sample_car(rngs[i], config, start, goal)
-            cars[i] = row
-            x, y, _, _, _, gx, gy = row.tolist()
-            distances.append(math.hypot(gx - x, gy - y))
-        reach.observe_rows(cars, rows, obs)
-        return distances
-
-    def _restart(self, rows: np.ndarray, obs: np.ndarray, out: np.ndarray) -> None:
-        """Reset cars ``rows`` within a step: their observations, counters and results.
-
-        Their rows of ``out`` then hold what their reset info holds: the new distance, zeros
-        (flags False) for the rest, as Gymnasium's vector envs fill the keys a car lacks.
-        """
-        distances = self._reset_rows(rows, obs)
-        out[rows] = 0.0
-        out[rows, O_DISTANCE] = distances
-        self._steps[rows] = 0
-        if self._renderers:  # their trails restart now, whether or not render() runs now
-            self._reset_renderers(rows)
-
-    def _reset_renderers(self, rows: np.ndarray) -> None:
-        renderers = self._renderers
-        for i in rows.tolist():
-            if i < len(renderers):
-                renderers[i].reset()
-
-    # -- stepping ---------------------------------------------------------------------------
-    def step(
-        self, actions: Any
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-        if self._rngs is None:
-            raise RuntimeError("SimpleCarVectorEnv.step() called before reset()")
-        n = self.num_envs
-        # The fast path is a float32/float64 ndarray; every other input takes the slow one.
-        a = actions if type(actions) is np.ndarray else reach.kernel_actions(actions, "actions")
-        if a.shape != (n, ACTION_DIM):
-            raise ValueError(f"actions must have shape ({n}, {ACTION_DIM}), got {a.shape}")
-        if a.dtype not in KERNEL_DTYPES:
-            a = reach.kernel_actions(a, "actions")
-        mode = self.autoreset_mode
-        next_step = mode is _NEXT_STEP
-        if next_step:
-            resetting = np.flatnonzero(self._done)
-            if len(resetting):
-                # Their actions are ignored (the sync vector env never passes them on), so a
-                # NaN there is no error. A copy: the caller's array stays as it was.
-                a = a.copy()
-                a[resetting] = 0.0
-        elif mode is _DISABLED and self._done.any():
-            raise RuntimeError(
-                f"autoreset_mode='disabled': env(s) {np.flatnonzero(self._done).tolist()} "
-                "finished and were not reset; reset them with "
-                "reset(options={'reset_mask': terminated | truncated}) before stepping"
-            )
-        if not a.flags.c_contiguous:
-            a = np.ascontiguousarray(a)
-        flat_obs = np.empty(n * OBS_DIM, dtype=np.float32)
-        flat_out = np.empty(n * OUT_DIM)
-        bad = self._transition(self._cars, a, self._params, flat_obs, flat_out)
-        if bad >= 0:
-            raise ValueError(f"actions must be finite, got {echo(a[bad])} for env {bad}")
-        # Fresh arrays every step: everything handed out below is a view nobody else writes.
-        obs = self._obs = flat_obs.reshape(n, OBS_DIM)
-        out = self._out = flat_out.reshape(n, OUT_DIM)
-        self._steps += 1
-        everyone = self._everyone
-
-        if next_step:
-            if not len(resetting):
-                info, terminated = OUTPUTS.batched_step(out, everyone, everyone)
-            elif len(resetting) == n:  # only reset infos: only their keys
-                self._restart(resetting, obs, out)
-                info, terminated = OUTPUTS.batched_reset(out, everyone), np.zeros(n, dtype=bool)
-            else:
-                stepped = ~self._done
-                stepped.setflags(write=False)
-                self._restart(resetting, obs, out)  # their rows: reset values, flags False
-                info, terminated = OUTPUTS.batched_step(out, stepped, everyone)
-                if resetting[0] == 0:  # sync orders the keys as it first meets them
-                    info = OUTPUTS.reset_first(info)
-            truncated = self._steps >= self.max_episode_steps
-            self._done = terminated | truncated
-            return obs, out[:, O_REWARD], terminated, truncated, info
-
-        info, terminated = OUTPUTS.batched_step(out, everyone, everyone)
-        truncated = self._steps >= self.max_episode_steps
-        done = terminated | truncated
-        if mode is _DISABLED:  # no reset here: the next step refuses these cars
-            self._done = done
-            return obs, out[:, O_REWARD], terminated, truncated, info
-        if not done.any():
-            return obs, out[:, O_REWARD], terminated, truncated, info
-        rows = np.flatnonzero(done)
-        # The ended episodes' last step, laid out as the sync vector env lays it out: their
-        # observations in an object array (None elsewhere), their infos with zeros elsewhere.
-        done.setflags(write=False)
-        final_cols = np.zeros((OUT_DIM, n))  # column-major: zeroing it is one memset
-        final_cols[:, rows] = out[rows].T
-        final_info, _ = OUTPUTS.batched_columns(final_cols, done, done)
-        final_obs = np.empty(n, dtype=object)
-        for i in rows.tolist():
-            final_obs[i] = obs[i].copy()
-        final = {"final_obs": final_obs, "_final_obs": done, "final_info": final_info}
-        final["_final_info"] = done
-        self._restart(rows, obs, out)
-        out[rows, O_REWARD] = final_cols[O_REWARD, rows]  # the ended step's reward is returned
-        rewards = out[:, O_REWARD]
-        if len(rows) == n:
-            info = {**final, **OUTPUTS.batched_reset(out, everyone)}
-        else:
-            stepped = ~done
-            stepped.setflags(write=False)
-            OUTPUTS.restarted(info, rows, stepped)  # its values are views of `out`: cleared
-            info = {**final, **OUTPUTS.reset_first(info)} if done[0] else {**info, **final}
-        return obs, rewards, terminated, truncated, info
-
-    # -- rendering --------------------------------------------------------------------------
-    def render(self) -> tuple[np.ndarray, ...] | None:
-        """Frames of cars 0 … ``render_cars`` − 1, a tuple, as Gymnasium's vector API has it.
-
-        By default a frame per car, as ``make_vec(..., "sync")`` renders and Gymnasium's
-        vector ``RecordVideo`` and ``HumanRendering`` require. Each car keeps its own trail;
-        a car's trail restarts when its episode does, whether or not that step is drawn.
-        """
-        if self.render_mode is None:
-            gym.logger.warn("SimpleCarVectorEnv.render() called without render_mode='rgb_array'")
-            return None
-        if not self._renderers:
-            from simplecar_env.rendering import Renderer
-
-            fps = self.metadata["render_fps"]
-            self._renderers = [
-                Renderer(self.config, self.render_mode, fps) for _ in range(self.render_cars)
-            ]
-        frames = []
-        for i, renderer in enumerate(self._renderers):
-            frames.append(
-                renderer.draw(
-                    self._state[i],
-                    self._goal[i],
-                    float(self._steps[i]) * self.config.car.dt,
-                    self._out[i, O_FORCE],
-                    self._out[i, O_TORQUE],
-                )
-            )
-        return tuple(frames)
-
-    def close_extras(self, **kwargs: Any) -> None:
-        for renderer in self._renderers:
-            renderer.close()
-        self._renderers = []
-
-    @property
-    def states(self) -> np.ndarray:
-        """The physical states (N, 5), a copy."""
-        return self._state.copy()
+    task = tour.TASK
 
     @property
     def goals(self) -> np.ndarray:
-        """The goals (N, 2) [cm], a copy."""
-        return self._goal.copy()
+        """Every car's waypoints (N, K, 2) [cm], a copy."""
+        return tour.waypoints(self._cars).copy()
+
+
+class SimpleCarObstaclesVectorEnv(TaskVectorEnv, VectorEnv):
+    """``num_envs`` independent SimpleCarObstacles-v0 episodes, batched (see TaskVectorEnv)."""
+
+    task = obstacles.TASK
+
+    @property
+    def obstacles(self) -> np.ndarray:
+        """Every car's obstacles (N, M, 3): x, y, radius [cm], a copy."""
+        return obstacles.obstacle_rows(self._cars).copy()
+
+
+VECTOR_ENVS: dict[str, type[TaskVectorEnv]] = {
+    cls.task.env_id: cls
+    for cls in (
+        SimpleCarVectorEnv,
+        SimpleCarArriveVectorEnv,
+        SimpleCarTourVectorEnv,
+        SimpleCarObstaclesVectorEnv,
+    )
+}
+
+
+def vector_env_class(env_id: str) -> type[TaskVectorEnv]:
+    """The native vector env class of a registered env id; ``ValueError`` otherwise."""
+    from simplecar_env.tasks import task_of
+
+    return VECTOR_ENVS[task_of(env_id).env_id]

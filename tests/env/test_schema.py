@@ -112,7 +112,7 @@ def test_batched_infos_carry_gymnasium_masks_in_its_order():
     for key in OUTPUTS.values.names + OUTPUTS.flags.names:
         assert np.array_equal(columns[key], info[key]) and columns[key].flags.c_contiguous
     rows = np.array([0, 3])
-    OUTPUTS.restarted(info, rows, ~everyone)
+    OUTPUTS.restarted(info, rows, ~everyone, out)
     assert not info["is_success"].any() and info["_force"] is not stepped
     assert info["_distance"] is everyone and info["reward_terms"]["_time"] is info["_force"]
 

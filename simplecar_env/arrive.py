@@ -1,0 +1,242 @@
+"""The Arrive task (SimpleCarArrive-v0): reach the goal and stop there, the note's own task.
+
+The same car, observation, starts and reset options as SimpleCar-v0 (:mod:`simplecar_env.reach`);
+success needs the car inside the goal circle *and* slow: |v| <= ``stop_speed``. A second
+potential-based shaping term pays for shedding speed near the goal.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from simplecar_env import reach
+from simplecar_env.config import MAX_REWARD_WEIGHT, EnvConfig
+from simplecar_env.dynamics import CAR_LIMITS, V
+from simplecar_env.reach import (
+    CAR_DIM,
+    CONTROL,
+    LEAVING,
+    OBS_DIM,
+    OBSERVATION,
+    OUT_OF_BOUNDS,
+    PROGRESS,
+    SUCCESS,
+    T_ARENA,
+    T_CONTROL_W,
+    T_GOAL_RADIUS,
+    T_OUT_PENALTY,
+    T_PROGRESS_W,
+    T_SUCCESS_BONUS,
+    T_TIME_PENALTY,
+    TIME,
+    VALUES,
+    advance,
+    first_non_finite,
+    mirror_signs,
+    observation_bounds,
+    observe_base,
+    observe_rows,
+    target_distance,
+)
+from simplecar_env.schema import Field, OutputSchema
+from simplecar_env.starts import parse_reset_options, sample_car
+from simplecar_env.task import GX, GY, Task
+from simplecar_env.validate import check, number
+
+__all__ = ["OUTPUTS", "SPEC", "TASK", "ArriveConfig"]
+
+
+@dataclass(frozen=True)
+class ArriveConfig(EnvConfig):
+    """SimpleCar-v0's fields plus the stop condition and its shaping."""
+
+    stop_speed: float = 10.0  # success needs |v| <= this inside goal_radius, > 0 [cm/s]
+    stop_weight: float = 0.02  # reward per cm/s of speed shed near the goal, <= 1e6 [s/cm]
+    slow_radius: float = 100.0  # speed shaping acts within this distance of the goal, > 0 [cm]
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check(self, "stop_speed", number, gt=0.0, le=CAR_LIMITS["max_speed"])
+        check(self, "stop_weight", number, ge=0.0, le=MAX_REWARD_WEIGHT)
+        check(self, "slow_radius", number, gt=0.0)
+
+
+OUTPUTS = OutputSchema(
+    terms=(
+        PROGRESS,
+        Field("stop", "reward", "stop_weight · (h_prev − h), h = |v| · max(0, 1 − d/slow_radius)"),
+        TIME,
+        CONTROL,
+        SUCCESS,
+        LEAVING,
+    ),
+    values=VALUES,
+    flags=(
+        Field("is_success", "", "inside the goal circle with |v| <= stop_speed on this step"),
+        OUT_OF_BOUNDS,
+    ),
+    terminal=("is_success", "out_of_bounds"),
+    reset=("distance", "is_success"),
+)
+O_PROGRESS, O_STOP, O_TIME, O_CONTROL, O_SUCCESS_BONUS, O_OUT_PENALTY = map(
+    OUTPUTS.term, ("progress", "stop", "time", "control", "success", "out_of_bounds")
+)
+O_DISTANCE, O_FORCE, O_TORQUE = map(OUTPUTS.value, ("distance", "force", "torque"))
+O_IS_SUCCESS, O_OUT_OF_BOUNDS = map(OUTPUTS.flag, ("is_success", "out_of_bounds"))
+O_REWARD = OUTPUTS.reward
+OUT_DIM = OUTPUTS.width
+
+# SimpleCar-v0's parameters (reach.T_*), then these.
+ARRIVE_PARAMS = (*reach.TASK_PARAMS, "stop_speed", "stop_weight", "slow_radius")
+T_STOP_SPEED, T_STOP_W, T_SLOW_RADIUS = range(reach.TASK_PARAM_DIM, reach.TASK_PARAM_DIM + 3)
+
+
+def pack_params(config: ArriveConfig) -> np.ndarray:
+    return reach.pack_fields(config, ARRIVE_PARAMS)
+
+
+@numba.njit(cache=True, inline="always")
+def _slowness(v, d, p):
+    """h = |v| · max(0, 1 − d / slow_radius): speed that still has to go, near the goal."""
+    return abs(v) * max(0.0, 1.0 - d / p[T_SLOW_RADIUS])
+
+
+@numba.njit(cache=True, inline="always")
+def _transition_row(cars, act, p, obs, out, i):
+    d_prev = target_distance(cars, i)
+    h_prev = _slowness(cars[i, V], d_prev, p)
+    a_f, a_t, force, torque, x, y, v, w, c, s = advance(cars, act, p, i)
+    gx = cars[i, GX]
+    gy = cars[i, GY]
+    observe_base(x, y, c, s, v, w, gx, gy, obs, i * OBS_DIM)
+    dx = gx - x
+    dy = gy - y
+    d = math.sqrt(dx * dx + dy * dy)
+    arena = p[T_ARENA]
+    success = d <= p[T_GOAL_RADIUS] and abs(v) <= p[T_STOP_SPEED]
+    out_of_bounds = (not success) and (abs(x) > arena or abs(y) > arena)
+    # Both shaping terms are potential-based (Φ = −w·d − w_s·h), so they leave the optimal
+    # policies as they are (Ng, Harada & Russell 1999).
+    progress = p[T_PROGRESS_W] * (d_prev - d)
+    stop = p[T_STOP_W] * (h_prev - _slowness(v, d, p))
+    time_cost = -p[T_TIME_PENALTY]
+    control = -p[T_CONTROL_W] * (a_f * a_f + a_t * a_t)
+    bonus = p[T_SUCCESS_BONUS] if success else 0.0
+    penalty = -p[T_OUT_PENALTY] if out_of_bounds else 0.0
+    k = i * OUT_DIM
+    out[k + O_PROGRESS] = progress
+    out[k + O_STOP] = stop
+    out[k + O_TIME] = time_cost
+    out[k + O_CONTROL] = control
+    out[k + O_SUCCESS_BONUS] = bonus
+    out[k + O_OUT_PENALTY] = penalty
+    out[k + O_REWARD] = progress + stop + time_cost + control + bonus + penalty
+    out[k + O_DISTANCE] = d
+    out[k + O_FORCE] = force
+    out[k + O_TORQUE] = torque
+    out[k + O_IS_SUCCESS] = 1.0 if success else 0.0
+    out[k + O_OUT_OF_BOUNDS] = 1.0 if out_of_bounds else 0.0
+
+
+@numba.njit(cache=True)
+def transition(cars, action, p, obs, out):
+    """Step every car (see :class:`~simplecar_env.task.Task`); -1 or the first bad car."""
+    act = action.ravel()
+    bad = first_non_finite(act)
+    if bad >= 0:
+        return bad
+    for i in range(cars.shape[0]):
+        _transition_row(cars, act, p, obs, out, i)
+    return -1
+
+
+@numba.njit(cache=True, parallel=True)
+def transition_parallel(cars, action, p, obs, out):
+    """:func:`transition` over threads; the same results, bit for bit."""
+    act = action.ravel()
+    bad = first_non_finite(act)
+    if bad >= 0:
+        return bad
+    for i in numba.prange(cars.shape[0]):
+        _transition_row(cars, act, p, obs, out, i)
+    return -1
+
+
+def reset_outputs(row: np.ndarray, out_row: np.ndarray, config: ArriveConfig) -> None:
+    x, y, gx, gy = float(row[0]), float(row[1]), float(row[GX]), float(row[GY])
+    out_row[O_DISTANCE] = math.hypot(gx - x, gy - y)
+
+
+TASK = Task(
+    env_id="SimpleCarArrive-v0",
+    config_class=ArriveConfig,
+    outputs=OUTPUTS,
+    observation=lambda config: OBSERVATION,
+    observation_bounds=observation_bounds,
+    row_dim=lambda config: CAR_DIM,
+    pack_params=pack_params,
+    transition=transition,
+    transition_parallel=transition_parallel,
+    observe_rows=observe_rows,
+    parse_options=parse_reset_options,
+    sample=lambda rng, config, parsed: sample_car(rng, config, *parsed),
+    reset_outputs=reset_outputs,
+    mirror=lambda config: (np.arange(OBS_DIM), mirror_signs(OBS_DIM)),
+)
+
+SPEC = r"""Drive the simple car to a goal point and stop there: SimpleCarArrive-v0.
+
+    ## Description
+    The car, arena, starts, action and observation of SimpleCar-v0
+    (:class:`~simplecar_env.env.SimpleCarEnv`, whose docstring has the tables); only the goal
+    condition and the reward differ. The 2D steering note's control law is built for this
+    task: its desired speed ``v_d = ‖p_d − p‖`` falls to zero at the goal.
+
+    ## Action space
+    ``Box(-1, 1, (2,), float32)``: u = [f / max_force, τ / max_torque], as SimpleCar-v0.
+
+    ## Observation space
+    ``Box(-high, high, (8,), float32)``, SimpleCar-v0's: x, y, cos θ, sin θ, v, ω and the
+    goal offset (dx, dy) in the car's frame.
+
+    ## Rewards
+    ``reward = progress + stop + time + control + success + out_of_bounds``, each term in
+    ``info["reward_terms"]``:
+
+    - progress = ``progress_weight · (d_{t-1} − d_t)`` (0.01 per cm), as SimpleCar-v0;
+    - stop = ``stop_weight · (h_{t-1} − h_t)`` with ``h = |v| · max(0, 1 − d / slow_radius)``
+      (0.02 per cm/s within 100 cm): potential-based, it pays for slowing down near the goal;
+    - time = ``−time_penalty`` every step (−0.01);
+    - control = ``−control_weight · ‖u‖²`` (≤ 0.002);
+    - success = ``+success_bonus`` on the step that arrives (+10);
+    - out_of_bounds = ``−out_of_bounds_penalty`` on the step that leaves the arena (−10).
+
+    ## Starting state
+    SimpleCar-v0's, with its reset options ``start`` and ``goal``.
+
+    ## Episode end
+    - terminated, success: distance ≤ ``goal_radius`` (20 cm) **and** |v| ≤ ``stop_speed``
+      (10 cm/s); passing through the goal faster does not end the episode;
+    - terminated, failure: |x| or |y| > L (500 cm);
+    - truncated: by the registered ``max_episode_steps`` (400 steps = 20 s).
+
+    ## Arguments
+    As SimpleCar-v0, with :class:`~simplecar_env.arrive.ArriveConfig`'s extra fields:
+
+    | field           | default | meaning                                        | limit        |
+    |-----------------|---------|------------------------------------------------|--------------|
+    | ``stop_speed``  | 10      | success needs \|v\| ≤ this [cm/s]              | (0, 1e6]     |
+    | ``stop_weight`` | 0.02    | weight of the stop shaping term [s/cm]         | [0, 1e6]     |
+    | ``slow_radius`` | 100     | the stop term acts within this distance [cm]   | > 0          |
+
+    ## Info
+    ``distance`` [cm], ``force``, ``torque``, ``is_success``, ``out_of_bounds``,
+    ``reward_terms``; ``reset`` returns ``distance`` and ``is_success`` (False).
+
+    ## Version history
+    - v0: initial release.
+    """

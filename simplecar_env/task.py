@@ -1,0 +1,104 @@
+"""What a task supplies to the one generic env and vector env: the hooks of HighwayEnv's
+``AbstractEnv.step`` template, as data.
+
+A task (``reach``, ``arrive``, ``tour``, ``obstacles``) is one module that builds one
+:class:`Task`. :class:`~simplecar_env.env.TaskEnv` and
+:class:`~simplecar_env.vector.TaskVectorEnv` run any task unchanged, and a task never copies
+them: it supplies its config class, its observation fields and bounds, its output schema
+(reward terms, info values, flags and counts), the compiled kernels that step and observe its
+cars, and its episode starts.
+
+Every task keeps its cars in one float64 buffer, a row per car::
+
+    x, y, θ, v, ω | gx, gy | task columns …
+
+the car's state (:mod:`simplecar_env.dynamics`' ``X … OMEGA``), then its current target
+(:data:`GX`, :data:`GY`: the goal, the current waypoint), then whatever else the task keeps per
+episode (waypoints, obstacles). The physics in every kernel is
+:func:`simplecar_env.dynamics.integrate`; nothing else moves a car.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from simplecar_env.config import EnvConfig
+from simplecar_env.dynamics import ACTION_DIM, STATE_DIM
+from simplecar_env.schema import FieldList, OutputSchema
+
+__all__ = ["GX", "GY", "Task"]
+
+GX, GY = STATE_DIM, STATE_DIM + 1  # the current target's columns in every task's car row
+
+
+def _no_scene(row: np.ndarray, config: Any) -> dict[str, Any]:
+    return {}
+
+
+@dataclass(frozen=True, eq=False)
+class Task:
+    """One task of the suite, as the generic env and vector env consume it.
+
+    The kernels are numba functions with these signatures (``p`` is ``pack_params(config)``):
+
+    - ``transition(cars, action, p, obs, out) -> int``: step every row of ``cars`` in place
+      under the normalised ``action`` (N·2 values), writing the observations into ``obs``
+      (N·obs_dim float32) and the :attr:`outputs` row of each car into ``out`` (N·width
+      float64); returns -1, or the first car whose action is not finite, having changed
+      nothing. ``transition_parallel`` is the same over threads, bit for bit.
+    - ``observe_rows(cars, rows, obs, p)``: the observations of cars ``rows`` into ``obs``
+      ``(N, obs_dim)``.
+
+    and these Python hooks:
+
+    - ``parse_options(options, config)``: ``reset(options=...)`` checked before anything
+      changes; what it returns goes to ``sample``. Unknown keys and bad values raise
+      ``ValueError``.
+    - ``sample(rng, config, parsed) -> row``: a new episode's car row, drawing what the
+      options left open from the car's own generator.
+    - ``reset_outputs(row, out_row, config)``: a reset's :attr:`OutputSchema.reset` entries,
+      written into a zeroed ``out_row``.
+    - ``scene(row, config) -> dict``: what the renderer draws beyond the car and its target
+      (``waypoints``, ``current``, ``obstacles``, ``car_radius``, ``rays``).
+    - ``mirror(config) -> (permutation, signs)``: the observation under the car's front/back
+      symmetry, ``obs[..., permutation] * signs`` (see :mod:`agents.ppo.networks`).
+    """
+
+    env_id: str
+    config_class: type[EnvConfig]
+    outputs: OutputSchema
+    observation: Callable[[Any], FieldList]
+    observation_bounds: Callable[[Any], tuple[np.ndarray, np.ndarray]]
+    row_dim: Callable[[Any], int]
+    pack_params: Callable[[Any], np.ndarray]
+    transition: Any
+    transition_parallel: Any
+    observe_rows: Any
+    parse_options: Callable[[Mapping[str, Any] | None, Any], Any]
+    sample: Callable[[np.random.Generator, Any, Any], np.ndarray]
+    reset_outputs: Callable[[np.ndarray, np.ndarray, Any], None]
+    mirror: Callable[[Any], tuple[np.ndarray, np.ndarray]]
+    scene: Callable[[np.ndarray, Any], dict[str, Any]] = field(default=_no_scene)
+
+    def obs_dim(self, config: EnvConfig) -> int:
+        return len(self.observation(config))
+
+    def spaces(self, config: EnvConfig) -> tuple[spaces.Box, spaces.Box]:
+        """(observation space, action space) of one car; every bound holds on every step."""
+        low, high = self.observation_bounds(config)
+        return (
+            spaces.Box(
+                np.asarray(low, dtype=np.float32),
+                np.asarray(high, dtype=np.float32),
+                dtype=np.float32,
+            ),
+            spaces.Box(-1.0, 1.0, shape=(ACTION_DIM,), dtype=np.float32),
+        )
+
+    def __repr__(self) -> str:
+        return f"Task({self.env_id!r})"

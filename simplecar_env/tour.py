@@ -1,0 +1,385 @@
+"""The Tour task (SimpleCarTour-v0): visit K goal points in order.
+
+A car row holds, after the state and the current target (:data:`~simplecar_env.task.GX`,
+``GY``), the index k of the current waypoint and the K waypoints::
+
+    x, y, θ, v, ω | gx, gy | k | w0x, w0y, …, w(K−1)x, w(K−1)y
+
+The target switches to the next waypoint on the step that comes within ``goal_radius`` of
+the current one; reaching the last is success.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numba
+import numpy as np
+
+from simplecar_env import reach
+from simplecar_env.config import MAX_REWARD_WEIGHT, EnvConfig
+from simplecar_env.dynamics import STATE_DIM, X, Y
+from simplecar_env.reach import (
+    CONTROL,
+    LEAVING,
+    MIRRORED_OBS,
+    OBS_DIM,
+    OBSERVATION,
+    OUT_OF_BOUNDS,
+    T_ARENA,
+    T_CONTROL_W,
+    T_GOAL_RADIUS,
+    T_OUT_PENALTY,
+    T_PROGRESS_W,
+    T_SUCCESS_BONUS,
+    T_TIME_PENALTY,
+    TIME,
+    VALUES,
+    advance,
+    base_bounds,
+    first_non_finite,
+    mirror_signs,
+    observe_base,
+    target_distance,
+)
+from simplecar_env.schema import Field, FieldList, OutputSchema
+from simplecar_env.starts import (
+    check_option_keys,
+    check_start_has_goal,
+    goal_from,
+    parse_points,
+    parse_start,
+    sample_car,
+)
+from simplecar_env.task import GX, GY, Task
+from simplecar_env.validate import check, integer, number
+
+__all__ = ["OUTPUTS", "SPEC", "TASK", "TourConfig", "waypoints"]
+
+MAX_WAYPOINTS = 64
+TK = GY + 1  # the current waypoint's index k, a whole float
+W0 = TK + 1  # waypoint j is (row[W0 + 2j], row[W0 + 2j + 1])
+
+
+@dataclass(frozen=True)
+class TourConfig(EnvConfig):
+    """SimpleCar-v0's fields plus the tour's; ``goal_radius`` is each waypoint's radius and
+    ``min_goal_distance`` the least distance from the start to the first waypoint and between
+    consecutive ones."""
+
+    max_episode_steps: int = 800  # truncation, <= 1e9 [steps]: 40 s for the tour
+    num_waypoints: int = 5  # K waypoints, visited in order, in [1, 64]
+    waypoint_bonus: float = 2.0  # paid on reaching each waypoint but the last, <= 1e6 [reward]
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check(self, "num_waypoints", integer, ge=1, le=MAX_WAYPOINTS)
+        check(self, "waypoint_bonus", number, ge=0.0, le=MAX_REWARD_WEIGHT)
+
+
+OBS_NEXT_DX, OBS_NEXT_DY, OBS_LEFT = OBS_DIM, OBS_DIM + 1, OBS_DIM + 2
+OBSERVATION_TOUR = FieldList(
+    (
+        *OBSERVATION,
+        Field(
+            "next_dx_body", "cm", "the waypoint after the current one, + ahead (the last: itself)"
+        ),
+        Field("next_dy_body", "cm", "the waypoint after the current one, + left"),
+        Field("waypoints_left", "", "waypoints not yet reached, the current one included"),
+    )
+)
+TOUR_OBS_DIM = len(OBSERVATION_TOUR)
+
+OUTPUTS = OutputSchema(
+    terms=(
+        Field("progress", "reward", "progress_weight · (d_prev − d) to the step's target"),
+        TIME,
+        CONTROL,
+        Field("waypoint", "reward", "+waypoint_bonus on reaching a waypoint but the last"),
+        Field("success", "reward", "+success_bonus on reaching the last waypoint"),
+        LEAVING,
+    ),
+    values=(
+        Field("distance", "cm", "distance to the current waypoint after the step"),
+        *VALUES[1:],
+    ),
+    flags=(
+        Field("is_success", "", "reached the last waypoint on this step"),
+        OUT_OF_BOUNDS,
+        Field("reached_waypoint", "", "reached a waypoint (the last included) on this step"),
+    ),
+    counts=(Field("waypoint", "", "index of the current waypoint, 0 … K − 1"),),
+    terminal=("is_success", "out_of_bounds"),
+    reset=("distance", "is_success", "waypoint"),
+)
+O_PROGRESS, O_TIME, O_CONTROL, O_WAYPOINT_BONUS, O_SUCCESS_BONUS, O_OUT_PENALTY = map(
+    OUTPUTS.term, ("progress", "time", "control", "waypoint", "success", "out_of_bounds")
+)
+O_DISTANCE, O_FORCE, O_TORQUE = map(OUTPUTS.value, ("distance", "force", "torque"))
+O_IS_SUCCESS, O_OUT_OF_BOUNDS, O_REACHED = map(
+    OUTPUTS.flag, ("is_success", "out_of_bounds", "reached_waypoint")
+)
+O_WAYPOINT = OUTPUTS.count("waypoint")
+O_REWARD = OUTPUTS.reward
+OUT_DIM = OUTPUTS.width
+
+# SimpleCar-v0's parameters (reach.T_*), then these.
+TOUR_PARAMS = (*reach.TASK_PARAMS, "waypoint_bonus", "num_waypoints")
+T_WAYPOINT_BONUS, T_K = range(reach.TASK_PARAM_DIM, reach.TASK_PARAM_DIM + 2)
+
+
+def pack_params(config: TourConfig) -> np.ndarray:
+    return reach.pack_fields(config, TOUR_PARAMS)
+
+
+def row_dim(config: TourConfig) -> int:
+    return W0 + 2 * config.num_waypoints
+
+
+def waypoints(cars: np.ndarray) -> np.ndarray:
+    """The waypoints of a car row (K, 2), or of rows (N, K, 2): a view."""
+    flat = cars[..., W0:]
+    return flat.reshape(*cars.shape[:-1], flat.shape[-1] // 2, 2)
+
+
+def observation_bounds(config: TourConfig) -> tuple[np.ndarray, np.ndarray]:
+    high = base_bounds(config) + [config.goal_offset_bound] * 2 + [config.num_waypoints]
+    low = [-b for b in high[:-1]] + [1.0]
+    return np.array(low, dtype=np.float32), np.array(high, dtype=np.float32)
+
+
+@numba.njit(cache=True, inline="always")
+def _observe_tour(cars, i, x, y, c, s, v, w, p, obs):
+    k = int(cars[i, TK])
+    last = int(p[T_K]) - 1
+    j = i * TOUR_OBS_DIM
+    observe_base(x, y, c, s, v, w, cars[i, GX], cars[i, GY], obs, j)
+    nk = min(k + 1, last)
+    dx = cars[i, W0 + 2 * nk] - x
+    dy = cars[i, W0 + 2 * nk + 1] - y
+    obs[j + OBS_NEXT_DX] = c * dx + s * dy
+    obs[j + OBS_NEXT_DY] = -s * dx + c * dy
+    obs[j + OBS_LEFT] = last + 1 - k
+
+
+@numba.njit(cache=True)
+def observe_rows(cars, rows, obs, p):
+    """The observations of cars ``rows`` into ``obs`` (N, 11)."""
+    flat = obs.reshape(-1)
+    for i in rows:
+        th = cars[i, 2]
+        _observe_tour(
+            cars, i, cars[i, X], cars[i, Y], math.cos(th), math.sin(th), cars[i, 3], cars[i, 4],
+            p, flat,
+        )  # fmt: skip
+
+
+@numba.njit(cache=True, inline="always")
+def _transition_row(cars, act, p, obs, out, i):
+    d_prev = target_distance(cars, i)
+    a_f, a_t, force, torque, x, y, v, w, c, s = advance(cars, act, p, i)
+    d = target_distance(cars, i)
+    k = int(cars[i, TK])
+    last = int(p[T_K]) - 1
+    reached = d <= p[T_GOAL_RADIUS]
+    success = reached and k == last
+    arena = p[T_ARENA]
+    out_of_bounds = (not success) and (abs(x) > arena or abs(y) > arena)
+    # Progress is measured to the target the step began with; a reached waypoint's bonus
+    # stands in for the jump in distance when the next one becomes the target.
+    progress = p[T_PROGRESS_W] * (d_prev - d)
+    waypoint = 0.0
+    if reached and k < last:
+        waypoint = p[T_WAYPOINT_BONUS]
+        k += 1
+        cars[i, TK] = k
+        cars[i, GX] = cars[i, W0 + 2 * k]
+        cars[i, GY] = cars[i, W0 + 2 * k + 1]
+        d = target_distance(cars, i)
+    _observe_tour(cars, i, x, y, c, s, v, w, p, obs)
+    time_cost = -p[T_TIME_PENALTY]
+    control = -p[T_CONTROL_W] * (a_f * a_f + a_t * a_t)
+    bonus = p[T_SUCCESS_BONUS] if success else 0.0
+    penalty = -p[T_OUT_PENALTY] if out_of_bounds else 0.0
+    j = i * OUT_DIM
+    out[j + O_PROGRESS] = progress
+    out[j + O_TIME] = time_cost
+    out[j + O_CONTROL] = control
+    out[j + O_WAYPOINT_BONUS] = waypoint
+    out[j + O_SUCCESS_BONUS] = bonus
+    out[j + O_OUT_PENALTY] = penalty
+    out[j + O_REWARD] = progress + time_cost + control + waypoint + bonus + penalty
+    out[j + O_DISTANCE] = d
+    out[j + O_FORCE] = force
+    out[j + O_TORQUE] = torque
+    out[j + O_IS_SUCCESS] = 1.0 if success else 0.0
+    out[j + O_OUT_OF_BOUNDS] = 1.0 if out_of_bounds else 0.0
+    out[j + O_REACHED] = 1.0 if reached else 0.0
+    out[j + O_WAYPOINT] = k
+
+
+@numba.njit(cache=True)
+def transition(cars, action, p, obs, out):
+    """Step every car (see :class:`~simplecar_env.task.Task`); -1 or the first bad car."""
+    act = action.ravel()
+    bad = first_non_finite(act)
+    if bad >= 0:
+        return bad
+    for i in range(cars.shape[0]):
+        _transition_row(cars, act, p, obs, out, i)
+    return -1
+
+
+@numba.njit(cache=True, parallel=True)
+def transition_parallel(cars, action, p, obs, out):
+    """:func:`transition` over threads; the same results, bit for bit."""
+    act = action.ravel()
+    bad = first_non_finite(act)
+    if bad >= 0:
+        return bad
+    for i in numba.prange(cars.shape[0]):
+        _transition_row(cars, act, p, obs, out, i)
+    return -1
+
+
+def parse_options(
+    options: Mapping[str, Any] | None, config: TourConfig
+) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """``start`` [x, y, θ, v, ω] and/or ``goals`` (K, 2), checked; as (start, goals)."""
+    options = check_option_keys(options, ("goals", "start"))
+    start = goals = None
+    if options.get("start") is not None:
+        start = parse_start(options["start"], config)
+    if options.get("goals") is not None:
+        goals = parse_points("goals", options["goals"], (config.num_waypoints, 2), config)
+    elif start is not None:
+        check_start_has_goal(start, config)
+    return start, goals
+
+
+def sample(rng: np.random.Generator, config: TourConfig, parsed: Any) -> np.ndarray:
+    """A tour's car row: the start and first waypoint as SimpleCar-v0 draws its start and
+    goal, then each next waypoint uniform over the spawn square's points at least
+    ``min_goal_distance`` from the one before (:func:`~simplecar_env.starts.goal_from`)."""
+    start, goals = parsed
+    row = np.empty(row_dim(config))
+    if goals is None:
+        first = sample_car(rng, config, start, None)
+        row[: W0 - 1] = first
+        points = [first[GX : GY + 1].tolist()]
+        for _ in range(config.num_waypoints - 1):
+            points.append(list(goal_from(rng, config, *points[-1])))
+        row[W0:] = np.ravel(points)
+    else:
+        row[: W0 - 1] = sample_car(rng, config, start, goals[0])
+        row[W0:] = goals.ravel()
+    row[TK] = 0.0
+    return row
+
+
+def reset_outputs(row: np.ndarray, out_row: np.ndarray, config: TourConfig) -> None:
+    x, y, gx, gy = float(row[X]), float(row[Y]), float(row[GX]), float(row[GY])
+    out_row[O_DISTANCE] = math.hypot(gx - x, gy - y)
+    out_row[O_WAYPOINT] = 0.0
+
+
+def mirror(config: TourConfig) -> tuple[np.ndarray, np.ndarray]:
+    return np.arange(TOUR_OBS_DIM), mirror_signs(
+        TOUR_OBS_DIM, (*MIRRORED_OBS, OBS_NEXT_DX, OBS_NEXT_DY)
+    )
+
+
+def scene(row: np.ndarray, config: TourConfig) -> dict[str, Any]:
+    return {"waypoints": waypoints(row), "current": int(row[TK])}
+
+
+TASK = Task(
+    env_id="SimpleCarTour-v0",
+    config_class=TourConfig,
+    outputs=OUTPUTS,
+    observation=lambda config: OBSERVATION_TOUR,
+    observation_bounds=observation_bounds,
+    row_dim=row_dim,
+    pack_params=pack_params,
+    transition=transition,
+    transition_parallel=transition_parallel,
+    observe_rows=observe_rows,
+    parse_options=parse_options,
+    sample=sample,
+    reset_outputs=reset_outputs,
+    mirror=mirror,
+    scene=scene,
+)
+
+assert STATE_DIM + 2 == TK  # the row layout above
+
+SPEC = r"""Drive the simple car through K goal points in order: SimpleCarTour-v0.
+
+    ## Description
+    SimpleCar-v0's car, arena and action (:class:`~simplecar_env.env.SimpleCarEnv` has the
+    tables) with K waypoints (``num_waypoints``, default 5) instead of one goal. The current
+    waypoint is the target: on the step that comes within ``goal_radius`` (20 cm) of it the
+    next one becomes the target; reaching the last is success. ``env.unwrapped.goals`` is
+    the (K, 2) array of waypoints, ``env.unwrapped.goal`` the current one.
+
+    ## Action space
+    ``Box(-1, 1, (2,), float32)``: u = [f / max_force, τ / max_torque], as SimpleCar-v0.
+
+    ## Observation space
+    ``Box(low, high, (11,), float32)``: SimpleCar-v0's eight entries, with the goal offset
+    (entries 6, 7) that of the current waypoint, then:
+
+    | idx | observation          | bound (defaults)          | unit |
+    |-----|----------------------|---------------------------|------|
+    | 8   | next waypoint dx     | √2·(2L + v_max·dt) (1428) | cm   |
+    | 9   | next waypoint dy     | √2·(2L + v_max·dt) (1428) | cm   |
+    | 10  | waypoints left       | [1, K] (5)                |      |
+
+    (8, 9) is the waypoint after the current one in the car's frame (+dx ahead, +dy left);
+    at the last waypoint, the last one itself. Waypoints left counts the current one.
+
+    ## Rewards
+    ``reward = progress + time + control + waypoint + success + out_of_bounds``, each term
+    in ``info["reward_terms"]``:
+
+    - progress = ``progress_weight · (d_{t-1} − d_t)`` (0.01 per cm), both distances to the
+      target the step began with;
+    - time = ``−time_penalty`` every step (−0.01);
+    - control = ``−control_weight · ‖u‖²`` (≤ 0.002);
+    - waypoint = ``+waypoint_bonus`` on reaching each waypoint but the last (+2);
+    - success = ``+success_bonus`` on reaching the last (+10);
+    - out_of_bounds = ``−out_of_bounds_penalty`` on the step that leaves the arena (−10).
+
+    ## Starting state
+    SimpleCar-v0's start and, as its goal, the first waypoint; each later waypoint is uniform
+    over the spawn square's points at least ``min_goal_distance`` (100 cm) from the one
+    before it (rejection at most 64 times, then drawn directly: bounded time).
+    ``reset(options={"start": [x, y, θ, v, ω], "goals": [[x, y], ...]})`` sets either or both
+    exactly; ``goals`` must hold exactly K points, each in the arena.
+
+    ## Episode end
+    - terminated, success: within ``goal_radius`` of the last waypoint;
+    - terminated, failure: |x| or |y| > L (500 cm);
+    - truncated: by the registered ``max_episode_steps`` (800 steps = 40 s).
+
+    ## Arguments
+    As SimpleCar-v0, with :class:`~simplecar_env.tour.TourConfig`'s extra fields:
+
+    | field                | default | meaning                                  | limit     |
+    |----------------------|---------|------------------------------------------|-----------|
+    | ``num_waypoints``    | 5       | K                                        | [1, 64]   |
+    | ``waypoint_bonus``   | 2       | reward per waypoint reached but the last | [0, 1e6]  |
+    | ``max_episode_steps``| 800     | truncation [steps]                       | [1, 1e9]  |
+
+    ## Info
+    ``distance`` (to the current waypoint) [cm], ``force``, ``torque``, ``is_success``,
+    ``out_of_bounds``, ``reached_waypoint`` (any waypoint, this step), ``waypoint`` (int:
+    the current waypoint's index; on the success step, K − 1), ``reward_terms``. ``reset``
+    returns ``distance``, ``is_success`` (False) and ``waypoint`` (0).
+
+    ## Version history
+    - v0: initial release.
+    """
