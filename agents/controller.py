@@ -56,7 +56,9 @@ import numpy as np
 from agents.evaluate import Policy
 from simplecar_env.config import EnvConfig, EnvConfigLike, resolve_config
 from simplecar_env.configfile import ConfigFile, parse_yaml, read_yaml
+from simplecar_env.obstacles import ObstaclesConfig
 from simplecar_env.reach import OBS_DIM, OBS_GOAL_DX, OBS_GOAL_DY, OBS_OMEGA, OBS_V
+from simplecar_env.tasks import ENV_ID, task_of
 from simplecar_env.validate import check, echo, number
 
 __all__ = [
@@ -67,7 +69,10 @@ __all__ = [
     "REGIMES",
     "TUNED",
     "UNDERDAMPED",
+    "PRESETS_FILES",
+    "Avoidance",
     "EulerStabilityWarning",
+    "PotentialFieldController",
     "Gains",
     "LoopAnalysis",
     "ProportionalDampingController",
@@ -75,11 +80,19 @@ __all__ = [
     "heading_error",
     "load_gains",
     "load_presets",
+    "make_controller",
     "wrap_angle",
 ]
 
-# The shipped presets, inside the package so that an installed wheel has them too.
+# The shipped presets, inside the package so that an installed wheel has them too: one file
+# per task, each with the same preset names, tuned for that task.
 PRESETS_FILE = "agents/data/controller.yaml"
+PRESETS_FILES = {
+    "SimpleCar-v0": PRESETS_FILE,
+    "SimpleCarArrive-v0": "agents/data/controller_arrive.yaml",
+    "SimpleCarTour-v0": "agents/data/controller_tour.yaml",
+    "SimpleCarObstacles-v0": "agents/data/controller_obstacles.yaml",
+}
 # Preset names the tools rely on; the shipped file defines each (a test keeps it so).
 CRITICALLY_DAMPED = "critically_damped"
 UNDERDAMPED = "underdamped"
@@ -107,8 +120,9 @@ def heading_error(obs: np.ndarray) -> np.ndarray:
 
 def _as_obs(obs: Any) -> np.ndarray:
     obs = np.asarray(obs, dtype=np.float64)
-    if obs.ndim == 0 or obs.shape[-1] != OBS_DIM:
-        raise ValueError(f"observation must have shape (..., {OBS_DIM}), got {obs.shape}")
+    if obs.ndim == 0 or obs.shape[-1] < OBS_DIM:
+        # A task's observation starts with SimpleCar-v0's eight entries; the law reads those.
+        raise ValueError(f"observation must have shape (..., >= {OBS_DIM}), got {obs.shape}")
     return obs
 
 
@@ -161,11 +175,13 @@ class Gains(ConfigFile):
         return 1.0 / self.k_v1
 
 
-def load_presets(path: str | os.PathLike[str] | None = None) -> dict[str, Gains]:
-    """Every preset of a controller YAML file (default: the shipped presets), by name."""
+def load_presets(
+    path: str | os.PathLike[str] | None = None, task: str = ENV_ID
+) -> dict[str, Gains]:
+    """Every preset of a controller YAML file (default: the task's shipped presets), by name."""
     if path is None:
-        source = PRESETS_FILE
-        text = resources.files("agents").joinpath("data/controller.yaml").read_text()
+        source = PRESETS_FILES[task_of(task).env_id]
+        text = resources.files("agents").joinpath(source.removeprefix("agents/")).read_text()
         data = parse_yaml(text, source)
     else:
         source = str(path)
@@ -181,9 +197,9 @@ def load_presets(path: str | os.PathLike[str] | None = None) -> dict[str, Gains]
     return presets
 
 
-def load_gains(name: str, path: str | os.PathLike[str] | None = None) -> Gains:
+def load_gains(name: str, path: str | os.PathLike[str] | None = None, task: str = ENV_ID) -> Gains:
     """The preset ``name`` of a controller YAML file; unknown names list the available ones."""
-    presets = load_presets(path)
+    presets = load_presets(path, task)
     if name not in presets:
         raise ValueError(f"unknown controller preset {echo(name)}; available: {sorted(presets)}")
     return presets[name]
@@ -378,15 +394,19 @@ class ProportionalDampingController(Policy):
         return cls(load_gains(name, path), config, **kwargs)
 
     def forces(self, obs: np.ndarray) -> np.ndarray:
-        """The law's physical (f [kg·cm/s²], τ [kg·cm²/s²]) for ``obs (..., 8)``, unclipped."""
+        """The law's physical (f [kg·cm/s²], τ [kg·cm²/s²]) for ``obs (..., ≥8)``, unclipped."""
         obs = _as_obs(obs)
-        car, g = self.config.car, self.gains
         v_d = np.hypot(obs[..., OBS_GOAL_DX], obs[..., OBS_GOAL_DY])
+        return self._law(obs, v_d, heading_error(obs))
+
+    def _law(self, obs: np.ndarray, v_d: np.ndarray, error: np.ndarray) -> np.ndarray:
+        """f = m·k_v1·(v_d − v), τ = I·(k_p·e − k_v2·ω) for a desired speed and heading error."""
+        car, g = self.config.car, self.gains
         if self.cap_desired_speed:
             v_d = np.minimum(v_d, car.max_speed)
         out = np.empty(obs.shape[:-1] + (2,))
         out[..., 0] = car.mass * g.k_v1 * (v_d - obs[..., OBS_V])
-        out[..., 1] = car.inertia * (g.k_p * heading_error(obs) - g.k_v2 * obs[..., OBS_OMEGA])
+        out[..., 1] = car.inertia * (g.k_p * error - g.k_v2 * obs[..., OBS_OMEGA])
         return out
 
     def act(self, observation: np.ndarray, deterministic: bool = True) -> np.ndarray:
@@ -409,3 +429,87 @@ class ProportionalDampingController(Policy):
             f"{type(self).__name__}(k_v1={g.k_v1:g}, k_p={g.k_p:g}, k_v2={g.k_v2:g}{cap}, "
             f"m={self.config.car.mass:g}, I={self.config.car.inertia:g})"
         )
+
+
+# ---------------------------------------------------------------------------------------
+# Obstacles: the law with an artificial potential field
+
+
+@dataclass(frozen=True)
+class Avoidance(ConfigFile):
+    """The potential field that bends the law around obstacles (Khatib 1986), from the rays.
+
+    Each ray k reading d_k < ``influence`` pushes away along its direction u_k with weight
+    ``repulsion · (1 − d_k / influence)²``; the desired heading is that of
+    ``ĝ − Σ_k weight_k · u_k`` (ĝ the unit vector to the goal), and the desired speed is
+    capped by the clearance ahead, ``v_d ≤ brake · (d_ahead − car_radius)``, d_ahead the least
+    reading within ±45° of the heading. Defaults: tuned on training seeds 10000..10999.
+    """
+
+    repulsion: float = 1.5  # weight of the field against the unit pull to the goal, >= 0
+    influence: float = 60.0  # readings farther than this do not push, > 0 [cm]
+    brake: float = 1.0  # speed allowed per cm of clearance ahead, > 0 [1/s]
+
+    def __post_init__(self) -> None:
+        check(self, "repulsion", number, ge=0.0)
+        check(self, "influence", number, gt=0.0)
+        check(self, "brake", number, gt=0.0)
+
+
+class PotentialFieldController(ProportionalDampingController):
+    """The note's law for SimpleCarObstacles-v0, its θ_d and v_d bent by :class:`Avoidance`.
+
+    The rest is the law as :class:`ProportionalDampingController` has it, with the same
+    gains. It is a local method: where the field and the goal's pull cancel (an obstacle
+    squarely between car and goal, a narrow gap) it stalls or turns away, and the episode
+    runs out of time; the benchmark reports how often.
+    """
+
+    def __init__(
+        self,
+        gains: Gains,
+        config: EnvConfigLike = None,
+        *,
+        avoidance: Avoidance | None = None,
+        cap_desired_speed: bool = False,
+    ) -> None:
+        super().__init__(gains, config, cap_desired_speed=cap_desired_speed)
+        self.config: ObstaclesConfig = resolve_config(config, ObstaclesConfig)  # type: ignore[assignment]
+        self.avoidance = avoidance if avoidance is not None else Avoidance()
+        r = self.config.num_rays
+        angles = 2.0 * np.pi * np.arange(r) / r
+        self._ray_dirs = np.stack([np.cos(angles), np.sin(angles)], axis=1)  # body frame
+        self._ahead = np.cos(angles) > math.cos(math.pi / 4) - 1e-12
+
+    def forces(self, obs: np.ndarray) -> np.ndarray:
+        obs = _as_obs(obs)
+        cfg: ObstaclesConfig = self.config  # type: ignore[assignment]
+        av = self.avoidance
+        r = cfg.num_rays
+        if obs.shape[-1] != OBS_DIM + r:
+            raise ValueError(f"observation must have shape (..., {OBS_DIM + r}), got {obs.shape}")
+        goal = obs[..., [OBS_GOAL_DX, OBS_GOAL_DY]]
+        distance = np.hypot(goal[..., 0], goal[..., 1])
+        pull = goal / np.maximum(distance, 1e-9)[..., None]
+        d = obs[..., OBS_DIM:] * cfg.ray_range
+        weight = av.repulsion * np.clip(1.0 - d / av.influence, 0.0, None) ** 2
+        field = pull - weight @ self._ray_dirs
+        error = np.arctan2(field[..., 1], field[..., 0])
+        ahead = np.min(np.where(self._ahead, d, np.inf), axis=-1)
+        v_d = np.minimum(distance, av.brake * np.maximum(ahead - cfg.car_radius, 0.0))
+        return self._law(obs, v_d, error)
+
+    def __repr__(self) -> str:
+        return f"{super().__repr__()[:-1]}, avoidance={self.avoidance!r})"
+
+
+def make_controller(
+    name: str, task: str = ENV_ID, config: EnvConfigLike = None, **kwargs: Any
+) -> ProportionalDampingController:
+    """The shipped preset ``name`` of ``task``'s law: the potential-field law on Obstacles."""
+    gains = load_gains(name, task=task)
+    if task_of(task).env_id == "SimpleCarObstacles-v0":
+        return PotentialFieldController(gains, config, **kwargs)
+    return ProportionalDampingController(
+        gains, resolve_config(config, task_of(task).config_class), **kwargs
+    )

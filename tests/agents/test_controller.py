@@ -147,9 +147,12 @@ def test_forces_accept_any_leading_axes_and_refuse_bad_shapes():
     out = ctrl.forces(obs)
     assert out.shape == (3, 4, 2)
     np.testing.assert_allclose(out[2, 1], ctrl.forces(obs[2, 1]))
-    for bad in (np.zeros(7), np.zeros((5, 9)), np.float64(1.0)):
-        with pytest.raises(ValueError, match=r"observation must have shape \(\.\.\., 8\)"):
+    for bad in (np.zeros(7), np.zeros((5, 3)), np.float64(1.0)):
+        with pytest.raises(ValueError, match=r"observation must have shape \(\.\.\., >= 8\)"):
             ctrl.forces(bad)
+    # A task's longer observation starts with these eight entries: the law reads only them.
+    longer = np.concatenate([obs, np.ones((3, 4, 3))], axis=-1)
+    np.testing.assert_array_equal(ctrl.forces(longer), out)
 
 
 def test_sb3_evaluate_policy_takes_the_controller():
