@@ -1,9 +1,9 @@
 """One evaluator for every policy: the control law, a PPO model, anything with ``predict``.
 
-Episode k of an evaluation with seed s is the episode a single ``SimpleCar-v0`` produces after
-``reset(seed=s + k)``: same start, same goal, whoever drives. All episodes run at once as cars of
-one native vector env, each car driving exactly one episode, so 1,000 episodes cost about as
-many batched steps as the longest one.
+Episode k of an evaluation with seed s is the episode a single env of the task (``SimpleCar-v0``
+by default) produces after ``reset(seed=s + k)``: same start, same goal (the same layout),
+whoever drives. All episodes run at once as cars of one native vector env, each car driving
+exactly one episode, so 1,000 episodes cost about as many batched steps as the longest one.
 """
 
 from __future__ import annotations
@@ -15,8 +15,9 @@ import numpy as np
 
 from simplecar_env.config import EnvConfig, EnvConfigLike, resolve_config
 from simplecar_env.dynamics import X, Y
+from simplecar_env.tasks import ENV_ID, task_of
 from simplecar_env.validate import integer
-from simplecar_env.vector import SimpleCarVectorEnv
+from simplecar_env.vector import vector_env_class
 
 __all__ = ["EvalResult", "Policy", "evaluate", "mean_time_to_goal"]
 
@@ -38,7 +39,7 @@ class Policy(Protocol):
         return self.act(observation, deterministic), None
 
     def act(self, observation: np.ndarray, deterministic: bool = True) -> np.ndarray:
-        """The env action for one observation ``(8,)`` or a batch ``(N, 8)``."""
+        """The env action for one observation or a batch ``(N, obs_dim)``."""
         raise NotImplementedError
 
 
@@ -66,8 +67,11 @@ class EvalResult:
     final_distance: np.ndarray  # distance to the goal when it ended [cm]
     control_effort: np.ndarray  # mean ‖u‖² of the normalised, clipped action
     starts: np.ndarray  # (episodes, 5) start states
-    goals: np.ndarray  # (episodes, 2)
+    goals: np.ndarray  # (episodes, 2): the first target (a tour's first waypoint)
     trajectories: np.ndarray | None = None  # (episodes, max_steps + 1, 2) positions, NaN-padded
+    task: str = ENV_ID  # the env id
+    collision: np.ndarray | None = None  # touched an obstacle (bool; None: the task has none)
+    layouts: np.ndarray | None = None  # (episodes, ...) the task's extra start columns
 
     @property
     def episodes(self) -> int:
@@ -92,6 +96,7 @@ def evaluate(
     max_episode_steps: int | None = None,
     record_trajectories: bool = False,
     batch_size: int = 1000,
+    task: str = ENV_ID,
 ) -> EvalResult:
     """Run ``episodes`` deterministic episodes of ``policy``; episode k uses seed ``seed + k``.
 
@@ -104,13 +109,14 @@ def evaluate(
         max_episode_steps: truncation (default: the config's).
         record_trajectories: also keep every car's (x, y) path.
         batch_size: cars stepped together (memory bound only; results do not depend on it).
+        task: the env id (default SimpleCar-v0).
     """
     episodes = integer("episodes", episodes, ge=1)
-    cfg = resolve_config(config)
+    cfg = resolve_config(config, task_of(task).config_class)
     limit = cfg.max_episode_steps if max_episode_steps is None else max_episode_steps
     parts = [
         _evaluate_batch(
-            policy, seed + lo, min(batch_size, episodes - lo), cfg, limit, record_trajectories
+            policy, seed + lo, min(batch_size, episodes - lo), cfg, limit, record_trajectories, task
         )
         for lo in range(0, episodes, batch_size)
     ]
@@ -128,15 +134,19 @@ def evaluate(
                 for p in parts
             ]
         )
-    return EvalResult(seed=seed, trajectories=traj, **merged)
+    return EvalResult(seed=seed, trajectories=traj, task=task, **merged)
 
 
 def _evaluate_batch(
-    policy: Policy, seed: int, n: int, cfg: EnvConfig, limit: int, record: bool
+    policy: Policy, seed: int, n: int, cfg: EnvConfig, limit: int, record: bool, task: str
 ) -> dict[str, np.ndarray]:
-    env = SimpleCarVectorEnv(n, max_episode_steps=limit, config=cfg)
+    env = vector_env_class(task)(n, max_episode_steps=limit, config=cfg)
     obs, info = env.reset(seed=seed)
-    starts, goals = env.states, env.goals
+    starts, goals = env.states, env._goal.copy()
+    layouts = env._cars[:, goals.shape[1] + starts.shape[1] :].copy()
+    has_collision = "collision" in env.task.outputs.flags.names
+    collision = np.zeros(n, dtype=bool)
+    action_dim = int(np.prod(env.single_action_space.shape or (2,)))
     active = np.ones(n, dtype=bool)
     success = np.zeros(n, dtype=bool)
     out = np.zeros(n, dtype=bool)
@@ -153,7 +163,7 @@ def _evaluate_batch(
         action, state = policy.predict(
             obs, state=state, episode_start=episode_start, deterministic=True
         )
-        action = np.asarray(action, dtype=np.float64).reshape(n, 2)
+        action = np.asarray(action, dtype=np.float64).reshape(n, action_dim)
         episode_start = np.zeros(n, dtype=bool)
         obs, reward, terminated, truncated, info = env.step(action)
         pos = env.states[:, [X, Y]]
@@ -166,6 +176,8 @@ def _evaluate_batch(
         final_distance[active] = info["distance"][active]
         success[active] = info["is_success"][active]
         out[active] = info["out_of_bounds"][active]
+        if has_collision:
+            collision[active] = info["collision"][active]
         if record:
             positions.append(np.where(active[:, None], pos, np.nan))
         prev = pos
@@ -182,7 +194,10 @@ def _evaluate_batch(
         "control_effort": effort / np.maximum(steps, 1),
         "starts": starts,
         "goals": goals,
+        "layouts": layouts,
     }
+    if has_collision:
+        result["collision"] = collision
     if record:
         result["trajectories"] = np.stack(positions, axis=1)
     return result

@@ -18,7 +18,7 @@ from typing import Any
 from agents.options import option
 from simplecar_env.config import EnvConfig, env_reference, resolve_config
 from simplecar_env.configfile import ConfigFile
-from simplecar_env.reach import OBS_DIM, OBS_NAMES
+from simplecar_env.tasks import ENV_ID, TASK_IDS, task_of
 from simplecar_env.validate import check, choice, echo, flag, integer, number
 
 ACTIVATIONS = ("tanh", "relu")
@@ -53,7 +53,8 @@ class PolicyConfig(ConfigFile):
     log_std_init: float = 0.0  # initial log standard deviation of the Gaussian policy
     ortho_init: bool = True  # orthogonal initialisation of the weights (SB3's default)
     mirror: bool = True  # front/back-equivariant MirrorPolicy (needs normalize: false)
-    # Without VecNormalize the policy divides the 8 observations by these (null: their bounds).
+    # Without VecNormalize the policy divides the first observation entries by these, the rest
+    # by their bounds (null: every entry by its bound).
     obs_scale: tuple[float, ...] | None = (250.0, 250.0, 1.0, 1.0, 200.0, 4.0, 250.0, 250.0)
 
     _config_name = "TrainConfig.policy"
@@ -75,12 +76,9 @@ class PolicyConfig(ConfigFile):
         check(self, "mirror", flag, label="policy.mirror")
         if self.obs_scale is not None:
             scale = self.obs_scale
-            if isinstance(scale, (str, bytes)) or not isinstance(scale, (list, tuple)):
-                raise ValueError(f"policy.obs_scale must be a list of {OBS_DIM} numbers or null")
-            if len(scale) != OBS_DIM:
+            if isinstance(scale, (str, bytes)) or not isinstance(scale, (list, tuple)) or not scale:
                 raise ValueError(
-                    f"policy.obs_scale must have {OBS_DIM} entries ({', '.join(OBS_NAMES)}), "
-                    f"got {len(scale)}"
+                    f"policy.obs_scale must be a list of numbers or null, got {echo(scale)}"
                 )
             divisors = tuple(number("policy.obs_scale[]", v, gt=0.0) for v in scale)
             object.__setattr__(self, "obs_scale", divisors)
@@ -136,6 +134,7 @@ class TrainConfig(ConfigFile):
     """One ``simplecar train`` run. Loaded from YAML; CLI flags override fields."""
 
     seed: int = option(0, "seeds python, numpy, torch and both envs; same seed, same run")
+    task: str = option(ENV_ID, f"the env id to train on: {', '.join(TASK_IDS)}")
     total_timesteps: int = option(2_000_000, "env steps to train for, summed over the cars")
     n_envs: int = option(64, "cars stepped together by the native vector env")
     env: str | dict[str, Any] | None = None  # EnvConfig: YAML path, mapping, or None (defaults)
@@ -157,6 +156,7 @@ class TrainConfig(ConfigFile):
     def __post_init__(self) -> None:
         # SB3 seeds numpy's legacy generator, which takes 32-bit seeds only.
         check(self, "seed", integer, ge=0, le=2**32 - 1, label="seed")
+        task_of(self.task)  # ValueError naming the valid ids
         check(self, "total_timesteps", integer, ge=1, label="total_timesteps")
         check(self, "n_envs", integer, ge=1, le=MAX_ENVS, label="n_envs")
         if isinstance(self.ppo, Mapping):
@@ -167,7 +167,13 @@ class TrainConfig(ConfigFile):
             raise ValueError(f"ppo must be a mapping, got {echo(self.ppo)}")
         if not isinstance(self.policy, PolicyConfig):
             raise ValueError(f"policy must be a mapping, got {echo(self.policy)}")
-        object.__setattr__(self, "env", env_reference("env", self.env))
+        object.__setattr__(self, "env", env_reference("env", self.env, self.task_spec.config_class))
+        obs_dim = self.task_spec.obs_dim(self.env_config())
+        if self.policy.obs_scale is not None and len(self.policy.obs_scale) > obs_dim:
+            raise ValueError(
+                f"policy.obs_scale has {len(self.policy.obs_scale)} entries; {self.task}'s "
+                f"observation has {obs_dim}"
+            )
         check(self, "normalize", flag, label="normalize")
         check(self, "normalize_reward", flag, label="normalize_reward")
         if self.normalize_reward and not self.normalize:
@@ -196,13 +202,24 @@ class TrainConfig(ConfigFile):
 
     # -- derived ----------------------------------------------------------------------------
     @property
+    def task_spec(self) -> Any:
+        """The :class:`~simplecar_env.task.Task` trained on."""
+        return task_of(self.task)
+
+    def obs_divisors(self) -> list[float]:
+        """What the policy divides each observation entry by, without VecNormalize."""
+        bounds = self.task_spec.spaces(self.env_config())[0].high.astype(float).tolist()
+        given = list(self.policy.obs_scale or ())
+        return given + bounds[len(given) :]
+
+    @property
     def rollout_size(self) -> int:
         """Transitions per PPO iteration [timesteps]."""
         return self.n_envs * self.ppo.n_steps
 
     def env_config(self) -> EnvConfig:
-        """The resolved :class:`~simplecar_env.config.EnvConfig`."""
-        return resolve_config(self.env)
+        """The resolved config of the task (an :class:`~simplecar_env.config.EnvConfig`)."""
+        return resolve_config(self.env, self.task_spec.config_class)
 
     def resolved(self) -> TrainConfig:
         """A copy with ``env`` spelled out in full, so a run folder needs no other file."""

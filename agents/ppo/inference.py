@@ -77,7 +77,8 @@ class PPOPolicy(Policy):
         legacy = vecnormalize_path(model_path, LEGACY_STATS_SUFFIX)
         if manifest.config.normalize:
             if stats.is_file():
-                normalizer = ObsNormalizer.load(stats)
+                cfg = manifest.config
+                normalizer = ObsNormalizer.load(stats, cfg.task_spec.obs_dim(cfg.env_config()))
             elif not legacy.is_file():
                 raise FileNotFoundError(
                     f"normalisation statistics not found: {stats} (the model was trained "
@@ -116,8 +117,13 @@ class PPOPolicy(Policy):
         model.policy.set_training_mode(False)
         return cls(model.policy, normalizer, model_path, model.num_timesteps)
 
+    @property
+    def task(self) -> str:
+        """The env id it was trained on (SimpleCar-v0 for files older than the task suite)."""
+        return self.train_config.task if self.train_config is not None else "SimpleCar-v0"
+
     def act(self, observation: np.ndarray, deterministic: bool = True) -> np.ndarray:
-        """The action for ``observation`` (8,) or (N, 8); the MLP keeps no recurrent state."""
+        """The action for an observation of its task, or a batch; no recurrent state."""
         obs = np.asarray(observation, dtype=np.float32)
         if self.normalizer is not None:
             obs = self.normalizer.normalize_obs(obs)

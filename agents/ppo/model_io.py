@@ -220,9 +220,8 @@ def build_policy(config: TrainConfig, device: str = "cpu") -> Any:
     """A fresh SB3 actor-critic for ``config``: spaces from its env, network from its policy."""
     from agents.ppo.networks import policy_class
     from agents.ppo.train import ppo_kwargs
-    from simplecar_env.reach import spaces_of
 
-    observation_space, action_space = spaces_of(config.env_config())
+    observation_space, action_space = config.task_spec.spaces(config.env_config())
     kwargs = ppo_kwargs(config)
     policy = policy_class(policy_class_name(config))(
         observation_space, action_space, lambda _: 0.0, **kwargs["policy_kwargs"]
@@ -301,10 +300,15 @@ _STATS_SCALARS = ("obs_count", "ret_mean", "ret_var", "ret_count", "clip_obs", "
 _STATS_FLAGS = ("norm_obs", "norm_reward")
 
 
-def load_stats(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
-    """The arrays of a statistics file written by :func:`save_stats`, every one checked."""
+def load_stats(path: str | os.PathLike[str], obs_dim: int | None = None) -> dict[str, np.ndarray]:
+    """The arrays of a statistics file written by :func:`save_stats`, every one checked.
+
+    ``obs_dim``: the observation size they must have (default: SimpleCar-v0's).
+    """
     from simplecar_env.reach import OBS_DIM
 
+    if obs_dim is None:
+        obs_dim = OBS_DIM
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"normalisation statistics not found: {path}")
@@ -329,7 +333,7 @@ def load_stats(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
         a = stats[key]
         if a.dtype.kind != "f" or not np.all(np.isfinite(a)):
             raise bad(f"{key} must hold finite floats, got {a.dtype} {echo(a)}")
-    for key, shape in (("obs_mean", (OBS_DIM,)), ("obs_var", (OBS_DIM,))):
+    for key, shape in (("obs_mean", (obs_dim,)), ("obs_var", (obs_dim,))):
         if stats[key].shape != shape:
             raise bad(f"{key} must have shape {shape}, got {stats[key].shape}")
     if stats["returns"].ndim != 1:
@@ -396,8 +400,8 @@ class ObsNormalizer:
         self.norm_obs = bool(norm_obs)
 
     @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> ObsNormalizer:
-        s = load_stats(path)
+    def load(cls, path: str | os.PathLike[str], obs_dim: int | None = None) -> ObsNormalizer:
+        s = load_stats(path, obs_dim)
         return cls(
             s["obs_mean"], s["obs_var"], float(s["clip_obs"]), float(s["epsilon"]),
             bool(s["norm_obs"]),

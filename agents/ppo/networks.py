@@ -109,19 +109,37 @@ class MirrorPolicy(ScaledMlpPolicy):
     """
 
     _obs_sign: th.Tensor
+    _obs_perm: th.Tensor
     _act_sign: th.Tensor
 
     def __init__(self, observation_space: gym.spaces.Box, action_space: gym.spaces.Box,
-                 *args: Any, **kwargs: Any) -> None:  # fmt: skip
-        if observation_space.shape != (OBS_DIM,) or action_space.shape != (ACTION_DIM,):
+                 *args: Any, mirror: dict[str, Any] | None = None,
+                 **kwargs: Any) -> None:  # fmt: skip
+        """``mirror``: S for the task, ``{"permutation": [...], "signs": [...]}`` (its
+        :attr:`~simplecar_env.task.Task.mirror`, ``obs[..., permutation] * signs``); default
+        SimpleCar-v0's, for its (8,) observation."""
+        if mirror is None:
+            perm, signs = np.arange(OBS_DIM), _sign_mask(OBS_DIM, MIRRORED_OBS)
+        else:
+            perm = np.asarray(mirror["permutation"], dtype=np.int64)
+            signs = np.asarray(mirror["signs"], dtype=np.float32)
+        size = perm.shape[0]
+        if (
+            observation_space.shape != (size,)
+            or signs.shape != (size,)
+            or sorted(perm.tolist()) != list(range(size))
+            or action_space.shape != (ACTION_DIM,)
+        ):
             raise ValueError(
-                f"MirrorPolicy is for SimpleCar-v0's spaces ({OBS_DIM},) → ({ACTION_DIM},), "
-                f"got {observation_space.shape} → {action_space.shape}"
+                f"MirrorPolicy's mirror (a permutation and signs of {size} entries) does not fit "
+                f"the spaces {observation_space.shape} → {action_space.shape}"
             )
         if kwargs.get("use_sde"):
             raise ValueError("MirrorPolicy does not support gSDE")
         super().__init__(observation_space, action_space, *args, **kwargs)
-        self.register_buffer("_obs_sign", th.as_tensor(_sign_mask(OBS_DIM, MIRRORED_OBS)))
+        self.register_buffer("_obs_sign", th.as_tensor(signs))
+        # Not in the state dict: it follows from the task, and files before it lack it.
+        self.register_buffer("_obs_perm", th.as_tensor(perm), persistent=False)
         self.register_buffer("_act_sign", th.as_tensor(_sign_mask(ACTION_DIM, MIRRORED_ACTION)))
 
     def _canonical(self, obs: PyTorchObs) -> tuple[th.Tensor, th.Tensor]:
@@ -129,7 +147,7 @@ class MirrorPolicy(ScaledMlpPolicy):
         if not isinstance(obs, th.Tensor):
             raise TypeError("MirrorPolicy takes Box observations, not dicts")
         behind = (obs[:, OBS_GOAL_DX] < 0).unsqueeze(1)
-        obs = th.where(behind, obs * self._obs_sign, obs)
+        obs = th.where(behind, obs[:, self._obs_perm] * self._obs_sign, obs)
         flip = th.where(behind, self._act_sign, th.ones_like(self._act_sign))
         return obs, flip
 

@@ -136,7 +136,7 @@ def _read_checkpoint(checkpoint: Checkpoint, cfg: TrainConfig, trust_pickle: boo
     if cfg.normalize:
         legacy = vecnormalize_path(checkpoint.model, LEGACY_STATS_SUFFIX)
         if checkpoint.vecnormalize.is_file():
-            stats = load_stats(checkpoint.vecnormalize)
+            stats = load_stats(checkpoint.vecnormalize, cfg.task_spec.obs_dim(cfg.env_config()))
         elif legacy.is_file():
             if not trust_pickle:
                 raise untrusted(legacy, "these normalisation statistics are a pickle")

@@ -38,6 +38,7 @@ from agents.ppo.config import PolicyConfig, PPOConfig, TrainConfig
 from simplecar_env.config import EnvConfig
 from simplecar_env.configfile import read_yaml
 from simplecar_env.dynamics import CarParams
+from simplecar_env.tasks import ENV_ID, TASKS
 
 try:  # POSIX; elsewhere a run folder is not locked (see run_lock)
     import fcntl
@@ -217,18 +218,32 @@ _SECTIONS: dict[type, dict[str, type]] = {
 }
 
 
+# Keys a later version added, with the value every file written before it meant: a run folder
+# or model of version 0.1 trained SimpleCar-v0, the only task there was.
+ADDED_KEYS: dict[type, frozenset[str]] = {TrainConfig: frozenset({"task"})}
+
+
 def missing_keys(cls: type, data: Any, prefix: str = "") -> list[str]:
-    """The dotted keys of ``cls`` (and its sections, in full) that ``data`` lacks."""
+    """The dotted keys of ``cls`` (and its sections, in full) that ``data`` lacks.
+
+    A key of :data:`ADDED_KEYS` may be absent: it then takes its default.
+    """
     from dataclasses import fields
 
     if not isinstance(data, dict):
         return [prefix.rstrip(".") or "(the whole file)"]
+    sections = dict(_SECTIONS.get(EnvConfig if issubclass(cls, EnvConfig) else cls, {}))
+    if cls is TrainConfig:  # the env section is the task's config, SimpleCar-v0's or another
+        name = data.get("task", ENV_ID)
+        task = TASKS.get(name) if isinstance(name, str) else None
+        sections["env"] = task.config_class if task is not None else EnvConfig
     missing = []
     for f in fields(cls):
         if f.name not in data:
-            missing.append(prefix + f.name)
-        elif f.name in _SECTIONS.get(cls, {}):
-            missing += missing_keys(_SECTIONS[cls][f.name], data[f.name], f"{prefix}{f.name}.")
+            if f.name not in ADDED_KEYS.get(cls, ()):
+                missing.append(prefix + f.name)
+        elif f.name in sections:
+            missing += missing_keys(sections[f.name], data[f.name], f"{prefix}{f.name}.")
     return missing
 
 

@@ -99,7 +99,7 @@ def _make_env(cfg: TrainConfig, n_envs: int, seed: int) -> Any:
 
     from agents.ppo.vec_env import SimpleCarVecEnv
 
-    env = VecMonitor(SimpleCarVecEnv(n_envs, config=cfg.env_config()))
+    env = VecMonitor(SimpleCarVecEnv(n_envs, task=cfg.task, config=cfg.env_config()))
     env.seed(seed)
     return env
 
@@ -122,7 +122,10 @@ def ppo_kwargs(cfg: TrainConfig) -> dict[str, Any]:
     }
     kwargs["policy"] = networks.policy_class(policy_class_name(cfg))
     if not cfg.normalize:
-        policy_kwargs["features_extractor_kwargs"] = {"divisors": cfg.policy.obs_scale}
+        policy_kwargs["features_extractor_kwargs"] = {"divisors": cfg.obs_divisors()}
+        if cfg.policy.mirror:
+            perm, signs = cfg.task_spec.mirror(cfg.env_config())
+            policy_kwargs["mirror"] = {"permutation": perm.tolist(), "signs": signs.tolist()}
     kwargs["policy_kwargs"] = policy_kwargs
     return kwargs
 
@@ -272,7 +275,7 @@ def train(
 
 
 # The TrainConfig fields that are flags of their own; any field is also --set KEY=VALUE.
-_FLAGS = ("seed", "total_timesteps", "n_envs", "progress_bar")
+_FLAGS = ("seed", "task", "total_timesteps", "n_envs", "progress_bar")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -22,17 +22,16 @@ from stable_baselines3.common.vec_env.base_vec_env import (
     VecEnvStepReturn,
 )
 
-from simplecar_env.reach import OUTPUTS
+from simplecar_env.tasks import ENV_ID
 from simplecar_env.validate import echo
-from simplecar_env.vector import SimpleCarVectorEnv
-
-_STEP_KEYS = (*OUTPUTS.values.names, *OUTPUTS.flags.names)  # what per_env_infos reads
+from simplecar_env.vector import vector_env_class
 
 
 class SimpleCarVecEnv(VecEnv):
-    """``SimpleCarVecEnv(n_envs, **env_kwargs)``: n cars for SB3, in one compiled step.
+    """``SimpleCarVecEnv(n_envs, task=ENV_ID, **env_kwargs)``: n cars for SB3, in one step.
 
-    ``env_kwargs`` go to :class:`~simplecar_env.vector.SimpleCarVectorEnv` (``config``,
+    ``task`` is the env id (default SimpleCar-v0); ``env_kwargs`` go to its native vector
+    env, e.g. :class:`~simplecar_env.vector.SimpleCarVectorEnv` (``config``,
     ``max_episode_steps``, ``render_mode``, EnvConfig overrides). Per-env infos carry the
     task's info values and flags (``distance``, ``force``, ``torque``, ``is_success``,
     ``out_of_bounds``; :data:`simplecar_env.reach.OUTPUTS`) and ``TimeLimit.truncated``, plus
@@ -48,9 +47,11 @@ class SimpleCarVecEnv(VecEnv):
     ``env_is_wrapped`` take any indices.
     """
 
-    def __init__(self, n_envs: int, **env_kwargs: Any) -> None:
+    def __init__(self, n_envs: int, task: str = ENV_ID, **env_kwargs: Any) -> None:
         env_kwargs["autoreset_mode"] = AutoresetMode.SAME_STEP
-        self.venv = SimpleCarVectorEnv(num_envs=n_envs, **env_kwargs)
+        self.venv = vector_env_class(task)(num_envs=n_envs, **env_kwargs)
+        self._outputs = outputs = self.venv.task.outputs
+        self._step_keys = outputs.info_keys[:-1]  # what per_env_infos reads
         super().__init__(n_envs, self.venv.single_observation_space, self.venv.single_action_space)
         self.metadata = self.venv.metadata
         self._actions: np.ndarray | None = None
@@ -60,9 +61,9 @@ class SimpleCarVecEnv(VecEnv):
         if not all(_same_options(o, self._options[0]) for o in self._options):
             raise ValueError("SimpleCarVecEnv applies one set of reset options to every env")
         obs, info = self.venv.reset(seed=list(self._seeds), options=options)
-        first = OUTPUTS.reset[0]
+        first = self._outputs.reset[0]
         for i in np.flatnonzero(info["_" + first]).tolist():  # all, unless a reset_mask
-            self.reset_infos[i] = OUTPUTS.car_info(info, i, OUTPUTS.reset)
+            self.reset_infos[i] = self._outputs.car_info(info, i, self._outputs.reset)
         self._reset_seeds()
         self._reset_options()
         return obs
@@ -79,18 +80,23 @@ class SimpleCarVecEnv(VecEnv):
         extra = {"TimeLimit.truncated": truncated & ~terminated}
         final = info.get("final_info")
         if final is None:  # no episode ended
-            return obs, rewards.astype(np.float32), dones, OUTPUTS.per_env_infos(info, **extra)
+            return (
+                obs,
+                rewards.astype(np.float32),
+                dones,
+                self._outputs.per_env_infos(info, **extra),
+            )
         # A finished env's info is its last step's, as DummyVecEnv reports it: the top level
         # holds the new episode's reset info there (and only that if every env finished).
         ended = np.flatnonzero(dones).tolist()
         every = len(ended) == self.num_envs
-        infos = OUTPUTS.per_env_infos(final if every else info, **extra)
+        infos = self._outputs.per_env_infos(final if every else info, **extra)
         for i in ended:
             if not every:
-                infos[i].update(OUTPUTS.car_info(final, i, _STEP_KEYS))
+                infos[i].update(self._outputs.car_info(final, i, self._step_keys))
             infos[i]["terminal_observation"] = info["final_obs"][i]
             # DummyVecEnv keeps each env's latest reset info, autoresets included.
-            self.reset_infos[i] = OUTPUTS.car_info(info, i, OUTPUTS.reset)
+            self.reset_infos[i] = self._outputs.car_info(info, i, self._outputs.reset)
         return obs, rewards.astype(np.float32), dones, infos
 
     def close(self) -> None:

@@ -122,7 +122,7 @@ def test_ppo_fields_are_ppo_arguments():
         ({"normalize": "yes"}, r"^normalize must be true or false"),
         ({"normalize": False, "normalize_reward": True}, r"normalize_reward: true needs"),
         ({"normalize": True}, r"^policy.mirror: true needs normalize: false"),
-        ({"policy": {"obs_scale": [1.0, 2.0]}}, r"^policy.obs_scale must have 8 entries"),
+        ({"policy": {"obs_scale": [1.0] * 9}}, r"^policy.obs_scale has 9 entries; SimpleCar-v0's"),
         ({"policy": {"obs_scale": [1.0] * 7 + [0.0]}}, r"^policy.obs_scale\[\] must be > 0"),
         ({"device": "tpu"}, r"^device must be one of"),
         ({"env": {"goal_radius": -1.0}}, r"^env: EnvConfig.goal_radius"),
@@ -472,7 +472,7 @@ def test_rl_zoo_trains_the_zoo_config(tmp_path):
 
 
 def test_pretrained_model_is_small_and_reaches_every_goal():
-    files = sorted(p.name for p in PRETRAINED.iterdir() if not p.name.startswith("."))
+    files = sorted(p.name for p in PRETRAINED.iterdir() if p.is_file() and p.name[0] != ".")
     # MirrorPolicy scales observations itself: no VecNormalize statistics to ship.
     assert {"model.zip", "config.yaml"} <= set(files) and not any(
         "vecnormalize" in f for f in files

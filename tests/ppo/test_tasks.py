@@ -1,0 +1,110 @@
+"""PPO on every task: configs, the mirror per task, a tiny run each, and the shipped models."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agents.evaluate import evaluate
+from agents.ppo.config import TrainConfig
+from agents.ppo.inference import PPOPolicy
+from agents.ppo.train import EVAL_SEED, train
+from agents.specs import SHIPPED_MODEL_DIRS
+from simplecar_env.tasks import TASK_IDS, task_of
+
+ROOT = Path(__file__).resolve().parents[2]
+NEW = TASK_IDS[1:]
+NAMES = {"SimpleCarArrive-v0": "arrive", "SimpleCarTour-v0": "tour",
+         "SimpleCarObstacles-v0": "obstacles"}  # fmt: skip
+TINY = {
+    "total_timesteps": 1024,
+    "n_envs": 8,
+    "ppo.n_steps": 64,
+    "ppo.batch_size": 256,
+    "ppo.n_epochs": 1,
+    "eval_freq": 512,
+    "n_eval_episodes": 8,
+    "checkpoint_freq": 512,
+    "progress_bar": False,
+}
+
+
+@pytest.mark.parametrize("task", NEW)
+def test_each_tasks_config_names_it_and_fits_its_observation(task):
+    cfg = TrainConfig.from_yaml(ROOT / "configs" / f"ppo_{NAMES[task]}.yaml")
+    assert cfg.task == task
+    divisors = cfg.obs_divisors()
+    assert len(divisors) == task_of(task).obs_dim(cfg.env_config())
+    assert divisors[:8] == [250.0, 250.0, 1.0, 1.0, 200.0, 4.0, 250.0, 250.0]
+    with pytest.raises(ValueError, match="task must be one of"):
+        cfg.override({"task": "CartPole-v1"})
+    with pytest.raises(ValueError, match="obs_scale has 30 entries"):
+        cfg.override({"policy.obs_scale": [1.0] * 30})
+
+
+@pytest.mark.parametrize("task", NEW)
+def test_the_mirror_is_a_symmetry_of_each_task(task):
+    """S, A map trajectories onto trajectories with the same rewards, layout and all."""
+    import gymnasium as gym
+
+    perm, signs = task_of(task).mirror(task_of(task).config_class())
+    env, twin = gym.make(task).unwrapped, gym.make(task).unwrapped
+    obs, _ = env.reset(seed=3)
+    start = env.state
+    turned = start + [0.0, 0.0, np.pi, -2.0 * start[3], 0.0]
+    layout = {"SimpleCarArrive-v0": {"goal": env.goal}, "SimpleCarTour-v0": {"goals": getattr(
+        env, "goals", None)}, "SimpleCarObstacles-v0": {"goal": env.goal, "obstacles": getattr(
+        env, "obstacles", None)}}[task]  # fmt: skip
+    obs_t, _ = twin.reset(options={"start": turned, **layout})
+    rng = np.random.default_rng(0)
+    for _ in range(80):
+        assert np.allclose(obs_t, obs[perm] * signs, atol=2e-3)
+        action = rng.uniform(-1, 1, 2)
+        obs, reward, term, trunc, _ = env.step(action)
+        obs_t, reward_t, term_t, trunc_t, _ = twin.step(action * [-1.0, 1.0])
+        assert np.isclose(reward, reward_t, atol=1e-9) and (term, trunc) == (term_t, trunc_t)
+        if term:
+            break
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task", NEW)
+def test_a_tiny_run_on_each_task_trains_loads_and_drives_it(task, tmp_path):
+    cfg = TrainConfig.from_yaml(ROOT / "configs" / f"ppo_{NAMES[task]}.yaml").override(TINY)
+    train(cfg, tmp_path / "run", say=lambda _: None)
+    policy = PPOPolicy.load(tmp_path / "run")
+    assert policy.task == task
+    result = evaluate(policy, 16, seed=0, task=task)
+    assert result.episodes == 16 and result.task == task
+    # MirrorPolicy is exactly equivariant: a goal behind is the mirror of one ahead.
+    import gymnasium as gym
+
+    perm, signs = task_of(task).mirror(cfg.env_config())
+    env = gym.make(task)
+    obs, _ = env.reset(seed=5)
+    mirrored = obs[perm] * signs
+    a = policy.act(obs[None])[0]
+    b = policy.act(mirrored[None])[0]
+    assert np.allclose(b, a * [-1.0, 1.0], atol=1e-6)
+
+
+@pytest.mark.parametrize("task", NEW)
+def test_the_shipped_model_of_each_task_meets_its_targets(task):
+    folder = SHIPPED_MODEL_DIRS[task]
+    if not (folder / "model.zip").is_file():
+        pytest.skip(f"no shipped model for {task} yet ({folder})")
+    files = {p.name for p in folder.iterdir()}
+    assert {"model.zip", "config.yaml", "command.txt", "learning_curve.png"} <= files
+    cfg = TrainConfig.from_yaml(folder / "config.yaml")
+    want = TrainConfig.from_yaml(ROOT / "configs" / f"ppo_{NAMES[task]}.yaml").resolved()
+    # Trained from the task's config as it stands (the progress bar only changes the display).
+    assert dataclasses.replace(cfg, progress_bar=want.progress_bar) == want
+    selected_on = set(range(EVAL_SEED, EVAL_SEED + cfg.n_eval_episodes))
+    assert not selected_on & set(range(1000))
+    policy = PPOPolicy.load(folder)
+    result = evaluate(policy, 1000, seed=0, task=task)
+    target = 0.95 if task == "SimpleCarObstacles-v0" else 0.99
+    assert result.success_rate >= target, result.success_rate
