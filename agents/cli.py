@@ -27,14 +27,15 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
         "compare the control law and PPO agents on the same episodes",
     ),
     "record": ("agents.record", "render policy rollouts to MP4"),
+    "benchmark": ("agents.benchmark", "every task's tuned law and shipped PPO, one table"),
 }
 
 
 def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="simplecar",
-        description="SimpleCar-v0's tools: the control law's step responses, PPO training, "
-        "the law-vs-PPO comparison, and rollout videos.",
+        description="SimpleCar's tools: the control law's step responses, PPO training, "
+        "the law-vs-PPO comparison, rollout videos and the task-suite benchmark.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name, (module, help_) in SUBCOMMANDS.items():

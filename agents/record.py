@@ -40,6 +40,7 @@ from agents.options import (
 )
 from agents.specs import PolicySpec, inference_threads, parse_policy_spec, unique_labels
 from simplecar_env.config import EnvConfig, env_reference, resolve_config
+from simplecar_env.tasks import ENV_ID, TASK_IDS, task_of
 from simplecar_env.validate import check, echo, flag, integer
 
 __all__ = [
@@ -72,11 +73,14 @@ class EpisodeOutcome:
     time: float  # steps · dt [s]
     success: bool  # reached the goal
     out_of_bounds: bool  # left the arena (else: truncated if not success)
+    collision: bool = False  # touched an obstacle
 
     @property
     def status(self) -> str:
         if self.success:
             return f"goal in {self.time:.2f} s"
+        if self.collision:
+            return f"hit an obstacle at {self.time:.2f} s"
         if self.out_of_bounds:
             return f"left the arena at {self.time:.2f} s"
         return f"timed out at {self.time:.2f} s"
@@ -88,9 +92,12 @@ class Recorder:
     Args:
         policies: ``(label, policy)`` pairs; each policy has SB3's ``predict``.
         config: the env config (every env gets the same one).
+        task: the env id (default SimpleCar-v0).
     """
 
-    def __init__(self, policies: Sequence[tuple[str, Any]], config: EnvConfig) -> None:
+    def __init__(
+        self, policies: Sequence[tuple[str, Any]], config: EnvConfig, task: str = ENV_ID
+    ) -> None:
         from simplecar_env import make_env
 
         if not policies:
@@ -98,7 +105,7 @@ class Recorder:
         self.labels = [label for label, _ in policies]
         self.policies = [policy for _, policy in policies]
         self.config = config
-        self.envs = [make_env(config, render_mode="rgb_array") for _ in policies]
+        self.envs = [make_env(config, render_mode="rgb_array", task=task) for _ in policies]
         self.fps = int(self.envs[0].metadata["render_fps"])
         self.outcomes: list[list[EpisodeOutcome]] = []  # one list per episode, one per policy
         self._font: Any = None
@@ -153,6 +160,7 @@ class Recorder:
                         time=steps[i] * self.config.car.dt,
                         success=bool(info["is_success"]),
                         out_of_bounds=bool(info["out_of_bounds"]),
+                        collision=bool(info.get("collision", False)),
                     )
             yield self._compose(frames, seed, outcomes)
         self.outcomes.append([o for o in outcomes if o is not None])
@@ -298,6 +306,7 @@ class RecordConfig:
         help="policy to record: controller[:PRESET] or ppo[:PATH] (ppo alone: the shipped model)",
         metavar="SPEC",
     )
+    task: str = option(ENV_ID, f"the env id to record: {', '.join(TASK_IDS)}")
     side_by_side: str | None = option(
         None, "a second policy, driven on the same seeds and shown to the right", metavar="SPEC2"
     )
@@ -306,7 +315,7 @@ class RecordConfig:
         0, "the first episode's seed, at most 2**63 - EPISODES (0: the first episodes of compare)"
     )
     out: str = option("results/run.mp4", "output file: .mp4 (H.264) or .gif", metavar="FILE")
-    env: str | None = option(None, "EnvConfig YAML (default: SimpleCar-v0's)", metavar="YAML")
+    env: str | None = option(None, "EnvConfig YAML (default: the task's)", metavar="YAML")
     trust_pickle: bool = option(
         False,
         "also load PPO model files in the old pickled format, which run code when loaded: "
@@ -315,6 +324,7 @@ class RecordConfig:
     specs: tuple[PolicySpec, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        task_of(self.task)  # ValueError naming the valid ids
         check(self, "episodes", integer, ge=1)
         check(self, "seed", integer, ge=0)
         # The same bound as compare's, so that --seed S shows compare's episodes S, S + 1…
@@ -327,14 +337,15 @@ class RecordConfig:
             raise ValueError(f"out must end in .mp4 or .gif, got {echo(self.out)}")
         check_output_path("RecordConfig.out", self.out, folder=False)
         check(self, "trust_pickle", flag)
-        object.__setattr__(self, "env", env_reference("RecordConfig.env", self.env))
-        specs = [parse_policy_spec(self.policy)]
+        cls = task_of(self.task).config_class
+        object.__setattr__(self, "env", env_reference("RecordConfig.env", self.env, cls))
+        specs = [parse_policy_spec(self.policy, self.task)]
         if self.side_by_side is not None:
-            specs.append(parse_policy_spec(self.side_by_side))
+            specs.append(parse_policy_spec(self.side_by_side, self.task))
         object.__setattr__(self, "specs", tuple(specs))
 
     def env_config(self) -> EnvConfig:
-        return resolve_config(self.env)
+        return resolve_config(self.env, task_of(self.task).config_class)
 
 
 def record(config: RecordConfig, *, verbose: bool = True) -> list[list[EpisodeOutcome]]:
@@ -348,7 +359,7 @@ def record(config: RecordConfig, *, verbose: bool = True) -> list[list[EpisodeOu
     # Before rendering: the GIF is written only once every frame is drawn.
     check_output_path("RecordConfig.out", config.out, folder=False)
     probe_folder("RecordConfig.out", Path(config.out).parent)
-    recorder = Recorder(policies, env_config)
+    recorder = Recorder(policies, env_config, config.task)
     seeds = [config.seed + k for k in range(config.episodes)]
     try:
         with inference_threads(1):

@@ -26,6 +26,7 @@ from typing import Any
 from agents.controller import DEFAULT_PRESET, load_presets
 from agents.ppo.run import MODEL_FILE
 from simplecar_env.config import EnvConfig
+from simplecar_env.tasks import ENV_ID, task_of
 from simplecar_env.validate import echo
 
 __all__ = [
@@ -34,6 +35,7 @@ __all__ = [
     "KINDS",
     "PPO",
     "SHIPPED_MODEL_DIR",
+    "SHIPPED_MODEL_DIRS",
     "PolicySpec",
     "inference_threads",
     "parse_policy_spec",
@@ -43,8 +45,15 @@ __all__ = [
 CONTROLLER = "controller"
 PPO = "ppo"
 KINDS = (CONTROLLER, PPO)
-# Inside the package, so `ppo` means the same model from any working directory and install.
+# Inside the package, so `ppo` means the same model from any working directory and install:
+# SimpleCar-v0's at the top, each other task's in a folder of its own.
 SHIPPED_MODEL_DIR = Path(str(resources.files("agents").joinpath("pretrained")))
+SHIPPED_MODEL_DIRS = {
+    "SimpleCar-v0": SHIPPED_MODEL_DIR,
+    "SimpleCarArrive-v0": SHIPPED_MODEL_DIR / "arrive",
+    "SimpleCarTour-v0": SHIPPED_MODEL_DIR / "tour",
+    "SimpleCarObstacles-v0": SHIPPED_MODEL_DIR / "obstacles",
+}
 
 
 @dataclass(frozen=True)
@@ -54,6 +63,7 @@ class PolicySpec:
     kind: str  # "controller" or "ppo"
     target: str  # the preset name, or the model path as given
     label: str  # display name: the preset name, "PPO", or "PPO (folder)"
+    task: str = ENV_ID  # the env id it drives
 
     @property
     def spec(self) -> str:
@@ -63,7 +73,7 @@ class PolicySpec:
     @property
     def shipped(self) -> bool:
         """Whether this is the shipped PPO model (``ppo`` with no path)."""
-        return self.kind == PPO and self.target == str(SHIPPED_MODEL_DIR)
+        return self.kind == PPO and self.target == str(SHIPPED_MODEL_DIRS[self.task])
 
     @property
     def path(self) -> Path | None:
@@ -91,22 +101,30 @@ class PolicySpec:
         of older versions, which run code when loaded (see the README's Security section).
         """
         if self.kind == CONTROLLER:
-            from agents.controller import ProportionalDampingController
+            from agents.controller import make_controller
 
-            return ProportionalDampingController.from_preset(self.target, config)
+            return make_controller(self.target, self.task, config)
         from agents.ppo.inference import PPOPolicy
 
-        return PPOPolicy.load(self.target, trust_pickle=trust_pickle)
+        policy = PPOPolicy.load(self.target, trust_pickle=trust_pickle)
+        if policy.task != self.task:
+            raise ValueError(
+                f"{self.model_file}: this model was trained on {policy.task}, not {self.task}; "
+                f"pass --task {policy.task}, or a model of {self.task}"
+            )
+        return policy
 
     def __str__(self) -> str:
         return self.spec
 
 
-def parse_policy_spec(text: str) -> PolicySpec:
-    """Parse ``controller[:NAME]`` or ``ppo[:PATH]``; bad specs raise ``ValueError``.
+def parse_policy_spec(text: str, task: str = ENV_ID) -> PolicySpec:
+    """Parse ``controller[:NAME]`` or ``ppo[:PATH]`` for ``task``; bad specs raise ``ValueError``.
 
-    The error names the valid kinds, or the valid presets for an unknown preset name.
+    The error names the valid kinds, or the valid presets for an unknown preset name. A preset
+    is the task's (its own tuned gains), ``ppo`` alone the task's shipped model.
     """
+    task = task_of(task).env_id
     if not isinstance(text, str) or not text.strip():
         raise ValueError(f"a policy spec must be a non-empty string, got {echo(text)}")
     kind, sep, target = text.strip().partition(":")
@@ -119,16 +137,17 @@ def parse_policy_spec(text: str) -> PolicySpec:
         raise ValueError(f"policy spec {echo(text)} has nothing after ':'; {valid}")
     if kind == CONTROLLER:
         name = target or DEFAULT_PRESET
-        presets = list(load_presets())
+        presets = list(load_presets(task=task))
         if name not in presets:
             raise ValueError(
                 f"unknown controller preset {echo(name)} in {echo(text)}; "
                 f"presets: {', '.join(presets)}"
             )
-        return PolicySpec(CONTROLLER, name, name)
-    if not target or Path(target).resolve() == SHIPPED_MODEL_DIR:
-        return PolicySpec(PPO, str(SHIPPED_MODEL_DIR), "PPO")
-    return PolicySpec(PPO, target, f"PPO ({_short_name(target)})")
+        return PolicySpec(CONTROLLER, name, name, task)
+    shipped = SHIPPED_MODEL_DIRS[task]
+    if not target or Path(target).resolve() == shipped:
+        return PolicySpec(PPO, str(shipped), "PPO", task)
+    return PolicySpec(PPO, target, f"PPO ({_short_name(target)})", task)
 
 
 def _short_name(target: str) -> str:

@@ -5,7 +5,9 @@
 Every figure is the best of ``--repeats`` timed runs of the same harness (random actions drawn
 up front, resets included), so the ratios compare like with like on whatever machine runs it.
 Targets (2-core CPU): single env >= 1.0x MountainCarContinuous-v0; vector env >= 1.0x
-CartPole's vector env at N = 4096 and within 2x of the bare dynamics; render >= 2x CartPole-v1.
+CartPole's vector env at N = 4096 and within 2x of the bare dynamics; render >= 2x CartPole-v1;
+each task of the suite's vector env >= 0.5x SimpleCar-v0's at N = 4096 (random actions, resets
+included).
 """
 
 from __future__ import annotations
@@ -186,6 +188,15 @@ def main() -> None:
                 "bare dynamics.step N=4096",
                 bare_dynamics(n, steps),
             )
+    # The task suite: each task's vector env at N = 4096 (rays included), target >= 0.5x.
+    steps = max(4, (2_000_000 // 4096) // k)
+    for task in ("SimpleCarArrive-v0", "SimpleCarTour-v0", "SimpleCarObstacles-v0"):
+        compare(
+            f"{task.removeprefix('SimpleCar')} vector env N=4096",
+            vector_env(task, 4096, steps, "vector_entry_point"),
+            "SimpleCar-v0 vector env N=4096",
+            vector_env("SimpleCar-v0", 4096, steps, "vector_entry_point"),
+        )
     compare(
         "SimpleCar vector env N=16",
         vector_env("SimpleCar-v0", 16, 4000 // k, "vector_entry_point"),

@@ -17,8 +17,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_the_user_facing_configs_equal_what_the_code_uses():
-    packaged = ROOT / "agents" / "data" / "controller.yaml"
-    assert (ROOT / "configs" / "controller.yaml").read_text() == packaged.read_text()
+    for packaged in (ROOT / "agents" / "data").glob("controller*.yaml"):  # every task's
+        assert (ROOT / "configs" / packaged.name).read_text() == packaged.read_text()
     assert load_presets() == load_presets(ROOT / "configs" / "controller.yaml")
     assert {CRITICALLY_DAMPED, UNDERDAMPED, OSCILLATING, TUNED} <= set(load_presets())
     assert EnvConfig.from_yaml(ROOT / "configs" / "env.yaml") == EnvConfig()
@@ -41,7 +41,7 @@ def test_the_controller_and_the_evaluator_import_no_torch(module):
 
 
 @pytest.mark.slow
-def test_a_wheel_installed_outside_the_checkout_runs_compare_and_response(tmp_path):
+def test_a_wheel_installed_outside_the_checkout_runs_compare_response_and_benchmark(tmp_path):
     src = tmp_path / "src"  # a clean copy: no build/ or egg-info of the checkout leaks in
     ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "*.egg-info")
     for name in ("simplecar_env", "agents"):
@@ -78,3 +78,11 @@ def test_a_wheel_installed_outside_the_checkout_runs_compare_and_response(tmp_pa
     )  # fmt: skip
     assert response.returncode == 0, response.stderr[-3000:]
     assert (work / "step.png").stat().st_size > 10_000
+    # Every task's presets and shipped model came with the wheel.
+    bench = subprocess.run(
+        [*simplecar, "benchmark", "--episodes", "10", "--no-plots", "--out", "bench"],
+        cwd=work, env=env, capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert bench.returncode == 0, bench.stderr[-3000:]
+    table = (work / "bench" / "benchmark.md").read_text()
+    assert table.count("| PPO |") == 4, table

@@ -18,6 +18,7 @@ from agents.ppo.run import is_run_folder
 from agents.specs import CONTROLLER, PPO, PolicySpec, parse_policy_spec
 from simplecar_env.config import EnvConfig, env_reference, resolve_config
 from simplecar_env.configfile import ConfigFile, shorten
+from simplecar_env.tasks import ENV_ID, TASK_IDS, task_of
 from simplecar_env.validate import check, echo, flag, integer
 
 __all__ = [
@@ -67,15 +68,16 @@ def check_out_folder(out: str | os.PathLike[str]) -> None:
         )
 
 
-def default_policies() -> tuple[str, ...]:
-    """Every shipped law preset, in file order, then the shipped PPO model."""
-    return (*(f"{CONTROLLER}:{name}" for name in load_presets()), PPO)
+def default_policies(task: str = ENV_ID) -> tuple[str, ...]:
+    """Every shipped law preset of ``task``, in file order, then its shipped PPO model."""
+    return (*(f"{CONTROLLER}:{name}" for name in load_presets(task=task)), PPO)
 
 
 @dataclass(frozen=True)
 class CompareConfig(ConfigFile):
     """One ``simplecar compare`` run. Loaded from YAML; flags override fields."""
 
+    task: str = option(ENV_ID, f"the env id to compare on: {', '.join(TASK_IDS)}")
     episodes: int = option(1000, "episodes per policy; episode k is reset(seed=SEED + k)")
     seed: int = option(
         0,
@@ -116,6 +118,7 @@ class CompareConfig(ConfigFile):
     _cli_only = ("trust_pickle",)
 
     def __post_init__(self) -> None:
+        task_of(self.task)  # ValueError naming the valid ids
         check(self, "episodes", integer, ge=1)
         check(self, "seed", integer, ge=0)
         check_seed_range("CompareConfig.seed", self.seed, self.episodes)
@@ -125,7 +128,7 @@ class CompareConfig(ConfigFile):
         specs = []
         for text in self.policies:
             try:
-                specs.append(parse_policy_spec(text))
+                specs.append(parse_policy_spec(text, self.task))
             except ValueError as exc:
                 raise ValueError(f"CompareConfig.policies: {exc}") from None
         canonical = [s.spec for s in specs]
@@ -133,14 +136,18 @@ class CompareConfig(ConfigFile):
         if twice:
             raise ValueError(f"CompareConfig.policies: {twice} given more than once")
         try:
-            parse_policy_spec(self.baseline)
+            parse_policy_spec(self.baseline, self.task)
         except ValueError as exc:
             raise ValueError(f"CompareConfig.baseline: {exc}") from None
         if not isinstance(self.out, (str, os.PathLike)) or not os.fspath(self.out):
             raise ValueError(f"CompareConfig.out must be a folder path, got {echo(self.out)}")
         object.__setattr__(self, "out", os.fspath(self.out))
         check_out_folder(self.out)
-        object.__setattr__(self, "env", env_reference("CompareConfig.env", self.env))
+        object.__setattr__(
+            self,
+            "env",
+            env_reference("CompareConfig.env", self.env, task_of(self.task).config_class),
+        )
         check(self, "plots", flag)
         check(self, "gif", flag)
         check(self, "trajectory_panels", integer, ge=1, le=MAX_PANELS)
@@ -151,7 +158,11 @@ class CompareConfig(ConfigFile):
 
     # -- derived ----------------------------------------------------------------------------
     def env_config(self) -> EnvConfig:
-        return resolve_config(self.env)
+        return resolve_config(self.env, task_of(self.task).config_class)
+
+    def spec(self, text: str) -> PolicySpec:
+        """``text`` parsed as a policy spec of this config's task."""
+        return parse_policy_spec(text, self.task)
 
     @property
     def uses_default_policies(self) -> bool:
@@ -159,15 +170,15 @@ class CompareConfig(ConfigFile):
 
     def policy_specs(self) -> list[PolicySpec]:
         """The policies to compare, in order; the baseline is added first if not among them."""
-        specs = [parse_policy_spec(p) for p in (self.policies or default_policies())]
-        baseline = parse_policy_spec(self.baseline)
+        specs = [self.spec(p) for p in (self.policies or default_policies(self.task))]
+        baseline = self.spec(self.baseline)
         if baseline.spec not in [s.spec for s in specs]:
             specs.insert(0, baseline)
         return specs
 
     def paired_references(self, specs: list[str]) -> list[str]:
         """What every policy is paired against: the baseline, then the tuned law if in ``specs``."""
-        refs = [parse_policy_spec(self.baseline).spec]
+        refs = [self.spec(self.baseline).spec]
         if TUNED_SPEC in specs and TUNED_SPEC not in refs:
             refs.append(TUNED_SPEC)
         return refs

@@ -15,7 +15,7 @@ import numpy as np
 from agents.compare.config import CompareConfig
 from agents.compare.metrics import PolicyRun, gif_picks, goal_bearings
 from agents.plotting import policy_colors, save_figure
-from agents.specs import PPO, inference_threads, parse_policy_spec
+from agents.specs import PPO, inference_threads
 from simplecar_env.config import EnvConfig
 from simplecar_env.dynamics import THETA, X, Y
 
@@ -90,6 +90,30 @@ def plot_trajectories(
     return save_figure(fig, path)
 
 
+def _draw_layout(ax: Any, first: Any, k: int, env_config: EnvConfig) -> None:
+    """A task's layout of episode ``k``: a tour's numbered waypoints, the obstacles."""
+    from matplotlib.patches import Circle
+
+    from simplecar_env.obstacles import ObstaclesConfig
+    from simplecar_env.tour import TourConfig
+
+    if first.layouts is None or not first.layouts.shape[1]:
+        return
+    row = first.layouts[k]
+    if isinstance(env_config, TourConfig):  # the waypoint index, then the waypoints
+        points = row[1:].reshape(-1, 2)
+        ax.plot(points[:, 0], points[:, 1], color=GOAL_COLOR, lw=0.8, ls=":", zorder=2)
+        for j, (wx, wy) in enumerate(points):
+            ax.add_patch(Circle((wx, wy), env_config.goal_radius, fill=False, ec=GOAL_COLOR,
+                                lw=1.0, zorder=2))  # fmt: skip
+            ax.text(wx, wy, str(j + 1), color=GOAL_COLOR, fontsize=7, ha="center",
+                    va="center", zorder=2)  # fmt: skip
+    elif isinstance(env_config, ObstaclesConfig):
+        for ox, oy, r in row.reshape(-1, 3):
+            if r > 0:
+                ax.add_patch(Circle((ox, oy), r, fc=WALL_COLOR, alpha=0.45, ec="none", zorder=2))
+
+
 def _draw_panel(
     ax: Any,
     k: int,
@@ -118,6 +142,7 @@ def _draw_panel(
     ax.add_patch(Rectangle((-L, -L), 2 * L, 2 * L, fill=False, ec=WALL_COLOR, lw=1.8))
     ax.add_patch(Circle(goal, radius, fc=GOAL_COLOR, alpha=0.22, ec="none", zorder=2))
     ax.add_patch(Circle(goal, radius, fill=False, ec=GOAL_COLOR, lw=1.4, zorder=2))
+    _draw_layout(ax, first, k, env_config)
     for i, (pr, xy, color, lw) in enumerate(zip(runs, paths, colors, widths, strict=True)):
         r = pr.result
         z = 3.5 if pr.spec.kind == PPO else 3.0
@@ -127,6 +152,8 @@ def _draw_panel(
             text = f"{r.time[k]:.2f} s"
         else:
             text = "left the arena" if r.out_of_bounds[k] else "timed out"
+            if r.collision is not None and r.collision[k]:
+                text = "hit an obstacle"
             if len(xy):
                 ax.plot(*xy[-1], marker="x", color=color, ms=7, mew=2, zorder=4)
         ax.text(0.03, 0.97 - 0.075 * i, text, transform=ax.transAxes, color=color,
@@ -206,13 +233,15 @@ def write_compare_gif(
     """The baseline beside PPO (else beside the first other policy) on a couple of episodes."""
     from agents.record import Recorder, write_gif
 
-    baseline = parse_policy_spec(config.baseline).spec
+    baseline = config.spec(config.baseline).spec
     base = next(pr for pr in runs if pr.spec.spec == baseline)
     others = [pr for pr in runs if pr is not base]
     other = next((pr for pr in others if pr.spec.kind == PPO), others[0] if others else None)
     pair = [base] if other is None else [base, other]
     recorder = Recorder(
-        [(pr.label, pr.policy) for pr in pair], env_config.replace(screen_size=GIF_SCREEN_SIZE)
+        [(pr.label, pr.policy) for pr in pair],
+        env_config.replace(screen_size=GIF_SCREEN_SIZE),
+        config.task,
     )
     frames: list[np.ndarray] = []
     durations: list[float] = []

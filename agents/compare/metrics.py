@@ -103,6 +103,10 @@ def shortest_path(r: EvalResult, goal_radius: float) -> np.ndarray:
     return r.straight_line - goal_radius
 
 
+def _collided(r: EvalResult) -> np.ndarray:
+    return np.zeros(r.episodes, dtype=bool) if r.collision is None else r.collision
+
+
 def policy_metrics(
     r: EvalResult,
     goal_radius: float = EnvConfig().goal_radius,
@@ -129,7 +133,8 @@ def policy_metrics(
         "episodes": n,
         "success": {"count": solved, "rate": solved / n, "ci": [lo, hi]},
         "out_of_bounds": int(r.out_of_bounds.sum()),
-        "timed_out": int((~ok & ~r.out_of_bounds).sum()),
+        **({} if r.collision is None else {"collision": int(r.collision.sum())}),
+        "timed_out": int((~ok & ~r.out_of_bounds & ~_collided(r)).sum()),
         "time_to_goal_s": {
             "n": mean_t.n,
             "mean": mean_t.value,

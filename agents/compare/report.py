@@ -97,12 +97,12 @@ def summarize(
     }
 
 
-def _json_safe(obj: Any) -> Any:
+def json_safe(obj: Any) -> Any:
     """NaN/inf → null (JSON has neither), numpy scalars → Python numbers."""
     if isinstance(obj, Mapping):
-        return {str(k): _json_safe(v) for k, v in obj.items()}
+        return {str(k): json_safe(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_json_safe(v) for v in obj]
+        return [json_safe(v) for v in obj]
     if isinstance(obj, (np.bool_, bool)):
         return bool(obj)
     if isinstance(obj, (np.integer, int)):
@@ -302,7 +302,7 @@ def write_tables(
     command: str | None,
 ) -> None:
     """``summary.json``, ``summary.md``, ``config.yaml``, ``command.txt``, ``episodes.npz``."""
-    text = json.dumps(_json_safe(summary), indent=2, ensure_ascii=False, allow_nan=False)
+    text = json.dumps(json_safe(summary), indent=2, ensure_ascii=False, allow_nan=False)
     write_text(out / SUMMARY_JSON, text + "\n")
     write_text(out / SUMMARY_MD, markdown(summary))
     write_text(out / CONFIG_YAML, config.resolved([pr.spec.spec for pr in runs]).to_yaml())

@@ -22,7 +22,7 @@ from agents.compare.config import (
 from agents.compare.metrics import PolicyRun, pick_showcase
 from agents.evaluate import evaluate
 from agents.options import probe_folder
-from agents.specs import PolicySpec, inference_threads, parse_policy_spec, unique_labels
+from agents.specs import PolicySpec, inference_threads, unique_labels
 from simplecar_env.config import EnvConfig
 
 __all__ = ["CompareRun", "compare"]
@@ -81,13 +81,20 @@ def compare(
     with inference_threads(1):
         for spec, label, policy in loaded:
             result = evaluate(
-                policy, config.episodes, config.seed, env_config, record_trajectories=config.plots
+                policy,
+                config.episodes,
+                config.seed,
+                env_config,
+                record_trajectories=config.plots,
+                task=config.task,
             )
             runs.append(PolicyRun(spec, label, policy, result))
     first = runs[0].result
     for pr in runs[1:]:  # one episode set for all: the whole comparison rests on it
         r = pr.result
-        if not (np.array_equal(r.starts, first.starts) and np.array_equal(r.goals, first.goals)):
+        same = np.array_equal(r.starts, first.starts) and np.array_equal(r.goals, first.goals)
+        layouts_same = r.layouts is None or np.array_equal(r.layouts, first.layouts)  # type: ignore[arg-type]
+        if not (same and layouts_same):
             raise RuntimeError(f"{pr.label} drove other episodes than {runs[0].label}")
     lap("evaluate")
 
@@ -118,7 +125,7 @@ def _load_policies(
     config: CompareConfig, env_config: EnvConfig, notes: list[str], say: Callable[[str], None]
 ) -> list[tuple[PolicySpec, str, Any]]:
     """(spec, label, policy) of each policy; the default set skips a missing shipped model."""
-    baseline = parse_policy_spec(config.baseline).spec
+    baseline = config.spec(config.baseline).spec
     specs = []
     for spec in config.policy_specs():
         if spec.exists():

@@ -145,7 +145,7 @@ def test_compare_drives_the_evaluators_episodes(full_run):
 
 def test_default_set_without_the_shipped_model_runs_the_presets(tmp_path, monkeypatch, capsys):
     missing = tmp_path / "pretrained"
-    monkeypatch.setattr(policies, "SHIPPED_MODEL_DIR", missing)
+    monkeypatch.setitem(policies.SHIPPED_MODEL_DIRS, "SimpleCar-v0", missing)
     out = tmp_path / "out"
     code = cli.main(["compare", "--episodes", "5", "--out", str(out), "--no-plots", "--no-gif"])
     assert code == 0
@@ -160,7 +160,7 @@ def test_default_set_without_the_shipped_model_runs_the_presets(tmp_path, monkey
 
 @pytest.mark.parametrize("spec", ["ppo:{tmp}/no-such-run", "ppo"])
 def test_explicit_missing_model_is_an_error(tmp_path, monkeypatch, capsys, spec):
-    monkeypatch.setattr(policies, "SHIPPED_MODEL_DIR", tmp_path / "pretrained")
+    monkeypatch.setitem(policies.SHIPPED_MODEL_DIRS, "SimpleCar-v0", tmp_path / "pretrained")
     spec = spec.format(tmp=tmp_path)
     out = tmp_path / "out"
     code = cli.main(["compare", "--policy", "controller", "--policy", spec, "--out", str(out)])

@@ -1,0 +1,309 @@
+"""``simplecar benchmark``: every task × {its best law preset, its shipped PPO}, one table.
+
+Each task runs ``simplecar compare`` on the same seeded episodes (episode k is
+``reset(seed=SEED + k)``) with the task's ``controller:tuned`` as the reference and its shipped
+model (``ppo``), into ``OUT/<env id>/`` (summary.json, summary.md, episodes.npz,
+trajectories.png, …). Then, the way rl-baselines3-zoo's ``benchmark.md`` collects its runs:
+
+- ``benchmark.json``: ``{"tasks": {"<env id>": <that task's summary.json>}, "lower_bounds":
+  {"<env id>": {...}}, "config": ..., "versions": ...}``;
+- ``benchmark.md``: one table, a row per task and policy, with the time lower bound beside
+  them where one is computable.
+
+**Lower bounds on the time to goal** (:func:`lower_bounds`), per episode, in the env's own
+Euler steps (:func:`least_steps`), turning ignored (the car is taken to face its target from the
+start): no policy can do better.
+
+- SimpleCar-v0 and Obstacles: full force from rest, capped at ``max_speed``, along the
+  straight line to the goal circle (obstacles ignored too);
+- Arrive: the same, ending at no more than ``stop_speed``: full force, cruise at
+  ``max_speed`` if reached, full brake on arrival at the goal circle;
+- Tour: full force along the waypoints' polyline, less the goal radius at each end of a leg,
+  without slowing for the turns.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import shlex
+import sys
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.atomic import write_text
+from agents.compare.config import CompareConfig, check_out_folder
+from agents.compare.report import json_safe
+from agents.controller import TUNED
+from agents.evaluate import EvalResult
+from agents.options import add_options, check_seed_range, given, option, probe_folder
+from agents.provenance import versions
+from agents.specs import CONTROLLER, PPO, parse_policy_spec
+from simplecar_env.config import EnvConfig
+from simplecar_env.configfile import shorten
+from simplecar_env.tasks import TASK_IDS, task_of
+from simplecar_env.validate import check, echo, flag, integer
+
+__all__ = ["BenchmarkConfig", "benchmark", "least_steps", "lower_bounds"]
+
+BENCHMARK_JSON = "benchmark.json"
+BENCHMARK_MD = "benchmark.md"
+LAW = f"{CONTROLLER}:{TUNED}"
+
+
+@dataclass(frozen=True)
+class BenchmarkConfig:
+    """One ``simplecar benchmark`` run; every field is a flag."""
+
+    episodes: int = option(1000, "episodes per task and policy; episode k is reset(seed=SEED + k)")
+    seed: int = option(0, "the first episode's seed (PPO training evaluates on other seeds)")
+    tasks: tuple[str, ...] = option(
+        (), f"a task (env id) to run, repeatable (none: all of {', '.join(TASK_IDS)})",
+        flag="--task", metavar="ID",
+    )  # fmt: skip
+    out: str = option("results/benchmark", "output folder", metavar="DIR")
+    plots: bool = option(True, "write each task's trajectories.png and time_to_goal.png")
+    trust_pickle: bool = option(
+        False,
+        "also load PPO model files in the old pickled format, which run code when loaded: "
+        "only for files you made yourself",
+    )
+
+    def __post_init__(self) -> None:
+        check(self, "episodes", integer, ge=1)
+        check(self, "seed", integer, ge=0)
+        check_seed_range("BenchmarkConfig.seed", self.seed, self.episodes)
+        if isinstance(self.tasks, str) or not isinstance(self.tasks, (list, tuple)):
+            raise ValueError(f"BenchmarkConfig.tasks must be a list, got {echo(self.tasks)}")
+        object.__setattr__(self, "tasks", tuple(task_of(t).env_id for t in self.tasks))
+        twice = sorted({t for t in self.tasks if self.tasks.count(t) > 1})
+        if twice:
+            raise ValueError(f"BenchmarkConfig.tasks: {twice} given more than once")
+        if not isinstance(self.out, (str, os.PathLike)) or not os.fspath(self.out):
+            raise ValueError(f"BenchmarkConfig.out must be a folder path, got {echo(self.out)}")
+        object.__setattr__(self, "out", os.fspath(self.out))
+        check_out_folder(self.out)
+        check(self, "plots", flag)
+        check(self, "trust_pickle", flag)
+
+    @property
+    def task_ids(self) -> tuple[str, ...]:
+        return self.tasks or TASK_IDS
+
+    def compare_config(self, task: str) -> CompareConfig:
+        """The compare run of ``task``: its tuned law as the reference, then its shipped PPO."""
+        policies = [LAW]
+        if parse_policy_spec(PPO, task).exists():
+            policies.append(PPO)
+        return CompareConfig(
+            task=task,
+            episodes=self.episodes,
+            seed=self.seed,
+            policies=tuple(policies),
+            baseline=LAW,
+            out=str(Path(self.out) / task),
+            plots=self.plots,
+            gif=False,
+            trust_pickle=self.trust_pickle,
+        )
+
+
+# -- lower bounds --------------------------------------------------------------------------
+
+
+def least_steps(
+    distance: np.ndarray,
+    accel: float,
+    v_max: float,
+    dt: float,
+    v_end: float | None = None,
+    limit: int = 100_000,
+) -> np.ndarray:
+    """Fewest env steps to cover ``distance`` [cm] from rest, in the env's own Euler steps.
+
+    A step moves the car by its speed *before* the step's update (x_B = v·dt) and changes
+    the speed by at most ``accel·dt``, capped at ``v_max``, so after n steps it has gone at
+    most dt·Σ_{k<n} min(k·accel·dt, v_max) — and, to end at a speed of at most ``v_end``,
+    also min(…, v_end + (n − k)·accel·dt). No policy covers the distance in fewer steps, in
+    any direction (turning only costs). Returns the step counts; ``limit`` where even that
+    many do not suffice.
+    """
+    s = np.asarray(distance, dtype=np.float64)
+    longest = float(np.max(s, initial=0.0))
+    n = 1
+    while n < limit and _reach(n, accel, v_max, dt, v_end) < longest:
+        n *= 2
+    counts = np.arange(1, min(n, limit) + 1)
+    reach = np.maximum.accumulate([_reach(int(k), accel, v_max, dt, v_end) for k in counts])
+    # np.searchsorted: the first n whose reach is >= the distance (a hair of slack, so that
+    # a distance reached exactly in floats is not pushed to the next step).
+    first = np.searchsorted(reach, s - 1e-9 * np.maximum(s, 1.0), side="left")
+    return np.where(first < len(counts), counts[np.minimum(first, len(counts) - 1)], limit)
+
+
+def _reach(n: int, accel: float, v_max: float, dt: float, v_end: float | None) -> float:
+    """The farthest n steps go from rest (see :func:`least_steps`) [cm]."""
+    k = np.arange(n)
+    speed = np.minimum(k * accel * dt, v_max)
+    if v_end is not None:
+        speed = np.minimum(speed, v_end + (n - k) * accel * dt)
+    return float(dt * np.sum(speed))
+
+
+def lower_bounds(task: str, config: EnvConfig, result: EvalResult) -> dict[str, Any] | None:
+    """The per-episode lower bound on the time to goal of ``result``'s episodes, summarised.
+
+    None for a task without one. See the module docstring for each task's bound.
+    """
+    car = config.car
+    accel, dt, v_max = car.max_force / car.mass, car.dt, car.max_speed
+    r = config.goal_radius
+    if task in ("SimpleCar-v0", "SimpleCarObstacles-v0"):
+        steps = least_steps(result.straight_line - r, accel, v_max, dt)
+        how = "full force along the straight line to the goal circle, turning ignored"
+    elif task == "SimpleCarArrive-v0":
+        stop = config.stop_speed  # type: ignore[attr-defined]
+        steps = least_steps(result.straight_line - r, accel, v_max, dt, stop)
+        how = (
+            "full force, then full brake to stop_speed, along the straight line to the goal "
+            "circle; turning ignored"
+        )
+    elif task == "SimpleCarTour-v0":
+        layouts = result.layouts
+        assert layouts is not None
+        points = np.concatenate(
+            [result.starts[:, None, :2], layouts[:, 1:].reshape(len(layouts), -1, 2)], axis=1
+        )
+        legs = np.linalg.norm(np.diff(points, axis=1), axis=2)
+        path = np.sum(np.maximum(legs - 2.0 * r, 0.0), axis=1)
+        steps = least_steps(path, accel, v_max, dt)
+        how = (
+            "full force along the waypoints' polyline, each leg shortened by the goal radius "
+            "at both ends, turns ignored"
+        )
+    else:
+        return None
+    bound = steps * dt
+    return {
+        "how": how,
+        "time_to_goal_s": {"mean": float(np.mean(bound)), "median": float(np.median(bound))},
+        "per_episode": bound.tolist(),
+    }
+
+
+# -- the run -------------------------------------------------------------------------------
+
+
+def benchmark(
+    config: BenchmarkConfig, *, command: str | None = None, echo_: Any = print
+) -> dict[str, Any]:
+    """Run every task's comparison and write ``benchmark.json`` and ``benchmark.md``."""
+    from agents.compare.runner import compare
+
+    say = echo_ or (lambda _: None)
+    out = Path(config.out)
+    check_out_folder(out)
+    probe_folder("BenchmarkConfig.out", out)
+    tasks: dict[str, Any] = {}
+    bounds: dict[str, Any] = {}
+    ratios: dict[str, dict[str, float]] = {}
+    seconds: dict[str, float] = {}
+    for task in config.task_ids:
+        clock = time.perf_counter()
+        cfg = config.compare_config(task)
+        run = compare(cfg, command=command, echo=None, show_table=False)
+        tasks[task] = run.summary
+        law = run.runs[0].result
+        ratios[task] = {pr.spec.spec: time_ratio(pr.result, law) for pr in run.runs}
+        bound = lower_bounds(task, cfg.env_config(), run.runs[0].result)
+        if bound is not None:
+            bounds[task] = bound
+        seconds[task] = time.perf_counter() - clock
+        say(f"{task}: {', '.join(pr.label for pr in run.runs)} in {seconds[task]:.1f} s")
+    data = {
+        "tasks": tasks,
+        "lower_bounds": bounds,
+        "time_ratio": ratios,
+        "config": {
+            "episodes": config.episodes,
+            "seed": config.seed,
+            "tasks": list(config.task_ids),
+            "law": LAW,
+        },
+        "seconds": seconds,
+        "versions": versions(),
+    }
+    text = json.dumps(json_safe(data), indent=2, ensure_ascii=False, allow_nan=False)
+    write_text(out / BENCHMARK_JSON, text + "\n")
+    write_text(out / BENCHMARK_MD, markdown(data))
+    say(f"wrote {BENCHMARK_JSON}, {BENCHMARK_MD} and a folder per task to {shorten(out)}")
+    return data
+
+
+def time_ratio(result: EvalResult, reference: EvalResult) -> float:
+    """Mean time to goal of ``result`` over the mean of ``reference``'s, on episodes both reach."""
+    both = result.success & reference.success
+    if not both.any():
+        return math.nan
+    return float(np.mean(result.time[both]) / np.mean(reference.time[both]))
+
+
+def _fmt(x: Any, digits: int = 2) -> str:
+    return (
+        "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.{digits}f}"
+    )
+
+
+def markdown(data: dict[str, Any]) -> str:
+    """``benchmark.md``: a row per task and policy, the lower bound beside them."""
+    episodes = data["config"]["episodes"]
+    lines = [
+        "# simplecar benchmark",
+        "",
+        f"{episodes:,} episodes per task and policy (episode k is "
+        f"`reset(seed={data['config']['seed']} + k)`), "
+        "deterministic; 95 % intervals in brackets (Wilson for success, bootstrap otherwise). "
+        'Time is over successful episodes; "time vs law" is the mean time over the episodes '
+        "both reach, relative to the tuned law's.",
+        "",
+        "| task | policy | success | mean time to goal [s] | time vs law | lower bound [s] |",
+        "| --- | --- | --: | --: | --: | --: |",
+    ]
+    for task, summary in data["tasks"].items():
+        bound = data["lower_bounds"].get(task)
+        for i, (spec, entry) in enumerate(summary["policies"].items()):
+            s, t = entry["success"], entry["time_to_goal_s"]
+            ratio = _fmt(data["time_ratio"][task].get(spec), 3)
+            name = entry.get("label", spec)
+            lines.append(
+                f"| {task if i == 0 else ''} | {name} | {100 * s['rate']:.1f} % "
+                f"[{100 * s['ci'][0]:.1f}, {100 * s['ci'][1]:.1f}] | {_fmt(t['mean'])} "
+                f"[{_fmt(t['mean_ci'][0])}, {_fmt(t['mean_ci'][1])}] | {ratio} | "
+                f"{_fmt(bound['time_to_goal_s']['mean']) if bound and i == 0 else ''} |"
+            )
+    lines += ["", "Lower bounds:", ""]
+    lines += [f"- {task}: {b['how']}." for task, b in data["lower_bounds"].items()]
+    return "\n".join(lines) + "\n"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_options(parser, BenchmarkConfig)
+
+
+def run(args: argparse.Namespace) -> int:
+    config = replace(BenchmarkConfig(), **given(args, BenchmarkConfig))
+    command = getattr(args, "command_line", None) or shlex.join(sys.argv)
+    benchmark(config, command=command)
+    return 0
+
+
+if __name__ == "__main__":
+    from agents.cli import main
+
+    raise SystemExit(main(["benchmark", *sys.argv[1:]]))

@@ -1,0 +1,73 @@
+seed: 0
+task: SimpleCarObstacles-v0
+total_timesteps: 4000000
+n_envs: 64
+env:
+  car:
+    mass: 1.0
+    inertia: 1.0
+    dt: 0.05
+    max_force: 200.0
+    max_torque: 40.0
+    max_speed: 200.0
+    max_turn_rate: 4.0
+  arena_half_size: 500.0
+  spawn_margin: 100.0
+  goal_radius: 20.0
+  min_goal_distance: 300.0
+  max_episode_steps: 600
+  progress_weight: 0.01
+  time_penalty: 0.01
+  control_weight: 0.001
+  success_bonus: 10.0
+  out_of_bounds_penalty: 10.0
+  screen_size: 512
+  num_obstacles: 8
+  obstacle_radius_min: 30.0
+  obstacle_radius_max: 60.0
+  car_radius: 15.0
+  clearance: 10.0
+  num_rays: 16
+  ray_range: 300.0
+  collision_penalty: 10.0
+  render_rays: true
+ppo:
+  learning_rate: 0.0003
+  lr_schedule: linear
+  n_steps: 64
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  target_kl: null
+policy:
+  net_arch:
+  - 128
+  - 128
+  activation: tanh
+  log_std_init: 0.0
+  ortho_init: true
+  mirror: true
+  obs_scale:
+  - 250.0
+  - 250.0
+  - 1.0
+  - 1.0
+  - 200.0
+  - 4.0
+  - 250.0
+  - 250.0
+normalize: false
+normalize_reward: false
+clip_obs: 10.0
+eval_freq: 20000
+n_eval_episodes: 200
+checkpoint_freq: 102400
+device: cpu
+torch_threads: 1
+progress_bar: false
+verbose: 0

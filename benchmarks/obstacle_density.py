@@ -1,0 +1,73 @@
+"""Success and time against obstacle density on SimpleCarObstacles-v0: the law and PPO.
+
+    python benchmarks/obstacle_density.py [--episodes 500] [--figure docs/obstacle_density.png]
+
+Both policies drive the same seeded episodes (seeds 0 …) at each ``num_obstacles``; everything
+else is the task's default, and PPO is the shipped model, trained at the default 8 obstacles.
+Prints a Markdown table; ``--figure`` also draws success and mean time to goal against density.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+
+from agents.controller import make_controller  # noqa: E402
+from agents.evaluate import evaluate  # noqa: E402
+from agents.specs import inference_threads, parse_policy_spec  # noqa: E402
+from simplecar_env.obstacles import ObstaclesConfig  # noqa: E402
+
+TASK = "SimpleCarObstacles-v0"
+DENSITIES = (0, 4, 8, 12, 16, 24, 32)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=500)
+    parser.add_argument("--figure", default=None, help="also write this PNG")
+    args = parser.parse_args()
+    policies = {"law (tuned)": make_controller("tuned", TASK)}
+    spec = parse_policy_spec("ppo", TASK)
+    if spec.exists():
+        policies["PPO (shipped)"] = spec.load()
+    rows: dict[str, list[tuple[float, float, float]]] = {name: [] for name in policies}
+    print("| obstacles | " + " | ".join(f"{n}: success, time [s]" for n in policies) + " |")
+    print("| --: |" + " --: |" * len(policies))
+    for m in DENSITIES:
+        cfg = ObstaclesConfig(num_obstacles=m)
+        cells = []
+        for name, policy in policies.items():
+            with inference_threads(1):
+                r = evaluate(policy, args.episodes, seed=0, config=cfg, task=TASK)
+            crashed = float(r.collision.mean()) if r.collision is not None else 0.0
+            rows[name].append((r.success_rate, r.mean_time_to_goal, crashed))
+            cells.append(f"{100 * r.success_rate:.1f} %, {r.mean_time_to_goal:.2f}")
+        print(f"| {m} | " + " | ".join(cells) + " |", flush=True)
+    if args.figure:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from agents.plotting import save_figure
+
+        fig, (left, right) = plt.subplots(1, 2, figsize=(9, 3.4))
+        for name, values in rows.items():
+            left.plot(DENSITIES, [100 * v[0] for v in values], marker="o", label=name)
+            right.plot(DENSITIES, [v[1] for v in values], marker="o", label=name)
+        left.set(xlabel="obstacles", ylabel="success [%]", title="success")
+        right.set(xlabel="obstacles", ylabel="mean time to goal [s]", title="time (successes)")
+        left.axvline(8, color="0.7", lw=0.8, ls=":")
+        right.axvline(8, color="0.7", lw=0.8, ls=":")
+        left.legend(frameon=False)
+        fig.suptitle(f"SimpleCarObstacles-v0, {args.episodes} episodes per point (default: 8)")
+        save_figure(fig, Path(args.figure))
+
+
+if __name__ == "__main__":
+    main()

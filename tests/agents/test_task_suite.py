@@ -1,0 +1,158 @@
+"""The task suite from the tools' side: laws per task, specs, the benchmark and its bounds."""
+
+import json
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agents.benchmark import BenchmarkConfig, benchmark, least_steps, lower_bounds
+from agents.controller import (
+    PRESETS_FILES,
+    Avoidance,
+    Gains,
+    PotentialFieldController,
+    ProportionalDampingController,
+    load_presets,
+    make_controller,
+)
+from agents.evaluate import evaluate
+from agents.specs import SHIPPED_MODEL_DIRS, parse_policy_spec
+from simplecar_env.arrive import ArriveConfig
+from simplecar_env.obstacles import ObstaclesConfig
+from simplecar_env.tasks import TASK_IDS, task_of
+
+ROOT = Path(__file__).resolve().parents[2]
+NEW = TASK_IDS[1:]
+
+
+@pytest.mark.parametrize("task", TASK_IDS)
+def test_every_task_ships_the_four_presets_and_its_user_copy(task):
+    presets = load_presets(task=task)
+    assert list(presets) == ["critically_damped", "underdamped", "oscillating", "tuned"]
+    packaged = ROOT / PRESETS_FILES[task]
+    assert (ROOT / "configs" / packaged.name).read_text() == packaged.read_text()
+
+
+@pytest.mark.parametrize("task", NEW)
+def test_the_tuned_law_of_each_task_reaches_its_goals(task):
+    law = make_controller("tuned", task)
+    assert isinstance(law, PotentialFieldController) == (task == "SimpleCarObstacles-v0")
+    result = evaluate(law, 200, seed=0, task=task)
+    assert result.success_rate >= 0.98, (task, result.success_rate)
+
+
+def test_the_retuned_arrive_law_beats_simplecar_v0s_gains_on_arrive():
+    cfg = ArriveConfig()
+    reach_tuned = ProportionalDampingController(load_presets()["tuned"], cfg)
+    arrive_tuned = make_controller("tuned", "SimpleCarArrive-v0")
+    slow = evaluate(reach_tuned, 200, seed=0, task="SimpleCarArrive-v0")
+    fast = evaluate(arrive_tuned, 200, seed=0, task="SimpleCarArrive-v0")
+    assert slow.success.all() and fast.success.all()
+    # k_v1 = 1.125 gives the approach ζ = √k_v1 / 2 = 0.53: it overshoots and comes back.
+    assert fast.mean_time_to_goal < 0.7 * slow.mean_time_to_goal
+
+
+def test_the_potential_field_turns_away_and_brakes_for_an_obstacle_ahead():
+    cfg = ObstaclesConfig()
+    law = PotentialFieldController(Gains(6.0, 225.0, 30.0), cfg, avoidance=Avoidance())
+    obs = np.zeros(8 + cfg.num_rays, dtype=np.float32)
+    obs[2], obs[4], obs[6] = 1.0, 100.0, 300.0  # heading +x at 100 cm/s, the goal 300 cm ahead
+    obs[8:] = 1.0
+    free = law.forces(obs)
+    assert free[1] == 0.0 and free[0] > 0.0  # nothing in the way: straight on, speeding up
+    blocked = obs.copy()
+    blocked[8], blocked[9] = 40.0 / cfg.ray_range, 50.0 / cfg.ray_range  # ahead, and ahead-left
+    f, tau = law.forces(blocked)
+    assert tau < 0.0  # turns right, away from the readings on the left
+    assert f < 0.0  # 25 cm of clearance allows 25 cm/s: it brakes
+    with pytest.raises(ValueError, match="shape"):
+        law.forces(obs[:10])
+    with pytest.raises(ValueError, match="repulsion"):
+        Avoidance(repulsion=-1.0)
+
+
+def test_least_steps_count_the_envs_own_euler_steps():
+    a, vmax, dt = 200.0, 200.0, 0.05
+    # From rest a step moves by the speed before it: 0, 0.5, 1.0, ... cm, 0.25·n(n − 1) in all.
+    assert least_steps(np.array([0.0, 0.5, 100.0, 106.0]), a, vmax, dt).tolist() == [1, 2, 21, 22]
+    # Past v_max = 200 cm/s (from step 20) it adds 10 cm a step.
+    assert least_steps(np.array([95.0 + 10 * 30]), a, vmax, dt).tolist() == [50]
+    # Ending at no more than v_end: the speed profile also has to come down in time.
+    assert least_steps(np.array([100.0]), a, vmax, dt, v_end=0.0)[0] > 21
+    # It is what the env does: full force from rest along the heading.
+    import gymnasium as gym
+
+    env = gym.make("SimpleCar-v0")  # the goal circle, radius 20, begins 100 cm ahead
+    env.reset(options={"start": [0, 0, 0, 0, 0], "goal": [120.0, 0.0]})
+    steps = 1
+    while not env.step(np.array([1.0, 0.0], dtype=np.float32))[2]:
+        steps += 1
+    assert steps == least_steps(np.array([100.0]), a, vmax, dt)[0] == 21
+
+
+@pytest.mark.parametrize("task", TASK_IDS)
+def test_lower_bounds_lie_below_what_the_law_drives(task):
+    cfg = task_of(task).config_class()
+    result = evaluate(make_controller("tuned", task), 100, seed=0, task=task)
+    bound = np.array(lower_bounds(task, cfg, result)["per_episode"])
+    assert np.all(bound[result.success] <= result.time[result.success] + 1e-9)
+    assert np.all(bound > 0.0)
+
+
+def test_specs_and_models_belong_to_their_task(tiny_ppo):
+    for task in TASK_IDS:
+        spec = parse_policy_spec("ppo", task)
+        assert spec.shipped and Path(spec.target) == SHIPPED_MODEL_DIRS[task]
+        assert parse_policy_spec("controller", task).task == task
+    # A model trained on SimpleCar-v0 is refused where another task is compared.
+    spec = parse_policy_spec(f"ppo:{tiny_ppo}", "SimpleCarTour-v0")
+    with pytest.raises(ValueError, match="trained on SimpleCar-v0, not SimpleCarTour-v0"):
+        spec.load()
+
+
+def test_benchmark_writes_every_tasks_compare_summary_and_the_table(tmp_path):
+    out = tmp_path / "bench"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # matplotlib font cache notices on a fresh machine
+        data = benchmark(BenchmarkConfig(episodes=30, out=str(out), plots=False), echo_=None)
+    assert list(data["tasks"]) == list(TASK_IDS)
+    saved = json.loads((out / "benchmark.json").read_text())
+    assert list(saved) == ["tasks", "lower_bounds", "time_ratio", "config", "seconds", "versions"]
+    for task in TASK_IDS:
+        summary = json.loads((out / task / "summary.json").read_text())
+        assert saved["tasks"][task] == summary  # the task's compare summary, as it wrote it
+        specs = list(summary["policies"])
+        assert specs[0] == "controller:tuned"
+        assert saved["time_ratio"][task]["controller:tuned"] == 1.0
+        assert saved["lower_bounds"][task]["time_to_goal_s"]["mean"] > 0
+    table = (out / "benchmark.md").read_text()
+    for task in TASK_IDS:
+        assert f"| {task} | tuned |" in table
+    with pytest.raises(ValueError, match="task must be one of"):
+        BenchmarkConfig(tasks=("CartPole-v1",))
+
+
+def test_compare_and_record_take_a_task_on_the_command_line(tmp_path, capsys):
+    from agents import cli
+
+    out = tmp_path / "cmp"
+    code = cli.main(["compare", "--task", "SimpleCarObstacles-v0", "--episodes", "12",
+                     "--policy", "controller:tuned", "--policy", "controller:oscillating",
+                     "--out", str(out), "--no-gif"])  # fmt: skip
+    assert code == 0
+    summary = json.loads((out / "summary.json").read_text())
+    entry = summary["policies"]["controller:tuned"]
+    # The task's own failure: collisions are counted apart from timeouts.
+    assert {"out_of_bounds", "collision", "timed_out"} <= set(entry)
+    assert summary["parameters"]["episodes"] == 12 and (out / "trajectories.png").is_file()
+    config = (out / "config.yaml").read_text()
+    assert "task: SimpleCarObstacles-v0" in config and "num_obstacles: 8" in config
+    video = tmp_path / "tour.gif"
+    code = cli.main(["record", "--task", "SimpleCarTour-v0", "--policy", "controller:tuned",
+                     "--episodes", "1", "--out", str(video)])  # fmt: skip
+    assert code == 0 and video.stat().st_size > 0
+    assert "goal in" in capsys.readouterr().out
+    code = cli.main(["compare", "--task", "CartPole-v1", "--out", str(tmp_path / "x")])
+    assert code == 2 and "task must be one of" in capsys.readouterr().err
