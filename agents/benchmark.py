@@ -18,8 +18,8 @@ start): no policy can do better.
   straight line to the goal circle (obstacles ignored too);
 - Arrive: the same, ending at no more than ``stop_speed``: full force, cruise at
   ``max_speed`` if reached, full brake on arrival at the goal circle;
-- Tour: full force along the waypoints' polyline, less the goal radius at each end of a leg,
-  without slowing for the turns.
+- Tour: full force along the waypoints' polyline, less the goal radius at each end of a leg
+  (the first leg's end only), without slowing for the turns.
 """
 
 from __future__ import annotations
@@ -97,7 +97,8 @@ class BenchmarkConfig:
         return self.tasks or TASK_IDS
 
     def compare_config(self, task: str) -> CompareConfig:
-        """The compare run of ``task``: its tuned law as the reference, then its shipped PPO."""
+        """The compare run of ``task``: its tuned law as the reference, then its shipped PPO
+        (left out, with a note in the results, where the task has none)."""
         policies = [LAW]
         if parse_policy_spec(PPO, task).exists():
             policies.append(PPO)
@@ -181,11 +182,13 @@ def lower_bounds(task: str, config: EnvConfig, result: EvalResult) -> dict[str, 
             [result.starts[:, None, :2], layouts[:, 1:].reshape(len(layouts), -1, 2)], axis=1
         )
         legs = np.linalg.norm(np.diff(points, axis=1), axis=2)
-        path = np.sum(np.maximum(legs - 2.0 * r, 0.0), axis=1)
+        shortened = legs - 2.0 * r
+        shortened[:, 0] += r  # the first leg begins at the start, not in a goal circle
+        path = np.sum(np.maximum(shortened, 0.0), axis=1)
         steps = least_steps(path, accel, v_max, dt)
         how = (
             "full force along the waypoints' polyline, each leg shortened by the goal radius "
-            "at both ends, turns ignored"
+            "at its ends in goal circles, turns ignored"
         )
     else:
         return None
@@ -214,9 +217,18 @@ def benchmark(
     bounds: dict[str, Any] = {}
     ratios: dict[str, dict[str, float]] = {}
     seconds: dict[str, float] = {}
-    for task in config.task_ids:
+    notes: list[str] = []
+    # Every task's compare config first: each checks its output folder, so that one a train
+    # run owns, say, refuses the benchmark before any task has run.
+    configs = {task: config.compare_config(task) for task in config.task_ids}
+    for task, cfg in configs.items():
+        if PPO not in cfg.policies:
+            model = parse_policy_spec(PPO, task).model_file
+            note = f"note: {task} has no shipped PPO model at {model}; its row is the law's alone"
+            notes.append(note)
+            say(note)
+    for task, cfg in configs.items():
         clock = time.perf_counter()
-        cfg = config.compare_config(task)
         run = compare(cfg, command=command, echo=None, show_table=False)
         tasks[task] = run.summary
         law = run.runs[0].result
@@ -237,6 +249,7 @@ def benchmark(
             "law": LAW,
         },
         "seconds": seconds,
+        "notes": notes,
         "versions": versions(),
     }
     text = json.dumps(json_safe(data), indent=2, ensure_ascii=False, allow_nan=False)
@@ -289,6 +302,8 @@ def markdown(data: dict[str, Any]) -> str:
             )
     lines += ["", "Lower bounds:", ""]
     lines += [f"- {task}: {b['how']}." for task, b in data["lower_bounds"].items()]
+    if data.get("notes"):
+        lines += ["", *(f"- {note}" for note in data["notes"])]
     return "\n".join(lines) + "\n"
 
 

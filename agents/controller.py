@@ -367,6 +367,9 @@ class ProportionalDampingController(Policy):
     - :meth:`analyze`: :func:`analyze` of the gains at the env's dt.
     """
 
+    # The task whose shipped presets from_preset reads.
+    preset_task: str = ENV_ID
+
     def __init__(
         self,
         gains: Gains,
@@ -390,8 +393,9 @@ class ProportionalDampingController(Policy):
         path: str | os.PathLike[str] | None = None,
         **kwargs: Any,
     ) -> ProportionalDampingController:
-        """The controller with the gains of preset ``name`` in ``path``."""
-        return cls(load_gains(name, path), config, **kwargs)
+        """The controller with the gains of preset ``name`` in ``path`` (default: the shipped
+        presets of :attr:`preset_task`)."""
+        return cls(load_gains(name, path, cls.preset_task), config, **kwargs)
 
     def forces(self, obs: np.ndarray) -> np.ndarray:
         """The law's physical (f [kg·cm/s²], τ [kg·cm²/s²]) for ``obs (..., ≥8)``, unclipped."""
@@ -465,6 +469,8 @@ class PotentialFieldController(ProportionalDampingController):
     runs out of time; the benchmark reports how often.
     """
 
+    preset_task = "SimpleCarObstacles-v0"
+
     def __init__(
         self,
         gains: Gains,
@@ -473,10 +479,10 @@ class PotentialFieldController(ProportionalDampingController):
         avoidance: Avoidance | None = None,
         cap_desired_speed: bool = False,
     ) -> None:
-        super().__init__(gains, config, cap_desired_speed=cap_desired_speed)
-        self.config: ObstaclesConfig = resolve_config(config, ObstaclesConfig)  # type: ignore[assignment]
+        resolved = resolve_config(config, ObstaclesConfig)  # a mapping or path of its fields too
+        super().__init__(gains, resolved, cap_desired_speed=cap_desired_speed)
         self.avoidance = avoidance if avoidance is not None else Avoidance()
-        r = self.config.num_rays
+        r = resolved.num_rays  # type: ignore[attr-defined]
         angles = 2.0 * np.pi * np.arange(r) / r
         self._ray_dirs = np.stack([np.cos(angles), np.sin(angles)], axis=1)  # body frame
         self._ahead = np.cos(angles) > math.cos(math.pi / 4) - 1e-12

@@ -63,7 +63,7 @@ class EvalResult:
     time: np.ndarray  # steps · dt [s]
     returns: np.ndarray  # undiscounted episode return
     path_length: np.ndarray  # distance driven [cm]
-    straight_line: np.ndarray  # start-to-goal distance [cm]
+    straight_line: np.ndarray  # the route: start to goal, a tour's through its waypoints [cm]
     final_distance: np.ndarray  # distance to the goal when it ended [cm]
     control_effort: np.ndarray  # mean ‖u‖² of the normalised, clipped action
     starts: np.ndarray  # (episodes, 5) start states
@@ -142,8 +142,9 @@ def _evaluate_batch(
 ) -> dict[str, np.ndarray]:
     env = vector_env_class(task)(n, max_episode_steps=limit, config=cfg)
     obs, info = env.reset(seed=seed)
-    starts, goals = env.states, env._goal.copy()
-    layouts = env._cars[:, goals.shape[1] + starts.shape[1] :].copy()
+    starts, goals = env.states, env.goals
+    route = env.task.route(env._cars)
+    layouts = env._cars[:, goals.shape[1] + starts.shape[1] :].copy()  # the task's columns
     has_collision = "collision" in env.task.outputs.flags.names
     collision = np.zeros(n, dtype=bool)
     action_dim = int(np.prod(env.single_action_space.shape or (2,)))
@@ -189,7 +190,7 @@ def _evaluate_batch(
         "time": steps * cfg.car.dt,
         "returns": returns,
         "path_length": path,
-        "straight_line": np.hypot(*(goals - starts[:, [X, Y]]).T),
+        "straight_line": route,
         "final_distance": final_distance,
         "control_effort": effort / np.maximum(steps, 1),
         "starts": starts,

@@ -112,6 +112,17 @@ class PolicySpec:
                 f"{self.model_file}: this model was trained on {policy.task}, not {self.task}; "
                 f"pass --task {policy.task}, or a model of {self.task}"
             )
+        if config is not None:
+            from simplecar_env.tasks import task_of as _task_of
+
+            want = _task_of(self.task).obs_dim(config)
+            got = policy.policy.observation_space.shape
+            if got != (want,):
+                raise ValueError(
+                    f"{self.model_file}: this model takes observations of shape {got}, the env "
+                    f"config compared on gives ({want},) (a num_rays of its own?); compare it "
+                    "on the env config it was trained on"
+                )
         return policy
 
     def __str__(self) -> str:

@@ -134,16 +134,20 @@ def resolve_config(
 ) -> EnvConfig:
     """A ``cls`` (a task's config class) from a config, mapping, YAML path or None, plus overrides.
 
-    A config of another class (SimpleCar-v0's for a task's) is converted through its fields,
-    so that one ``env.yaml`` of shared fields serves every task; a field ``cls`` lacks is
-    refused, naming it.
+    A mapping or YAML file sets the keys it holds; the rest keep ``cls``'s defaults, so one
+    file of shared fields serves every task. A config object of another class (SimpleCar-v0's
+    ``EnvConfig`` for a task's) carries over the fields it changed from its own class's
+    defaults, so that ``EnvConfig(goal_radius=30)`` on a tour keeps the tour's 800-step
+    limit. A field ``cls`` lacks is refused, naming it.
     """
     if config is None:
         base = cls()
     elif isinstance(config, cls):  # a task's config is also a SimpleCar-v0 one
         base = config
     elif isinstance(config, EnvConfig):
-        base = cls.from_dict(config.to_dict())
+        defaults = type(config)().to_dict()
+        changed = {k: v for k, v in config.to_dict().items() if v != defaults[k]}
+        base = cls.from_dict(changed)
     elif isinstance(config, Mapping):
         base = cls.from_dict(config)
     elif isinstance(config, (str, os.PathLike)):

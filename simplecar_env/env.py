@@ -83,8 +83,12 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
         task = self.task
         # Options first: a refused reset must leave everything as it was, the RNG included.
         parsed = task.parse_options(options, self.config)
-        super().reset(seed=seed)
-        self._cars[0] = task.sample(self.np_random, self.config, parsed)
+        if options is None:  # nothing to refuse: drawing a start cannot fail
+            super().reset(seed=seed)
+            row = task.sample(self.np_random, self.config, parsed)
+        else:
+            row = self._sample_or_restore(seed, parsed)
+        self._cars[0] = row
         obs = np.empty_like(self._obs)
         task.observe_rows(self._cars, _ROWS, obs.reshape(1, -1), self._params)
         self._out[:] = 0.0
@@ -96,6 +100,21 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
         if self.render_mode == "human":
             self.render()
         return obs, task.outputs.row_reset_info(self._out)
+
+    def _sample_or_restore(self, seed: int | None, parsed: Any) -> np.ndarray:
+        """A start drawn for options that may leave none (given obstacles); if the draw is
+        refused, the generator is put back as it was, so the reset changes nothing."""
+        generator, generator_seed = self._np_random, self._np_random_seed
+        state = None if generator is None else generator.bit_generator.state
+        super().reset(seed=seed)
+        try:
+            return self.task.sample(self.np_random, self.config, parsed)
+        except ValueError:
+            self._np_random = generator
+            self._np_random_seed = generator_seed
+            if generator is not None and state is not None:
+                generator.bit_generator.state = state
+            raise
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if not self._has_reset:

@@ -208,6 +208,17 @@ def obstacle_rows(cars: np.ndarray) -> np.ndarray:
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
+def _wall(x, dx, arena):
+    """Distance along a ray from coordinate ``x`` with direction ``dx`` to the first of the
+    lines ±``arena`` ahead of it (>= 0), +inf if none is; no branch, so it vectorises."""
+    near = (-arena - x) / dx
+    far = (arena - x) / dx
+    lo = min(near, far)
+    hi = max(near, far)
+    return lo if lo >= 0.0 else (hi if hi >= 0.0 else math.inf)
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def _observe_obstacles(cars, i, x, y, c, s, v, w, p, obs, obs_dim, dxs, dys, ts, nearby):
     """Car i's observation into ``obs``; returns whether it touches an obstacle.
 
@@ -233,10 +244,10 @@ def _observe_obstacles(cars, i, x, y, c, s, v, w, p, obs, obs_dim, dxs, dys, ts,
         dy = s * ck + c * sk
         dxs[k] = dx
         dys[k] = dy
-        # The wall the ray points at, in x and in y; a ray parallel to one reads +inf there.
-        tx = (math.copysign(arena, dx) - x) / dx
-        ty = (math.copysign(arena, dy) - y) / dy
-        ts[k] = max(min(reach, min(tx, ty)), 0.0)
+        # The first wall the ray crosses, in x and in y: of the two lines x = ±L the nearer
+        # one ahead (from inside, the one it points at; from outside, the near one if it
+        # points back in, none if it points away); +inf for a ray parallel to them.
+        ts[k] = min(reach, _wall(x, dx, arena), _wall(y, dy, arena))
     touching = False
     car_r = p[T_CAR_RADIUS]
     # The obstacles within reach, listed without a branch (a 50/50 branch per obstacle,
@@ -426,8 +437,8 @@ def parse_options(options: Mapping[str, Any] | None, config: ObstaclesConfig) ->
         goal = parse_points("goal", options["goal"], (2,), config)
     if options.get("obstacles") is not None:
         given = _numeric(options["obstacles"])
-        if given is not None and given.size == 0:
-            given = given.reshape(0, 3)  # [] : no obstacles at all
+        if given is not None and given.shape == (0,):
+            given = given.reshape(0, 3)  # []: no obstacles at all
         if given is None or given.ndim != 2 or given.shape[1] != 3:
             raise ValueError(
                 "reset option 'obstacles' must be rows of (x, y, r) [cm], got "
@@ -455,10 +466,12 @@ def parse_options(options: Mapping[str, Any] | None, config: ObstaclesConfig) ->
 
 
 def _numeric(value: Any) -> np.ndarray | None:
+    """``value`` as float64 if it is an array of real numbers (not bools, not strings)."""
     try:
-        return np.array(value, dtype=np.float64)
+        arr = np.array(value)
     except (TypeError, ValueError):
         return None
+    return arr.astype(np.float64) if arr.dtype.kind in "fiu" else None
 
 
 def sample(rng: np.random.Generator, config: ObstaclesConfig, parsed: Any) -> np.ndarray:
@@ -595,13 +608,15 @@ SPEC = r"""Drive the simple car to a goal past disk obstacles, sensing them: Sim
     the first tries to sit across the straight line start→goal (a quarter to three quarters
     along it), the others uniform; each is drawn until it keeps clear of the walls, the
     obstacles before it, the start and the goal (``car_radius + clearance`` plus its radius),
-    at most 16 times, and is left out (r = 0) if no try fits. Each reset draws the same
-    number of random numbers. With the defaults the straight line is blocked in every
-    episode of seeds 0–999 (:func:`~simplecar_env.obstacles.straight_line_blocked`).
+    at most 16 times, and is left out (r = 0) if no try fits. The obstacles take the same
+    M · 16 · 3 random numbers on every reset, whatever the layout. With the defaults the
+    straight line is blocked in every episode of seeds 0–999
+    (:func:`~simplecar_env.obstacles.straight_line_blocked`).
     ``reset(options={"start": ..., "goal": ..., "obstacles": [[x, y, r], ...]})`` sets any of
     them exactly: at most M obstacle rows (padded with empty ones); a start touching one is
-    refused; a start or goal not given is drawn clear of them. A given layout may have no
-    free path: that is the caller's choice.
+    refused; a start or goal not given is drawn clear of them (1,000 tries, else the reset is
+    refused and changes nothing). A given layout may have no free path: that is the
+    caller's choice.
 
     ## Episode end
     - terminated, success: distance ≤ ``goal_radius`` (20 cm);

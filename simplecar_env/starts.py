@@ -379,7 +379,10 @@ def wrap_heading(theta: float) -> float:
 def vector_option(name: str, value: Any, size: int | tuple[int, ...]) -> np.ndarray:
     shape = (size,) if isinstance(size, int) else size
     try:
-        arr = np.array(value, dtype=np.float64)
+        arr = np.array(value)
+        if arr.dtype.kind not in "fiu":  # bools and numeric strings are not coordinates
+            raise TypeError
+        arr = arr.astype(np.float64)
     except (TypeError, ValueError):
         raise ValueError(
             f"reset option {name!r} must be an array of numbers of shape {shape}, got {echo(value)}"

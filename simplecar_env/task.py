@@ -40,6 +40,11 @@ def _no_scene(row: np.ndarray, config: Any) -> dict[str, Any]:
     return {}
 
 
+def straight_route(cars: np.ndarray) -> np.ndarray:
+    """Each car's distance from where it is to its target [cm]: a one-goal task's route."""
+    return np.hypot(cars[:, GX] - cars[:, 0], cars[:, GY] - cars[:, 1])
+
+
 @dataclass(frozen=True, eq=False)
 class Task:
     """One task of the suite, as the generic env and vector env consume it.
@@ -67,6 +72,8 @@ class Task:
       (``waypoints``, ``current``, ``obstacles``, ``car_radius``, ``rays``).
     - ``mirror(config) -> (permutation, signs)``: the observation under the car's front/back
       symmetry, ``obs[..., permutation] * signs`` (see :mod:`agents.ppo.networks`).
+    - ``route(cars) -> (N,)``: the length of the episode's route at its start [cm], through
+      every target's centre (default: the straight line to the goal).
     """
 
     env_id: str
@@ -84,6 +91,7 @@ class Task:
     reset_outputs: Callable[[np.ndarray, np.ndarray, Any], None]
     mirror: Callable[[Any], tuple[np.ndarray, np.ndarray]]
     scene: Callable[[np.ndarray, Any], dict[str, Any]] = field(default=_no_scene)
+    route: Callable[[np.ndarray], np.ndarray] = field(default=straight_route)
 
     def obs_dim(self, config: EnvConfig) -> int:
         return len(self.observation(config))

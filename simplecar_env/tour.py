@@ -147,7 +147,8 @@ def waypoints(cars: np.ndarray) -> np.ndarray:
 
 def observation_bounds(config: TourConfig) -> tuple[np.ndarray, np.ndarray]:
     high = base_bounds(config) + [config.goal_offset_bound] * 2 + [config.num_waypoints]
-    low = [-b for b in high[:-1]] + [1.0]
+    # waypoints_left is in [1, K]; the low bound 0 keeps the Box non-degenerate at K = 1.
+    low = [-b for b in high[:-1]] + [0.0]
     return np.array(low, dtype=np.float32), np.array(high, dtype=np.float32)
 
 
@@ -292,6 +293,12 @@ def mirror(config: TourConfig) -> tuple[np.ndarray, np.ndarray]:
     )
 
 
+def route(cars: np.ndarray) -> np.ndarray:
+    """Each car's tour at its start: from the car through every waypoint in order [cm]."""
+    points = np.concatenate([cars[:, None, :2], waypoints(cars)], axis=1)
+    return np.sum(np.linalg.norm(np.diff(points, axis=1), axis=2), axis=1)
+
+
 def scene(row: np.ndarray, config: TourConfig) -> dict[str, Any]:
     return {"waypoints": waypoints(row), "current": int(row[TK])}
 
@@ -312,6 +319,7 @@ TASK = Task(
     reset_outputs=reset_outputs,
     mirror=mirror,
     scene=scene,
+    route=route,
 )
 
 assert STATE_DIM + 2 == TK  # the row layout above
@@ -336,7 +344,7 @@ SPEC = r"""Drive the simple car through K goal points in order: SimpleCarTour-v0
     |-----|----------------------|---------------------------|------|
     | 8   | next waypoint dx     | √2·(2L + v_max·dt) (1428) | cm   |
     | 9   | next waypoint dy     | √2·(2L + v_max·dt) (1428) | cm   |
-    | 10  | waypoints left       | [1, K] (5)                |      |
+    | 10  | waypoints left       | [1, K] (5); the Box: [0, K] |    |
 
     (8, 9) is the waypoint after the current one in the car's frame (+dx ahead, +dy left);
     at the last waypoint, the last one itself. Waypoints left counts the current one.

@@ -212,19 +212,23 @@ class TaskVectorEnv(VectorEnv):
         for i in rows.tolist():
             s = seeds[i]
             fresh[i] = None if s is None else seeding.np_random(s)[0]
+        if self._rngs is None:
+            rngs = [seeding.np_random(None)[0] if g is None else g for g in fresh]
+        else:
+            rngs = [old if g is None else g for g, old in zip(fresh, self._rngs, strict=True)]
+        # Every start before anything changes: options may leave a car none (given obstacles),
+        # and then the generators the draws used are put back and the reset refused.
+        sampled = self._sample_rows(rows, rngs, parsed, restore=options is not None)
         # VectorEnv's own generator, from an int seed, as VectorEnv.reset seeds it.
         super().reset(seed=int(seed) if isinstance(seed, (int, np.integer)) else None)
-        if self._rngs is None:
-            self._rngs = [seeding.np_random(None)[0] if g is None else g for g in fresh]
-        else:
-            self._rngs = [old if g is None else g for g, old in zip(fresh, self._rngs, strict=True)]
+        self._rngs = rngs
         self._reset_renderers(rows)
         self._steps[rows] = 0
         self._done[rows] = False
         if mask is None:
             obs = np.empty((n, self._obs_dim), dtype=np.float32)
             self._out = np.zeros((n, self._width))
-            self._reset_rows(rows, obs, self._out, parsed)
+            self._start_rows(rows, sampled, obs, self._out)
             self._obs = obs
             return obs, self._outputs.batched_reset(self._out, self._everyone)
         # The other cars' rows: their last observation, as sync concatenates its sub-envs'.
@@ -232,7 +236,7 @@ class TaskVectorEnv(VectorEnv):
         obs = self._obs.copy()
         # The info sync's _add_info builds from the reset cars' infos: zeros elsewhere.
         reset_out = np.zeros((n, self._width))
-        self._reset_rows(rows, obs, reset_out, parsed)
+        self._start_rows(rows, sampled, obs, reset_out)
         # The other cars' results (the renderer's readout) stay. A copy: the last step's info
         # holds views of the old array.
         self._out = self._out.copy()
@@ -240,22 +244,34 @@ class TaskVectorEnv(VectorEnv):
         self._obs = obs
         return obs, self._outputs.batched_reset(reset_out, mask)
 
-    def _reset_rows(
-        self, rows: np.ndarray, obs: np.ndarray, out: np.ndarray, parsed: Any = None
-    ) -> None:
-        """Start new episodes for cars ``rows``: their observations into ``obs``, their reset
-        results into ``out`` (zeros but the reset info's entries, as the single env's).
+    def _sample_rows(
+        self, rows: np.ndarray, rngs: list[np.random.Generator], parsed: Any, restore: bool
+    ) -> list[np.ndarray]:
+        """New episodes' car rows for cars ``rows``, each drawn from its own generator.
 
-        ``parsed`` is the task's parsed reset options (None: an autoreset, which has none).
+        ``restore``: if a draw is refused (``ValueError``), put every generator used back as
+        it was before raising. Autoresets have no options, so nothing there can be refused.
         """
-        assert self._rngs is not None
-        task, cars, rngs, config = self.task, self._cars, self._rngs, self.config
-        if parsed is None:
-            parsed = task.parse_options(None, config)
-        for i in rows.tolist():
-            cars[i] = task.sample(rngs[i], config, parsed)
+        task, config = self.task, self.config
+        states = [rngs[i].bit_generator.state for i in rows.tolist()] if restore else []
+        try:
+            return [task.sample(rngs[i], config, parsed) for i in rows.tolist()]
+        except ValueError:
+            for i, state in zip(rows.tolist(), states, strict=True):
+                rngs[i].bit_generator.state = state
+            raise
+
+    def _start_rows(
+        self, rows: np.ndarray, sampled: list[np.ndarray], obs: np.ndarray, out: np.ndarray
+    ) -> None:
+        """Put the new episodes ``sampled`` in cars ``rows``: their observations into ``obs``,
+        their reset results into ``out`` (zeros but the reset info's entries, as the single
+        env's)."""
+        task, cars, config = self.task, self._cars, self.config
+        for i, row in zip(rows.tolist(), sampled, strict=True):
+            cars[i] = row
             out[i] = 0.0
-            task.reset_outputs(cars[i], out[i], config)
+            task.reset_outputs(row, out[i], config)
         task.observe_rows(cars, rows, obs, self._params)
 
     def _restart(self, rows: np.ndarray, obs: np.ndarray, out: np.ndarray) -> None:
@@ -264,7 +280,9 @@ class TaskVectorEnv(VectorEnv):
         Their rows of ``out`` then hold what their reset info holds: the new distance, zeros
         (flags False) for the rest, as Gymnasium's vector envs fill the keys a car lacks.
         """
-        self._reset_rows(rows, obs, out)
+        assert self._rngs is not None
+        parsed = self.task.parse_options(None, self.config)
+        self._start_rows(rows, self._sample_rows(rows, self._rngs, parsed, False), obs, out)
         self._steps[rows] = 0
         if self._renderers:  # their trails restart now, whether or not render() runs now
             self._reset_renderers(rows)
@@ -415,7 +433,7 @@ class TaskVectorEnv(VectorEnv):
 
     @property
     def goals(self) -> np.ndarray:
-        """The goals (N, 2) [cm], a copy."""
+        """The current targets (N, 2) [cm], a copy: each car's goal, a tour's waypoint."""
         return self._goal.copy()
 
 
@@ -502,8 +520,8 @@ class SimpleCarTourVectorEnv(TaskVectorEnv, VectorEnv):
     task = tour.TASK
 
     @property
-    def goals(self) -> np.ndarray:
-        """Every car's waypoints (N, K, 2) [cm], a copy."""
+    def waypoints(self) -> np.ndarray:
+        """Every car's waypoints (N, K, 2) [cm], a copy (``goals`` is the current ones)."""
         return tour.waypoints(self._cars).copy()
 
 

@@ -65,6 +65,7 @@ def summarize(
     return {
         "format": SUMMARY_FORMAT,
         "parameters": {
+            "task": config.task,
             "episodes": config.episodes,
             "seed": config.seed,
             "episode_seeds": f"episode k is reset(seed={config.seed} + k), "
@@ -83,7 +84,7 @@ def summarize(
                 "control_effort": "mean over episodes of the per-step mean ‖u‖² of the "
                 "normalised, clipped action",
                 "final_distance_failures_cm": "distance to the goal when a failed episode "
-                "ended (left the arena or timed out)",
+                "ended (left the arena, hit an obstacle or timed out)",
                 "paired": "time to goal of the policy minus the reference's, over the "
                 "episodes both reach; negative = faster",
                 "by_goal_bearing": {name: [lo, hi] for name, lo, hi in BEARING_BINS},
@@ -317,6 +318,8 @@ def write_tables(
         "starts": first.starts,
         "goals": first.goals,
     }
+    if first.layouts is not None and first.layouts.shape[1]:
+        arrays["layouts"] = first.layouts  # the task's columns: a tour's waypoints, obstacles
     for i, pr in enumerate(runs):
         r = pr.result
         for name in (
@@ -331,6 +334,8 @@ def write_tables(
             "control_effort",
         ):
             arrays[f"p{i}_{name}"] = getattr(r, name)
+        if r.collision is not None:
+            arrays[f"p{i}_collision"] = r.collision
     buffer = io.BytesIO()
     np.savez_compressed(buffer, **arrays)  # type: ignore[arg-type]  # numpy's stub: allow_pickle
     with atomic_open(out / EPISODES_NPZ) as fh:

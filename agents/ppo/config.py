@@ -169,6 +169,11 @@ class TrainConfig(ConfigFile):
             raise ValueError(f"policy must be a mapping, got {echo(self.policy)}")
         object.__setattr__(self, "env", env_reference("env", self.env, self.task_spec.config_class))
         obs_dim = self.task_spec.obs_dim(self.env_config())
+        if self.policy.mirror and not self.normalize:
+            try:
+                self.task_spec.mirror(self.env_config())
+            except ValueError as exc:
+                raise ValueError(f"policy.mirror: {exc} (or set policy.mirror: false)") from None
         if self.policy.obs_scale is not None and len(self.policy.obs_scale) > obs_dim:
             raise ValueError(
                 f"policy.obs_scale has {len(self.policy.obs_scale)} entries; {self.task}'s "
@@ -259,6 +264,8 @@ def rl_zoo_hyperparams(config: TrainConfig) -> dict[str, Any]:
     what this CLI learns, slower), imports a dotted ``policy`` and evaluates the
     ``policy_kwargs`` and ``normalize`` strings itself; ``lin_<x>`` is its linear schedule.
     """
+    if config.task != ENV_ID:
+        raise ValueError(f"the rl-zoo entry is SimpleCar-v0's; task must be it, got {config.task}")
     if config.env is not None and config.env_config() != EnvConfig():
         raise ValueError("rl-zoo trains the registered SimpleCar-v0; env must be the default")
     p = config.ppo
@@ -270,7 +277,7 @@ def rl_zoo_hyperparams(config: TrainConfig) -> dict[str, Any]:
         f"log_std_init={pol.log_std_init!r}, ortho_init={pol.ortho_init}"
     )
     if not config.normalize and pol.obs_scale is not None:
-        policy_kwargs += f", features_extractor_kwargs=dict(divisors={list(pol.obs_scale)})"
+        policy_kwargs += f", features_extractor_kwargs=dict(divisors={config.obs_divisors()})"
     policy_kwargs += ")"
     entry: dict[str, Any] = {
         "n_envs": config.n_envs,

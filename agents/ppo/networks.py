@@ -137,10 +137,15 @@ class MirrorPolicy(ScaledMlpPolicy):
         if kwargs.get("use_sde"):
             raise ValueError("MirrorPolicy does not support gSDE")
         super().__init__(observation_space, action_space, *args, **kwargs)
+        self._mirror = {"permutation": perm.tolist(), "signs": signs.tolist()}
         self.register_buffer("_obs_sign", th.as_tensor(signs))
         # Not in the state dict: it follows from the task, and files before it lack it.
         self.register_buffer("_obs_perm", th.as_tensor(perm), persistent=False)
         self.register_buffer("_act_sign", th.as_tensor(_sign_mask(ACTION_DIM, MIRRORED_ACTION)))
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        # SB3's policy.save/load rebuild the policy from these: the task's mirror with them.
+        return {**super()._get_constructor_parameters(), "mirror": self._mirror}
 
     def _canonical(self, obs: PyTorchObs) -> tuple[th.Tensor, th.Tensor]:
         """(obs with the goal ahead, the action flip that undoes it), row by row."""

@@ -346,6 +346,7 @@ def prepare(args: argparse.Namespace) -> tuple[TrainConfig, Path, bool]:
             for flag, value in (
                 ("--config", args.config),
                 ("--seed", args.seed),
+                ("--task", args.task),
                 ("--n-envs", args.n_envs),
                 ("--run-dir", args.run_dir),
                 ("--set", args.overrides or None),

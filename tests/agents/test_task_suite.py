@@ -119,7 +119,8 @@ def test_benchmark_writes_every_tasks_compare_summary_and_the_table(tmp_path):
         data = benchmark(BenchmarkConfig(episodes=30, out=str(out), plots=False), echo_=None)
     assert list(data["tasks"]) == list(TASK_IDS)
     saved = json.loads((out / "benchmark.json").read_text())
-    assert list(saved) == ["tasks", "lower_bounds", "time_ratio", "config", "seconds", "versions"]
+    keys = ["tasks", "lower_bounds", "time_ratio", "config", "seconds", "notes", "versions"]
+    assert list(saved) == keys and saved["notes"] == []
     for task in TASK_IDS:
         summary = json.loads((out / task / "summary.json").read_text())
         assert saved["tasks"][task] == summary  # the task's compare summary, as it wrote it
@@ -156,3 +157,57 @@ def test_compare_and_record_take_a_task_on_the_command_line(tmp_path, capsys):
     assert "goal in" in capsys.readouterr().out
     code = cli.main(["compare", "--task", "CartPole-v1", "--out", str(tmp_path / "x")])
     assert code == 2 and "task must be one of" in capsys.readouterr().err
+
+
+def test_the_potential_field_law_takes_its_config_in_any_form_and_its_own_presets(tmp_path):
+    gains = load_presets(task="SimpleCarObstacles-v0")["tuned"]
+    assert PotentialFieldController.from_preset("tuned").gains == gains
+    path = tmp_path / "env.yaml"
+    path.write_text("num_rays: 8\n")
+    for config in ({"num_rays": 8}, path, ObstaclesConfig(num_rays=8)):
+        law = PotentialFieldController(gains, config)
+        assert law.config.num_rays == 8 and law.forces(np.ones(16)).shape == (2,)
+
+
+def test_benchmark_checks_every_folder_first_and_notes_a_missing_model(tmp_path, monkeypatch):
+    from agents import specs
+    from agents.ppo.run import RUN_MARKER
+
+    out = tmp_path / "bench"
+    (out / "SimpleCarObstacles-v0").mkdir(parents=True)
+    (out / "SimpleCarObstacles-v0" / RUN_MARKER).write_text("")  # a train run owns it
+    config = BenchmarkConfig(episodes=5, out=str(out), plots=False,
+                             tasks=("SimpleCar-v0", "SimpleCarObstacles-v0"))  # fmt: skip
+    with pytest.raises(ValueError, match="run folder"):
+        benchmark(config, echo_=None)
+    assert not (out / "SimpleCar-v0").exists()  # refused before any task ran
+    monkeypatch.setitem(specs.SHIPPED_MODEL_DIRS, "SimpleCarTour-v0", tmp_path / "none")
+    data = benchmark(BenchmarkConfig(episodes=5, out=str(tmp_path / "b2"), plots=False,
+                                     tasks=("SimpleCarTour-v0",)), echo_=None)  # fmt: skip
+    assert list(data["tasks"]["SimpleCarTour-v0"]["policies"]) == ["controller:tuned"]
+    assert "no shipped PPO model" in data["notes"][0]
+    assert data["notes"][0] in (tmp_path / "b2" / "benchmark.md").read_text()
+
+
+def test_a_model_is_refused_on_an_env_config_of_another_observation_size(tmp_path):
+    spec = parse_policy_spec("ppo", "SimpleCarObstacles-v0")
+    with pytest.raises(ValueError, match=r"observations of shape \(24,\).*gives \(16,\)"):
+        spec.load(ObstaclesConfig(num_rays=8))
+
+
+def test_episode_files_keep_collisions_and_layouts_and_tours_have_sane_path_ratios(tmp_path):
+    from agents.compare.config import CompareConfig
+    from agents.compare.runner import compare
+
+    run = compare(CompareConfig(task="SimpleCarObstacles-v0", episodes=20, out=str(tmp_path / "o"),
+                                policies=("controller:tuned",), plots=False, gif=False),
+                  echo=None, show_table=False)  # fmt: skip
+    data = np.load(tmp_path / "o" / "episodes.npz")
+    assert data["layouts"].shape == (20, 24) and data["p0_collision"].dtype == bool
+    assert np.array_equal(data["p0_collision"], run.runs[0].result.collision)
+    assert run.summary["parameters"]["task"] == "SimpleCarObstacles-v0"
+    tour = compare(CompareConfig(task="SimpleCarTour-v0", episodes=20, out=str(tmp_path / "t"),
+                                 policies=("controller:tuned",), plots=False, gif=False),
+                   echo=None, show_table=False)  # fmt: skip
+    ratio = tour.summary["policies"]["controller:tuned"]["path_ratio"]["value"]
+    assert 1.0 <= ratio < 1.5  # against the route through every waypoint

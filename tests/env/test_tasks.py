@@ -310,10 +310,59 @@ def test_task_configs_and_options_are_checked():
         env.reset(options={"obstacles": [[0, 0, 10]] * 9})
     with pytest.raises(ValueError, match="radii >= 0"):
         env.reset(options={"obstacles": [[0, 0, -1]]})
-    # A shared env.yaml of SimpleCar-v0 fields serves every task.
+    # A YAML file sets the keys it holds; a SimpleCar-v0 config object what it changed.
     assert simplecar_env.make_env("configs/env.yaml", task="SimpleCarTour-v0").unwrapped.config == (
         TourConfig.from_dict(simplecar_env.EnvConfig.from_yaml("configs/env.yaml").to_dict())
     )
+    mine = simplecar_env.make_env(
+        simplecar_env.EnvConfig(goal_radius=30.0), task="SimpleCarTour-v0"
+    )
+    assert mine.unwrapped.config == TourConfig(goal_radius=30.0)  # 800 steps, the tour's own
+    assert mine.spec.max_episode_steps == 800
+    for bad in ([["0", "0", "40"]], [[]], np.zeros((0, 5)), [[0, 0]]):
+        with pytest.raises(ValueError, match="rows of"):
+            env.reset(options={"obstacles": bad})
+    with pytest.raises(ValueError, match="'start' must be an array of numbers"):
+        env.reset(options={"start": ["0", "0", "0", "0", "0"]})
+    assert TourConfig(num_waypoints=1)  # a one-waypoint tour has a valid Box too
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        gym.make("SimpleCarTour-v0", num_waypoints=1).reset(seed=0)
+
+
+@pytest.mark.parametrize("vector", [False, True])
+def test_a_refused_reset_changes_nothing_not_even_the_generators(vector):
+    """Given obstacles can leave a car no clear start; that reset is refused, and undone."""
+    from helpers import assert_identical
+
+    crowded = {"start": [490.0, 490.0, 0, 0, 0], "obstacles": [[0.0, 0.0, 560.0]]}
+    if vector:
+        env = gym.make_vec("SimpleCarObstacles-v0", 3, vectorization_mode="vector_entry_point")
+        twin = gym.make_vec("SimpleCarObstacles-v0", 3, vectorization_mode="vector_entry_point")
+        actions = np.full((3, 2), 0.5, dtype=np.float32)
+    else:
+        env, twin = gym.make("SimpleCarObstacles-v0"), gym.make("SimpleCarObstacles-v0")
+        actions = np.array([0.5, 0.5], dtype=np.float32)
+    env.reset(seed=1)
+    twin.reset(seed=1)
+    env.step(actions)
+    twin.step(actions)
+    for seed in (None, 99):
+        with pytest.raises(ValueError, match="leaves no clear start and goal"):
+            env.reset(seed=seed, options=crowded)
+    # The refused resets left no trace: the next steps and resets are the twin's.
+    for _ in range(3):
+        assert_identical(env.step(actions), twin.step(actions))
+    assert_identical(env.reset(), twin.reset())
+
+
+def test_rays_from_outside_the_arena_read_the_wall_they_cross():
+    env = gym.make("SimpleCarObstacles-v0")
+    env.reset(options={"start": [499.0, 0, 0, 200.0, 0], "goal": [0.0, 0.0], "obstacles": []})
+    obs, _, terminated, _, info = env.step(np.array([1.0, 0.0], dtype=np.float32))
+    assert terminated and info["out_of_bounds"] and env.unwrapped.state[0] == pytest.approx(509.0)
+    assert obs[8] == 1.0  # ahead, away from the arena: no wall in reach
+    assert obs[8 + 8] == np.float32(9.0 / 300.0)  # behind: the wall at x = 500, 9 cm back
 
 
 @pytest.mark.parametrize("env_id", NEW)

@@ -108,3 +108,34 @@ def test_the_shipped_model_of_each_task_meets_its_targets(task):
     result = evaluate(policy, 1000, seed=0, task=task)
     target = 0.95 if task == "SimpleCarObstacles-v0" else 0.99
     assert result.success_rate >= target, result.success_rate
+
+
+def test_an_odd_ray_count_needs_mirror_off_and_resume_refuses_another_task(tmp_path):
+    from agents import cli
+    from agents.ppo.config import rl_zoo_hyperparams
+
+    base = TrainConfig.from_yaml(ROOT / "configs" / "ppo_obstacles.yaml")
+    with pytest.raises(ValueError, match=r"even num_rays.*policy.mirror: false"):
+        base.override({"env": {"num_rays": 7}})
+    assert base.override({"env": {"num_rays": 7}, "policy.mirror": False}).task_spec
+    with pytest.raises(ValueError, match="task must be it"):
+        rl_zoo_hyperparams(base)
+    code = cli.main(["train", "--resume", str(tmp_path), "--task", "SimpleCar-v0"])
+    assert code == 2
+
+
+def test_a_task_mirror_policy_saves_and_loads_through_sb3(tmp_path):
+    import gymnasium as gym
+    import torch as th
+
+    from agents.ppo.networks import MirrorPolicy
+    from agents.ppo.train import ppo_kwargs
+
+    cfg = TrainConfig.from_yaml(ROOT / "configs" / "ppo_obstacles.yaml")
+    env = gym.make("SimpleCarObstacles-v0")
+    policy = MirrorPolicy(env.observation_space, env.action_space, lambda _: 0.0,
+                          **ppo_kwargs(cfg)["policy_kwargs"])  # fmt: skip
+    policy.save(tmp_path / "policy.pth")
+    again = MirrorPolicy.load(tmp_path / "policy.pth")
+    obs = th.as_tensor(env.reset(seed=0)[0][None])
+    assert th.equal(policy._predict(obs, True), again._predict(obs, True))
