@@ -327,6 +327,10 @@ def _transition_row(cars, act, p, obs, out, n, i):
     out[j + O_OUT_OF_BOUNDS] = 1.0 if out_of_bounds else 0.0
 
 
+# Every task repeats these two short drivers around its own inlined row function, on purpose:
+# numba caches compiled code per module-level function, while the drivers a factory would make
+# (closures) or a driver taking the row function as an argument are compiled anew in every
+# process, seconds for each task at every start.
 @numba.njit(cache=True)
 def transition(cars, action, p, obs, out):
     """Step ``cars`` (N, 7: the state, then the goal) in place under the normalised ``action``.
