@@ -166,11 +166,6 @@ def transition_parallel(cars, action, p, obs, out):
     return -1
 
 
-def reset_outputs(row: np.ndarray, out_row: np.ndarray, config: ArriveConfig) -> None:
-    x, y, gx, gy = float(row[0]), float(row[1]), float(row[GX]), float(row[GY])
-    out_row[O_DISTANCE] = math.hypot(gx - x, gy - y)
-
-
 TASK = Task(
     env_id="SimpleCarArrive-v0",
     config_class=ArriveConfig,
@@ -184,7 +179,7 @@ TASK = Task(
     observe_rows=observe_rows,
     parse_options=parse_reset_options,
     sample=lambda rng, config, parsed: sample_car(rng, config, *parsed),
-    reset_outputs=reset_outputs,
+    reset_outputs=reach.distance_reset(O_DISTANCE),
     mirror=lambda config: (np.arange(OBS_DIM), mirror_signs(OBS_DIM)),
 )
 

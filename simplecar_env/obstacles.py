@@ -508,11 +508,6 @@ def sample(rng: np.random.Generator, config: ObstaclesConfig, parsed: Any) -> np
     )
 
 
-def reset_outputs(row: np.ndarray, out_row: np.ndarray, config: ObstaclesConfig) -> None:
-    x, y, gx, gy = float(row[X]), float(row[Y]), float(row[GX]), float(row[GY])
-    out_row[O_DISTANCE] = math.hypot(gx - x, gy - y)
-
-
 def straight_line_blocked(row: np.ndarray, car_radius: float) -> bool:
     """Whether the car, driven straight from its start to the goal, would touch an obstacle."""
     p, g = row[[X, Y]], row[[GX, GY]]
@@ -565,7 +560,7 @@ TASK = Task(
     observe_rows=observe_rows,
     parse_options=parse_options,
     sample=sample,
-    reset_outputs=reset_outputs,
+    reset_outputs=reach.distance_reset(O_DISTANCE),
     mirror=mirror,
     scene=scene,
 )

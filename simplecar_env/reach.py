@@ -165,10 +165,19 @@ def mirror_signs(size: int, negated: Any = MIRRORED_OBS) -> np.ndarray:
     return signs
 
 
-def reset_distance(row: np.ndarray, out_row: np.ndarray, config: EnvConfig) -> None:
-    """A reset's ``info["distance"]``, as ``math.hypot`` computes it (np.hypot can differ)."""
-    x, y, gx, gy = float(row[X]), float(row[Y]), float(row[GX]), float(row[GY])
-    out_row[O_DISTANCE] = math.hypot(gx - x, gy - y)
+def distance_reset(column: int) -> Any:
+    """A task's ``reset_outputs`` that writes the reset's ``info["distance"]`` into ``column``.
+
+    The distance to the target is computed as ``math.hypot`` computes it (np.hypot can differ
+    in the last bit). The rest of the row is left as the caller zeroed it (flags False, a
+    tour's waypoint index 0), which is every task's reset info.
+    """
+
+    def reset_outputs(row: np.ndarray, out_row: np.ndarray, config: EnvConfig) -> None:
+        x, y, gx, gy = float(row[X]), float(row[Y]), float(row[GX]), float(row[GY])
+        out_row[column] = math.hypot(gx - x, gy - y)
+
+    return reset_outputs
 
 
 # ---------------------------------------------------------------------------------------
@@ -376,6 +385,6 @@ TASK = Task(
     observe_rows=observe_rows,
     parse_options=parse_reset_options,
     sample=lambda rng, config, parsed: sample_car(rng, config, *parsed),
-    reset_outputs=reset_distance,
+    reset_outputs=distance_reset(O_DISTANCE),
     mirror=lambda config: (np.arange(OBS_DIM), mirror_signs(OBS_DIM)),
 )

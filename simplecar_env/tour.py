@@ -281,12 +281,6 @@ def sample(rng: np.random.Generator, config: TourConfig, parsed: Any) -> np.ndar
     return row
 
 
-def reset_outputs(row: np.ndarray, out_row: np.ndarray, config: TourConfig) -> None:
-    x, y, gx, gy = float(row[X]), float(row[Y]), float(row[GX]), float(row[GY])
-    out_row[O_DISTANCE] = math.hypot(gx - x, gy - y)
-    out_row[O_WAYPOINT] = 0.0
-
-
 def mirror(config: TourConfig) -> tuple[np.ndarray, np.ndarray]:
     return np.arange(TOUR_OBS_DIM), mirror_signs(
         TOUR_OBS_DIM, (*MIRRORED_OBS, OBS_NEXT_DX, OBS_NEXT_DY)
@@ -316,7 +310,7 @@ TASK = Task(
     observe_rows=observe_rows,
     parse_options=parse_options,
     sample=sample,
-    reset_outputs=reset_outputs,
+    reset_outputs=reach.distance_reset(O_DISTANCE),
     mirror=mirror,
     scene=scene,
     route=route,
