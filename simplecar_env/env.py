@@ -92,7 +92,7 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
         obs = np.empty_like(self._obs)
         task.observe_rows(self._cars, _ROWS, obs.reshape(1, -1), self._params)
         self._out[:] = 0.0
-        task.reset_outputs(self._cars[0], self._out, self.config)
+        task.reset_outputs(self._cars, self._out.reshape(1, -1), self.config)
         self._has_reset = True
         self._elapsed_steps = 0
         if self._renderer is not None:

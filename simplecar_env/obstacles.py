@@ -17,7 +17,7 @@ disks none of which touches its border, which is connected. The start and the go
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -54,7 +54,14 @@ from simplecar_env.reach import (
     target_distance,
 )
 from simplecar_env.schema import Field, FieldList, OutputSchema
-from simplecar_env.starts import check_option_keys, parse_points, parse_start, sample_car
+from simplecar_env.starts import (
+    GOAL_DRAWS,
+    check_option_keys,
+    goal_beyond,
+    parse_points,
+    parse_start,
+    sample_car,
+)
 from simplecar_env.task import GX, GY, Task
 from simplecar_env.validate import check, echo, flag, integer, number
 
@@ -70,9 +77,7 @@ __all__ = [
 MAX_OBSTACLES = 64
 MAX_RAYS = 256
 O0 = GY + 1  # obstacle m is (row[O0 + 3m], row[O0 + 3m + 1], row[O0 + 3m + 2])
-# Tries per obstacle before it is left out. Every reset draws all of them at once, the same
-# number whatever the layout: M · PLACE_TRIES · 3 uniforms.
-PLACE_TRIES = 16
+PLACE_TRIES = 16  # tries per obstacle before it is left out
 START_DRAWS = 1000  # starts drawn against obstacles given as a reset option
 
 
@@ -218,36 +223,74 @@ def _wall(x, dx, arena):
     return lo if lo >= 0.0 else (hi if hi >= 0.0 else math.inf)
 
 
+@numba.njit(cache=True, inline="always")
+def _scratch(p):
+    """A kernel's buffers for one car at a time, float32: the rays' angles from the heading
+    (cos, sin), their directions, their readings; and the indices of the obstacles in reach.
+
+    float32 holds eight rays in a vector where float64 holds four: the kernel runs 1.4x
+    faster (measured), and the observation is float32 anyway.
+    """
+    n_rays = int(p[T_R])
+    cks = np.empty(n_rays, dtype=np.float32)
+    sks = np.empty(n_rays, dtype=np.float32)
+    for k in range(n_rays):
+        cks[k] = p[T_RAYS + k]
+        sks[k] = p[T_RAYS + n_rays + k]
+    dxs = np.empty(n_rays, dtype=np.float32)
+    dys = np.empty(n_rays, dtype=np.float32)
+    ts = np.empty(n_rays, dtype=np.float32)
+    return cks, sks, dxs, dys, ts, np.empty(int(p[T_M]), dtype=np.int64)
+
+
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _observe_obstacles(cars, i, x, y, c, s, v, w, p, obs, obs_dim, dxs, dys, ts, nearby):
+def _observe_obstacles(cars, i, x, y, c, s, v, w, p, obs, obs_dim, scratch):
     """Car i's observation into ``obs``; returns whether it touches an obstacle.
 
     Ray k points along (cos(θ + 2πk/R), sin(θ + 2πk/R)) and reads the distance from the
-    car's centre to the first wall or obstacle on it, capped at ``ray_range``, divided by it.
-    Obstacles out of the rays' reach are culled by one squared distance each. ``dxs``,
-    ``dys``, ``ts`` (R float64 each, the caller's) hold the ray directions and running
-    distances: the loops over rays then have no branches (selects, and numpy's division,
-    where x / 0 is ±inf) and read and write contiguous arrays, so the compiler runs them
-    several rays at a time (2.6x faster than a branch per ray and obstacle, measured).
+    car's centre to the first wall or obstacle on it, capped at ``ray_range``, divided by it,
+    computed in float32. Obstacles out of the rays' reach are culled by one squared distance
+    each. ``scratch`` is :func:`_scratch`'s: the loops over rays then have no branches
+    (selects, and numpy's division, where x / 0 is ±inf) and read and write contiguous
+    arrays, so the compiler runs them several rays at a time (2.6x faster than a branch per
+    ray and obstacle, measured).
     """
+    cks, sks, dxs, dys, ts, nearby = scratch
     j = i * obs_dim
     observe_base(x, y, c, s, v, w, cars[i, GX], cars[i, GY], obs, j)
     n_rays = int(p[T_R])
     reach = p[T_RAY_RANGE]
     arena = p[T_ARENA]
-    cos0 = T_RAYS
-    sin0 = T_RAYS + n_rays
+    c32 = np.float32(c)
+    s32 = np.float32(s)
     for k in range(n_rays):
-        ck = p[cos0 + k]
-        sk = p[sin0 + k]
-        dx = c * ck - s * sk
-        dy = s * ck + c * sk
-        dxs[k] = dx
-        dys[k] = dy
-        # The first wall the ray crosses, in x and in y: of the two lines x = ±L the nearer
-        # one ahead (from inside, the one it points at; from outside, the near one if it
-        # points back in, none if it points away); +inf for a ray parallel to them.
-        ts[k] = min(reach, _wall(x, dx, arena), _wall(y, dy, arena))
+        dxs[k] = c32 * cks[k] - s32 * sks[k]
+        dys[k] = s32 * cks[k] + c32 * sks[k]
+    if abs(x) <= arena and abs(y) <= arena:  # every step but an episode's last, if that
+        # From inside, the wall a ray meets first is the one it points at in x (ax / |dx|
+        # away) or in y, whichever is nearer: ax·|dy| < ay·|dx| picks it without dividing
+        # twice (a third less time for the whole kernel, measured).
+        x32 = np.float32(x)
+        y32 = np.float32(y)
+        arena32 = np.float32(arena)
+        reach32 = np.float32(reach)
+        for k in range(n_rays):
+            dx = dxs[k]
+            dy = dys[k]
+            ax = arena32 - (x32 if dx >= 0.0 else -x32)
+            ay = arena32 - (y32 if dy >= 0.0 else -y32)
+            adx = abs(dx)
+            ady = abs(dy)
+            in_x = ax * ady < ay * adx
+            t = (ax if in_x else ay) / (adx if in_x else ady)
+            # t is NaN (0 / 0) only for a ray along a wall the car sits on: it reads free.
+            ts[k] = t if t < reach32 else reach32
+    else:  # outside the arena (the step that ends the episode out of bounds)
+        for k in range(n_rays):
+            # The first wall the ray crosses, in x and in y: of the two lines x = ±L the
+            # near one if it points back in, none if it points away (+inf); +inf for a ray
+            # parallel to them.
+            ts[k] = min(reach, _wall(x, dxs[k], arena), _wall(y, dys[k], arena))
     touching = False
     car_r = p[T_CAR_RADIUS]
     # The obstacles within reach, listed without a branch (a 50/50 branch per obstacle,
@@ -262,22 +305,27 @@ def _observe_obstacles(cars, i, x, y, c, s, v, w, p, obs, obs_dim, dxs, dys, ts,
         touching |= (q2 < (r + car_r) * (r + car_r)) & real
         nearby[near] = m
         near += real & (q2 < (reach + r) * (reach + r))
+    zero = np.float32(0.0)
+    reach32 = np.float32(reach)
     for q in range(near):
         m = nearby[q]
         r = cars[i, O0 + 3 * m + 2]
         qx = cars[i, O0 + 3 * m] - x
         qy = cars[i, O0 + 3 * m + 1] - y
-        c2 = qx * qx + qy * qy - r * r  # < 0: the centre is inside it, every ray reads 0
-        inside = c2 < 0.0
+        # < 0: the centre is inside it, every ray reads 0
+        c2 = np.float32(qx * qx + qy * qy - r * r)
+        inside = c2 < zero
+        qx32 = np.float32(qx)
+        qy32 = np.float32(qy)
         for k in range(n_rays):
-            b = qx * dxs[k] + qy * dys[k]
+            b = qx32 * dxs[k] + qy32 * dys[k]
             disc = b * b - c2
-            t = max(b - math.sqrt(max(disc, 0.0)), 0.0)
-            hit = (disc >= 0.0) & ((b >= 0.0) | inside)
-            ts[k] = min(ts[k], t if hit else reach)
+            t = max(b - np.sqrt(max(disc, zero)), zero)
+            hit = (disc >= zero) & ((b >= zero) | inside)
+            ts[k] = min(ts[k], t if hit else reach32)
     r0 = j + OBS_RAY0
     for k in range(n_rays):
-        obs[r0 + k] = ts[k] / reach
+        obs[r0 + k] = ts[k] / reach32
     return touching
 
 
@@ -288,21 +336,20 @@ def observe_rows(cars, rows, obs, p):
     """The observations of cars ``rows`` into ``obs`` (N, 8 + R)."""
     flat = obs.reshape(-1)
     obs_dim = obs.shape[1]
-    dxs, dys, ts = np.empty(int(p[T_R])), np.empty(int(p[T_R])), np.empty(int(p[T_R]))
-    nearby = np.empty(int(p[T_M]), dtype=np.int64)
+    scratch = _scratch(p)
     for i in rows:
         th = cars[i, 2]
         _observe_obstacles(
             cars, i, cars[i, X], cars[i, Y], math.cos(th), math.sin(th), cars[i, 3], cars[i, 4],
-            p, flat, obs_dim, dxs, dys, ts, nearby,
+            p, flat, obs_dim, scratch,
         )  # fmt: skip
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _transition_row(cars, act, p, obs, out, obs_dim, dxs, dys, ts, nearby, i):
+def _transition_row(cars, act, p, obs, out, obs_dim, scratch, i):
     d_prev = target_distance(cars, i)
     a_f, a_t, force, torque, x, y, v, w, c, s = advance(cars, act, p, i)
-    touching = _observe_obstacles(cars, i, x, y, c, s, v, w, p, obs, obs_dim, dxs, dys, ts, nearby)
+    touching = _observe_obstacles(cars, i, x, y, c, s, v, w, p, obs, obs_dim, scratch)
     d = target_distance(cars, i)
     arena = p[T_ARENA]
     success = d <= p[T_GOAL_RADIUS]
@@ -339,10 +386,9 @@ def transition(cars, action, p, obs, out):
         return bad
     n = cars.shape[0]
     obs_dim = obs.shape[0] // n
-    dxs, dys, ts = np.empty(int(p[T_R])), np.empty(int(p[T_R])), np.empty(int(p[T_R]))
-    nearby = np.empty(int(p[T_M]), dtype=np.int64)
+    scratch = _scratch(p)
     for i in range(n):
-        _transition_row(cars, act, p, obs, out, obs_dim, dxs, dys, ts, nearby, i)
+        _transition_row(cars, act, p, obs, out, obs_dim, scratch, i)
     return -1
 
 
@@ -359,62 +405,126 @@ def transition_parallel(cars, action, p, obs, out):
     n = cars.shape[0]
     obs_dim = obs.shape[0] // n
     for chunk in numba.prange((n + _CHUNK - 1) // _CHUNK):
-        dxs, dys, ts = np.empty(int(p[T_R])), np.empty(int(p[T_R])), np.empty(int(p[T_R]))
-        nearby = np.empty(int(p[T_M]), dtype=np.int64)
+        scratch = _scratch(p)
         for i in range(chunk * _CHUNK, min(n, (chunk + 1) * _CHUNK)):
-            _transition_row(cars, act, p, obs, out, obs_dim, dxs, dys, ts, nearby, i)
+            _transition_row(cars, act, p, obs, out, obs_dim, scratch, i)
     return -1
 
 
 # -- layouts ----------------------------------------------------------------------------
+# A reset takes one 64-bit draw of the car's generator and draws the rest of the episode from
+# a SplitMix64 stream it seeds, in compiled code for every car at once: an autoreset then
+# costs about a microsecond of Python per car, where numpy draws (a start, goal tries, the
+# obstacles' uniforms) cost ~12 µs, and under random actions ~13 of 4,096 cars reset each
+# step (measured). SplitMix64 (Steele, Lea & Flood 2014) passes BigCrush; each reset's stream
+# is its own, seeded from the car's PCG64.
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_MIX1 = np.uint64(0xBF58476D1CE4E5B9)
+_MIX2 = np.uint64(0x94D049BB133111EB)
+_LAYOUT_SALT = np.uint64(0xD1B54A32D192ED03)  # the obstacles' stream: seed ^ this
+_TO_UNIT = 2.0**-53
+
+
+@numba.njit(cache=True, inline="always")
+def _uniform(state):
+    """(next state, a uniform in [0, 1) from its top 53 bits): one SplitMix64 step."""
+    state = state + _GOLDEN
+    z = state
+    z = (z ^ (z >> np.uint64(30))) * _MIX1
+    z = (z ^ (z >> np.uint64(27))) * _MIX2
+    z = z ^ (z >> np.uint64(31))
+    return state, float(z >> np.uint64(11)) * _TO_UNIT
 
 
 @numba.njit(cache=True)
-def _place(u, sx, sy, gx, gy, m_count, r_min, r_max, arena, gap, keep, out):
-    """Obstacles into ``out`` (M, 3) from the uniforms ``u`` (M · PLACE_TRIES · 3).
+def _draw_starts(seeds, rows, inner, min_goal, tries):
+    """Each row's start (at rest, uniform heading) and goal, from its seed's stream.
+
+    SimpleCar-v0's distribution (:func:`~simplecar_env.starts.sample_car`): start uniform in
+    the spawn square, goal uniform over its points at least ``min_goal`` away, by up to
+    ``tries`` rejection draws. Returns which rows found none; the caller constructs theirs.
+    """
+    failed = np.zeros(rows.shape[0], dtype=np.bool_)
+    for j in range(rows.shape[0]):
+        state = seeds[j]
+        state, ux = _uniform(state)
+        state, uy = _uniform(state)
+        state, uth = _uniform(state)
+        x = inner * (2.0 * ux - 1.0)
+        y = inner * (2.0 * uy - 1.0)
+        rows[j, 0] = x
+        rows[j, 1] = y
+        rows[j, 2] = math.pi * (2.0 * uth - 1.0)
+        rows[j, 3] = 0.0
+        rows[j, 4] = 0.0
+        failed[j] = True
+        for _ in range(tries):
+            state, ugx = _uniform(state)
+            state, ugy = _uniform(state)
+            gx = inner * (2.0 * ugx - 1.0)
+            gy = inner * (2.0 * ugy - 1.0)
+            if math.hypot(gx - x, gy - y) >= min_goal:
+                rows[j, GX] = gx
+                rows[j, GY] = gy
+                failed[j] = False
+                break
+    return failed
+
+
+@numba.njit(cache=True)
+def _place_rows(seeds, rows, r_min, r_max, arena, gap, keep):
+    """Each row's obstacles (columns O0 …) around its start and goal, from its seed.
 
     Obstacle 0 first tries to sit across the straight line start→goal (a quarter to three
     quarters along it, its centre off the line by at most 0.75 r), so that the line is
     usually blocked; every other try is uniform over the centres that keep ``gap`` from the
     walls. A try is kept if it keeps ``gap`` from every obstacle placed before it and
     ``keep`` (car_radius + clearance) plus its radius from the start and the goal; an
-    obstacle with no such try is left out (zeros). Returns how many were placed.
+    obstacle with no such try in :data:`PLACE_TRIES` is left out (zeros).
     """
-    placed = 0
-    length = math.hypot(gx - sx, gy - sy)
-    for m in range(m_count):
-        for t in range(PLACE_TRIES):
-            b = (m * PLACE_TRIES + t) * 3
-            r = r_min + (r_max - r_min) * u[b + 2]
-            if m == 0 and 2 * t < PLACE_TRIES and length > 0.0:
-                f = 0.25 + 0.5 * u[b]
-                off = 0.75 * r * (2.0 * u[b + 1] - 1.0)
-                ox = sx + f * (gx - sx) - off * (gy - sy) / length
-                oy = sy + f * (gy - sy) + off * (gx - sx) / length
-            else:
-                lim = arena - r - gap
-                ox = lim * (2.0 * u[b] - 1.0)
-                oy = lim * (2.0 * u[b + 1] - 1.0)
-            if arena - abs(ox) - r <= gap or arena - abs(oy) - r <= gap:
-                continue
-            if math.hypot(ox - sx, oy - sy) <= r + keep or math.hypot(ox - gx, oy - gy) <= r + keep:
-                continue
-            ok = True
-            for q in range(placed):
-                if math.hypot(ox - out[q, 0], oy - out[q, 1]) <= r + out[q, 2] + gap:
-                    ok = False
+    m_count = (rows.shape[1] - O0) // 3
+    for j in range(rows.shape[0]):
+        state = seeds[j] ^ _LAYOUT_SALT
+        sx, sy, gx, gy = rows[j, 0], rows[j, 1], rows[j, GX], rows[j, GY]
+        length = math.hypot(gx - sx, gy - sy)
+        placed = 0
+        for m in range(m_count):
+            for t in range(PLACE_TRIES):
+                state, u0 = _uniform(state)
+                state, u1 = _uniform(state)
+                state, u2 = _uniform(state)
+                r = r_min + (r_max - r_min) * u2
+                if m == 0 and 2 * t < PLACE_TRIES and length > 0.0:
+                    f = 0.25 + 0.5 * u0
+                    off = 0.75 * r * (2.0 * u1 - 1.0)
+                    ox = sx + f * (gx - sx) - off * (gy - sy) / length
+                    oy = sy + f * (gy - sy) + off * (gx - sx) / length
+                else:
+                    lim = arena - r - gap
+                    ox = lim * (2.0 * u0 - 1.0)
+                    oy = lim * (2.0 * u1 - 1.0)
+                if arena - abs(ox) - r <= gap or arena - abs(oy) - r <= gap:
+                    continue
+                if (ox - sx) ** 2 + (oy - sy) ** 2 <= (r + keep) ** 2:
+                    continue
+                if (ox - gx) ** 2 + (oy - gy) ** 2 <= (r + keep) ** 2:
+                    continue
+                ok = True
+                for q in range(placed):
+                    b = O0 + 3 * q
+                    apart = r + rows[j, b + 2] + gap
+                    if (ox - rows[j, b]) ** 2 + (oy - rows[j, b + 1]) ** 2 <= apart * apart:
+                        ok = False
+                        break
+                if ok:
+                    b = O0 + 3 * placed
+                    rows[j, b] = ox
+                    rows[j, b + 1] = oy
+                    rows[j, b + 2] = r
+                    placed += 1
                     break
-            if ok:
-                out[placed, 0] = ox
-                out[placed, 1] = oy
-                out[placed, 2] = r
-                placed += 1
-                break
-    for q in range(placed, m_count):
-        out[q, 0] = 0.0
-        out[q, 1] = 0.0
-        out[q, 2] = 0.0
-    return placed
+        for c in range(O0 + 3 * placed, rows.shape[1]):
+            rows[j, c] = 0.0
 
 
 def _clear_of(point: np.ndarray, obstacles: np.ndarray, keep: float) -> bool:
@@ -474,26 +584,57 @@ def _numeric(value: Any) -> np.ndarray | None:
     return arr.astype(np.float64) if arr.dtype.kind in "fiu" else None
 
 
-def sample(rng: np.random.Generator, config: ObstaclesConfig, parsed: Any) -> np.ndarray:
-    """An episode's car row: SimpleCar-v0's start and goal, then the obstacles around them.
+def sample_rows(
+    rngs: Sequence[np.random.Generator], config: ObstaclesConfig, parsed: Any
+) -> np.ndarray:
+    """Episodes' car rows, row j from ``rngs[j]``: SimpleCar-v0's start and goal, then the
+    obstacles around them.
 
-    Drawn obstacles come from one block of M · PLACE_TRIES · 3 uniforms (:func:`_place`).
-    With obstacles given, starts and goals not given are drawn until both keep
-    ``car_radius + clearance`` from them (at most 1,000 tries; ``ValueError`` after).
+    Each car's generator gives one 64-bit draw that seeds the rest (see "layouts" above):
+    the start and the goal not given (goal tries: :data:`~simplecar_env.starts.GOAL_DRAWS`,
+    then :func:`~simplecar_env.starts.goal_beyond` with the car's generator), then the
+    obstacles. With obstacles given, starts and goals not given are drawn by
+    :func:`~simplecar_env.starts.sample_car` until both keep ``car_radius + clearance``
+    from them (at most 1,000 tries; ``ValueError`` after).
     """
     start, goal, obstacles = parsed
+    rows = np.empty((len(rngs), row_dim(config)))
+    if obstacles is not None:
+        for j, rng in enumerate(rngs):
+            rows[j] = _sample_around(rng, config, start, goal, obstacles)
+        return rows
+    seeds = np.array([rng.bit_generator.random_raw() for rng in rngs], dtype=np.uint64)
+    if start is None and goal is None:
+        inner = config.spawn_half_size
+        failed = _draw_starts(seeds, rows, inner, config.min_goal_distance, GOAL_DRAWS)
+        for j in np.flatnonzero(failed).tolist():  # a hard config: construct the goal
+            x, y = float(rows[j, X]), float(rows[j, Y])
+            rows[j, [GX, GY]] = goal_beyond(rngs[j], x, y, inner, config.min_goal_distance)
+    else:
+        for j, rng in enumerate(rngs):
+            rows[j, :O0] = sample_car(rng, config, start, goal)
+    _place_rows(
+        seeds, rows, config.obstacle_radius_min, config.obstacle_radius_max,
+        config.arena_half_size, config.wall_gap, config.car_radius + config.clearance,
+    )  # fmt: skip
+    return rows
+
+
+def sample(rng: np.random.Generator, config: ObstaclesConfig, parsed: Any) -> np.ndarray:
+    """One episode's car row: :func:`sample_rows` for one generator."""
+    return sample_rows([rng], config, parsed)[0]
+
+
+def _sample_around(
+    rng: np.random.Generator,
+    config: ObstaclesConfig,
+    start: np.ndarray | None,
+    goal: np.ndarray | None,
+    obstacles: np.ndarray,
+) -> np.ndarray:
+    """A row with the given obstacles: the start and goal not given drawn clear of them."""
     row = np.empty(row_dim(config))
     keep = config.car_radius + config.clearance
-    if obstacles is None:
-        row[:O0] = sample_car(rng, config, start, goal)
-        m = config.num_obstacles
-        u = rng.random(m * PLACE_TRIES * 3)
-        layout = obstacle_rows(row)
-        _place(
-            u, row[X], row[Y], row[GX], row[GY], m, config.obstacle_radius_min,
-            config.obstacle_radius_max, config.arena_half_size, config.wall_gap, keep, layout,
-        )  # fmt: skip
-        return row
     row[O0:] = obstacles.ravel()
     for _ in range(START_DRAWS):
         row[:O0] = sample_car(rng, config, start, goal)
@@ -560,6 +701,7 @@ TASK = Task(
     observe_rows=observe_rows,
     parse_options=parse_options,
     sample=sample,
+    sample_rows=sample_rows,
     reset_outputs=reach.distance_reset(O_DISTANCE),
     mirror=mirror,
     scene=scene,
@@ -603,9 +745,10 @@ SPEC = r"""Drive the simple car to a goal past disk obstacles, sensing them: Sim
     the first tries to sit across the straight line start→goal (a quarter to three quarters
     along it), the others uniform; each is drawn until it keeps clear of the walls, the
     obstacles before it, the start and the goal (``car_radius + clearance`` plus its radius),
-    at most 16 times, and is left out (r = 0) if no try fits. The obstacles take the same
-    M · 16 · 3 random numbers on every reset, whatever the layout. With the defaults the
-    straight line is blocked in every episode of seeds 0–999
+    at most 16 times, and is left out (r = 0) if no try fits. A reset takes one 64-bit draw
+    of the env's generator, which seeds the episode's own SplitMix64 stream for the start,
+    the goal and the obstacles (compiled, for every car of a vector env at once). With the
+    defaults the straight line is blocked in every episode of seeds 0–999
     (:func:`~simplecar_env.obstacles.straight_line_blocked`).
     ``reset(options={"start": ..., "goal": ..., "obstacles": [[x, y, r], ...]})`` sets any of
     them exactly: at most M obstacle rows (padded with empty ones); a start touching one is

@@ -169,13 +169,14 @@ def distance_reset(column: int) -> Any:
     """A task's ``reset_outputs`` that writes the reset's ``info["distance"]`` into ``column``.
 
     The distance to the target is computed as ``math.hypot`` computes it (np.hypot can differ
-    in the last bit). The rest of the row is left as the caller zeroed it (flags False, a
+    in the last bit). The rest of each row is left as the caller zeroed it (flags False, a
     tour's waypoint index 0), which is every task's reset info.
     """
 
-    def reset_outputs(row: np.ndarray, out_row: np.ndarray, config: EnvConfig) -> None:
-        x, y, gx, gy = float(row[X]), float(row[Y]), float(row[GX]), float(row[GY])
-        out_row[column] = math.hypot(gx - x, gy - y)
+    def reset_outputs(rows: np.ndarray, out: np.ndarray, config: EnvConfig) -> None:
+        out[:, column] = [
+            math.hypot(gx - x, gy - y) for x, y, gx, gy in rows[:, [X, Y, GX, GY]].tolist()
+        ]
 
     return reset_outputs
 

@@ -79,29 +79,23 @@ def sample_car(
     if goal is not None:
         gx, gy = goal.tolist()
     else:
-        r = config.min_goal_distance
         gx, gy = inner * (2.0 * ugx - 1.0), inner * (2.0 * ugy - 1.0)
-        draws = 1
-        while math.hypot(gx - x, gy - y) < r:
-            if draws == GOAL_DRAWS:  # a hard config or start: construct it instead
-                gx, gy = goal_beyond(rng, x, y, inner, r)
-                break
-            ugx, ugy = rng.random(2).tolist()
-            gx, gy = inner * (2.0 * ugx - 1.0), inner * (2.0 * ugy - 1.0)
-            draws += 1
+        if math.hypot(gx - x, gy - y) < config.min_goal_distance:  # the first try failed
+            gx, gy = goal_from(rng, config, x, y, GOAL_DRAWS - 1)
     return np.array([x, y, theta, v, omega, gx, gy])
 
 
 def goal_from(
-    rng: np.random.Generator, config: EnvConfig, x: float, y: float
+    rng: np.random.Generator, config: EnvConfig, x: float, y: float, tries: int = GOAL_DRAWS
 ) -> tuple[float, float]:
     """A goal uniform over the spawn square's points at least ``min_goal_distance`` from (x, y).
 
-    :func:`sample_car`'s goal draw on its own (two draws per try, at most :data:`GOAL_DRAWS`
-    tries, then :func:`goal_beyond`): what a tour chains from one waypoint to the next.
+    :func:`sample_car`'s goal draw on its own (two draws per try, at most ``tries``, then
+    :func:`goal_beyond`): what a tour chains from one waypoint to the next, and what
+    :func:`sample_car` continues with, ``GOAL_DRAWS - 1`` tries, when its first try fails.
     """
     inner, r = config.spawn_half_size, config.min_goal_distance
-    for _ in range(GOAL_DRAWS):
+    for _ in range(tries):
         ugx, ugy = rng.random(2).tolist()
         gx, gy = inner * (2.0 * ugx - 1.0), inner * (2.0 * ugy - 1.0)
         if math.hypot(gx - x, gy - y) >= r:

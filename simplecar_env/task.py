@@ -20,7 +20,7 @@ episode (waypoints, obstacles). The physics in every kernel is
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -66,8 +66,12 @@ class Task:
       ``ValueError``.
     - ``sample(rng, config, parsed) -> row``: a new episode's car row, drawing what the
       options left open from the car's own generator.
-    - ``reset_outputs(row, out_row, config)``: a reset's :attr:`OutputSchema.reset` entries,
-      written into a zeroed ``out_row``.
+    - ``sample_rows(rngs, config, parsed) -> rows`` (optional): the rows ``sample`` gives for
+      each generator, ``(len(rngs), row_dim)``, in fewer Python steps. A task whose episodes
+      end often under exploration (Obstacles) supplies it: autoresets of thousands of cars
+      call it once a step. ``sample`` must then give ``sample_rows([rng], ...)[0]``.
+    - ``reset_outputs(rows, out, config)``: the :attr:`OutputSchema.reset` entries of resets
+      to car rows ``rows`` ``(k, row_dim)``, written into the zeroed ``out`` ``(k, width)``.
     - ``scene(row, config) -> dict``: what the renderer draws beyond the car and its target
       (``waypoints``, ``current``, ``obstacles``, ``car_radius``, ``rays``).
     - ``mirror(config) -> (permutation, signs)``: the observation under the car's front/back
@@ -88,10 +92,22 @@ class Task:
     observe_rows: Any
     parse_options: Callable[[Mapping[str, Any] | None, Any], Any]
     sample: Callable[[np.random.Generator, Any, Any], np.ndarray]
-    reset_outputs: Callable[[np.ndarray, np.ndarray, Any], None]
+    reset_outputs: Callable[[np.ndarray, np.ndarray, Any], None]  # batched: see above
     mirror: Callable[[Any], tuple[np.ndarray, np.ndarray]]
     scene: Callable[[np.ndarray, Any], dict[str, Any]] = field(default=_no_scene)
     route: Callable[[np.ndarray], np.ndarray] = field(default=straight_route)
+    sample_rows: Callable[[Sequence[np.random.Generator], Any, Any], np.ndarray] | None = None
+
+    def starts(
+        self, rngs: Sequence[np.random.Generator], config: EnvConfig, parsed: Any
+    ) -> np.ndarray:
+        """New episodes' rows ``(len(rngs), row_dim)``, row j drawn from ``rngs[j]``."""
+        if self.sample_rows is not None:
+            return self.sample_rows(rngs, config, parsed)
+        rows = np.empty((len(rngs), self.row_dim(config)))
+        for j, rng in enumerate(rngs):
+            rows[j] = self.sample(rng, config, parsed)
+        return rows
 
     def obs_dim(self, config: EnvConfig) -> int:
         return len(self.observation(config))

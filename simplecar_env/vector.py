@@ -246,32 +246,32 @@ class TaskVectorEnv(VectorEnv):
 
     def _sample_rows(
         self, rows: np.ndarray, rngs: list[np.random.Generator], parsed: Any, restore: bool
-    ) -> list[np.ndarray]:
+    ) -> np.ndarray:
         """New episodes' car rows for cars ``rows``, each drawn from its own generator.
 
         ``restore``: if a draw is refused (``ValueError``), put every generator used back as
         it was before raising. Autoresets have no options, so nothing there can be refused.
         """
-        task, config = self.task, self.config
-        states = [rngs[i].bit_generator.state for i in rows.tolist()] if restore else []
+        used = [rngs[i] for i in rows.tolist()]
+        states = [rng.bit_generator.state for rng in used] if restore else []
         try:
-            return [task.sample(rngs[i], config, parsed) for i in rows.tolist()]
+            return self.task.starts(used, self.config, parsed)
         except ValueError:
-            for i, state in zip(rows.tolist(), states, strict=True):
-                rngs[i].bit_generator.state = state
+            for rng, state in zip(used, states, strict=True):
+                rng.bit_generator.state = state
             raise
 
     def _start_rows(
-        self, rows: np.ndarray, sampled: list[np.ndarray], obs: np.ndarray, out: np.ndarray
+        self, rows: np.ndarray, sampled: np.ndarray, obs: np.ndarray, out: np.ndarray
     ) -> None:
         """Put the new episodes ``sampled`` in cars ``rows``: their observations into ``obs``,
         their reset results into ``out`` (zeros but the reset info's entries, as the single
         env's)."""
         task, cars, config = self.task, self._cars, self.config
-        for i, row in zip(rows.tolist(), sampled, strict=True):
-            cars[i] = row
-            out[i] = 0.0
-            task.reset_outputs(row, out[i], config)
+        cars[rows] = sampled
+        started = np.zeros((len(rows), out.shape[1]))
+        task.reset_outputs(sampled, started, config)
+        out[rows] = started
         task.observe_rows(cars, rows, obs, self._params)
 
     def _restart(self, rows: np.ndarray, obs: np.ndarray, out: np.ndarray) -> None:

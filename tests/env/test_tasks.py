@@ -249,6 +249,74 @@ def test_rays_read_walls_and_obstacles_exactly():
     assert np.all(env.unwrapped.obstacles[1:] == 0.0)
 
 
+def _reference_rays(row: np.ndarray, cfg: ObstaclesConfig) -> np.ndarray:
+    """The rays by brute force in float64: every wall and obstacle against every ray."""
+    x, y, th = row[:3]
+    L, reach = cfg.arena_half_size, cfg.ray_range
+    out = []
+    for k in range(cfg.num_rays):
+        a = th + 2.0 * math.pi * k / cfg.num_rays
+        dx, dy = math.cos(a), math.sin(a)
+        best = reach
+        for pos, d in ((x, dx), (y, dy)):
+            for wall in (-L, L):
+                if d != 0.0 and (wall - pos) / d >= 0.0:
+                    best = min(best, (wall - pos) / d)
+        for ox, oy, r in obstacles.obstacle_rows(row):
+            if r <= 0.0:
+                continue
+            qx, qy = ox - x, oy - y
+            b, c2 = qx * dx + qy * dy, qx * qx + qy * qy - r * r
+            if c2 < 0.0:
+                best = 0.0
+            elif b >= 0.0 and b * b >= c2:
+                best = min(best, b - math.sqrt(b * b - c2))
+        out.append(best / reach)
+    return np.array(out)
+
+
+def test_rays_match_a_brute_force_reference_on_sampled_layouts():
+    """The kernel's float32, culled, branch-free rays against float64 brute force."""
+    env = gym.make("SimpleCarObstacles-v0")
+    cfg = env.unwrapped.config
+    rng = np.random.default_rng(7)
+    worst = 0.0
+    for seed in range(150):
+        obs, _ = env.reset(seed=seed)
+        for _ in range(int(rng.integers(0, 40))):
+            obs, _, terminated, truncated, _ = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+            if terminated or truncated:
+                break
+        row = env.unwrapped._cars[0]
+        if np.all(np.abs(row[:2]) <= cfg.arena_half_size):
+            worst = max(worst, float(np.max(np.abs(obs[8:] - _reference_rays(row, cfg)))))
+    assert worst < 2e-5, worst  # float32 rounding of readings in [0, 1]
+
+
+def test_a_ray_along_a_wall_the_car_sits_on_is_finite():
+    env = gym.make("SimpleCarObstacles-v0")
+    L = env.unwrapped.config.arena_half_size
+    for start in ([L, 0.0, math.pi / 2, 0, 0], [0.0, -L, 0.0, 0, 0], [L, L, 0.0, 0, 0]):
+        obs, _ = env.reset(options={"start": start, "goal": [0.0, 0.0], "obstacles": []})
+        assert np.all(np.isfinite(obs)) and env.observation_space.contains(obs), start
+
+
+def test_a_reset_takes_one_draw_of_the_generator():
+    """The layout comes from a stream seeded by one 64-bit draw: the env's generator moves on
+    by exactly one, whatever the layout, and a vector env's car matches its single env."""
+    env = gym.make("SimpleCarObstacles-v0").unwrapped
+    for seed in range(20):
+        env.reset(seed=seed)
+        reference = np.random.default_rng(seed)
+        reference.bit_generator.random_raw()
+        assert env.np_random.bit_generator.state == reference.bit_generator.state
+    rngs = [np.random.default_rng(s) for s in range(30)]
+    batch = obstacles.sample_rows(rngs, env.config, obstacles.parse_options(None, env.config))
+    for s in range(30):
+        one = obstacles.sample(np.random.default_rng(s), env.config, (None, None, None))
+        assert np.array_equal(batch[s], one)
+
+
 def test_touching_an_obstacle_terminates_with_the_penalty():
     env = gym.make("SimpleCarObstacles-v0")
     layout = {"start": [0.0, 0, 0, 100.0, 0], "goal": [-300.0, 0.0], "obstacles": [[80, 0, 30]]}
