@@ -11,10 +11,10 @@
 # (repulsion 0.5..2.5, influence 40..120 cm, brake 0.5..2 /s). The field, not the gains, sets
 # the pace: the brake, the speed allowed per cm of clearance ahead, caps v_d.
 # Measured with agents.evaluate.evaluate(controller, 1000, seed=0, task="SimpleCarObstacles-v0"):
-#   critically_damped 99.4 % success, mean time to goal 7.334 s
-#   underdamped       90.0 %, 8.705 s (it swings into obstacles)
-#   oscillating       55.3 %, 12.160 s
-#   tuned             99.4 %, 7.334 s
+#   critically_damped 98.9 % success, mean time to goal 7.234 s
+#   underdamped       90.2 %, 8.573 s (it swings into obstacles)
+#   oscillating       54.0 %, 11.911 s
+#   tuned             99.7 %, 7.660 s
 
 critically_damped:  # ζ = 1 heading loop (k_v2 = 2·√k_p)
   k_v1: 6.0
@@ -31,7 +31,7 @@ oscillating:  # ζ = 0 heading loop (k_v2 = 0)
   k_p: 25.0
   k_v2: 0.0
 
-tuned:  # the best of this law on seeds 10000..10299: ties critically_damped
+tuned:  # the best of this law on seeds 10000..10299 (100 %): a slower, ζ = 1 heading loop
   k_v1: 6.0
-  k_p: 225.0
-  k_v2: 30.0
+  k_p: 25.0
+  k_v2: 10.0

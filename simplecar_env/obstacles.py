@@ -228,7 +228,7 @@ def _scratch(p):
     """A kernel's buffers for one car at a time, float32: the rays' angles from the heading
     (cos, sin), their directions, their readings; and the indices of the obstacles in reach.
 
-    float32 holds eight rays in a vector where float64 holds four: the kernel runs 1.4x
+    float32 holds eight rays in a vector where float64 holds four: the ray code ran 1.15x
     faster (measured), and the observation is float32 anyway.
     """
     n_rays = int(p[T_R])
@@ -269,7 +269,8 @@ def _observe_obstacles(cars, i, x, y, c, s, v, w, p, obs, obs_dim, scratch):
     if abs(x) <= arena and abs(y) <= arena:  # every step but an episode's last, if that
         # From inside, the wall a ray meets first is the one it points at in x (ax / |dx|
         # away) or in y, whichever is nearer: ax·|dy| < ay·|dx| picks it without dividing
-        # twice (a third less time for the whole kernel, measured).
+        # twice (the ray code ran a quarter to a third faster than with four divisions,
+        # measured).
         x32 = np.float32(x)
         y32 = np.float32(y)
         arena32 = np.float32(arena)
@@ -296,10 +297,11 @@ def _observe_obstacles(cars, i, x, y, c, s, v, w, p, obs, obs_dim, scratch):
     # The obstacles within reach, listed without a branch (a 50/50 branch per obstacle,
     # mispredicted half the time, cost more than the rays of the ones that remain).
     near = 0
+    row = cars[i, O0:]  # a view: indexing it compiles tighter than cars[i, O0 + …]
     for m in range(int(p[T_M])):
-        r = cars[i, O0 + 3 * m + 2]
-        qx = cars[i, O0 + 3 * m] - x
-        qy = cars[i, O0 + 3 * m + 1] - y
+        r = row[3 * m + 2]
+        qx = row[3 * m] - x
+        qy = row[3 * m + 1] - y
         q2 = qx * qx + qy * qy
         real = r > 0.0
         touching |= (q2 < (r + car_r) * (r + car_r)) & real
@@ -309,9 +311,9 @@ def _observe_obstacles(cars, i, x, y, c, s, v, w, p, obs, obs_dim, scratch):
     reach32 = np.float32(reach)
     for q in range(near):
         m = nearby[q]
-        r = cars[i, O0 + 3 * m + 2]
-        qx = cars[i, O0 + 3 * m] - x
-        qy = cars[i, O0 + 3 * m + 1] - y
+        r = row[3 * m + 2]
+        qx = row[3 * m] - x
+        qy = row[3 * m + 1] - y
         # < 0: the centre is inside it, every ray reads 0
         c2 = np.float32(qx * qx + qy * qy - r * r)
         inside = c2 < zero
@@ -323,9 +325,11 @@ def _observe_obstacles(cars, i, x, y, c, s, v, w, p, obs, obs_dim, scratch):
             t = max(b - np.sqrt(max(disc, zero)), zero)
             hit = (disc >= zero) & ((b >= zero) | inside)
             ts[k] = min(ts[k], t if hit else reach32)
-    r0 = j + OBS_RAY0
+    # Through a view of the car's rays: written as obs[j + OBS_RAY0 + k], the whole kernel ran
+    # 10 % slower (measured).
+    rays = obs[j + OBS_RAY0 : j + OBS_RAY0 + n_rays]
     for k in range(n_rays):
-        obs[r0 + k] = ts[k] / reach32
+        rays[k] = ts[k] / reach32
     return touching
 
 
