@@ -2,7 +2,9 @@
 
 ``import simplecar_env`` registers ``SimpleCar-v0`` (reach a goal point),
 ``SimpleCarArrive-v0`` (reach it and stop), ``SimpleCarTour-v0`` (visit K goal points in order)
-and ``SimpleCarObstacles-v0`` (reach it past disk obstacles, with range sensing);
+``SimpleCarObstacles-v0`` (reach it past disk obstacles, with range sensing), and the
+goal-conditioned ``SimpleCarGoal-v0`` and ``SimpleCarArriveGoal-v0`` (Dict observations and
+``compute_reward``, for HER);
 ``gym.make("simplecar_env:SimpleCar-v0")`` imports and registers them in one go.
 """
 
@@ -13,7 +15,7 @@ from gymnasium.envs.registration import register, registry
 from simplecar_env.config import EnvConfig, resolve_config
 from simplecar_env.dynamics import CarParams, step
 from simplecar_env.env import SimpleCarEnv
-from simplecar_env.tasks import ENV_ID, TASK_IDS, task_of
+from simplecar_env.tasks import ENV_ID, GOAL_TASKS, TASK_IDS, task_of
 
 __all__ = [
     "ENV_ID",
@@ -34,14 +36,17 @@ _CLASSES = {
     "SimpleCarArrive-v0": "SimpleCarArrive",
     "SimpleCarTour-v0": "SimpleCarTour",
     "SimpleCarObstacles-v0": "SimpleCarObstacles",
+    "SimpleCarGoal-v0": "SimpleCarGoal",
+    "SimpleCarArriveGoal-v0": "SimpleCarArriveGoal",
 }
-for _env_id in TASK_IDS:
+for _env_id in (*TASK_IDS, *GOAL_TASKS):
     if _env_id not in registry:
+        _task = GOAL_TASKS.get(_env_id) or task_of(_env_id)
         register(
             id=_env_id,
             entry_point=f"simplecar_env.env:{_CLASSES[_env_id]}Env",
             vector_entry_point=f"simplecar_env.vector:{_CLASSES[_env_id]}VectorEnv",
-            max_episode_steps=task_of(_env_id).config_class().max_episode_steps,
+            max_episode_steps=_task.config_class().max_episode_steps,
         )
 
 

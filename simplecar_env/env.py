@@ -12,7 +12,7 @@ from typing import Any, ClassVar
 import gymnasium as gym
 import numpy as np
 
-from simplecar_env import arrive, obstacles, reach, tour
+from simplecar_env import arrive, goal, obstacles, reach, tour
 from simplecar_env.config import EnvConfigLike, resolve_config
 from simplecar_env.dynamics import ACTION_DIM, STATE_DIM
 from simplecar_env.reach import KERNEL_DTYPES
@@ -20,8 +20,11 @@ from simplecar_env.task import GX, Task
 from simplecar_env.validate import echo
 
 __all__ = [
+    "GoalTaskEnv",
     "SimpleCarArriveEnv",
+    "SimpleCarArriveGoalEnv",
     "SimpleCarEnv",
+    "SimpleCarGoalEnv",
     "SimpleCarObstaclesEnv",
     "SimpleCarTourEnv",
     "TaskEnv",
@@ -317,3 +320,31 @@ class SimpleCarObstaclesEnv(TaskEnv, gym.Env):
     def obstacles(self) -> np.ndarray:
         """The obstacles (M, 3): x, y, radius [cm], a copy; a radius-0 row is no obstacle."""
         return obstacles.obstacle_rows(self._cars[0]).copy()
+
+
+class GoalTaskEnv(goal.GoalConditioned, TaskEnv):
+    """A goal-conditioned task's env: observations as the task's ``Dict`` (views of one fresh
+    array per step), and the ``GoalEnv`` methods (:class:`~simplecar_env.goal.GoalConditioned`).
+    The Box tasks' step stays as it is: the conversion lives here only."""
+
+    def reset(  # type: ignore[override]
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        obs, info = super().reset(seed=seed, options=options)
+        return self.task.as_observation(obs), info
+
+    def step(  # type: ignore[override]
+        self, action: Any
+    ) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, truncated, info = super().step(action)
+        return self.task.as_observation(obs), reward, terminated, truncated, info
+
+
+class SimpleCarGoalEnv(GoalTaskEnv, gym.Env):
+    __doc__ = goal.SPEC
+    task = goal.TASK
+
+
+class SimpleCarArriveGoalEnv(GoalTaskEnv, gym.Env):
+    __doc__ = goal.SPEC.replace("SimpleCarGoal-v0.", "SimpleCarArriveGoal-v0.", 1)
+    task = goal.ARRIVE_TASK

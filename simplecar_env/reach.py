@@ -149,7 +149,7 @@ def observation_bounds(config: EnvConfig) -> tuple[np.ndarray, np.ndarray]:
     return -high, high
 
 
-def spaces_of(config: EnvConfig) -> tuple[spaces.Box, spaces.Box]:
+def spaces_of(config: EnvConfig) -> tuple[spaces.Space[Any], spaces.Box]:
     """(observation space, action space) of one car."""
     return TASK.spaces(config)
 

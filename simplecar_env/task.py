@@ -78,6 +78,10 @@ class Task:
       symmetry, ``obs[..., permutation] * signs`` (see :mod:`agents.ppo.networks`).
     - ``route(cars) -> (N,)``: the length of the episode's route at its start [cm], through
       every target's centre (default: the straight line to the goal).
+
+    ``dict_observation`` makes the observation a ``Dict`` of consecutive parts of the kernels'
+    flat observation (:meth:`as_observation`): the goal-conditioned tasks' ``observation``,
+    ``achieved_goal`` and ``desired_goal``.
     """
 
     env_id: str
@@ -97,6 +101,9 @@ class Task:
     scene: Callable[[np.ndarray, Any], dict[str, Any]] = field(default=_no_scene)
     route: Callable[[np.ndarray], np.ndarray] = field(default=straight_route)
     sample_rows: Callable[[Sequence[np.random.Generator], Any, Any], np.ndarray] | None = None
+    # A goal-conditioned task's observation is a Dict: (key, size) of each consecutive part of
+    # the kernel's flat observation, in order. Empty: a Box, the flat observation itself.
+    dict_observation: tuple[tuple[str, int], ...] = ()
 
     def starts(
         self, rngs: Sequence[np.random.Generator], config: EnvConfig, parsed: Any
@@ -112,17 +119,34 @@ class Task:
     def obs_dim(self, config: EnvConfig) -> int:
         return len(self.observation(config))
 
-    def spaces(self, config: EnvConfig) -> tuple[spaces.Box, spaces.Box]:
+    def spaces(self, config: EnvConfig) -> tuple[spaces.Space[Any], spaces.Box]:
         """(observation space, action space) of one car; every bound holds on every step."""
-        low, high = self.observation_bounds(config)
-        return (
-            spaces.Box(
-                np.asarray(low, dtype=np.float32),
-                np.asarray(high, dtype=np.float32),
-                dtype=np.float32,
-            ),
-            spaces.Box(-1.0, 1.0, shape=(ACTION_DIM,), dtype=np.float32),
-        )
+        low = np.asarray(self.observation_bounds(config)[0], dtype=np.float32)
+        high = np.asarray(self.observation_bounds(config)[1], dtype=np.float32)
+        action = spaces.Box(-1.0, 1.0, shape=(ACTION_DIM,), dtype=np.float32)
+        if not self.dict_observation:
+            return spaces.Box(low, high, dtype=np.float32), action
+        parts: dict[str, spaces.Space[Any]] = {
+            key: spaces.Box(low[part], high[part], dtype=np.float32) for key, part in self._parts()
+        }
+        return spaces.Dict(parts), action
+
+    def _parts(self) -> list[tuple[str, slice]]:
+        parts: list[tuple[str, slice]] = []
+        start = 0
+        for key, size in self.dict_observation:
+            parts.append((key, slice(start, start + size)))
+            start += size
+        return parts
+
+    def as_observation(self, flat: np.ndarray) -> Any:
+        """The observation a user gets from the kernels' flat one ``(..., obs_dim)``: itself,
+        or for a goal-conditioned task a dict of views of its parts, in the space's key order
+        (``Dict`` sorts its keys)."""
+        if not self.dict_observation:
+            return flat
+        parts = dict(self._parts())
+        return {key: flat[..., parts[key]] for key in sorted(parts)}
 
     def __repr__(self) -> str:
         return f"Task({self.env_id!r})"

@@ -18,7 +18,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from simplecar_env import arrive, obstacles, reach, tour
+from simplecar_env import arrive, goal, obstacles, reach, tour
 from simplecar_env.config import MAX_EPISODE_STEPS, EnvConfigLike, resolve_config
 from simplecar_env.dynamics import ACTION_DIM, PARALLEL_MIN_CARS, STATE_DIM
 from simplecar_env.reach import KERNEL_DTYPES
@@ -27,7 +27,10 @@ from simplecar_env.validate import echo, integer
 
 __all__ = [
     "VECTOR_ENVS",
+    "GoalTaskVectorEnv",
+    "SimpleCarArriveGoalVectorEnv",
     "SimpleCarArriveVectorEnv",
+    "SimpleCarGoalVectorEnv",
     "SimpleCarObstaclesVectorEnv",
     "SimpleCarTourVectorEnv",
     "SimpleCarVectorEnv",
@@ -536,6 +539,43 @@ class SimpleCarObstaclesVectorEnv(TaskVectorEnv, VectorEnv):
         return obstacles.obstacle_rows(self._cars).copy()
 
 
+class GoalTaskVectorEnv(goal.GoalConditioned, TaskVectorEnv):
+    """A goal-conditioned task's vector env: observations as the task's batched ``Dict``
+    (views of the step's one array; ``info["final_obs"]`` holds a dict per finished car), and
+    the ``GoalEnv`` methods, batched (:class:`~simplecar_env.goal.GoalConditioned`)."""
+
+    def reset(  # type: ignore[override]
+        self,
+        *,
+        seed: int | Sequence[int | None] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        obs, info = super().reset(seed=seed, options=options)
+        return self.task.as_observation(obs), info
+
+    def step(  # type: ignore[override]
+        self, actions: Any
+    ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        obs, rewards, terminated, truncated, info = super().step(actions)
+        final = info.get("final_obs")
+        if final is not None:
+            for i in np.flatnonzero(info["_final_obs"]).tolist():
+                final[i] = self.task.as_observation(final[i])
+        return self.task.as_observation(obs), rewards, terminated, truncated, info
+
+
+class SimpleCarGoalVectorEnv(GoalTaskVectorEnv, VectorEnv):
+    """``num_envs`` independent SimpleCarGoal-v0 episodes, batched (see TaskVectorEnv)."""
+
+    task = goal.TASK
+
+
+class SimpleCarArriveGoalVectorEnv(GoalTaskVectorEnv, VectorEnv):
+    """``num_envs`` independent SimpleCarArriveGoal-v0 episodes, batched (see TaskVectorEnv)."""
+
+    task = goal.ARRIVE_TASK
+
+
 VECTOR_ENVS: dict[str, type[TaskVectorEnv]] = {
     cls.task.env_id: cls
     for cls in (
@@ -543,12 +583,16 @@ VECTOR_ENVS: dict[str, type[TaskVectorEnv]] = {
         SimpleCarArriveVectorEnv,
         SimpleCarTourVectorEnv,
         SimpleCarObstaclesVectorEnv,
+        SimpleCarGoalVectorEnv,
+        SimpleCarArriveGoalVectorEnv,
     )
 }
 
 
 def vector_env_class(env_id: str) -> type[TaskVectorEnv]:
     """The native vector env class of a registered env id; ``ValueError`` otherwise."""
-    from simplecar_env.tasks import task_of
+    from simplecar_env.tasks import GOAL_TASKS, task_of
 
+    if env_id in GOAL_TASKS:
+        return VECTOR_ENVS[env_id]
     return VECTOR_ENVS[task_of(env_id).env_id]

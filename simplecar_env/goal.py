@@ -1,0 +1,399 @@
+"""Goal-conditioned tasks for Hindsight Experience Replay: SimpleCarGoal-v0, SimpleCarArriveGoal-v0.
+
+The reach and arrive tasks with the goal-conditioned observation of Gymnasium-Robotics (the
+``GoalEnv`` API that SB3's ``HerReplayBuffer`` relabels): ``Dict(observation, achieved_goal,
+desired_goal)``, the goals in world coordinates, and a reward that is a function of the two
+goals alone, ``compute_reward(achieved_goal, desired_goal, info)``, batched over leading axes.
+
++-------------------------+-----------------------+------------------------+----------------+
+| env id                  | achieved_goal         | desired_goal           | success        |
++=========================+=======================+========================+================+
+| SimpleCarGoal-v0        | (x, y) [cm]           | (gx, gy)               | ‖a − g‖ ≤ R    |
+| SimpleCarArriveGoal-v0  | (x, y, v) [cm, cm/s]  | (gx, gy, 0)            | and |a_v − g_v| |
+|                         |                       |                        | ≤ stop_speed   |
++-------------------------+-----------------------+------------------------+----------------+
+
+**Exactly what step returns.** The kernel decides success, leaving the arena and the reward
+on the float32 goals it puts in the observation, in float64 arithmetic, and
+:func:`compute_reward` / :func:`compute_terminated` do the same operations on the goals they
+are given: so they reproduce every step's reward and termination bit for bit, and a
+relabelled goal is judged as the env would have judged it.
+
+The kernels run SimpleCar-v0's (and Arrive's) car: the same :func:`~simplecar_env.reach.advance`,
+starts, reset options and base observation; only the reward and the appended goals differ.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numba
+import numpy as np
+
+from simplecar_env import reach
+from simplecar_env.arrive import ArriveConfig
+from simplecar_env.config import EnvConfig
+from simplecar_env.dynamics import V, X, Y
+from simplecar_env.reach import (
+    CAR_DIM,
+    IS_SUCCESS,
+    OBS_DIM,
+    OBSERVATION,
+    OUT_OF_BOUNDS,
+    T_ARENA,
+    T_GOAL_RADIUS,
+    VALUES,
+    advance,
+    base_bounds,
+    first_non_finite,
+    mirror_signs,
+    observe_base,
+)
+from simplecar_env.schema import Field, FieldList, OutputSchema
+from simplecar_env.starts import parse_reset_options, sample_car
+from simplecar_env.task import GX, GY, Task
+from simplecar_env.validate import check, choice
+
+__all__ = [
+    "ARRIVE_TASK",
+    "OUTPUTS",
+    "REWARD_TYPES",
+    "TASK",
+    "ArriveGoalConfig",
+    "GoalConditioned",
+    "GoalConfig",
+    "compute_reward",
+    "compute_terminated",
+]
+
+REWARD_TYPES = ("sparse", "dense")
+DENSE_SCALE = 0.01  # the dense reward is −distance in metres: −0.01 per cm
+
+
+@dataclass(frozen=True)
+class GoalConfig(EnvConfig):
+    """SimpleCar-v0's fields plus the reward's kind."""
+
+    # "sparse": −1 every step until success, 0 on it; "dense": −distance [m] every step.
+    reward_type: str = "sparse"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check(self, "reward_type", choice, choices=REWARD_TYPES)
+
+    @property
+    def dense(self) -> bool:
+        return self.reward_type == "dense"
+
+
+@dataclass(frozen=True)
+class ArriveGoalConfig(ArriveConfig, GoalConfig):
+    """Arrive's fields (``stop_speed`` …) plus the reward's kind."""
+
+
+OUTPUTS = OutputSchema(
+    terms=(Field("goal", "reward", "sparse: 0 on success, −1 otherwise; dense: −distance [m]"),),
+    values=VALUES,
+    flags=(IS_SUCCESS, OUT_OF_BOUNDS),
+    terminal=("is_success", "out_of_bounds"),
+    reset=("distance", "is_success"),
+)
+O_GOAL = OUTPUTS.term("goal")
+O_DISTANCE, O_FORCE, O_TORQUE = map(OUTPUTS.value, ("distance", "force", "torque"))
+O_IS_SUCCESS, O_OUT_OF_BOUNDS = map(OUTPUTS.flag, ("is_success", "out_of_bounds"))
+O_REWARD = OUTPUTS.reward
+OUT_DIM = OUTPUTS.width
+
+# SimpleCar-v0's parameters (reach.T_*), then the reward's kind and the stop speed (+inf for
+# the reach task: its goals have no speed).
+GOAL_PARAMS = (*reach.TASK_PARAMS, "dense")
+T_DENSE, T_STOP_SPEED = reach.TASK_PARAM_DIM, reach.TASK_PARAM_DIM + 1
+
+
+def _pack(config: GoalConfig) -> np.ndarray:
+    p = reach.pack_fields(config, GOAL_PARAMS, 1)
+    p[T_STOP_SPEED] = getattr(config, "stop_speed", math.inf)
+    return p
+
+
+# -- the judgement, compiled for the kernels and in numpy for compute_reward -----------------
+
+
+@numba.njit(cache=True, inline="always")
+def _judge(ax, ay, av, gx, gy, gv, p):
+    """(distance [cm], success, reward) of float32 goals, computed in float64."""
+    dx = np.float64(ax) - np.float64(gx)
+    dy = np.float64(ay) - np.float64(gy)
+    d = math.sqrt(dx * dx + dy * dy)
+    success = d <= p[T_GOAL_RADIUS] and abs(np.float64(av) - np.float64(gv)) <= p[T_STOP_SPEED]
+    if p[T_DENSE] > 0.0:
+        reward = -DENSE_SCALE * d
+    else:
+        reward = 0.0 if success else -1.0
+    return d, success, reward
+
+
+def _goal_arrays(achieved_goal: Any, desired_goal: Any, size: int) -> tuple[np.ndarray, ...]:
+    """The goals as float32 arrays ``(..., size)``, broadcast together, then as float64."""
+    a = np.asarray(achieved_goal, dtype=np.float32)
+    g = np.asarray(desired_goal, dtype=np.float32)
+    if a.shape[-1:] != (size,) or g.shape[-1:] != (size,):
+        raise ValueError(
+            f"achieved_goal and desired_goal must end in a goal of {size} entries, got shapes "
+            f"{a.shape} and {g.shape}"
+        )
+    a, g = np.broadcast_arrays(a, g)
+    return a.astype(np.float64), g.astype(np.float64)
+
+
+def _success(a: np.ndarray, g: np.ndarray, config: GoalConfig) -> tuple[np.ndarray, np.ndarray]:
+    dx = a[..., 0] - g[..., 0]
+    dy = a[..., 1] - g[..., 1]
+    d = np.sqrt(dx * dx + dy * dy)
+    success = d <= config.goal_radius
+    if a.shape[-1] == 3:
+        success &= np.abs(a[..., 2] - g[..., 2]) <= getattr(config, "stop_speed", math.inf)
+    return d, success
+
+
+def compute_reward(
+    achieved_goal: Any, desired_goal: Any, info: Any, config: GoalConfig, size: int
+) -> np.ndarray:
+    """The reward of reaching ``achieved_goal`` when ``desired_goal`` was wanted, batched."""
+    a, g = _goal_arrays(achieved_goal, desired_goal, size)
+    d, success = _success(a, g, config)
+    if config.dense:
+        return -DENSE_SCALE * d
+    return np.where(success, 0.0, -1.0)
+
+
+def compute_terminated(
+    achieved_goal: Any, desired_goal: Any, info: Any, config: GoalConfig, size: int
+) -> np.ndarray:
+    """Whether the episode ends there: success, or the achieved position out of the arena."""
+    a, g = _goal_arrays(achieved_goal, desired_goal, size)
+    _, success = _success(a, g, config)
+    arena = config.arena_half_size
+    return success | (np.abs(a[..., 0]) > arena) | (np.abs(a[..., 1]) > arena)
+
+
+class GoalConditioned:
+    """The goal-conditioned API of Gymnasium-Robotics' ``GoalEnv`` for a goal task's env and
+    vector env: each method takes goals with any leading axes and returns one value per goal
+    (a 0-d array for a single goal), equal to what ``step`` returned for them."""
+
+    config: Any
+    task: ClassVar[Task]
+
+    @property
+    def goal_size(self) -> int:
+        """Entries per goal: 2 (x, y), or 3 with the speed."""
+        return int(dict(self.task.dict_observation)["achieved_goal"])
+
+    def compute_reward(self, achieved_goal: Any, desired_goal: Any, info: Any) -> Any:
+        return compute_reward(achieved_goal, desired_goal, info, self.config, self.goal_size)
+
+    def compute_terminated(self, achieved_goal: Any, desired_goal: Any, info: Any) -> Any:
+        return compute_terminated(achieved_goal, desired_goal, info, self.config, self.goal_size)
+
+    def compute_truncated(self, achieved_goal: Any, desired_goal: Any, info: Any) -> Any:
+        """Never, from the goals: truncation is the time limit's (``max_episode_steps``)."""
+        a, g = _goal_arrays(achieved_goal, desired_goal, self.goal_size)
+        return np.zeros(a.shape[:-1], dtype=bool)
+
+
+# -- kernels ----------------------------------------------------------------------------------
+
+
+@numba.njit(cache=True, inline="always")
+def _observe_goals(x, y, v, gx, gy, obs, j, size):
+    """The achieved goal then the desired goal, float32, from obs[j + OBS_DIM] on."""
+    k = j + OBS_DIM
+    obs[k] = x
+    obs[k + 1] = y
+    if size == 3:
+        obs[k + 2] = v
+        obs[k + 3] = gx
+        obs[k + 4] = gy
+        obs[k + 5] = 0.0
+    else:
+        obs[k + 2] = gx
+        obs[k + 3] = gy
+
+
+@numba.njit(cache=True, inline="always")
+def _transition_row(cars, act, p, obs, out, obs_dim, size, i):
+    a_f, a_t, force, torque, x, y, v, w, c, s = advance(cars, act, p, i)
+    gx = cars[i, GX]
+    gy = cars[i, GY]
+    j = i * obs_dim
+    observe_base(x, y, c, s, v, w, gx, gy, obs, j)
+    _observe_goals(x, y, v, gx, gy, obs, j, size)
+    k = j + OBS_DIM
+    av = obs[k + 2] if size == 3 else np.float32(0.0)
+    gk = k + size
+    gv = obs[gk + 2] if size == 3 else np.float32(0.0)
+    d, success, reward = _judge(obs[k], obs[k + 1], av, obs[gk], obs[gk + 1], gv, p)
+    arena = p[T_ARENA]
+    out_of_bounds = (not success) and (
+        abs(np.float64(obs[k])) > arena or abs(np.float64(obs[k + 1])) > arena
+    )
+    m = i * OUT_DIM
+    out[m + O_GOAL] = reward
+    out[m + O_REWARD] = reward
+    out[m + O_DISTANCE] = d
+    out[m + O_FORCE] = force
+    out[m + O_TORQUE] = torque
+    out[m + O_IS_SUCCESS] = 1.0 if success else 0.0
+    out[m + O_OUT_OF_BOUNDS] = 1.0 if out_of_bounds else 0.0
+
+
+# The two drivers repeat every task's on purpose: numba caches module-level functions only
+# (reach.py says why a factory would not do).
+@numba.njit(cache=True)
+def transition(cars, action, p, obs, out):
+    """Step every car (see :class:`~simplecar_env.task.Task`); -1 or the first bad car."""
+    act = action.ravel()
+    bad = first_non_finite(act)
+    if bad >= 0:
+        return bad
+    n = cars.shape[0]
+    obs_dim = obs.shape[0] // n
+    size = (obs_dim - OBS_DIM) // 2
+    for i in range(n):
+        _transition_row(cars, act, p, obs, out, obs_dim, size, i)
+    return -1
+
+
+@numba.njit(cache=True, parallel=True)
+def transition_parallel(cars, action, p, obs, out):
+    """:func:`transition` over threads; the same results, bit for bit."""
+    act = action.ravel()
+    bad = first_non_finite(act)
+    if bad >= 0:
+        return bad
+    n = cars.shape[0]
+    obs_dim = obs.shape[0] // n
+    size = (obs_dim - OBS_DIM) // 2
+    for i in numba.prange(n):
+        _transition_row(cars, act, p, obs, out, obs_dim, size, i)
+    return -1
+
+
+@numba.njit(cache=True)
+def observe_rows(cars, rows, obs, p):
+    """The observations of cars ``rows`` into ``obs`` (N, 8 + 2·size)."""
+    flat = obs.reshape(-1)
+    obs_dim = obs.shape[1]
+    size = (obs_dim - OBS_DIM) // 2
+    for i in rows:
+        th = cars[i, 2]
+        x, y, v, gx, gy = cars[i, X], cars[i, Y], cars[i, V], cars[i, GX], cars[i, GY]
+        j = i * obs_dim
+        observe_base(x, y, math.cos(th), math.sin(th), v, cars[i, 4], gx, gy, flat, j)
+        _observe_goals(x, y, v, gx, gy, flat, j, size)
+
+
+# -- the two tasks ----------------------------------------------------------------------------
+
+
+def _fields(size: int) -> tuple[Field, ...]:
+    names = (("x", "cm"), ("y", "cm"), ("v", "cm/s"))[:size]
+    achieved = tuple(Field(f"achieved_{n}", u, f"the car's {n}") for n, u in names)
+    desired = tuple(
+        Field(f"desired_{n}", u, "the goal's " + ("speed, 0" if n == "v" else n)) for n, u in names
+    )
+    return achieved + desired
+
+
+def _bounds(size: int) -> Any:
+    def observation_bounds(config: EnvConfig) -> tuple[np.ndarray, np.ndarray]:
+        goal = [config.position_bound] * 2 + [config.car.max_speed] * (size - 2)
+        high = np.array(base_bounds(config) + goal + goal, dtype=np.float32)
+        return -high, high
+
+    return observation_bounds
+
+
+def _task(env_id: str, config_class: type[GoalConfig], size: int) -> Task:
+    observation = FieldList((*OBSERVATION, *_fields(size)))
+    keys = (("observation", OBS_DIM), ("achieved_goal", size), ("desired_goal", size))
+    return Task(
+        env_id=env_id,
+        config_class=config_class,
+        outputs=OUTPUTS,
+        observation=lambda config: observation,
+        observation_bounds=_bounds(size),
+        row_dim=lambda config: CAR_DIM,
+        pack_params=_pack,
+        transition=transition,
+        transition_parallel=transition_parallel,
+        observe_rows=observe_rows,
+        parse_options=parse_reset_options,
+        sample=lambda rng, config, parsed: sample_car(rng, config, *parsed),
+        reset_outputs=reach.distance_reset(O_DISTANCE),
+        mirror=lambda config: (np.arange(OBS_DIM), mirror_signs(OBS_DIM)),
+        dict_observation=keys,
+    )
+
+
+TASK = _task("SimpleCarGoal-v0", GoalConfig, 2)
+ARRIVE_TASK = _task("SimpleCarArriveGoal-v0", ArriveGoalConfig, 3)
+
+SPEC = r"""Drive the simple car to a goal, goal-conditioned for HER: SimpleCarGoal-v0.
+
+    ## Description
+    SimpleCar-v0's car, arena, action, starts and reset options
+    (:class:`~simplecar_env.env.SimpleCarEnv` has the tables), with the goal-conditioned
+    observation and reward of Gymnasium-Robotics (the ``GoalEnv`` API), which SB3's
+    ``HerReplayBuffer`` relabels. ``SimpleCarArriveGoal-v0`` is the Arrive task (reach the
+    goal and stop) in the same form: its goals carry the speed too.
+
+    ## Action space
+    ``Box(-1, 1, (2,), float32)``: u = [f / max_force, τ / max_torque], as SimpleCar-v0.
+
+    ## Observation space
+    ``Dict(achieved_goal, desired_goal, observation)``, each a float32 ``Box`` whose bounds
+    hold on every step:
+
+    | key             | SimpleCarGoal-v0 | SimpleCarArriveGoal-v0 | meaning                  |
+    |-----------------|------------------|------------------------|--------------------------|
+    | observation     | (8,)             | (8,)                   | SimpleCar-v0's           |
+    | achieved_goal   | (x, y)           | (x, y, v)              | the car, world frame     |
+    | desired_goal    | (gx, gy)         | (gx, gy, 0)            | the goal, world frame    |
+
+    ## Rewards
+    A function of the two goals alone, ``compute_reward(achieved_goal, desired_goal, info)``:
+    with ``reward_type="sparse"`` (the default) −1 every step until success and 0 on it;
+    with ``"dense"``, −distance in metres. ``info["reward_terms"]["goal"]`` is the same.
+    Success is ``‖achieved − desired‖ ≤ goal_radius`` (20 cm) on the positions, and for
+    SimpleCarArriveGoal-v0 also ``|achieved_v − desired_v| ≤ stop_speed`` (10 cm/s).
+
+    ## Goal-conditioned API
+    ``env.unwrapped.compute_reward``, ``compute_terminated`` and ``compute_truncated`` take
+    goals with any leading axes (SB3 calls them with batches and an array of info dicts,
+    which they ignore) and return one value per goal. They equal what ``step`` returned, bit
+    for bit: the step judges the float32 goals it observes, in float64, as they do.
+
+    ## Starting state
+    SimpleCar-v0's (Arrive's), with the reset options ``start`` and ``goal``.
+
+    ## Episode end
+    - terminated, success (``info["is_success"]``);
+    - terminated, failure: |x| or |y| of the achieved goal > L (500 cm);
+    - truncated: by the registered ``max_episode_steps`` (400 steps = 20 s).
+
+    ## Arguments
+    As SimpleCar-v0 (:class:`~simplecar_env.goal.GoalConfig`) or SimpleCarArrive-v0
+    (:class:`~simplecar_env.goal.ArriveGoalConfig`), plus ``reward_type``: ``"sparse"`` or
+    ``"dense"``.
+
+    ## Info
+    ``distance`` [cm, between the observed goals], ``force``, ``torque``, ``is_success``,
+    ``out_of_bounds``, ``reward_terms``; ``reset`` returns ``distance`` and ``is_success``.
+
+    ## Version history
+    - v0: initial release.
+    """
