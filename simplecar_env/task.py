@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -127,17 +128,18 @@ class Task:
         if not self.dict_observation:
             return spaces.Box(low, high, dtype=np.float32), action
         parts: dict[str, spaces.Space[Any]] = {
-            key: spaces.Box(low[part], high[part], dtype=np.float32) for key, part in self._parts()
+            key: spaces.Box(low[part], high[part], dtype=np.float32) for key, part in self._parts
         }
         return spaces.Dict(parts), action
 
-    def _parts(self) -> list[tuple[str, slice]]:
-        parts: list[tuple[str, slice]] = []
-        start = 0
+    @cached_property
+    def _parts(self) -> tuple[tuple[str, slice], ...]:
+        """(key, slice of the flat observation) of each part, in ``Dict``'s (sorted) key order."""
+        parts, start = {}, 0
         for key, size in self.dict_observation:
-            parts.append((key, slice(start, start + size)))
+            parts[key] = slice(start, start + size)
             start += size
-        return parts
+        return tuple(sorted(parts.items()))
 
     def as_observation(self, flat: np.ndarray) -> Any:
         """The observation a user gets from the kernels' flat one ``(..., obs_dim)``: itself,
@@ -145,8 +147,7 @@ class Task:
         (``Dict`` sorts its keys)."""
         if not self.dict_observation:
             return flat
-        parts = dict(self._parts())
-        return {key: flat[..., parts[key]] for key in sorted(parts)}
+        return {key: flat[..., part] for key, part in self._parts}
 
     def __repr__(self) -> str:
         return f"Task({self.env_id!r})"
