@@ -282,9 +282,12 @@ def _observe_obstacles(cars, i, x, y, c, s, v, w, p, obs, obs_dim, scratch):
             ay = arena32 - (y32 if dy >= 0.0 else -y32)
             adx = abs(dx)
             ady = abs(dy)
-            in_x = ax * ady < ay * adx
+            # A tie (a ray along a wall the car sits on, or into a corner) goes to the axis
+            # the ray moves along more, so the divisor is never 0.
+            lhs = ax * ady
+            rhs = ay * adx
+            in_x = (lhs < rhs) | ((lhs == rhs) & (adx >= ady))
             t = (ax if in_x else ay) / (adx if in_x else ady)
-            # t is NaN (0 / 0) only for a ray along a wall the car sits on: it reads free.
             ts[k] = t if t < reach32 else reach32
     else:  # outside the arena (the step that ends the episode out of bounds)
         for k in range(n_rays):

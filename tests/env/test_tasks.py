@@ -290,15 +290,28 @@ def test_rays_match_a_brute_force_reference_on_sampled_layouts():
         row = env.unwrapped._cars[0]
         if np.all(np.abs(row[:2]) <= cfg.arena_half_size):
             worst = max(worst, float(np.max(np.abs(obs[8:] - _reference_rays(row, cfg)))))
-    assert worst < 2e-5, worst  # float32 rounding of readings in [0, 1]
+    # float32 rounding of readings in [0, 1]; a ray within ~1e-4 cm of grazing an obstacle
+    # can differ more (up to ~3e-4 over 3.2M sampled rays), none of these 150 episodes do.
+    assert worst < 2e-5, worst
 
 
-def test_a_ray_along_a_wall_the_car_sits_on_is_finite():
+def test_a_ray_along_a_wall_the_car_sits_on_reads_the_wall_ahead():
     env = gym.make("SimpleCarObstacles-v0")
     L = env.unwrapped.config.arena_half_size
-    for start in ([L, 0.0, math.pi / 2, 0, 0], [0.0, -L, 0.0, 0, 0], [L, L, 0.0, 0, 0]):
-        obs, _ = env.reset(options={"start": start, "goal": [0.0, 0.0], "obstacles": []})
-        assert np.all(np.isfinite(obs)) and env.observation_space.contains(obs), start
+    cases = (  # start, ray, reading: a ray along a wall reads the wall it runs into
+        ([400.0, L, 0.0, 0, 0], 0, 100.0 / 300.0),
+        ([400.0, -L, 0.0, 0, 0], 0, 100.0 / 300.0),
+        ([L, L, 0.0, 0, 0], 0, 0.0),  # into the corner
+        # Heading π/2 is not exactly +y (cos is 6e-17): along x = −L the ray points inward.
+        ([-L, 400.0, math.pi / 2, 0, 0], 0, 100.0 / 300.0),
+    )
+    for start, ray, want in cases:
+        for obs in (
+            env.reset(options={"start": start, "goal": [0.0, 0.0], "obstacles": []})[0],
+            env.step(np.zeros(2, dtype=np.float32))[0],  # the step's kernel, too
+        ):
+            assert np.all(np.isfinite(obs)) and env.observation_space.contains(obs), start
+            assert obs[8 + ray] == pytest.approx(want, abs=1e-6), (start, ray)
 
 
 def test_a_reset_takes_one_draw_of_the_generator():
