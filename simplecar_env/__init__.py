@@ -64,7 +64,8 @@ def make_env(  # noqa: ANN201
     """
     import gymnasium as gym
 
-    cfg = resolve_config(config, task_of(task).config_class, **overrides)
+    spec = GOAL_TASKS[task] if task in GOAL_TASKS else task_of(task)
+    cfg = resolve_config(config, spec.config_class, **overrides)
     return gym.make(
         task, render_mode=render_mode, max_episode_steps=cfg.max_episode_steps, config=cfg
     )

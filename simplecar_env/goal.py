@@ -20,7 +20,9 @@ are given: so they reproduce every step's reward and termination bit for bit, an
 relabelled goal is judged as the env would have judged it.
 
 The kernels run SimpleCar-v0's (and Arrive's) car: the same :func:`~simplecar_env.reach.advance`,
-starts, reset options and base observation; only the reward and the appended goals differ.
+starts, reset options and base observation. What differs: the reward, the appended goals, and
+that leaving the arena is judged on the observed float32 position (a car within half a float32
+step past the wall drives one step more; the position bounds allow for it).
 """
 
 from __future__ import annotations
@@ -40,10 +42,13 @@ from simplecar_env.reach import (
     CAR_DIM,
     IS_SUCCESS,
     OBS_DIM,
+    OBS_X,
+    OBS_Y,
     OBSERVATION,
     OUT_OF_BOUNDS,
     T_ARENA,
     T_GOAL_RADIUS,
+    T_OUT_PENALTY,
     VALUES,
     advance,
     base_bounds,
@@ -72,16 +77,34 @@ REWARD_TYPES = ("sparse", "dense")
 DENSE_SCALE = 0.01  # the dense reward is −distance in metres: −0.01 per cm
 
 
+# SimpleCar-v0's shaping fields, which a goal-conditioned reward (a function of the goals
+# alone) has no use for: a value other than the default is refused, not ignored.
+UNUSED_FIELDS = ("progress_weight", "time_penalty", "control_weight", "success_bonus")
+ARRIVE_UNUSED_FIELDS = ("stop_weight", "slow_radius")
+
+
 @dataclass(frozen=True)
 class GoalConfig(EnvConfig):
-    """SimpleCar-v0's fields plus the reward's kind."""
+    """SimpleCar-v0's fields plus the reward's kind; leaving the arena costs more here."""
 
     # "sparse": −1 every step until success, 0 on it; "dense": −distance [m] every step.
     reward_type: str = "sparse"
+    # Paid on the step that leaves the arena, on top of that step's reward. 100 = 1 / (1 − γ)
+    # at γ = 0.99: leaving is worth what failing forever is, so it never beats trying.
+    out_of_bounds_penalty: float = 100.0
 
     def __post_init__(self) -> None:
         super().__post_init__()
         check(self, "reward_type", choice, choices=REWARD_TYPES)
+        unused = UNUSED_FIELDS + (ARRIVE_UNUSED_FIELDS if hasattr(self, "stop_weight") else ())
+        base = ArriveConfig()
+        for name in unused:
+            if getattr(self, name) != getattr(base, name):
+                raise ValueError(
+                    f"{type(self).__name__}.{name} has no effect in a goal-conditioned task (its "
+                    f"reward is compute_reward's, of the goals alone); leave it at "
+                    f"{getattr(base, name)!r}, got {getattr(self, name)!r}"
+                )
 
     @property
     def dense(self) -> bool:
@@ -89,12 +112,21 @@ class GoalConfig(EnvConfig):
 
 
 @dataclass(frozen=True)
-class ArriveGoalConfig(ArriveConfig, GoalConfig):
-    """Arrive's fields (``stop_speed`` …) plus the reward's kind."""
+class ArriveGoalConfig(GoalConfig, ArriveConfig):
+    """Arrive's fields (``stop_speed`` …) plus the reward's kind. GoalConfig comes first: the
+    fields of the base nearest in the MRO win, and ArriveConfig's include EnvConfig's
+    ``out_of_bounds_penalty`` (10), which would otherwise replace GoalConfig's 100."""
 
 
 OUTPUTS = OutputSchema(
-    terms=(Field("goal", "reward", "sparse: 0 on success, −1 otherwise; dense: −distance [m]"),),
+    terms=(
+        Field(
+            "goal",
+            "reward",
+            "sparse: 0 on success, −1 otherwise; dense: −distance [m]; −out_of_bounds_penalty "
+            "more on leaving",
+        ),
+    ),
     values=VALUES,
     flags=(IS_SUCCESS, OUT_OF_BOUNDS),
     terminal=("is_success", "out_of_bounds"),
@@ -106,8 +138,8 @@ O_IS_SUCCESS, O_OUT_OF_BOUNDS = map(OUTPUTS.flag, ("is_success", "out_of_bounds"
 O_REWARD = OUTPUTS.reward
 OUT_DIM = OUTPUTS.width
 
-# SimpleCar-v0's parameters (reach.T_*), then the reward's kind and the stop speed (+inf for
-# the reach task: its goals have no speed).
+# SimpleCar-v0's parameters (reach.T_*: T_OUT_PENALTY among them), then the reward's kind and
+# the stop speed (+inf for the reach task: its goals have no speed).
 GOAL_PARAMS = (*reach.TASK_PARAMS, "dense")
 T_DENSE, T_STOP_SPEED = reach.TASK_PARAM_DIM, reach.TASK_PARAM_DIM + 1
 
@@ -123,16 +155,20 @@ def _pack(config: GoalConfig) -> np.ndarray:
 
 @numba.njit(cache=True, inline="always")
 def _judge(ax, ay, av, gx, gy, gv, p):
-    """(distance [cm], success, reward) of float32 goals, computed in float64."""
+    """(distance [cm], success, out of bounds, reward) of float32 goals, in float64."""
     dx = np.float64(ax) - np.float64(gx)
     dy = np.float64(ay) - np.float64(gy)
     d = math.sqrt(dx * dx + dy * dy)
     success = d <= p[T_GOAL_RADIUS] and abs(np.float64(av) - np.float64(gv)) <= p[T_STOP_SPEED]
+    arena = p[T_ARENA]
+    out = (not success) and (abs(np.float64(ax)) > arena or abs(np.float64(ay)) > arena)
     if p[T_DENSE] > 0.0:
         reward = -DENSE_SCALE * d
     else:
         reward = 0.0 if success else -1.0
-    return d, success, reward
+    if out:
+        reward -= p[T_OUT_PENALTY]
+    return d, success, out, reward
 
 
 def _goal_arrays(achieved_goal: Any, desired_goal: Any, size: int) -> tuple[np.ndarray, ...]:
@@ -158,15 +194,19 @@ def _success(a: np.ndarray, g: np.ndarray, config: GoalConfig) -> tuple[np.ndarr
     return d, success
 
 
+def _outside(a: np.ndarray, success: np.ndarray, config: GoalConfig) -> np.ndarray:
+    arena = config.arena_half_size
+    return ~success & ((np.abs(a[..., 0]) > arena) | (np.abs(a[..., 1]) > arena))
+
+
 def compute_reward(
     achieved_goal: Any, desired_goal: Any, info: Any, config: GoalConfig, size: int
 ) -> np.ndarray:
     """The reward of reaching ``achieved_goal`` when ``desired_goal`` was wanted, batched."""
     a, g = _goal_arrays(achieved_goal, desired_goal, size)
     d, success = _success(a, g, config)
-    if config.dense:
-        return -DENSE_SCALE * d
-    return np.where(success, 0.0, -1.0)
+    reward = -DENSE_SCALE * d if config.dense else np.where(success, 0.0, -1.0)
+    return reward - np.where(_outside(a, success, config), config.out_of_bounds_penalty, 0.0)
 
 
 def compute_terminated(
@@ -175,8 +215,7 @@ def compute_terminated(
     """Whether the episode ends there: success, or the achieved position out of the arena."""
     a, g = _goal_arrays(achieved_goal, desired_goal, size)
     _, success = _success(a, g, config)
-    arena = config.arena_half_size
-    return success | (np.abs(a[..., 0]) > arena) | (np.abs(a[..., 1]) > arena)
+    return success | _outside(a, success, config)
 
 
 class GoalConditioned:
@@ -235,11 +274,7 @@ def _transition_row(cars, act, p, obs, out, obs_dim, size, i):
     av = obs[k + 2] if size == 3 else np.float32(0.0)
     gk = k + size
     gv = obs[gk + 2] if size == 3 else np.float32(0.0)
-    d, success, reward = _judge(obs[k], obs[k + 1], av, obs[gk], obs[gk + 1], gv, p)
-    arena = p[T_ARENA]
-    out_of_bounds = (not success) and (
-        abs(np.float64(obs[k])) > arena or abs(np.float64(obs[k + 1])) > arena
-    )
+    d, success, out_of_bounds, reward = _judge(obs[k], obs[k + 1], av, obs[gk], obs[gk + 1], gv, p)
     m = i * OUT_DIM
     out[m + O_GOAL] = reward
     out[m + O_REWARD] = reward
@@ -308,10 +343,24 @@ def _fields(size: int) -> tuple[Field, ...]:
     return achieved + desired
 
 
+def position_bound(config: EnvConfig) -> float:
+    """A goal task's bound on |x|, |y| [cm]: SimpleCar-v0's, plus a little.
+
+    Leaving is judged on the float32 position (so that compute_terminated can reproduce it),
+    so a car up to half a float32 step past the wall drives one step more: four float32 steps
+    at the bound cover that step's overshoot and its rounding.
+    """
+    b = config.position_bound
+    return float(b + 4.0 * np.spacing(np.float32(b)))
+
+
 def _bounds(size: int) -> Any:
     def observation_bounds(config: EnvConfig) -> tuple[np.ndarray, np.ndarray]:
-        goal = [config.position_bound] * 2 + [config.car.max_speed] * (size - 2)
-        high = np.array(base_bounds(config) + goal + goal, dtype=np.float32)
+        p = position_bound(config)
+        base = base_bounds(config)
+        base[OBS_X] = base[OBS_Y] = p
+        goal = [p, p] + [config.car.max_speed] * (size - 2)
+        high = np.array(base + goal + goal, dtype=np.float32)
         return -high, high
 
     return observation_bounds
@@ -367,9 +416,13 @@ SPEC = r"""Drive the simple car to a goal, goal-conditioned for HER: SimpleCarGo
     ## Rewards
     A function of the two goals alone, ``compute_reward(achieved_goal, desired_goal, info)``:
     with ``reward_type="sparse"`` (the default) −1 every step until success and 0 on it;
-    with ``"dense"``, −distance in metres. ``info["reward_terms"]["goal"]`` is the same.
-    Success is ``‖achieved − desired‖ ≤ goal_radius`` (20 cm) on the positions, and for
-    SimpleCarArriveGoal-v0 also ``|achieved_v − desired_v| ≤ stop_speed`` (10 cm/s).
+    with ``"dense"``, −distance in metres. The step that leaves the arena (an achieved
+    position past ±L) pays ``out_of_bounds_penalty`` more: 100 by default, 1 / (1 − γ) at
+    γ = 0.99, so that leaving is never worth more than failing forever.
+    ``info["reward_terms"]["goal"]`` is the same. Success is ``‖achieved − desired‖ ≤
+    goal_radius`` (20 cm) on the positions, and for SimpleCarArriveGoal-v0 also
+    ``|achieved_v − desired_v| ≤ stop_speed`` (10 cm/s). The dense reward is on the position
+    only: on SimpleCarArriveGoal-v0 it does not pay for stopping, success does.
 
     ## Goal-conditioned API
     ``env.unwrapped.compute_reward``, ``compute_terminated`` and ``compute_truncated`` take
@@ -382,17 +435,21 @@ SPEC = r"""Drive the simple car to a goal, goal-conditioned for HER: SimpleCarGo
 
     ## Episode end
     - terminated, success (``info["is_success"]``);
-    - terminated, failure: |x| or |y| of the achieved goal > L (500 cm);
+    - terminated, failure: |x| or |y| of the achieved goal > L (500 cm), with
+      ``−out_of_bounds_penalty``;
     - truncated: by the registered ``max_episode_steps`` (400 steps = 20 s).
 
     ## Arguments
     As SimpleCar-v0 (:class:`~simplecar_env.goal.GoalConfig`) or SimpleCarArrive-v0
     (:class:`~simplecar_env.goal.ArriveGoalConfig`), plus ``reward_type``: ``"sparse"`` or
-    ``"dense"``.
+    ``"dense"``, and with ``out_of_bounds_penalty`` 100. The shaping fields the reward has no
+    use for (``progress_weight``, ``time_penalty``, ``control_weight``, ``success_bonus``;
+    Arrive's ``stop_weight``, ``slow_radius``) are refused at any value but their default.
 
     ## Info
-    ``distance`` [cm, between the observed goals], ``force``, ``torque``, ``is_success``,
-    ``out_of_bounds``, ``reward_terms``; ``reset`` returns ``distance`` and ``is_success``.
+    ``distance`` [cm; on a step, between the observed goals, on reset from the state],
+    ``force``, ``torque``, ``is_success``, ``out_of_bounds``, ``reward_terms``; ``reset``
+    returns ``distance`` and ``is_success``.
 
     ## Version history
     - v0: initial release.

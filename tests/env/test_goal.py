@@ -10,7 +10,7 @@ import pytest
 from gymnasium.vector import AutoresetMode
 from helpers import assert_identical
 
-import simplecar_env  # noqa: F401
+import simplecar_env
 from simplecar_env.goal import ArriveGoalConfig, GoalConfig
 
 GOAL_IDS = ("SimpleCarGoal-v0", "SimpleCarArriveGoal-v0")
@@ -83,9 +83,16 @@ def test_compute_reward_of_recorded_transitions_equals_the_step_rewards(env_id, 
     assert got.shape == rewards.shape and np.array_equal(got, rewards)
     assert np.array_equal(u.compute_terminated(achieved, desired, infos), terminated)
     assert not u.compute_truncated(achieved, desired, infos).any()
+    outside = np.array([r[6]["out_of_bounds"] for r in rows])
+    assert outside.sum() > 0
     if reward_type == "sparse":
-        assert set(np.unique(rewards)) <= {-1.0, 0.0}
+        assert set(np.unique(rewards)) == {-101.0, -1.0, 0.0}  # leaving pays 100 more
         assert np.array_equal(rewards == 0.0, successes)
+        assert np.array_equal(rewards == -101.0, outside)
+    # Goals as float64 or lists are judged as the float32 ones they round to.
+    assert np.array_equal(
+        u.compute_reward(achieved.astype(np.float64), desired.tolist(), None), got
+    )
     # One goal at a time, and with extra leading axes, the same.
     assert u.compute_reward(achieved[5], desired[5], infos[5]) == rewards[5]
     grid = u.compute_reward(achieved[:12].reshape(3, 4, -1), desired[:12].reshape(3, 4, -1), None)
@@ -131,6 +138,28 @@ def test_arrive_success_needs_the_stop_and_the_reach_goal_does_not():
     assert info["reward_terms"] == {"goal": 0.0}
 
 
+def test_the_goal_radius_and_the_wall_are_judged_as_step_judges_them():
+    env = gym.make("SimpleCarGoal-v0").unwrapped
+    at = np.float32([0.0, 0.0])
+    edge = np.float32([20.0, 0.0])  # exactly goal_radius away: a success
+    past = np.float32([np.nextafter(np.float32(20.0), np.float32(30.0)), 0.0])
+    assert env.compute_reward(at, edge, None) == 0.0 and env.compute_terminated(at, edge, None)
+    assert env.compute_reward(at, past, None) == -1.0 and not env.compute_terminated(at, past, None)
+    # A car half a float32 step past the wall observes x = 500: not out yet, as
+    # compute_terminated says; its next step is out, and inside the observation's bounds.
+    vmax = 201.0
+    car = gym.make("SimpleCarGoal-v0", car={"max_speed": vmax})
+    x1 = 500.0 + 2.0**-16
+    car.reset(options={"start": [x1 - vmax * 0.05, 0.0, 0.0, vmax, 0.0], "goal": [0.0, 0.0]})
+    for want in (False, True):
+        obs, reward, terminated, _, info = car.step(np.zeros(2, dtype=np.float32))
+        assert car.observation_space.contains(obs) and terminated == want
+        u = car.unwrapped
+        assert u.compute_terminated(obs["achieved_goal"], obs["desired_goal"], info) == want
+        assert u.compute_reward(obs["achieved_goal"], obs["desired_goal"], info) == reward
+    assert info["out_of_bounds"] and reward == -101.0
+
+
 def test_goal_configs_are_checked():
     with pytest.raises(ValueError, match="reward_type"):
         GoalConfig(reward_type="shaped")
@@ -143,6 +172,18 @@ def test_goal_configs_are_checked():
     env = gym.make("SimpleCarGoal-v0")
     with pytest.raises(ValueError, match="goal of 2 entries"):
         env.unwrapped.compute_reward(np.zeros(3), np.zeros(3), None)
+    # Shaping fields the goals' reward has no use for are refused, not ignored.
+    for cls, name in ((GoalConfig, "success_bonus"), (ArriveGoalConfig, "slow_radius")):
+        with pytest.raises(ValueError, match=f"{name} has no effect"):
+            cls(**{name: 5.0})
+    assert GoalConfig().out_of_bounds_penalty == ArriveGoalConfig().out_of_bounds_penalty == 100
+    # make_env applies a config's max_episode_steps, as for every task.
+    short = simplecar_env.make_env({"max_episode_steps": 7}, task="SimpleCarArriveGoal-v0")
+    short.reset(seed=0)
+    steps = 0
+    while not any(short.step(np.zeros(2, dtype=np.float32))[2:4]):
+        steps += 1
+    assert steps + 1 == 7
 
 
 @pytest.mark.parametrize("env_id", GOAL_IDS)
@@ -181,6 +222,8 @@ def test_the_native_vector_env_equals_sync_and_its_rewards_are_compute_reward(en
         again = u.compute_reward(obs["achieved_goal"], obs["desired_goal"], None)
         if mode is AutoresetMode.NEXT_STEP:
             assert np.array_equal(again[~resetting], rewards[~resetting])
+            ends = u.compute_terminated(obs["achieved_goal"], obs["desired_goal"], None)
+            assert np.array_equal(ends[~resetting], terminated[~resetting])
             resetting = done
         else:  # a finished car's obs is its new episode's; its last one is in final_obs
             assert np.array_equal(again[~done], rewards[~done])
@@ -190,7 +233,29 @@ def test_the_native_vector_env_equals_sync_and_its_rewards_are_compute_reward(en
                     u.compute_reward(last["achieved_goal"], last["desired_goal"], None)
                     == (rewards[i])
                 )
+        assert native.observation_space.contains(obs)
     assert ended > 0
+
+
+@pytest.mark.parametrize("env_id", GOAL_IDS)
+def test_partial_resets_and_disabled_autoreset_return_dicts_as_sync_does(env_id):
+    n = 4
+    kwargs = {"autoreset_mode": AutoresetMode.DISABLED}
+    native = gym.make_vec(env_id, n, vectorization_mode="vector_entry_point", **kwargs)
+    sync = gym.make_vec(env_id, n, vectorization_mode="sync", vector_kwargs=kwargs)
+    assert_identical(native.reset(seed=0), sync.reset(seed=0), "reset")
+    rng = np.random.default_rng(2)
+    for _ in range(300):
+        act = rng.uniform(-1, 1, (n, 2)).astype(np.float32)
+        got = native.step(act)
+        assert_identical(got, sync.step(act), "step")
+        done = got[2] | got[3]
+        if done.any():
+            options = {"reset_mask": done}
+            assert_identical(native.reset(options=options), sync.reset(options=options), "reset")
+    twin = pickle.loads(pickle.dumps(native.unwrapped))
+    act = np.zeros((n, 2), dtype=np.float32)
+    assert_identical(twin.step(act), native.unwrapped.step(act), "pickled")
 
 
 def test_sac_with_her_learns_a_few_hundred_steps_on_it():
