@@ -96,14 +96,13 @@ class GoalConfig(EnvConfig):
     def __post_init__(self) -> None:
         super().__post_init__()
         check(self, "reward_type", choice, choices=REWARD_TYPES)
-        unused = UNUSED_FIELDS + (ARRIVE_UNUSED_FIELDS if hasattr(self, "stop_weight") else ())
-        base = ArriveConfig()
-        for name in unused:
-            if getattr(self, name) != getattr(base, name):
+        fields = self.__dataclass_fields__
+        for name in (*UNUSED_FIELDS, *ARRIVE_UNUSED_FIELDS):
+            if name in fields and getattr(self, name) != fields[name].default:
                 raise ValueError(
                     f"{type(self).__name__}.{name} has no effect in a goal-conditioned task (its "
                     f"reward is compute_reward's, of the goals alone); leave it at "
-                    f"{getattr(base, name)!r}, got {getattr(self, name)!r}"
+                    f"{fields[name].default!r}, got {getattr(self, name)!r}"
                 )
 
     @property

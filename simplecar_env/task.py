@@ -122,8 +122,7 @@ class Task:
 
     def spaces(self, config: EnvConfig) -> tuple[spaces.Space[Any], spaces.Box]:
         """(observation space, action space) of one car; every bound holds on every step."""
-        low = np.asarray(self.observation_bounds(config)[0], dtype=np.float32)
-        high = np.asarray(self.observation_bounds(config)[1], dtype=np.float32)
+        low, high = (np.asarray(b, dtype=np.float32) for b in self.observation_bounds(config))
         action = spaces.Box(-1.0, 1.0, shape=(ACTION_DIM,), dtype=np.float32)
         if not self.dict_observation:
             return spaces.Box(low, high, dtype=np.float32), action
