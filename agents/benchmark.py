@@ -82,6 +82,13 @@ class BenchmarkConfig:
         if isinstance(self.tasks, str) or not isinstance(self.tasks, (list, tuple)):
             raise ValueError(f"BenchmarkConfig.tasks must be a list, got {echo(self.tasks)}")
         object.__setattr__(self, "tasks", tuple(task_of(t).env_id for t in self.tasks))
+        goal = [t for t in self.tasks if t not in TASK_IDS]
+        if goal:
+            raise ValueError(
+                f"BenchmarkConfig.tasks: {goal[0]} is a goal-conditioned task; the benchmark "
+                f"runs the Box suite ({', '.join(TASK_IDS)}): compare it with "
+                f"`simplecar compare --task {goal[0]}`"
+            )
         twice = sorted({t for t in self.tasks if self.tasks.count(t) > 1})
         if twice:
             raise ValueError(f"BenchmarkConfig.tasks: {twice} given more than once")

@@ -58,7 +58,7 @@ from simplecar_env.config import EnvConfig, EnvConfigLike, resolve_config
 from simplecar_env.configfile import ConfigFile, parse_yaml, read_yaml
 from simplecar_env.obstacles import ObstaclesConfig
 from simplecar_env.reach import OBS_DIM, OBS_GOAL_DX, OBS_GOAL_DY, OBS_OMEGA, OBS_V
-from simplecar_env.tasks import ENV_ID, task_of
+from simplecar_env.tasks import ENV_ID, base_task, task_of
 from simplecar_env.validate import check, echo, number
 
 __all__ = [
@@ -180,7 +180,7 @@ def load_presets(
 ) -> dict[str, Gains]:
     """Every preset of a controller YAML file (default: the task's shipped presets), by name."""
     if path is None:
-        source = PRESETS_FILES[task_of(task).env_id]
+        source = PRESETS_FILES[base_task(task)]
         text = resources.files("agents").joinpath(source.removeprefix("agents/")).read_text()
         data = parse_yaml(text, source)
     else:
@@ -516,6 +516,11 @@ def make_controller(
     gains = load_gains(name, task=task)
     if task_of(task).env_id == "SimpleCarObstacles-v0":
         return PotentialFieldController(gains, config, **kwargs)
-    return ProportionalDampingController(
+    law = ProportionalDampingController(
         gains, resolve_config(config, task_of(task).config_class), **kwargs
     )
+    if task_of(task).dict_observation:  # a goal task: its Box task's law, on that observation
+        from agents.evaluate import OnGoalTask
+
+        return OnGoalTask(law)  # type: ignore[return-value]  # it drives like the law
+    return law

@@ -19,7 +19,7 @@ from simplecar_env.tasks import ENV_ID, task_of
 from simplecar_env.validate import integer
 from simplecar_env.vector import vector_env_class
 
-__all__ = ["EvalResult", "Policy", "evaluate", "mean_time_to_goal"]
+__all__ = ["EvalResult", "OnGoalTask", "Policy", "evaluate", "mean_time_to_goal"]
 
 
 class Policy(Protocol):
@@ -41,6 +41,42 @@ class Policy(Protocol):
     def act(self, observation: np.ndarray, deterministic: bool = True) -> np.ndarray:
         """The env action for one observation or a batch ``(N, obs_dim)``."""
         raise NotImplementedError
+
+
+class OnGoalTask(Policy):
+    """A Box task's policy driving that task's goal-conditioned form (SimpleCarGoal-v0 for
+    SimpleCar-v0: :data:`~simplecar_env.tasks.GOAL_BASE`).
+
+    The goal task's ``obs["observation"]`` is the Box task's observation, and its episodes
+    are the Box task's (same starts, same goals), so the law and PPO drive it unchanged from
+    that part: this is how ``compare`` sets them beside SAC + HER on the same seeded goals.
+    Attributes other than ``predict`` are the wrapped policy's.
+    """
+
+    def __init__(self, base: Any) -> None:
+        self.base = base
+
+    def predict(
+        self,
+        observation: Any,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        if isinstance(observation, dict):
+            observation = observation["observation"]
+        return self.base.predict(observation, state, episode_start, deterministic)
+
+    def act(self, observation: Any, deterministic: bool = True) -> np.ndarray:
+        return self.predict(observation, deterministic=deterministic)[0]
+
+    def __getattr__(self, name: str) -> Any:
+        if name == "base":  # not set yet (unpickling): no recursion
+            raise AttributeError(name)
+        return getattr(self.base, name)
+
+    def __repr__(self) -> str:
+        return f"OnGoalTask({self.base!r})"
 
 
 def mean_time_to_goal(time: Any, success: Any) -> float:
@@ -102,7 +138,7 @@ def evaluate(
 
     Args:
         policy: anything with SB3's ``predict(obs, state, episode_start, deterministic)``,
-            called on ``(n, 8)`` observation batches.
+            called on ``(n, obs_dim)`` observation batches (a goal task's: a dict of them).
         episodes: how many episodes.
         seed: the first episode's seed.
         config: the env config (default: SimpleCar-v0's).

@@ -140,7 +140,7 @@ class Recorder:
                 if done[i]:
                     continue  # holds its last frame
                 action, states[i] = self.policies[i].predict(
-                    obs[i][None],
+                    _batch_of_one(obs[i]),
                     state=states[i],
                     episode_start=np.array([steps[i] == 0]),
                     deterministic=True,
@@ -394,3 +394,10 @@ if __name__ == "__main__":
     from agents.cli import main
 
     raise SystemExit(main(["record", *sys.argv[1:]]))
+
+
+def _batch_of_one(obs: Any) -> Any:
+    """One observation as a batch of one: ``(1, obs_dim)``, or a goal task's dict of them."""
+    if isinstance(obs, dict):
+        return {k: v[None] for k, v in obs.items()}
+    return obs[None]

@@ -6,10 +6,18 @@
 | ``controller``     | ``controller:critically_damped``                                 |
 | ``ppo:PATH``       | a PPO model: a ``.zip``, or a folder with ``model.zip`` (and its  |
 |                    | statistics), loaded by :class:`~agents.ppo.inference.PPOPolicy`   |
-| ``ppo``            | the shipped model, ``agents/pretrained/``                        |
+| ``ppo``            | the task's shipped model, ``agents/pretrained/``                 |
+| ``sac:PATH``,      | a SAC or TQC model (``simplecar train --algo sac|tqc``), loaded   |
+| ``tqc:PATH``       | the same way, as data                                            |
+| ``sac``            | the shipped SAC + HER model of SimpleCarGoal-v0,                 |
+|                    | ``agents/pretrained/goal/``                                      |
+
+On a goal-conditioned task (SimpleCarGoal-v0, SimpleCarArriveGoal-v0) a preset and ``ppo``
+are those of its Box task (:data:`~simplecar_env.tasks.GOAL_BASE`), driving from
+``obs["observation"]``, which is that task's observation (:class:`~agents.evaluate.OnGoalTask`).
 
 :func:`parse_policy_spec` checks a spec's syntax and preset name without loading anything;
-:meth:`PolicySpec.load` builds the policy (for ``ppo``, this is when a missing file is found).
+:meth:`PolicySpec.load` builds the policy (for a model, this is when a missing file is found).
 """
 
 from __future__ import annotations
@@ -26,14 +34,17 @@ from typing import Any
 from agents.controller import DEFAULT_PRESET, load_presets
 from agents.ppo.run import MODEL_FILE
 from simplecar_env.config import EnvConfig
-from simplecar_env.tasks import ENV_ID, task_of
+from simplecar_env.tasks import ENV_ID, GOAL_BASE, base_task, task_of
 from simplecar_env.validate import echo
 
 __all__ = [
     "CONTROLLER",
     "DEFAULT_PRESET",
     "KINDS",
+    "LEARNED",
     "PPO",
+    "SAC",
+    "TQC",
     "SHIPPED_MODEL_DIR",
     "SHIPPED_MODEL_DIRS",
     "PolicySpec",
@@ -44,7 +55,11 @@ __all__ = [
 
 CONTROLLER = "controller"
 PPO = "ppo"
-KINDS = (CONTROLLER, PPO)
+SAC = "sac"
+TQC = "tqc"
+LEARNED = (PPO, SAC, TQC)  # the kinds that load a model file (TrainConfig.algo)
+KINDS = (CONTROLLER, *LEARNED)
+LABELS = {PPO: "PPO", SAC: "SAC", TQC: "TQC"}
 # Inside the package, so `ppo` means the same model from any working directory and install:
 # SimpleCar-v0's at the top, each other task's in a folder of its own.
 SHIPPED_MODEL_DIR = Path(str(resources.files("agents").joinpath("pretrained")))
@@ -54,31 +69,46 @@ SHIPPED_MODEL_DIRS = {
     "SimpleCarTour-v0": SHIPPED_MODEL_DIR / "tour",
     "SimpleCarObstacles-v0": SHIPPED_MODEL_DIR / "obstacles",
 }
+# The shipped off-policy models, by (kind, task).
+SHIPPED_OFF_POLICY = {(SAC, "SimpleCarGoal-v0"): SHIPPED_MODEL_DIR / "goal"}
+
+
+def shipped_dir(kind: str, task: str) -> Path | None:
+    """The shipped model folder of ``kind`` for ``task`` (a goal task's PPO: its Box task's)."""
+    if kind == PPO:
+        return SHIPPED_MODEL_DIRS.get(base_task(task))
+    return SHIPPED_OFF_POLICY.get((kind, task))
 
 
 @dataclass(frozen=True)
 class PolicySpec:
     """A parsed policy spec: what to load, and the name it goes by in tables and plots."""
 
-    kind: str  # "controller" or "ppo"
+    kind: str  # "controller", "ppo", "sac" or "tqc"
     target: str  # the preset name, or the model path as given
-    label: str  # display name: the preset name, "PPO", or "PPO (folder)"
+    label: str  # display name: the preset name, "PPO", or "PPO (folder)" (SAC, TQC alike)
     task: str = ENV_ID  # the env id it drives
 
     @property
     def spec(self) -> str:
-        """The canonical spec string, ``kind:target`` (``ppo`` for the shipped model)."""
-        return PPO if self.shipped else f"{self.kind}:{self.target}"
+        """The canonical spec string, ``kind:target`` (``ppo``, ``sac`` for a shipped model)."""
+        return self.kind if self.shipped else f"{self.kind}:{self.target}"
+
+    @property
+    def learned(self) -> bool:
+        """Whether it loads a trained model (PPO, SAC, TQC), not a control-law preset."""
+        return self.kind in LEARNED
 
     @property
     def shipped(self) -> bool:
-        """Whether this is the shipped PPO model (``ppo`` with no path)."""
-        return self.kind == PPO and self.target == str(SHIPPED_MODEL_DIRS[self.task])
+        """Whether this is a shipped model (``ppo`` or ``sac`` with no path)."""
+        shipped = shipped_dir(self.kind, self.task) if self.learned else None
+        return shipped is not None and self.target == str(shipped)
 
     @property
     def path(self) -> Path | None:
-        """The PPO model path (a file or folder), None for a controller."""
-        return Path(self.target) if self.kind == PPO else None
+        """The model path (a file or folder), None for a controller."""
+        return Path(self.target) if self.learned else None
 
     @property
     def model_file(self) -> Path | None:
@@ -95,45 +125,70 @@ class PolicySpec:
         return model is None or model.is_file()
 
     def load(self, config: EnvConfig | None = None, *, trust_pickle: bool = False) -> Any:
-        """The policy, with SB3's ``predict``. A missing PPO model raises FileNotFoundError.
+        """The policy, with SB3's ``predict``. A missing model raises FileNotFoundError.
 
-        A PPO model is loaded as data only; ``trust_pickle`` also accepts the pickled files
+        A model is loaded as data only; ``trust_pickle`` also accepts the pickled PPO files
         of older versions, which run code when loaded (see the README's Security section).
+        A model of a goal task's Box task drives it through :class:`~agents.evaluate.OnGoalTask`.
         """
         if self.kind == CONTROLLER:
             from agents.controller import make_controller
 
             return make_controller(self.target, self.task, config)
+        from agents.evaluate import OnGoalTask
         from agents.ppo.inference import PPOPolicy
 
         policy = PPOPolicy.load(self.target, trust_pickle=trust_pickle)
-        if policy.task != self.task:
+        if policy.algo != self.kind:
+            raise ValueError(
+                f"{self.model_file}: this is a {LABELS[policy.algo]} model, not "
+                f"{LABELS[self.kind]}; pass it as {policy.algo}:{self.target}"
+            )
+        base = GOAL_BASE.get(self.task)
+        if policy.task != self.task and policy.task != base:
             raise ValueError(
                 f"{self.model_file}: this model was trained on {policy.task}, not {self.task}; "
                 f"pass --task {policy.task}, or a model of {self.task}"
             )
         if config is not None:
-            from simplecar_env.tasks import task_of as _task_of
-
-            want = _task_of(self.task).obs_dim(config)
-            got = policy.policy.observation_space.shape
-            if got != (want,):
+            task = task_of(policy.task)
+            own = config if policy.task == self.task else _base_config(config, task)
+            want = task.spaces(own)[0]
+            got = policy.policy.observation_space
+            if _shapes(got) != _shapes(want):
                 raise ValueError(
-                    f"{self.model_file}: this model takes observations of shape {got}, the env "
-                    f"config compared on gives ({want},) (a num_rays of its own?); compare it "
-                    "on the env config it was trained on"
+                    f"{self.model_file}: this model takes observations of shape {_shapes(got)}, "
+                    f"the env config compared on gives {_shapes(want)} (a num_rays of its "
+                    "own?); compare it on the env config it was trained on"
                 )
-        return policy
+        return policy if policy.task == self.task else OnGoalTask(policy)
 
     def __str__(self) -> str:
         return self.spec
 
 
+def _shapes(space: Any) -> Any:
+    """A space's shape, or a Dict's shapes by key."""
+    parts = getattr(space, "spaces", None)
+    if isinstance(parts, dict):
+        return {k: v.shape for k, v in parts.items()}
+    return space.shape
+
+
+def _base_config(config: EnvConfig, task: Any) -> EnvConfig:
+    """A goal task's config as its Box task's (the fields they share), for shape checks."""
+    from dataclasses import fields
+
+    names = {f.name for f in fields(task.config_class)}
+    return task.config_class(**{k: v for k, v in vars(config).items() if k in names})
+
+
 def parse_policy_spec(text: str, task: str = ENV_ID) -> PolicySpec:
-    """Parse ``controller[:NAME]`` or ``ppo[:PATH]`` for ``task``; bad specs raise ``ValueError``.
+    """Parse ``controller[:NAME]``, ``ppo[:PATH]``, ``sac[:PATH]`` or ``tqc[:PATH]`` for
+    ``task``; bad specs raise ``ValueError``.
 
     The error names the valid kinds, or the valid presets for an unknown preset name. A preset
-    is the task's (its own tuned gains), ``ppo`` alone the task's shipped model.
+    is the task's (its own tuned gains), ``ppo`` or ``sac`` alone the task's shipped model.
     """
     task = task_of(task).env_id
     if not isinstance(text, str) or not text.strip():
@@ -141,7 +196,7 @@ def parse_policy_spec(text: str, task: str = ENV_ID) -> PolicySpec:
     kind, sep, target = text.strip().partition(":")
     kind = kind.strip().lower()
     target = target.strip()
-    valid = "valid specs: controller[:PRESET], ppo[:PATH]"
+    valid = "valid specs: controller[:PRESET], ppo[:PATH], sac[:PATH], tqc[:PATH]"
     if kind not in KINDS:
         raise ValueError(f"unknown policy kind {echo(kind)} in {echo(text)}; {valid}")
     if sep and not target:
@@ -155,10 +210,15 @@ def parse_policy_spec(text: str, task: str = ENV_ID) -> PolicySpec:
                 f"presets: {', '.join(presets)}"
             )
         return PolicySpec(CONTROLLER, name, name, task)
-    shipped = SHIPPED_MODEL_DIRS[task]
-    if not target or Path(target).resolve() == shipped:
-        return PolicySpec(PPO, str(shipped), "PPO", task)
-    return PolicySpec(PPO, target, f"PPO ({_short_name(target)})", task)
+    shipped = shipped_dir(kind, task)
+    if not target and shipped is None:
+        raise ValueError(
+            f"no {LABELS[kind]} model ships for {task}; pass {kind}:PATH (a model of "
+            "`simplecar train`)"
+        )
+    if not target or (shipped is not None and Path(target).resolve() == shipped):
+        return PolicySpec(kind, str(shipped), LABELS[kind], task)
+    return PolicySpec(kind, target, f"{LABELS[kind]} ({_short_name(target)})", task)
 
 
 def _short_name(target: str) -> str:

@@ -15,10 +15,10 @@ from agents.compare import stats
 from agents.controller import DEFAULT_PRESET, TUNED, load_presets
 from agents.options import check_output_path, check_seed_range, option
 from agents.ppo.run import is_run_folder
-from agents.specs import CONTROLLER, PPO, PolicySpec, parse_policy_spec
+from agents.specs import CONTROLLER, LEARNED, PolicySpec, parse_policy_spec, shipped_dir
 from simplecar_env.config import EnvConfig, env_reference, resolve_config
 from simplecar_env.configfile import ConfigFile, shorten
-from simplecar_env.tasks import ENV_ID, TASK_IDS, task_of
+from simplecar_env.tasks import ENV_ID, TRAIN_TASK_IDS, task_of
 from simplecar_env.validate import check, echo, flag, integer
 
 __all__ = [
@@ -69,15 +69,17 @@ def check_out_folder(out: str | os.PathLike[str]) -> None:
 
 
 def default_policies(task: str = ENV_ID) -> tuple[str, ...]:
-    """Every shipped law preset of ``task``, in file order, then its shipped PPO model."""
-    return (*(f"{CONTROLLER}:{name}" for name in load_presets(task=task)), PPO)
+    """Every shipped law preset of ``task``, in file order, then its shipped models: PPO, and
+    on SimpleCarGoal-v0 also SAC + HER."""
+    learned = [kind for kind in LEARNED if shipped_dir(kind, task) is not None]
+    return (*(f"{CONTROLLER}:{name}" for name in load_presets(task=task)), *learned)
 
 
 @dataclass(frozen=True)
 class CompareConfig(ConfigFile):
     """One ``simplecar compare`` run. Loaded from YAML; flags override fields."""
 
-    task: str = option(ENV_ID, f"the env id to compare on: {', '.join(TASK_IDS)}")
+    task: str = option(ENV_ID, f"the env id to compare on: {', '.join(TRAIN_TASK_IDS)}")
     episodes: int = option(1000, "episodes per policy; episode k is reset(seed=SEED + k)")
     seed: int = option(
         0,
@@ -86,8 +88,8 @@ class CompareConfig(ConfigFile):
     )
     policies: tuple[str, ...] = option(
         (),
-        "a policy spec, controller[:PRESET] or ppo[:PATH], repeatable (none: every law preset "
-        "and the shipped PPO model, `ppo`)",
+        "a policy spec, controller[:PRESET], ppo[:PATH], sac[:PATH] or tqc[:PATH], repeatable "
+        "(none: every law preset and the shipped models, `ppo` and where one ships `sac`)",
         flag="--policy",
         metavar="SPEC",
     )

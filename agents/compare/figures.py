@@ -15,7 +15,7 @@ import numpy as np
 from agents.compare.config import CompareConfig
 from agents.compare.metrics import PolicyRun, gif_picks, goal_bearings
 from agents.plotting import policy_colors, save_figure
-from agents.specs import PPO, inference_threads
+from agents.specs import inference_threads
 from simplecar_env.config import EnvConfig
 from simplecar_env.dynamics import THETA, X, Y
 
@@ -45,9 +45,9 @@ def _describe_bearing(deg: float) -> str:
 def _line_widths(runs: Sequence[PolicyRun]) -> list[float]:
     """The laws' paths often coincide: earlier ones are drawn wider so each stays visible
     under the next; PPO paths go on top at a middle width."""
-    n_laws = sum(pr.spec.kind != PPO for pr in runs)
+    n_laws = sum(not pr.spec.learned for pr in runs)
     law_widths = iter(np.linspace(2.8, 1.4, n_laws) if n_laws > 1 else [2.0])
-    return [2.0 if pr.spec.kind == PPO else float(next(law_widths)) for pr in runs]
+    return [2.0 if pr.spec.learned else float(next(law_widths)) for pr in runs]
 
 
 def plot_trajectories(
@@ -145,7 +145,7 @@ def _draw_panel(
     _draw_layout(ax, first, k, env_config)
     for i, (pr, xy, color, lw) in enumerate(zip(runs, paths, colors, widths, strict=True)):
         r = pr.result
-        z = 3.5 if pr.spec.kind == PPO else 3.0
+        z = 3.5 if pr.spec.learned else 3.0
         ax.plot(xy[:, 0], xy[:, 1], color=color, lw=lw, alpha=0.95, zorder=z,
                 solid_capstyle="round")  # fmt: skip
         if r.success[k]:
@@ -236,7 +236,7 @@ def write_compare_gif(
     baseline = config.spec(config.baseline).spec
     base = next(pr for pr in runs if pr.spec.spec == baseline)
     others = [pr for pr in runs if pr is not base]
-    other = next((pr for pr in others if pr.spec.kind == PPO), others[0] if others else None)
+    other = next((pr for pr in others if pr.spec.learned), others[0] if others else None)
     pair = [base] if other is None else [base, other]
     recorder = Recorder(
         [(pr.label, pr.policy) for pr in pair],

@@ -32,7 +32,6 @@ from agents.compare.config import (
 )
 from agents.compare.metrics import BEARING_BINS, PolicyRun, paired_metrics, policy_metrics
 from agents.provenance import versions
-from agents.specs import PPO
 from simplecar_env.config import EnvConfig
 
 __all__ = ["bearing_rows", "markdown", "print_tables", "summarize", "table_rows", "write_tables"]
@@ -51,7 +50,7 @@ def summarize(
     for pr in runs:
         result = pr.result
         entry: dict[str, Any] = {"label": pr.label, "kind": pr.spec.kind, "spec": pr.spec.spec}
-        if pr.spec.kind == PPO:
+        if pr.spec.learned:
             entry["model"] = str(pr.spec.model_file)
         entry.update(policy_metrics(result, env_config.goal_radius, **boot))
         entry["paired"] = {

@@ -19,6 +19,7 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.vec_env import VecEnv, sync_envs_normalization
 
 from agents.evaluate import mean_time_to_goal
+from agents.ppo.buffer_io import save_buffer
 from agents.ppo.config import TrainConfig
 from agents.ppo.model_io import save_model, save_stats
 from agents.ppo.run import (
@@ -27,19 +28,22 @@ from agents.ppo.run import (
     CHECKPOINT_DIR,
     CHECKPOINT_PREFIX,
     EVALUATIONS_FILE,
+    KEEP_BUFFERS,
     EvalHistory,
     checkpoint_at,
+    list_checkpoints,
 )
 
 
 class RunCheckpointCallback(CheckpointCallback):
     """Save ``checkpoints/rl_model_<N>_steps.zip`` and its VecNormalize stats every ``save_freq``.
 
-    Checkpoints are taken between PPO iterations (at the start of a rollout), so each one is
-    the exact state after a whole number of updates and resuming repeats no half-collected
-    rollout: the first rollout boundary at or past each multiple of ``save_freq`` timesteps
-    (exactly on it when ``save_freq`` is a multiple of the rollout size). One is also saved
-    when training starts and when it ends, so a run always has one to resume from.
+    Checkpoints are taken between PPO iterations (at the start of a rollout; for SAC/TQC
+    between collection and update steps, with the replay buffer), so each one is the exact
+    state after a whole number of updates and resuming repeats no half-collected rollout:
+    the first rollout boundary at or past each multiple of ``save_freq`` timesteps (exactly
+    on it when ``save_freq`` is a multiple of the rollout size). One is also saved when
+    training starts and when it ends, so a run always has one to resume from.
 
     Args:
         save_freq: [timesteps] between checkpoints.
@@ -80,11 +84,17 @@ class RunCheckpointCallback(CheckpointCallback):
     def _save(self) -> None:
         checkpoint = checkpoint_at(self.run_dir, self.num_timesteps)
         vec_normalize = self.model.get_vec_normalize_env()
-        # Statistics first: a model file on disk always has its statistics beside it.
+        # Statistics and buffer first: a model file on disk always has them beside it.
         if vec_normalize is not None:
             save_stats(vec_normalize, checkpoint.vecnormalize)
+        buffer = getattr(self.model, "replay_buffer", None)
+        if buffer is not None:
+            save_buffer(buffer, checkpoint.replay_buffer)
         save_model(self.model, checkpoint.model, self.config)
         self.last_saved = self.num_timesteps
+        if buffer is not None:  # a buffer is large: keep the newest few
+            for old in list_checkpoints(self.run_dir)[:-KEEP_BUFFERS]:
+                old.replay_buffer.unlink(missing_ok=True)
         if self.verbose >= 2:
             print(f"Saved checkpoint {checkpoint.model}")
 

@@ -1,10 +1,13 @@
 """The typed configuration of ``simplecar train``, loaded from YAML (``configs/ppo.yaml``).
 
-Three frozen dataclasses: :class:`TrainConfig` (the run), :class:`PPOConfig` (the algorithm:
-every field but ``lr_schedule`` is a ``stable_baselines3.PPO`` argument of the same name) and
-:class:`PolicyConfig` (the MLP). Each refuses unknown keys and bad values at construction with
-a ``ValueError`` naming the field by its dotted path (``ppo.batch_size``). The defaults are the
-tuned values that ``configs/ppo.yaml`` spells out; a test keeps the two equal.
+Frozen dataclasses: :class:`TrainConfig` (the run, whose ``algo`` picks PPO, SAC or TQC),
+:class:`PPOConfig` (PPO: every field but ``lr_schedule`` is a ``stable_baselines3.PPO``
+argument of the same name), :class:`SACConfig` (SAC and TQC, the same way; TQC's own three
+fields are marked), :class:`HerConfig` (``HerReplayBuffer``) and :class:`PolicyConfig` (the
+MLP). Only the chosen algorithm's section is used; the others keep their defaults. Each
+refuses unknown keys and bad values at construction with a ``ValueError`` naming the field by
+its dotted path (``ppo.batch_size``). The defaults are the tuned values that
+``configs/ppo.yaml`` (and for SAC ``configs/sac_her.yaml``) spell out; a test keeps them equal.
 
 This module imports neither torch nor SB3, so configs can be checked cheaply.
 """
@@ -18,10 +21,13 @@ from typing import Any
 from agents.options import option
 from simplecar_env.config import EnvConfig, env_reference, resolve_config
 from simplecar_env.configfile import ConfigFile
-from simplecar_env.tasks import ENV_ID, TASK_IDS, task_of
+from simplecar_env.tasks import ENV_ID, GOAL_TASKS, TRAIN_TASK_IDS, task_of
 from simplecar_env.validate import check, choice, echo, flag, integer, number
 
 ACTIVATIONS = ("tanh", "relu")
+ALGOS = ("ppo", "sac", "tqc")  # tqc: sb3-contrib's TQC
+OFF_POLICY = ("sac", "tqc")
+GOAL_SELECTION = ("future", "final", "episode")
 LR_SCHEDULES = ("constant", "linear")
 DEVICES = ("cpu", "cuda", "auto")
 # The policy classes a config (and so a model file's manifest) may name: SB3's MLP and the
@@ -30,7 +36,13 @@ POLICY_CLASSES = (
     "MlpPolicy",
     "agents.ppo.networks.MirrorPolicy",
     "agents.ppo.networks.ScaledMlpPolicy",
+    "agents.ppo.networks.GoalPolicy",
+    "agents.ppo.networks.ScaledSACPolicy",
+    "agents.ppo.networks.GoalSACPolicy",
+    "agents.ppo.networks.ScaledTQCPolicy",
+    "agents.ppo.networks.GoalTQCPolicy",
 )
+MAX_BUFFER = 1 << 24  # replay buffer transitions: far above 1e5-step runs, bounded for memory
 # Upper limits: a model file's manifest names its network, and a width of 10**12 would ask for
 # memory before any weight is read. Far above what this env needs (64 × 64).
 MAX_LAYER_WIDTH = 1024
@@ -130,15 +142,109 @@ class PPOConfig(ConfigFile):
 
 
 @dataclass(frozen=True)
+class SACConfig(ConfigFile):
+    """SAC and TQC hyperparameters: ``SAC(...)`` / ``TQC(...)`` arguments of the same name.
+
+    The defaults are ``configs/sac_her.yaml``'s, measured on SimpleCarGoal-v0 with HER (the
+    README's ablation); ``n_quantiles``, ``top_quantiles_to_drop_per_net`` and ``n_critics``
+    are TQC's (``n_critics`` is SAC's too).
+    """
+
+    learning_rate: float = 1.0e-3  # Adam step size, constant
+    buffer_size: int = 200_000  # replay buffer capacity [transitions]
+    learning_starts: int = 1_000  # [timesteps] of random actions before the first update
+    batch_size: int = 256  # transitions per gradient step
+    tau: float = 0.05  # soft target update rate
+    gamma: float = 0.98  # discount factor
+    train_freq: int = 1  # [steps per car] between updates
+    gradient_steps: int = 1  # updates each time (-1: as many as steps collected)
+    ent_coef: float | str = "auto"  # entropy weight: a number, "auto" or "auto_<initial>"
+    n_critics: int = 2  # Q networks
+    n_quantiles: int = 25  # TQC: quantiles per critic
+    top_quantiles_to_drop_per_net: int = 2  # TQC: truncated quantiles per critic
+
+    _config_name = "TrainConfig.sac"
+    _key_prefix = "sac."
+
+    def __post_init__(self) -> None:
+        def field_(name: str, kind: Any, **bounds: Any) -> None:
+            check(self, name, kind, label=f"sac.{name}", **bounds)
+
+        field_("learning_rate", number, gt=0.0)
+        field_("buffer_size", integer, ge=1, le=MAX_BUFFER)
+        field_("learning_starts", integer, ge=0)
+        field_("batch_size", integer, ge=1)
+        field_("tau", number, gt=0.0, le=1.0)
+        field_("gamma", number, ge=0.0, le=1.0)
+        field_("train_freq", integer, ge=1)
+        if self.gradient_steps != -1:
+            field_("gradient_steps", integer, ge=1)
+        ent = self.ent_coef
+        if isinstance(ent, str):
+            head, _, initial = ent.partition("_")
+            ok = head == "auto"
+            if ok and initial:
+                try:
+                    ok = float(initial) > 0
+                except ValueError:
+                    ok = False
+            if not ok:
+                raise ValueError(
+                    f"sac.ent_coef must be a positive number, 'auto' or 'auto_<initial>' "
+                    f"(e.g. auto_0.1), got {echo(ent)}"
+                )
+        else:
+            field_("ent_coef", number, gt=0.0)
+        field_("n_critics", integer, ge=1, le=MAX_LAYERS)
+        field_("n_quantiles", integer, ge=1, le=MAX_LAYER_WIDTH)
+        field_("top_quantiles_to_drop_per_net", integer, ge=0)
+        if self.top_quantiles_to_drop_per_net >= self.n_quantiles:
+            raise ValueError(
+                f"sac.top_quantiles_to_drop_per_net ({self.top_quantiles_to_drop_per_net}) "
+                f"must be below sac.n_quantiles ({self.n_quantiles})"
+            )
+
+    def algorithm_kwargs(self, algo: str) -> dict[str, Any]:
+        """The ``SAC(...)`` or ``TQC(...)`` keyword arguments (the network's go to the policy)."""
+        kwargs = asdict(self)
+        for name in ("n_critics", "n_quantiles", "top_quantiles_to_drop_per_net"):
+            kwargs.pop(name)
+        if algo == "tqc":
+            kwargs["top_quantiles_to_drop_per_net"] = self.top_quantiles_to_drop_per_net
+        return kwargs
+
+
+@dataclass(frozen=True)
+class HerConfig(ConfigFile):
+    """Hindsight Experience Replay: SB3's ``HerReplayBuffer`` for SAC/TQC on a goal task."""
+
+    enabled: bool = False  # relabel with HER (``--her``); needs a goal-conditioned task
+    n_sampled_goal: int = 4  # relabelled goals per real one (a fraction 4/5 of each batch)
+    goal_selection_strategy: str = "future"  # future | final | episode
+
+    _config_name = "TrainConfig.her"
+    _key_prefix = "her."
+
+    def __post_init__(self) -> None:
+        check(self, "enabled", flag, label="her.enabled")
+        check(self, "n_sampled_goal", integer, ge=1, le=64, label="her.n_sampled_goal")
+        check(self, "goal_selection_strategy", choice, choices=GOAL_SELECTION,
+              label="her.goal_selection_strategy")  # fmt: skip
+
+
+@dataclass(frozen=True)
 class TrainConfig(ConfigFile):
     """One ``simplecar train`` run. Loaded from YAML; CLI flags override fields."""
 
     seed: int = option(0, "seeds python, numpy, torch and both envs; same seed, same run")
-    task: str = option(ENV_ID, f"the env id to train on: {', '.join(TASK_IDS)}")
+    task: str = option(ENV_ID, f"the env id to train on: {', '.join(TRAIN_TASK_IDS)}")
+    algo: str = option("ppo", "the algorithm: ppo, sac, or tqc (sb3-contrib's)")
     total_timesteps: int = option(2_000_000, "env steps to train for, summed over the cars")
     n_envs: int = option(64, "cars stepped together by the native vector env")
     env: str | dict[str, Any] | None = None  # EnvConfig: YAML path, mapping, or None (defaults)
-    ppo: PPOConfig = field(default_factory=PPOConfig)  # the algorithm's hyperparameters
+    ppo: PPOConfig = field(default_factory=PPOConfig)  # PPO's hyperparameters (algo: ppo)
+    sac: SACConfig = field(default_factory=SACConfig)  # SAC's and TQC's (algo: sac, tqc)
+    her: HerConfig = field(default_factory=HerConfig)  # HER for sac/tqc on a goal task
     policy: PolicyConfig = field(default_factory=PolicyConfig)  # the network
     normalize: bool = False  # VecNormalize obs (stats saved beside models); false: obs_scale
     normalize_reward: bool = False  # VecNormalize also scales rewards (needs normalize)
@@ -159,16 +265,50 @@ class TrainConfig(ConfigFile):
         task_of(self.task)  # ValueError naming the valid ids
         check(self, "total_timesteps", integer, ge=1, label="total_timesteps")
         check(self, "n_envs", integer, ge=1, le=MAX_ENVS, label="n_envs")
-        if isinstance(self.ppo, Mapping):
-            object.__setattr__(self, "ppo", PPOConfig.from_dict(self.ppo))
-        if isinstance(self.policy, Mapping):
-            object.__setattr__(self, "policy", PolicyConfig.from_dict(self.policy))
-        if not isinstance(self.ppo, PPOConfig):
-            raise ValueError(f"ppo must be a mapping, got {echo(self.ppo)}")
-        if not isinstance(self.policy, PolicyConfig):
-            raise ValueError(f"policy must be a mapping, got {echo(self.policy)}")
+        check(self, "algo", choice, choices=ALGOS, label="algo")
+        for name, cls in (("ppo", PPOConfig), ("sac", SACConfig), ("her", HerConfig),
+                          ("policy", PolicyConfig)):  # fmt: skip
+            value = getattr(self, name)
+            if isinstance(value, Mapping):
+                object.__setattr__(self, name, cls.from_dict(value))
+            elif not isinstance(value, cls):
+                raise ValueError(f"{name} must be a mapping, got {echo(value)}")
         object.__setattr__(self, "env", env_reference("env", self.env, self.task_spec.config_class))
         obs_dim = self.task_spec.obs_dim(self.env_config())
+        goal = self.goal_conditioned
+        if self.her.enabled and self.algo not in OFF_POLICY:
+            raise ValueError(
+                f"her.enabled: true needs algo sac or tqc (HER relabels a replay buffer), "
+                f"got algo {self.algo}"
+            )
+        if self.her.enabled and not goal:
+            raise ValueError(
+                f"her.enabled: true needs a goal-conditioned task ({', '.join(GOAL_TASKS)}), "
+                f"got {self.task}"
+            )
+        if self.policy.mirror and (goal or self.algo != "ppo"):
+            raise ValueError(
+                f"policy.mirror: true is PPO's on a Box task; set policy.mirror: false for "
+                f"algo {self.algo} on {self.task}"
+            )
+        if self.normalize and (goal or self.algo != "ppo"):
+            raise ValueError(
+                f"normalize: true is PPO's on a Box task; algo {self.algo} on {self.task} "
+                "scales observations by fixed divisors (policy.obs_scale) instead"
+            )
+        limit = self.env_config().max_episode_steps
+        if self.her.enabled and self.sac.learning_starts < self.n_envs * limit:
+            raise ValueError(
+                f"her.enabled: true needs sac.learning_starts >= n_envs · max_episode_steps "
+                f"({self.n_envs} · {limit} = {self.n_envs * limit}): HER samples only from "
+                f"finished episodes, and an episode may last {limit} steps; got "
+                f"{self.sac.learning_starts}"
+            )
+        if self.algo in OFF_POLICY and self.sac.batch_size > self.sac.buffer_size:
+            raise ValueError(
+                f"sac.batch_size ({self.sac.batch_size}) must not exceed sac.buffer_size "
+                f"({self.sac.buffer_size})"
+            )
         if self.policy.mirror and not self.normalize:
             try:
                 self.task_spec.mirror(self.env_config())
@@ -196,6 +336,8 @@ class TrainConfig(ConfigFile):
         check(self, "device", choice, choices=DEVICES, label="device")
         check(self, "progress_bar", flag, label="progress_bar")
         check(self, "verbose", integer, ge=0, label="verbose")
+        if self.algo != "ppo":
+            return
         rollout = self.rollout_size
         if rollout < 2:
             raise ValueError(f"n_envs · ppo.n_steps must be >= 2, got {rollout}")
@@ -211,9 +353,16 @@ class TrainConfig(ConfigFile):
         """The :class:`~simplecar_env.task.Task` trained on."""
         return task_of(self.task)
 
+    @property
+    def goal_conditioned(self) -> bool:
+        """Whether the task's observation is a goal-conditioned ``Dict`` (SimpleCarGoal-v0)."""
+        return bool(self.task_spec.dict_observation)
+
     def obs_divisors(self) -> list[float]:
-        """What the policy divides each observation entry by, without VecNormalize."""
-        bounds = self.task_spec.spaces(self.env_config())[0].high.astype(float).tolist()
+        """What the policy divides each observation entry by, without VecNormalize.
+
+        For a goal task, those of the flat observation: its ``observation`` part first."""
+        bounds = self.task_spec.observation_bounds(self.env_config())[1].astype(float).tolist()
         given = list(self.policy.obs_scale or ())
         return given + bounds[len(given) :]
 
@@ -250,11 +399,94 @@ class TrainConfig(ConfigFile):
 
 
 def policy_class_name(config: TrainConfig) -> str:
-    """The SB3 policy: ``MlpPolicy`` on VecNormalize'd input, else one of agents.ppo.networks."""
-    if config.normalize:
-        return "MlpPolicy"
-    name = "MirrorPolicy" if config.policy.mirror else "ScaledMlpPolicy"
-    return f"agents.ppo.networks.{name}"
+    """The SB3 policy: ``MlpPolicy`` on VecNormalize'd input, else one of agents.ppo.networks.
+
+    PPO: ``MirrorPolicy`` or ``ScaledMlpPolicy`` on a Box task, ``GoalPolicy`` on a goal task;
+    SAC/TQC: ``Scaled<SAC|TQC>Policy`` on a Box task, ``Goal<SAC|TQC>Policy`` on a goal task.
+    """
+    goal = config.goal_conditioned
+    if config.algo == "ppo":
+        if goal:
+            return "agents.ppo.networks.GoalPolicy"
+        if config.normalize:
+            return "MlpPolicy"
+        name = "MirrorPolicy" if config.policy.mirror else "ScaledMlpPolicy"
+        return f"agents.ppo.networks.{name}"
+    return f"agents.ppo.networks.{'Goal' if goal else 'Scaled'}{config.algo.upper()}Policy"
+
+
+def sac_her_config() -> TrainConfig:
+    """``configs/sac_her.yaml``: SAC + HER on SimpleCarGoal-v0 (a test keeps the two equal)."""
+    return TrainConfig(
+        task="SimpleCarGoal-v0",
+        algo="sac",
+        total_timesteps=100_000,
+        n_envs=1,
+        her=HerConfig(enabled=True),
+        policy=PolicyConfig(net_arch=(256, 256), activation="relu", mirror=False),
+        eval_freq=5_000,
+        checkpoint_freq=10_000,
+    )
+
+
+def _policy_kwargs(config: TrainConfig) -> str:
+    """The ``policy_kwargs`` string rl-zoo evaluates, for ``config``."""
+    pol = config.policy
+    activation = {"tanh": "nn.Tanh", "relu": "nn.ReLU"}[pol.activation]
+    if config.algo != "ppo":
+        text = f"dict(net_arch={list(pol.net_arch)}, activation_fn={activation}, "
+        text += f"n_critics={config.sac.n_critics}, "
+        if config.algo == "tqc":
+            text += f"n_quantiles={config.sac.n_quantiles}, "
+        return text + f"features_extractor_kwargs=dict(divisors={_zoo_divisors(config)}))"
+    text = (
+        f"dict(net_arch={list(pol.net_arch)}, activation_fn={activation}, "
+        f"log_std_init={pol.log_std_init!r}, ortho_init={pol.ortho_init}"
+    )
+    if not config.normalize and pol.obs_scale is not None:
+        text += f", features_extractor_kwargs=dict(divisors={_zoo_divisors(config)})"
+    return text + ")"
+
+
+def _zoo_divisors(config: TrainConfig) -> list[float]:
+    divisors = config.obs_divisors()
+    if config.goal_conditioned:
+        return divisors[: dict(config.task_spec.dict_observation)["observation"]]
+    return divisors
+
+
+def rl_zoo_off_policy_hyperparams(config: TrainConfig) -> dict[str, Any]:
+    """The rl-baselines3-zoo entry (``configs/rl_zoo/sac.yml``, ``tqc.yml``) of a SAC/TQC
+    ``config`` on the registered env: the same hyperparameters, HER and network."""
+    if config.algo not in OFF_POLICY:
+        raise ValueError(f"algo must be sac or tqc, got {config.algo}")
+    if config.env is not None and config.env_config() != config.task_spec.config_class():
+        raise ValueError(f"rl-zoo trains the registered {config.task}; env must be the default")
+    s = config.sac
+    entry: dict[str, Any] = {
+        "n_envs": config.n_envs,
+        "n_timesteps": float(config.total_timesteps),
+        "policy": policy_class_name(config),
+        "learning_rate": s.learning_rate,
+        "buffer_size": s.buffer_size,
+        "learning_starts": s.learning_starts,
+        "batch_size": s.batch_size,
+        "tau": s.tau,
+        "gamma": s.gamma,
+        "train_freq": s.train_freq,
+        "gradient_steps": s.gradient_steps,
+        "ent_coef": s.ent_coef,
+    }
+    if config.algo == "tqc":
+        entry["top_quantiles_to_drop_per_net"] = s.top_quantiles_to_drop_per_net
+    if config.her.enabled:
+        entry["replay_buffer_class"] = "HerReplayBuffer"
+        entry["replay_buffer_kwargs"] = (
+            f"dict(goal_selection_strategy={config.her.goal_selection_strategy!r}, "
+            f"n_sampled_goal={config.her.n_sampled_goal})"
+        )
+    entry["policy_kwargs"] = _policy_kwargs(config)
+    return entry
 
 
 def rl_zoo_hyperparams(config: TrainConfig) -> dict[str, Any]:
@@ -268,17 +500,11 @@ def rl_zoo_hyperparams(config: TrainConfig) -> dict[str, Any]:
         raise ValueError(f"the rl-zoo entry is SimpleCar-v0's; task must be it, got {config.task}")
     if config.env is not None and config.env_config() != EnvConfig():
         raise ValueError("rl-zoo trains the registered SimpleCar-v0; env must be the default")
+    if config.algo != "ppo":
+        raise ValueError("rl_zoo_hyperparams is PPO's; rl_zoo_off_policy_hyperparams SAC's/TQC's")
     p = config.ppo
     lr: Any = p.learning_rate if p.lr_schedule == "constant" else f"lin_{p.learning_rate!r}"
-    activation = {"tanh": "nn.Tanh", "relu": "nn.ReLU"}[config.policy.activation]
-    pol = config.policy
-    policy_kwargs = (
-        f"dict(net_arch={list(pol.net_arch)}, activation_fn={activation}, "
-        f"log_std_init={pol.log_std_init!r}, ortho_init={pol.ortho_init}"
-    )
-    if not config.normalize and pol.obs_scale is not None:
-        policy_kwargs += f", features_extractor_kwargs=dict(divisors={config.obs_divisors()})"
-    policy_kwargs += ")"
+    policy_kwargs = _policy_kwargs(config)
     entry: dict[str, Any] = {
         "n_envs": config.n_envs,
         "n_timesteps": float(config.total_timesteps),

@@ -1,4 +1,5 @@
-"""A trained PPO model as a plain policy: ``predict`` with the training's obs normalisation.
+"""A trained model (PPO, SAC, TQC) as a plain policy: ``predict`` with the training's obs
+normalisation.
 
 Evaluation must see observations scaled exactly as in training, with the statistics frozen
 (SB3's ``VecNormalize`` with ``training=False``): refitting them at evaluation time changes
@@ -29,10 +30,12 @@ __all__ = ["PPOPolicy"]
 
 
 class PPOPolicy(Policy):
-    """``predict(obs, state, episode_start, deterministic)`` over a PPO network (SB3 signature).
+    """``predict(obs, state, episode_start, deterministic)`` over a trained network (SB3's
+    signature): PPO's actor-critic, or SAC's/TQC's actor (the class keeps PPO's name, which
+    it had first; :attr:`algo` says which).
 
     Attributes:
-        policy: the SB3 actor-critic (a torch module), in evaluation mode.
+        policy: the SB3 policy (a torch module), in evaluation mode.
         normalizer: the frozen observation statistics, or None.
         num_timesteps: how long the model was trained [timesteps].
         path: the model file.
@@ -118,12 +121,21 @@ class PPOPolicy(Policy):
         return cls(model.policy, normalizer, model_path, model.num_timesteps)
 
     @property
+    def algo(self) -> str:
+        """``"ppo"``, ``"sac"`` or ``"tqc"`` (PPO for files older than the off-policy support)."""
+        return self.train_config.algo if self.train_config is not None else "ppo"
+
+    @property
     def task(self) -> str:
         """The env id it was trained on (SimpleCar-v0 for files older than the task suite)."""
         return self.train_config.task if self.train_config is not None else "SimpleCar-v0"
 
     def act(self, observation: np.ndarray, deterministic: bool = True) -> np.ndarray:
         """The action for an observation of its task, or a batch; no recurrent state."""
+        if isinstance(observation, dict):  # a goal task's
+            obs: Any = {k: np.asarray(v, dtype=np.float32) for k, v in observation.items()}
+            action, _ = self.policy.predict(obs, deterministic=deterministic)
+            return np.clip(action, -1.0, 1.0)
         obs = np.asarray(observation, dtype=np.float32)
         if self.normalizer is not None:
             obs = self.normalizer.normalize_obs(obs)

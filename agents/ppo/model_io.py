@@ -63,7 +63,14 @@ STATS_FORMAT = "simplecar-vecnormalize/1"
 MAX_MANIFEST_BYTES = 1 << 20  # a manifest is a config, a few KB: refuse anything huge
 MAX_ARCHIVE_BYTES = 1 << 28  # unpacked; the largest network a config allows is ~70 MB
 MAX_ENTRIES = 64
-PARAMETER_ENTRIES = ("policy", "policy.optimizer")  # what PPO saves and set_parameters takes
+# What each algorithm saves and set_parameters takes (SAC/TQC also save their entropy
+# coefficient as the tensor dict "pytorch_variables"; SB3's loader restores it by hand).
+PARAMETER_ENTRIES = {
+    "ppo": ("policy", "policy.optimizer"),
+    "sac": ("policy", "actor.optimizer", "critic.optimizer", "ent_coef_optimizer"),
+    "tqc": ("policy", "actor.optimizer", "critic.optimizer", "ent_coef_optimizer"),
+}
+VARIABLES_ENTRY = "pytorch_variables"
 MAX_STATS_BYTES = 1 << 24
 TRUST_FLAG = "--trust-pickle"
 
@@ -90,7 +97,7 @@ def save_model(model: Any, path: str | os.PathLike[str], config: TrainConfig) ->
     model.save(buffer)
     manifest = {
         "format": MODEL_FORMAT,
-        "algo": "PPO",
+        "algo": config.algo.upper(),
         "policy": policy_class_name(config),
         "num_timesteps": int(model.num_timesteps),
         "config": config.resolved().to_dict(),
@@ -154,7 +161,7 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
             raise _corrupt(path, exc) from None
     if not isinstance(data, dict) or data.get("format") != MODEL_FORMAT:
         raise ValueError(f"{path}: {MANIFEST} is not a {MODEL_FORMAT} manifest")
-    policy, steps = data.get("policy"), data.get("num_timesteps")
+    policy, steps, algo = data.get("policy"), data.get("num_timesteps"), data.get("algo", "PPO")
     if policy not in POLICY_CLASSES:
         raise ValueError(f"{path}: policy {echo(policy)} is not one of {list(POLICY_CLASSES)}")
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
@@ -169,6 +176,8 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
         raise ValueError(f"{path}: the manifest's config: {exc}") from None
     if policy_class_name(config) != policy:
         raise ValueError(f"{path}: policy {policy} does not match its config")
+    if algo != config.algo.upper():
+        raise ValueError(f"{path}: algo {echo(algo)} does not match its config's {config.algo}")
     return Manifest(path, policy, steps, config)
 
 
@@ -188,21 +197,25 @@ def archive_timesteps(path: str | os.PathLike[str]) -> int:
     return steps
 
 
-def load_parameters(path: str | os.PathLike[str], device: str = "cpu") -> dict[str, Any]:
-    """The state dicts of the archive (``policy``, ``policy.optimizer``), as weights only.
+def load_parameters(
+    path: str | os.PathLike[str], device: str = "cpu", algo: str = "ppo"
+) -> dict[str, Any]:
+    """The state dicts of the archive (``policy`` and the optimisers'), as weights only.
 
-    Each ``.pth`` entry goes through ``torch.load(weights_only=True)``, whose unpickler
-    builds tensors and plain containers and refuses everything else; the pickled ``data``
-    entry is never read.
+    For ``algo`` sac/tqc also ``pytorch_variables``, the entropy coefficient's tensor. Each
+    ``.pth`` entry goes through ``torch.load(weights_only=True)``, whose unpickler builds
+    tensors and plain containers and refuses everything else; the pickled ``data`` entry is
+    never read.
     """
     import torch
 
     path = Path(path)
     params: dict[str, Any] = {}
+    wanted = PARAMETER_ENTRIES[algo] + ((VARIABLES_ENTRY,) if algo != "ppo" else ())
     with _open_archive(path) as archive:
         for name in archive.namelist():
             stem, suffix = os.path.splitext(name)
-            if suffix != ".pth" or stem not in PARAMETER_ENTRIES:  # PPO saves no variables
+            if suffix != ".pth" or stem not in wanted:
                 continue
             try:
                 blob = io.BytesIO(archive.read(name))
@@ -213,16 +226,25 @@ def load_parameters(path: str | os.PathLike[str], device: str = "cpu") -> dict[s
                 ) from None
     if not isinstance(params.get("policy"), dict):
         raise ValueError(f"PPO model file has no policy parameters: {path}")
+    variables = params.get(VARIABLES_ENTRY, {})
+    if not isinstance(variables, dict) or not all(
+        isinstance(v, torch.Tensor) and v.is_floating_point() and bool(torch.isfinite(v).all())
+        for v in variables.values()
+    ):
+        raise ValueError(f"{path}: {VARIABLES_ENTRY} must hold finite tensors")
     return params
 
 
 def build_policy(config: TrainConfig, device: str = "cpu") -> Any:
-    """A fresh SB3 actor-critic for ``config``: spaces from its env, network from its policy."""
+    """A fresh SB3 policy for ``config``: spaces from its env, network from its policy.
+
+    PPO's actor-critic, or SAC's/TQC's actor and critics (with their target critic).
+    """
     from agents.ppo.networks import policy_class
-    from agents.ppo.train import ppo_kwargs
+    from agents.ppo.train import algorithm_kwargs
 
     observation_space, action_space = config.task_spec.spaces(config.env_config())
-    kwargs = ppo_kwargs(config)
+    kwargs = algorithm_kwargs(config)
     policy = policy_class(policy_class_name(config))(
         observation_space, action_space, lambda _: 0.0, **kwargs["policy_kwargs"]
     )
@@ -251,7 +273,7 @@ def load_policy(path: str | os.PathLike[str], device: str = "cpu") -> tuple[Any,
     """The trained policy network of model file ``path`` and its manifest, as data only."""
     manifest = load_manifest(path)
     policy = build_policy(manifest.config, device)
-    fit_parameters(policy, load_parameters(path, device), Path(path))
+    fit_parameters(policy, load_parameters(path, device, manifest.config.algo), Path(path))
     policy.set_training_mode(False)
     return policy, manifest
 

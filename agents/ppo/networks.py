@@ -20,6 +20,11 @@ local optimum; nothing about the environment or the reward changes.
 
 The mirror must act on raw observations (VecNormalize's mean shift would break it), so the
 policy scales them itself by fixed constants, the observation-space bounds.
+
+The goal-conditioned tasks' networks (PPO's :class:`GoalPolicy`, SAC's and TQC's
+``Goal*Policy``) read the ``Dict`` observation through :class:`GoalFeatures`, which
+recomputes the goal offset from the (possibly relabelled) goals; the ``Scaled*Policy``
+classes are SAC's and TQC's on the Box tasks.
 """
 
 from __future__ import annotations
@@ -29,10 +34,12 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import torch as th
+from sb3_contrib.tqc.policies import TQCPolicy
 from stable_baselines3.common.distributions import Distribution
-from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs
+from stable_baselines3.sac.policies import SACPolicy
 
 from simplecar_env.dynamics import ACTION_DIM, FORCE
 from simplecar_env.reach import (
@@ -180,12 +187,118 @@ class MirrorPolicy(ScaledMlpPolicy):
         return super().predict_values(self._canonical(obs)[0])
 
 
-def policy_class(name: str) -> type[ActorCriticPolicy]:
+# -- goal-conditioned tasks and off-policy algorithms ------------------------------------
+
+
+class GoalFeatures(BaseFeaturesExtractor):
+    """The goal-conditioned ``Dict`` observation as the Box task's, the goal offset recomputed.
+
+    SimpleCarGoal-v0's ``observation`` is SimpleCar-v0's (x, y, cos θ, sin θ, v, ω, dx, dy),
+    whose goal offset (dx, dy) points at the episode's goal. HER replaces ``desired_goal``
+    with a goal the car reached later, and leaves ``observation`` as it was: a network that
+    read (dx, dy) would be told two different goals. So this extractor drops them and
+    computes the offset from the goals it is given, in the car's frame, as the env does::
+
+        (dx, dy) = R(−θ) · (desired_goal − achieved_goal)[:2]
+
+    and for SimpleCarArriveGoal-v0 also the speed error (g_v − a_v). Every entry is divided
+    by a fixed divisor (``divisors``: those of the Box task's 8 entries, default their bounds;
+    the speed error by the speed bound): a function of the given goals only, so relabelled
+    transitions are seen exactly as real ones with that goal.
+    """
+
+    scale: th.Tensor
+
+    def __init__(self, observation_space: gym.spaces.Dict, divisors: Any = None) -> None:
+        parts = getattr(observation_space, "spaces", None)
+        if not isinstance(parts, dict) or set(parts) != {"observation", "achieved_goal",
+                                                         "desired_goal"}:  # fmt: skip
+            raise ValueError(
+                "GoalFeatures takes a goal-conditioned Dict(observation, achieved_goal, "
+                f"desired_goal) space, got {observation_space}"
+            )
+        obs_space, goal_space = parts["observation"], parts["desired_goal"]
+        self.goal_size = int(goal_space.shape[0])
+        if obs_space.shape[0] < OBS_DIM or self.goal_size not in (2, 3):
+            raise ValueError(f"GoalFeatures: unexpected goal-conditioned space {observation_space}")
+        self.extra = int(obs_space.shape[0]) - OBS_DIM  # entries after the goal offset (rays)
+        width = OBS_DIM + self.extra + (self.goal_size - 2)
+        super().__init__(observation_space, features_dim=width)
+        high = np.asarray(obs_space.high, dtype=np.float32)
+        div = high.copy() if divisors is None else np.asarray(divisors, dtype=np.float32)
+        if div.shape == (OBS_DIM,) and self.extra:
+            div = np.concatenate([div, high[OBS_DIM:]])
+        speed = np.asarray(goal_space.high, dtype=np.float32)[2:]
+        div = np.concatenate([div.reshape(-1), speed])
+        if div.shape != (width,) or not np.all(np.isfinite(div)) or np.any(div <= 0):
+            raise ValueError(
+                f"GoalFeatures needs {OBS_DIM + self.extra} finite, positive divisors, "
+                f"got {divisors!r}"
+            )
+        self.register_buffer("scale", th.as_tensor(1.0 / div))
+
+    def forward(self, observations: dict[str, th.Tensor]) -> th.Tensor:  # type: ignore[override]
+        obs = observations["observation"]
+        achieved, desired = observations["achieved_goal"], observations["desired_goal"]
+        gap = desired - achieved
+        c, s = obs[:, OBS_COS], obs[:, OBS_SIN]
+        dx = c * gap[:, 0] + s * gap[:, 1]
+        dy = c * gap[:, 1] - s * gap[:, 0]
+        parts = [obs[:, :OBS_GOAL_DX], dx[:, None], dy[:, None], obs[:, OBS_DIM:], gap[:, 2:]]
+        return th.cat(parts, dim=1) * self.scale
+
+
+class GoalPolicy(ActorCriticPolicy):
+    """PPO's actor-critic on a goal-conditioned task, through :class:`GoalFeatures`."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("features_extractor_class", GoalFeatures)
+        super().__init__(*args, **kwargs)
+
+
+class ScaledSACPolicy(SACPolicy):
+    """SB3's SAC ``MlpPolicy`` on raw observations scaled by :class:`ScaledObservation`."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("features_extractor_class", ScaledObservation)
+        super().__init__(*args, **kwargs)
+
+
+class GoalSACPolicy(SACPolicy):
+    """SB3's SAC policy on a goal-conditioned task, through :class:`GoalFeatures`."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("features_extractor_class", GoalFeatures)
+        super().__init__(*args, **kwargs)
+
+
+class ScaledTQCPolicy(TQCPolicy):
+    """sb3-contrib's TQC ``MlpPolicy`` on raw observations scaled by :class:`ScaledObservation`."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("features_extractor_class", ScaledObservation)
+        super().__init__(*args, **kwargs)
+
+
+class GoalTQCPolicy(TQCPolicy):
+    """sb3-contrib's TQC policy on a goal-conditioned task, through :class:`GoalFeatures`."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("features_extractor_class", GoalFeatures)
+        super().__init__(*args, **kwargs)
+
+
+def policy_class(name: str) -> type[BasePolicy]:
     """The class of a :data:`~agents.ppo.config.POLICY_CLASSES` name: the one allowlist."""
-    classes: dict[str, type[ActorCriticPolicy]] = {
+    classes: dict[str, type[BasePolicy]] = {
         "MlpPolicy": ActorCriticPolicy,
         "agents.ppo.networks.MirrorPolicy": MirrorPolicy,
         "agents.ppo.networks.ScaledMlpPolicy": ScaledMlpPolicy,
+        "agents.ppo.networks.GoalPolicy": GoalPolicy,
+        "agents.ppo.networks.ScaledSACPolicy": ScaledSACPolicy,
+        "agents.ppo.networks.GoalSACPolicy": GoalSACPolicy,
+        "agents.ppo.networks.ScaledTQCPolicy": ScaledTQCPolicy,
+        "agents.ppo.networks.GoalTQCPolicy": GoalTQCPolicy,
     }
     if name not in classes:
         raise ValueError(f"policy {name!r} is not one of {sorted(classes)}")

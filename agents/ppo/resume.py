@@ -25,8 +25,10 @@ from pathlib import Path
 from typing import Any
 
 from agents.compare.config import is_compare_folder
-from agents.ppo.config import TrainConfig
+from agents.ppo.buffer_io import load_buffer, restore_buffer
+from agents.ppo.config import OFF_POLICY, TrainConfig
 from agents.ppo.model_io import (
+    VARIABLES_ENTRY,
     UntrustedFileError,
     archive_timesteps,
     build_policy,
@@ -107,6 +109,7 @@ class ResumePlan:
     timesteps: int = 0  # the checkpoint's count
     params: dict[str, Any] = field(default_factory=dict, repr=False)  # its state dicts
     stats: Any = field(default=None, repr=False)  # its statistics: .npz arrays or (rms, rms)
+    buffer: Any = field(default=None, repr=False)  # SAC/TQC: its replay buffer's arrays
 
     @property
     def start(self) -> int:
@@ -130,8 +133,11 @@ def _read_checkpoint(checkpoint: Checkpoint, cfg: TrainConfig, trust_pickle: boo
         check_same_run(manifest.config, cfg, where=f"checkpoint {checkpoint.model.name}")
     if steps != checkpoint.timesteps:
         raise ValueError(f"{checkpoint.model}: it says {steps} timesteps, its name otherwise")
-    params = load_parameters(checkpoint.model, cfg.device)
+    params = load_parameters(checkpoint.model, cfg.device, cfg.algo)
     fit_parameters(build_policy(cfg, cfg.device), params, checkpoint.model)
+    buffer = None
+    if cfg.algo in OFF_POLICY:  # a checkpoint without its replay buffer cannot go on exactly
+        buffer = load_buffer(checkpoint.replay_buffer)
     stats: Any = None
     if cfg.normalize:
         legacy = vecnormalize_path(checkpoint.model, LEGACY_STATS_SUFFIX)
@@ -147,7 +153,7 @@ def _read_checkpoint(checkpoint: Checkpoint, cfg: TrainConfig, trust_pickle: boo
                 f"checkpoint {checkpoint.model} has no normalisation statistics "
                 f"{checkpoint.vecnormalize}"
             )
-    return ResumePlan(checkpoint, False, (), steps, params, stats)
+    return ResumePlan(checkpoint, False, (), steps, params, stats, buffer)
 
 
 def plan_resume(run_dir: Path, cfg: TrainConfig, *, trust_pickle: bool = False) -> ResumePlan:
@@ -192,7 +198,7 @@ def plan_resume(run_dir: Path, cfg: TrainConfig, *, trust_pickle: bool = False) 
             "was not written: finishing the run"
         )
     return ResumePlan(read.checkpoint, finish, tuple(notes), read.timesteps, read.params,
-                      read.stats)  # fmt: skip
+                      read.stats, read.buffer)  # fmt: skip
 
 
 def _final_model_steps(run_dir: Path) -> int:
@@ -214,8 +220,9 @@ def load_checkpoint(
 ) -> Any:
     """The model of ``plan``'s checkpoint around ``venv``, ready to go on training.
 
-    ``build(env)`` makes a fresh PPO for the run's config; the parameters and optimiser state
-    the plan read are loaded into it, and its timestep count restored.
+    ``build(env)`` makes a fresh model for the run's config; the parameters and optimiser
+    state the plan read are loaded into it, and its timestep count restored; for SAC/TQC also
+    the entropy coefficient and the replay buffer (whose unfinished episodes end there).
     """
     env = venv
     if cfg.normalize:
@@ -225,6 +232,21 @@ def load_checkpoint(
         else:  # old pickled statistics, read by _read_checkpoint only under trust_pickle
             env.obs_rms, env.ret_rms = plan.stats
     model = build(env)
-    model.set_parameters(plan.params, exact_match=True)
+    params = dict(plan.params)
+    variables = params.pop(VARIABLES_ENTRY, {})
+    model.set_parameters(params, exact_match=True)
+    if cfg.algo in OFF_POLICY:
+        expected = set(model._get_torch_save_params()[1])
+        if set(variables) != expected:
+            raise ValueError(
+                f"{plan.checkpoint.model}: {VARIABLES_ENTRY} holds {sorted(variables)}, "  # type: ignore[union-attr]
+                f"the model {sorted(expected)}"
+            )
+        for name, value in variables.items():
+            target = getattr(model, name)
+            if target.shape != value.shape:
+                raise ValueError(f"{plan.checkpoint.model}: {name} has the wrong shape")  # type: ignore[union-attr]
+            target.data.copy_(value.data)
+        restore_buffer(model.replay_buffer, plan.buffer, plan.checkpoint.replay_buffer)  # type: ignore[union-attr]
     model.num_timesteps = plan.timesteps
     return model

@@ -1,4 +1,5 @@
-"""rl-baselines3-zoo hyperparameters for SimpleCar-v0, as a module rl-zoo imports from anywhere.
+"""rl-baselines3-zoo hyperparameters, as a module rl-zoo imports from anywhere: PPO on
+SimpleCar-v0 and SAC + HER on SimpleCarGoal-v0 (TQC + HER: :mod:`agents.ppo.rl_zoo_tqc`).
 
 rl_zoo3's ``ExperimentManager`` reads a ``--conf-file`` that ends in neither ``.yml`` nor
 ``.py`` with ``importlib.import_module(name).hyperparams``, so
@@ -6,7 +7,9 @@ rl_zoo3's ``ExperimentManager`` reads a ``--conf-file`` that ends in neither ``.
     python -m rl_zoo3.train --algo ppo --env SimpleCar-v0 --gym-packages simplecar_env \\
         --conf-file agents.ppo.rl_zoo
 
-works from any folder and from a wheel, where a relative ``configs/rl_zoo/ppo.yml`` does not.
+works from any folder and from a wheel, where a relative ``configs/rl_zoo/ppo.yml`` does not;
+``--algo sac --env SimpleCarGoal-v0`` takes the SAC + HER entry the same way (rl-zoo picks the
+entry by env id, so TQC's, for the same env, lives in its own module).
 rl-zoo's ``record_video`` has no ``--gym-packages`` (and looks its ``--env`` up in the registry
 before any ``gym.make``, so ``simplecar_env:SimpleCar-v0`` fails there too):
 ``python -m agents.ppo.rl_zoo record_video ARGS`` runs ``rl_zoo3.record_video`` with the env
@@ -36,7 +39,12 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
-from agents.ppo.config import TrainConfig, rl_zoo_hyperparams
+from agents.ppo.config import (
+    TrainConfig,
+    rl_zoo_hyperparams,
+    rl_zoo_off_policy_hyperparams,
+    sac_her_config,
+)
 from simplecar_env import ENV_ID
 
 N_ENVS = 8  # rl-zoo's envs per rollout; see the module docstring for why not TrainConfig's 64
@@ -52,8 +60,13 @@ def zoo_train_config(config: TrainConfig | None = None, n_envs: int = N_ENVS) ->
 
 
 def zoo_hyperparams(config: TrainConfig | None = None) -> dict[str, dict[str, Any]]:
-    """rl-zoo's ``{env id: entry}`` mapping for ``config`` (default: the shipped one)."""
-    return {ENV_ID: rl_zoo_hyperparams(zoo_train_config(config))}
+    """rl-zoo's ``{env id: entry}`` mapping: ``config``'s (default: the shipped PPO one) on
+    SimpleCar-v0, and configs/sac_her.yaml's on SimpleCarGoal-v0."""
+    goal = sac_her_config()
+    return {
+        ENV_ID: rl_zoo_hyperparams(zoo_train_config(config)),
+        goal.task: rl_zoo_off_policy_hyperparams(goal),
+    }
 
 
 # What rl-zoo reads. It edits the entry in place as it preprocesses it, harmless in its

@@ -11,7 +11,8 @@ A run folder holds::
     best_model.zip         the best evaluated model   best_vecnormalize.npz  its obs statistics
     evaluations.npz        SB3's EvalCallback format: timesteps, results, ep_lengths, successes
     checkpoints/           rl_model_<N>_steps.zip + rl_model_vecnormalize_<N>_steps.npz
-    tb/                    TensorBoard logs (one PPO_1 folder, continued across resumes)
+                           (SAC/TQC: + rl_model_replay_buffer_<N>_steps.npz, the last two)
+    tb/                    TensorBoard logs (one PPO_1, SAC_1 or TQC_1, continued on resume)
     learning_curve.png     eval success rate, return and time to goal vs timesteps
 
 Models and statistics are data, never pickles (:mod:`agents.ppo.model_io`). Every file is
@@ -38,7 +39,7 @@ from agents.ppo.config import PolicyConfig, PPOConfig, TrainConfig
 from simplecar_env.config import EnvConfig
 from simplecar_env.configfile import read_yaml
 from simplecar_env.dynamics import CarParams
-from simplecar_env.tasks import ENV_ID, TASKS
+from simplecar_env.tasks import ALL_TASKS, ENV_ID
 
 try:  # POSIX; elsewhere a run folder is not locked (see run_lock)
     import fcntl
@@ -50,6 +51,8 @@ COMMAND_FILE = "command.txt"
 MODEL_FILE = "model.zip"
 BEST_MODEL_FILE = "best_model.zip"
 STATS_SUFFIX = ".npz"  # normalisation statistics; ".pkl" is the old, pickled format
+BUFFER_SUFFIX = ".npz"  # an off-policy checkpoint's replay buffer
+KEEP_BUFFERS = 2  # replay buffers kept: the newest checkpoint's and one to fall back to
 LEGACY_STATS_SUFFIX = ".pkl"
 VECNORMALIZE_FILE = "vecnormalize" + STATS_SUFFIX
 BEST_VECNORMALIZE_FILE = "best_vecnormalize" + STATS_SUFFIX
@@ -166,11 +169,18 @@ def vecnormalize_path(model_path: str | os.PathLike[str], suffix: str = STATS_SU
 
 @dataclass(frozen=True)
 class Checkpoint:
-    """A saved training state: the model and, if normalised, its VecNormalize statistics."""
+    """A saved training state: the model and, if normalised, its VecNormalize statistics;
+    for SAC/TQC also its replay buffer (:mod:`agents.ppo.buffer_io`)."""
 
     timesteps: int
     model: Path
     vecnormalize: Path
+
+    @property
+    def replay_buffer(self) -> Path:
+        """``rl_model_replay_buffer_<N>_steps.npz`` (SB3's name, as data, not a pickle)."""
+        name = f"{CHECKPOINT_PREFIX}_replay_buffer_{self.timesteps}_steps{BUFFER_SUFFIX}"
+        return self.model.parent / name
 
 
 def checkpoint_at(run_dir: str | os.PathLike[str], timesteps: int) -> Checkpoint:
@@ -220,7 +230,7 @@ _SECTIONS: dict[type, dict[str, type]] = {
 
 # Keys a later version added, with the value every file written before it meant: a run folder
 # or model of version 0.1 trained SimpleCar-v0, the only task there was.
-ADDED_KEYS: dict[type, frozenset[str]] = {TrainConfig: frozenset({"task"})}
+ADDED_KEYS: dict[type, frozenset[str]] = {TrainConfig: frozenset({"task", "algo", "sac", "her"})}
 
 
 def missing_keys(cls: type, data: Any, prefix: str = "") -> list[str]:
@@ -235,7 +245,7 @@ def missing_keys(cls: type, data: Any, prefix: str = "") -> list[str]:
     sections = dict(_SECTIONS.get(EnvConfig if issubclass(cls, EnvConfig) else cls, {}))
     if cls is TrainConfig:  # the env section is the task's config, SimpleCar-v0's or another
         name = data.get("task", ENV_ID)
-        task = TASKS.get(name) if isinstance(name, str) else None
+        task = ALL_TASKS.get(name) if isinstance(name, str) else None
         sections["env"] = task.config_class if task is not None else EnvConfig
     missing = []
     for f in fields(cls):

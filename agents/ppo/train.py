@@ -1,12 +1,16 @@
-"""``simplecar train``: PPO (stable-baselines3) on the native vector env, into a run folder.
+"""``simplecar train``: PPO, SAC or TQC (SB3) on the native vector env, into a run folder.
 
     simplecar train --config configs/ppo.yaml [--seed N] [--total-timesteps N] [--n-envs N]
+                    [--task ID] [--algo ppo|sac|tqc] [--her]
                     [--run-dir DIR] [--set KEY=VALUE ...] [--no-progress-bar]
+    simplecar train --config configs/sac_her.yaml      (SAC + HER on SimpleCarGoal-v0)
     simplecar train --resume RUN_DIR [--total-timesteps N]
     python -m agents.ppo.train ...                  (the same)
 
-The config is a :class:`~agents.ppo.config.TrainConfig` from YAML; flags override it. The
-training env is :class:`~agents.ppo.vec_env.SimpleCarVecEnv` in ``VecMonitor``, then
+The config is a :class:`~agents.ppo.config.TrainConfig` from YAML; flags override it
+(``--her`` is ``--set her.enabled=true``). SAC and TQC checkpoints carry their replay buffer
+as data (:mod:`agents.ppo.buffer_io`), so a resumed off-policy run goes on with what it had
+collected. The training env is :class:`~agents.ppo.vec_env.SimpleCarVecEnv` in ``VecMonitor``, then
 ``VecNormalize`` if ``normalize`` (the shipped config instead trains
 :class:`~agents.ppo.networks.MirrorPolicy`, which scales raw observations itself).
 Evaluation runs on its own env of the same kind, with the training's observation statistics
@@ -62,7 +66,6 @@ from simplecar_env.validate import echo
 
 EVAL_SEED = 1_000_000  # evaluation episode k during training uses seed EVAL_SEED + k
 TRAIN_SEED_OFFSET = 2_000_000  # training seeds are this plus a 32-bit mix (see _seeds)
-TB_LOG_NAME = "PPO"
 MAX_COMMANDS_BYTES = 1 << 20
 
 
@@ -104,6 +107,59 @@ def _make_env(cfg: TrainConfig, n_envs: int, seed: int) -> Any:
     return env
 
 
+def algorithm_class(algo: str) -> Any:
+    """The SB3 (or sb3-contrib) class of a :data:`~agents.ppo.config.ALGOS` name."""
+    if algo == "tqc":
+        from sb3_contrib import TQC
+
+        return TQC
+    from stable_baselines3 import PPO, SAC
+
+    return {"ppo": PPO, "sac": SAC}[algo]
+
+
+def algorithm_kwargs(cfg: TrainConfig) -> dict[str, Any]:
+    """``PPO/SAC/TQC(**kwargs)`` for ``cfg``, the policy included (but not the env)."""
+    return ppo_kwargs(cfg) if cfg.algo == "ppo" else off_policy_kwargs(cfg)
+
+
+def _divisors(cfg: TrainConfig) -> list[float]:
+    """The fixed divisors the policy's features extractor takes: of the observation (for a
+    goal task, of its ``observation`` part, see :class:`~agents.ppo.networks.GoalFeatures`)."""
+    divisors = cfg.obs_divisors()
+    if cfg.goal_conditioned:
+        return divisors[: dict(cfg.task_spec.dict_observation)["observation"]]
+    return divisors
+
+
+def off_policy_kwargs(cfg: TrainConfig) -> dict[str, Any]:
+    """``SAC(**kwargs)`` or ``TQC(**kwargs)`` for ``cfg``: the policy and, with HER, the buffer."""
+    from torch import nn
+
+    from agents.ppo import networks
+
+    kwargs = cfg.sac.algorithm_kwargs(cfg.algo)
+    policy_kwargs: dict[str, Any] = {
+        "net_arch": list(cfg.policy.net_arch),
+        "activation_fn": {"tanh": nn.Tanh, "relu": nn.ReLU}[cfg.policy.activation],
+        "n_critics": cfg.sac.n_critics,
+        "features_extractor_kwargs": {"divisors": _divisors(cfg)},
+    }
+    if cfg.algo == "tqc":
+        policy_kwargs["n_quantiles"] = cfg.sac.n_quantiles
+    kwargs["policy"] = networks.policy_class(policy_class_name(cfg))
+    kwargs["policy_kwargs"] = policy_kwargs
+    if cfg.her.enabled:
+        from stable_baselines3 import HerReplayBuffer
+
+        kwargs["replay_buffer_class"] = HerReplayBuffer
+        kwargs["replay_buffer_kwargs"] = {
+            "n_sampled_goal": cfg.her.n_sampled_goal,
+            "goal_selection_strategy": cfg.her.goal_selection_strategy,
+        }
+    return kwargs
+
+
 def ppo_kwargs(cfg: TrainConfig) -> dict[str, Any]:
     """``PPO(**kwargs)`` for ``cfg``, the policy included (but not the env)."""
     from stable_baselines3.common.utils import LinearSchedule
@@ -122,7 +178,7 @@ def ppo_kwargs(cfg: TrainConfig) -> dict[str, Any]:
     }
     kwargs["policy"] = networks.policy_class(policy_class_name(cfg))
     if not cfg.normalize:
-        policy_kwargs["features_extractor_kwargs"] = {"divisors": cfg.obs_divisors()}
+        policy_kwargs["features_extractor_kwargs"] = {"divisors": _divisors(cfg)}
         if cfg.policy.mirror:
             perm, signs = cfg.task_spec.mirror(cfg.env_config())
             policy_kwargs["mirror"] = {"permutation": perm.tolist(), "signs": signs.tolist()}
@@ -153,7 +209,6 @@ def train(
     what a resume had to work around.
     """
     import torch
-    from stable_baselines3 import PPO
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -189,13 +244,16 @@ def train(
         venv = _make_env(cfg, cfg.n_envs, env_seed)
 
         def build(env: Any) -> Any:
-            return PPO(
+            model = algorithm_class(cfg.algo)(
                 env=env,
                 tensorboard_log=str(run_dir / TENSORBOARD_DIR),
                 device=cfg.device,
                 verbose=cfg.verbose,
-                **ppo_kwargs(cfg),
+                **algorithm_kwargs(cfg),
             )
+            # SAC/TQC draw their first learning_starts actions from the action space.
+            model.action_space.seed(lib_seed)
+            return model
 
         continuing = plan is not None and plan.checkpoint is not None
         if continuing:
@@ -229,8 +287,9 @@ def train(
         remove_stale_tmp(run_dir)
         if plan is not None and plan.checkpoint is None:  # over from 0: drop the lost start
             shutil.rmtree(run_dir / TENSORBOARD_DIR, ignore_errors=True)
+        tb_name = cfg.algo.upper()
         if continuing:  # SB3 continues the newest PPO_<n>; the first one if there is none
-            (run_dir / TENSORBOARD_DIR / f"{TB_LOG_NAME}_1").mkdir(parents=True, exist_ok=True)
+            (run_dir / TENSORBOARD_DIR / f"{tb_name}_1").mkdir(parents=True, exist_ok=True)
         write_text(run_dir / CONFIG_FILE, cfg.to_yaml())
         if command is not None:
             write_text(
@@ -243,7 +302,7 @@ def train(
             total_timesteps=max(0, cfg.total_timesteps - start),
             callback=[checkpoints, eval_callback],
             reset_num_timesteps=not continuing,
-            tb_log_name=TB_LOG_NAME,
+            tb_log_name=tb_name,
             progress_bar=cfg.progress_bar and not finishing,
         )
         wall = time.perf_counter() - t0
@@ -275,7 +334,7 @@ def train(
 
 
 # The TrainConfig fields that are flags of their own; any field is also --set KEY=VALUE.
-_FLAGS = ("seed", "task", "total_timesteps", "n_envs", "progress_bar")
+_FLAGS = ("seed", "task", "algo", "total_timesteps", "n_envs", "progress_bar")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -283,6 +342,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--config", type=Path, help="TrainConfig YAML (default: the built-in tuned config)"
     )
     add_options(parser, TrainConfig, only=_FLAGS)
+    parser.add_argument(
+        "--her",
+        action="store_true",
+        default=None,
+        help="SAC/TQC with Hindsight Experience Replay (her.enabled) on a goal task",
+    )
     parser.add_argument(
         "--run-dir", type=Path, help="run folder to create (default: runs/<time>-seed<N>)"
     )
@@ -316,6 +381,8 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
             raise ValueError(f"--set expects KEY=VALUE, got {echo(item)}")
         updates[key.strip()] = parse_yaml(value, f"--set {echo(key.strip())}")
     updates.update(given(args, TrainConfig, only=_FLAGS))
+    if getattr(args, "her", None):
+        updates["her.enabled"] = True
     return updates
 
 
@@ -347,6 +414,8 @@ def prepare(args: argparse.Namespace) -> tuple[TrainConfig, Path, bool]:
                 ("--config", args.config),
                 ("--seed", args.seed),
                 ("--task", args.task),
+                ("--algo", args.algo),
+                ("--her", args.her),
                 ("--n-envs", args.n_envs),
                 ("--run-dir", args.run_dir),
                 ("--set", args.overrides or None),
@@ -374,7 +443,8 @@ def run(args: argparse.Namespace) -> int:
     verb = "resuming" if resume else "training"
     print(
         f"simplecar train: {verb} {run_dir} to {cfg.total_timesteps:,} timesteps "
-        f"({cfg.n_envs} envs, seed {cfg.seed})",
+        f"({cfg.algo.upper()}{' + HER' if cfg.her.enabled else ''}, {cfg.task}, "
+        f"{cfg.n_envs} envs, seed {cfg.seed})",
         flush=True,
     )
     try:

@@ -26,6 +26,10 @@ from simplecar_env.tasks import ENV_ID
 from simplecar_env.validate import echo
 from simplecar_env.vector import vector_env_class
 
+# The goal tasks' GoalEnv methods: functions of their arguments alone, the same for every car.
+# SB3's HerReplayBuffer calls them on env 0 only.
+PURE_METHODS = frozenset({"compute_reward", "compute_terminated", "compute_truncated"})
+
 
 class SimpleCarVecEnv(VecEnv):
     """``SimpleCarVecEnv(n_envs, task=ENV_ID, **env_kwargs)``: n cars for SB3, in one step.
@@ -43,8 +47,10 @@ class SimpleCarVecEnv(VecEnv):
     Every car lives in the one vector env, so ``set_options`` must give every env the same
     options (arrays compared by value; different ones raise ``ValueError`` at reset), and
     ``set_attr`` and ``env_method`` act on every env at once: ``indices`` naming only some
-    envs raise ``ValueError`` rather than reaching all of them. ``get_attr`` and
-    ``env_is_wrapped`` take any indices.
+    envs raise ``ValueError`` rather than reaching all of them. ``get_attr``,
+    ``env_is_wrapped`` and the goal tasks' pure ``compute_reward``, ``compute_terminated``
+    and ``compute_truncated`` (:data:`PURE_METHODS`, what HER calls) take any indices.
+    On a goal task the observations are its ``Dict``, ``terminal_observation`` included.
     """
 
     def __init__(self, n_envs: int, task: str = ENV_ID, **env_kwargs: Any) -> None:
@@ -126,7 +132,10 @@ class SimpleCarVecEnv(VecEnv):
         indices: VecEnvIndices = None,
         **method_kwargs: Any,
     ) -> list[Any]:
-        targets = self._every_env(indices, f"env_method({method_name!r})")
+        if method_name in PURE_METHODS:  # no car's state: any indices, each gets the answer
+            targets = list(self._get_indices(indices))
+        else:
+            targets = self._every_env(indices, f"env_method({method_name!r})")
         result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
         return [result for _ in targets]
 

@@ -41,9 +41,10 @@ def test_ppo_specs_and_labels():
 
 
 def test_unknown_kind_lists_the_valid_ones():
-    with pytest.raises(ValueError, match="unknown policy kind 'sac'") as err:
-        parse_policy_spec("sac:model.zip")
-    assert "controller" in str(err.value) and "ppo" in str(err.value)
+    with pytest.raises(ValueError, match="unknown policy kind 'ddpg'") as err:
+        parse_policy_spec("ddpg:model.zip")
+    for kind in ("controller", "ppo", "sac", "tqc"):
+        assert kind in str(err.value)
 
 
 def test_unknown_preset_lists_the_presets():
@@ -86,4 +87,4 @@ def test_inference_threads_restores_the_torch_setting():
     with inference_threads(1):
         assert torch.get_num_threads() == 1
     assert torch.get_num_threads() == before
-    assert policies.KINDS == ("controller", "ppo")
+    assert policies.KINDS == ("controller", "ppo", "sac", "tqc")

@@ -173,7 +173,7 @@ def test_explicit_missing_model_is_an_error(tmp_path, monkeypatch, capsys, spec)
 
 @pytest.mark.parametrize(
     ("spec", "words"),
-    [("sac:x.zip", ["unknown policy kind", "controller", "ppo"]),
+    [("ddpg:x.zip", ["unknown policy kind", "controller", "ppo", "sac"]),
      ("controller:fast", ["unknown controller preset", "critically_damped", "tuned"])],
 )  # fmt: skip
 def test_unknown_spec_is_a_clear_error(tmp_path, capsys, spec, words):

@@ -189,8 +189,9 @@ def test_rl_zoo_config_matches_configs_ppo_yaml():
     from agents.ppo.rl_zoo import hyperparams
 
     entry = yaml.safe_load(RL_ZOO_YML.read_text())
-    assert entry == hyperparams  # the file to edit is the module rl-zoo imports
-    assert list(entry) == ["SimpleCar-v0"]
+    # the file to edit is the module rl-zoo imports (which also holds SAC's SimpleCarGoal-v0)
+    assert entry == {"SimpleCar-v0": hyperparams["SimpleCar-v0"]}
+    assert list(hyperparams) == ["SimpleCar-v0", "SimpleCarGoal-v0"]
     zoo, config = entry["SimpleCar-v0"], TrainConfig.from_yaml(PPO_YAML)
     ours = rl_zoo_hyperparams(config)
     # Only how the rollout is cut differs (fewer envs, for -optimize; see the file's comments):
