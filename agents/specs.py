@@ -50,6 +50,8 @@ __all__ = [
     "PolicySpec",
     "inference_threads",
     "parse_policy_spec",
+    "shared_config",
+    "shipped_dir",
     "unique_labels",
 ]
 
@@ -152,7 +154,7 @@ class PolicySpec:
             )
         if config is not None:
             task = task_of(policy.task)
-            own = config if policy.task == self.task else _base_config(config, task)
+            own = config if policy.task == self.task else shared_config(config, task)
             want = task.spaces(own)[0]
             got = policy.policy.observation_space
             if _shapes(got) != _shapes(want):
@@ -175,11 +177,21 @@ def _shapes(space: Any) -> Any:
     return space.shape
 
 
-def _base_config(config: EnvConfig, task: Any) -> EnvConfig:
-    """A goal task's config as its Box task's (the fields they share), for shape checks."""
+def shared_config(config: EnvConfig, task: Any) -> EnvConfig:
+    """``config`` as ``task``'s config class: a goal task's as its Box task's, for a model of
+    the Box task; ``config`` itself if it is of that class.
+
+    The fields they share carry over, except the reward's (a goal task has its own reward,
+    and a trained policy acts the same whatever it is paid): those keep ``task``'s defaults.
+    """
     from dataclasses import fields
 
-    names = {f.name for f in fields(task.config_class)}
+    from simplecar_env.goal import ARRIVE_UNUSED_FIELDS, UNUSED_FIELDS
+
+    if type(config) is task.config_class:
+        return config
+    reward = {*UNUSED_FIELDS, *ARRIVE_UNUSED_FIELDS, "out_of_bounds_penalty"}
+    names = {f.name for f in fields(task.config_class)} - reward
     return task.config_class(**{k: v for k, v in vars(config).items() if k in names})
 
 

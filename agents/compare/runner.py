@@ -22,7 +22,7 @@ from agents.compare.config import (
 from agents.compare.metrics import PolicyRun, pick_showcase
 from agents.evaluate import evaluate
 from agents.options import probe_folder
-from agents.specs import PolicySpec, inference_threads, unique_labels
+from agents.specs import LABELS, PolicySpec, inference_threads, shared_config, unique_labels
 from simplecar_env.config import EnvConfig
 
 __all__ = ["CompareRun", "compare"]
@@ -132,14 +132,15 @@ def _load_policies(
             specs.append(spec)
         elif spec.shipped and config.uses_default_policies and spec.spec != baseline:
             note = (
-                f"note: shipped PPO model not found at {spec.model_file}; comparing the "
-                "control-law presets only (train one with `simplecar train`, or pass "
-                "--policy ppo:PATH)"
+                f"note: shipped {spec.label} model not found at {spec.model_file}; comparing "
+                f"without it (train one with `simplecar train`, or pass --policy {spec.kind}:PATH)"
             )
             notes.append(note)
             say(note)
         else:
-            raise FileNotFoundError(f"PPO model not found: {spec.model_file} (policy {spec})")
+            raise FileNotFoundError(
+                f"{LABELS[spec.kind]} model not found: {spec.model_file} (policy {spec})"
+            )
     labels = unique_labels([s.label for s in specs])
     loaded = []
     for spec, label in zip(specs, labels, strict=True):
@@ -151,7 +152,9 @@ def _load_policies(
                 f"'simplecar[train]' ({exc})"
             ) from exc
         trained_on = getattr(policy, "train_config", None)
-        if trained_on is not None and trained_on.env_config() != env_config:
+        if trained_on is not None and trained_on.env_config() != shared_config(
+            env_config, trained_on.task_spec
+        ):
             note = f"note: {label} was trained on another env config than the one compared on"
             notes.append(note)
             say(note)

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import os
 import warnings
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +27,7 @@ import numpy as np
 from agents.atomic import atomic_open
 from simplecar_env.validate import echo
 
-__all__ = ["BUFFER_FORMAT", "load_buffer", "restore_buffer", "save_buffer"]
+__all__ = ["BUFFER_FORMAT", "load_buffer", "new_buffer", "restore_buffer", "save_buffer"]
 
 BUFFER_FORMAT = "simplecar-replay-buffer/1"
 MAX_BUFFER_FILE_BYTES = 1 << 33  # 8 GiB: far above any buffer a config allows here
@@ -78,8 +79,13 @@ def load_buffer(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"replay buffer not found: {path}")
-    if path.stat().st_size > MAX_BUFFER_FILE_BYTES:
-        raise ValueError(f"replay buffer file is too large: {path}")
+    try:  # the unpacked size: a small compressed file may declare huge arrays
+        with zipfile.ZipFile(path) as archive:
+            unpacked = sum(info.file_size for info in archive.infolist())
+    except (zipfile.BadZipFile, OSError) as exc:
+        raise ValueError(f"replay buffer is corrupt: {path}: {echo(exc)}") from None
+    if unpacked > MAX_BUFFER_FILE_BYTES:
+        raise ValueError(f"replay buffer file is too large: {path} ({unpacked:,} bytes unpacked)")
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {k: data[k] for k in data.files}
@@ -88,6 +94,31 @@ def load_buffer(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
     if str(arrays.get("format", "")) != BUFFER_FORMAT:
         raise ValueError(f"replay buffer is corrupt: {path}: not a {BUFFER_FORMAT} file")
     return arrays
+
+
+def _check_episodes(arrays: dict[str, np.ndarray], pos: int, full: bool, size: int,
+                    bad: Any) -> None:  # fmt: skip
+    """HER's episode bookkeeping must describe episodes inside the filled rows.
+
+    HER samples only rows whose episode length is set (``ep_length > 0``), and a relabelled
+    goal from the rows of that episode, ``ep_start .. ep_start + ep_length``: those must hold
+    the row itself and lie in the filled part, or HER would sample goals of empty rows (zeros)
+    or crash. Each car's current episode starts in the filled part (or at ``pos``).
+    """
+    starts, lengths = arrays["ep_start"], arrays["ep_length"]
+    current = arrays["_current_ep_start"]
+    if np.any(lengths < 0) or np.any(lengths > size) or np.any(starts < 0) \
+            or np.any(starts >= size):  # fmt: skip
+        raise bad("ep_start or ep_length out of range")
+    if np.any(current < 0) or np.any(current > (size - 1 if full else pos)):
+        raise bad("_current_ep_start lies outside the filled rows")
+    row = np.arange(starts.shape[0])[:, None]
+    finished = lengths > 0
+    offset = (row - starts) % size
+    if np.any(finished & (offset >= lengths)):
+        raise bad("a row lies outside the episode its ep_start and ep_length give")
+    if not full and np.any(finished & ((starts > row) | (starts + lengths > pos))):
+        raise bad("an episode runs past the filled rows")
 
 
 def restore_buffer(buffer: Any, arrays: dict[str, np.ndarray], path: Path) -> None:
@@ -126,15 +157,14 @@ def restore_buffer(buffer: Any, arrays: dict[str, np.ndarray], path: Path) -> No
             )
         if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
             raise bad(f"{name} holds non-finite values")
+    for name in ("dones", "timeouts"):
+        if name in arrays and not np.isin(arrays[name], (0.0, 1.0)).all():
+            raise bad(f"{name} must be 0 or 1")
+    if "actions" in arrays and np.any(np.abs(arrays["actions"]) > 1.0):
+        raise bad("actions must lie in [-1, 1] (SB3 stores them scaled)")
     ep_length = targets.get("ep_length")
-    if ep_length is not None:  # HER: each stored episode's length bounds its sampling
-        lengths, starts = arrays["ep_length"], arrays["ep_start"]
-        if np.any(lengths < 0) or np.any(lengths > buffer.buffer_size):
-            raise bad("ep_length out of range")
-        current = arrays["_current_ep_start"]
-        if np.any(starts < 0) or np.any(starts >= buffer.buffer_size) or np.any(current < 0) \
-                or np.any(current >= buffer.buffer_size):  # fmt: skip
-            raise bad("ep_start out of range")
+    if ep_length is not None:
+        _check_episodes(arrays, pos, full, buffer.buffer_size, bad)
     for name, target in targets.items():
         target[:rows] = arrays[name]
     for name, target in whole.items():
@@ -147,3 +177,31 @@ def restore_buffer(buffer: Any, arrays: dict[str, np.ndarray], path: Path) -> No
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)
             buffer.truncate_last_trajectory()
+
+
+def new_buffer(config: Any) -> Any:
+    """An empty replay buffer of the run ``config`` (a SAC/TQC
+    :class:`~agents.ppo.config.TrainConfig`), built as SB3 builds the model's; a HER buffer
+    without its env, which :meth:`set_env` gives it."""
+    from stable_baselines3 import HerReplayBuffer
+    from stable_baselines3.common.buffers import DictReplayBuffer, ReplayBuffer
+    from stable_baselines3.common.utils import get_device
+
+    from agents.ppo.train import algorithm_kwargs
+
+    kwargs = algorithm_kwargs(config)
+    observation_space, action_space = config.task_spec.spaces(config.env_config())
+    cls = kwargs.get("replay_buffer_class")
+    if cls is None:
+        cls = DictReplayBuffer if config.goal_conditioned else ReplayBuffer
+    extra = dict(kwargs.get("replay_buffer_kwargs") or {})
+    if issubclass(cls, HerReplayBuffer):
+        extra["env"] = None
+    return cls(
+        config.sac.buffer_size,
+        observation_space,
+        action_space,
+        device=get_device(config.device),
+        n_envs=config.n_envs,
+        **extra,
+    )

@@ -25,6 +25,7 @@ from agents.ppo.model_io import save_model, save_stats
 from agents.ppo.run import (
     BEST_MODEL_FILE,
     BEST_VECNORMALIZE_FILE,
+    BUFFER_GLOB,
     CHECKPOINT_DIR,
     CHECKPOINT_PREFIX,
     EVALUATIONS_FILE,
@@ -92,9 +93,11 @@ class RunCheckpointCallback(CheckpointCallback):
             save_buffer(buffer, checkpoint.replay_buffer)
         save_model(self.model, checkpoint.model, self.config)
         self.last_saved = self.num_timesteps
-        if buffer is not None:  # a buffer is large: keep the newest few
-            for old in list_checkpoints(self.run_dir)[:-KEEP_BUFFERS]:
-                old.replay_buffer.unlink(missing_ok=True)
+        if buffer is not None:  # a buffer is large: keep the newest few, and no orphans
+            keep = {c.replay_buffer for c in list_checkpoints(self.run_dir)[-KEEP_BUFFERS:]}
+            for path in checkpoint.replay_buffer.parent.glob(BUFFER_GLOB):
+                if path not in keep:
+                    path.unlink(missing_ok=True)
         if self.verbose >= 2:
             print(f"Saved checkpoint {checkpoint.model}")
 

@@ -14,6 +14,7 @@ This module imports neither torch nor SB3, so configs can be checked cheaply.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
@@ -181,11 +182,16 @@ class SACConfig(ConfigFile):
             field_("gradient_steps", integer, ge=1)
         ent = self.ent_coef
         if isinstance(ent, str):
-            head, _, initial = ent.partition("_")
-            ok = head == "auto"
-            if ok and initial:
+            # As SB3 reads it: "auto", or "auto_<initial>" with a finite initial value > 0.
+            head, sep, initial = ent.partition("_")
+            ok = head == "auto" and (not sep or "_" not in initial)
+            if ok and sep:
                 try:
-                    ok = float(initial) > 0
+                    ok = (
+                        math.isfinite(float(initial))
+                        and float(initial) > 0
+                        and initial.strip() == initial
+                    )
                 except ValueError:
                     ok = False
             if not ok:
@@ -304,6 +310,12 @@ class TrainConfig(ConfigFile):
                 f"finished episodes, and an episode may last {limit} steps; got "
                 f"{self.sac.learning_starts}"
             )
+        if self.her.enabled and self.sac.buffer_size // self.n_envs < limit:
+            raise ValueError(
+                f"her.enabled: true needs sac.buffer_size >= n_envs · max_episode_steps "
+                f"({self.n_envs} · {limit} = {self.n_envs * limit}): the buffer must hold a "
+                f"whole episode of every car; got {self.sac.buffer_size}"
+            )
         if self.algo in OFF_POLICY and self.sac.batch_size > self.sac.buffer_size:
             raise ValueError(
                 f"sac.batch_size ({self.sac.batch_size}) must not exceed sac.buffer_size "
@@ -314,10 +326,13 @@ class TrainConfig(ConfigFile):
                 self.task_spec.mirror(self.env_config())
             except ValueError as exc:
                 raise ValueError(f"policy.mirror: {exc} (or set policy.mirror: false)") from None
+        if goal:  # the divisors are the `observation` part's (GoalFeatures)
+            obs_dim = dict(self.task_spec.dict_observation)["observation"]
         if self.policy.obs_scale is not None and len(self.policy.obs_scale) > obs_dim:
+            part = "observation['observation']" if goal else "observation"
             raise ValueError(
                 f"policy.obs_scale has {len(self.policy.obs_scale)} entries; {self.task}'s "
-                f"observation has {obs_dim}"
+                f"{part} has {obs_dim}"
             )
         check(self, "normalize", flag, label="normalize")
         check(self, "normalize_reward", flag, label="normalize_reward")

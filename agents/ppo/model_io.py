@@ -100,6 +100,7 @@ def save_model(model: Any, path: str | os.PathLike[str], config: TrainConfig) ->
         "algo": config.algo.upper(),
         "policy": policy_class_name(config),
         "num_timesteps": int(model.num_timesteps),
+        "n_updates": int(getattr(model, "_n_updates", 0)),  # SAC/TQC resume it
         "config": config.resolved().to_dict(),
     }
     with zipfile.ZipFile(buffer, "a") as archive:
@@ -116,6 +117,7 @@ class Manifest:
     policy: str  # one of POLICY_CLASSES
     num_timesteps: int
     config: TrainConfig
+    n_updates: int = 0  # gradient steps so far (absent from files before 0.2: 0)
 
 
 def _open_archive(path: Path) -> zipfile.ZipFile:
@@ -166,6 +168,9 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
         raise ValueError(f"{path}: policy {echo(policy)} is not one of {list(POLICY_CLASSES)}")
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
         raise ValueError(f"{path}: num_timesteps must be an int >= 0, got {echo(steps)}")
+    updates = data.get("n_updates", 0)
+    if isinstance(updates, bool) or not isinstance(updates, int) or updates < 0:
+        raise ValueError(f"{path}: n_updates must be an int >= 0, got {echo(updates)}")
     # As strict as a run folder's config.yaml: every key, the env spelled out (never a path).
     missing = missing_keys(TrainConfig, data.get("config"))
     if missing:
@@ -178,7 +183,7 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
         raise ValueError(f"{path}: policy {policy} does not match its config")
     if algo != config.algo.upper():
         raise ValueError(f"{path}: algo {echo(algo)} does not match its config's {config.algo}")
-    return Manifest(path, policy, steps, config)
+    return Manifest(path, policy, steps, config, updates)
 
 
 def archive_timesteps(path: str | os.PathLike[str]) -> int:

@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.compare.config import is_compare_folder
-from agents.ppo.buffer_io import load_buffer, restore_buffer
+from agents.ppo.buffer_io import load_buffer, new_buffer, restore_buffer
 from agents.ppo.config import OFF_POLICY, TrainConfig
 from agents.ppo.model_io import (
     VARIABLES_ENTRY,
@@ -47,6 +47,7 @@ from agents.ppo.run import (
     COMMAND_FILE,
     CONFIG_FILE,
     EVALUATIONS_FILE,
+    KEEP_BUFFERS,
     LEGACY_STATS_SUFFIX,
     MODEL_FILE,
     RUN_FILES,
@@ -109,7 +110,8 @@ class ResumePlan:
     timesteps: int = 0  # the checkpoint's count
     params: dict[str, Any] = field(default_factory=dict, repr=False)  # its state dicts
     stats: Any = field(default=None, repr=False)  # its statistics: .npz arrays or (rms, rms)
-    buffer: Any = field(default=None, repr=False)  # SAC/TQC: its replay buffer's arrays
+    buffer: Any = field(default=None, repr=False)  # SAC/TQC: its replay buffer, restored
+    n_updates: int = 0  # SAC/TQC: gradient steps taken (SB3's _n_updates)
 
     @property
     def start(self) -> int:
@@ -122,6 +124,7 @@ def _read_checkpoint(checkpoint: Checkpoint, cfg: TrainConfig, trust_pickle: boo
     ``ValueError``/``FileNotFoundError``: damaged, fall back. :class:`ConfigMismatchError`
     and :class:`UntrustedFileError`: the folder, not this file, is wrong; do not.
     """
+    n_updates = 0
     try:
         manifest = load_manifest(checkpoint.model)
     except UntrustedFileError:
@@ -129,7 +132,7 @@ def _read_checkpoint(checkpoint: Checkpoint, cfg: TrainConfig, trust_pickle: boo
             raise
         steps = archive_timesteps(checkpoint.model)
     else:
-        steps = manifest.num_timesteps
+        steps, n_updates = manifest.num_timesteps, manifest.n_updates
         check_same_run(manifest.config, cfg, where=f"checkpoint {checkpoint.model.name}")
     if steps != checkpoint.timesteps:
         raise ValueError(f"{checkpoint.model}: it says {steps} timesteps, its name otherwise")
@@ -137,7 +140,9 @@ def _read_checkpoint(checkpoint: Checkpoint, cfg: TrainConfig, trust_pickle: boo
     fit_parameters(build_policy(cfg, cfg.device), params, checkpoint.model)
     buffer = None
     if cfg.algo in OFF_POLICY:  # a checkpoint without its replay buffer cannot go on exactly
-        buffer = load_buffer(checkpoint.replay_buffer)
+        _check_variables(params.get(VARIABLES_ENTRY, {}), cfg, checkpoint.model)
+        buffer = new_buffer(cfg)
+        restore_buffer(buffer, load_buffer(checkpoint.replay_buffer), checkpoint.replay_buffer)
     stats: Any = None
     if cfg.normalize:
         legacy = vecnormalize_path(checkpoint.model, LEGACY_STATS_SUFFIX)
@@ -153,7 +158,18 @@ def _read_checkpoint(checkpoint: Checkpoint, cfg: TrainConfig, trust_pickle: boo
                 f"checkpoint {checkpoint.model} has no normalisation statistics "
                 f"{checkpoint.vecnormalize}"
             )
-    return ResumePlan(checkpoint, False, (), steps, params, stats, buffer)
+    return ResumePlan(checkpoint, False, (), steps, params, stats, buffer, n_updates)
+
+
+def _check_variables(variables: dict[str, Any], cfg: TrainConfig, path: Path) -> None:
+    """SAC's/TQC's entropy coefficient, as its ``ent_coef`` setting makes it."""
+    learned = isinstance(cfg.sac.ent_coef, str)  # "auto…": log_ent_coef, learned; else fixed
+    name, shape = ("log_ent_coef", (1,)) if learned else ("ent_coef_tensor", ())
+    if set(variables) != {name} or tuple(variables[name].shape) != shape:
+        raise ValueError(
+            f"{path}: {VARIABLES_ENTRY} must hold {name} of shape {shape}, got "
+            f"{ {k: tuple(v.shape) for k, v in variables.items()} }"
+        )
 
 
 def plan_resume(run_dir: Path, cfg: TrainConfig, *, trust_pickle: bool = False) -> ResumePlan:
@@ -190,7 +206,13 @@ def plan_resume(run_dir: Path, cfg: TrainConfig, *, trust_pickle: bool = False) 
             continue
         break
     else:
-        raise ValueError(f"{run_dir}: no usable checkpoint to resume from; " + "; ".join(notes))
+        why = "; ".join(notes)
+        if cfg.algo in OFF_POLICY:
+            why += (
+                f" (a {cfg.algo.upper()} checkpoint needs its replay buffer, and only the newest "
+                f"{KEEP_BUFFERS} keep one)"
+            )
+        raise ValueError(f"{run_dir}: no usable checkpoint to resume from; {why}")
     finish = read.timesteps >= cfg.total_timesteps
     if finish:
         notes.append(
@@ -198,7 +220,7 @@ def plan_resume(run_dir: Path, cfg: TrainConfig, *, trust_pickle: bool = False) 
             "was not written: finishing the run"
         )
     return ResumePlan(read.checkpoint, finish, tuple(notes), read.timesteps, read.params,
-                      read.stats, read.buffer)  # fmt: skip
+                      read.stats, read.buffer, read.n_updates)  # fmt: skip
 
 
 def _final_model_steps(run_dir: Path) -> int:
@@ -236,17 +258,12 @@ def load_checkpoint(
     variables = params.pop(VARIABLES_ENTRY, {})
     model.set_parameters(params, exact_match=True)
     if cfg.algo in OFF_POLICY:
-        expected = set(model._get_torch_save_params()[1])
-        if set(variables) != expected:
-            raise ValueError(
-                f"{plan.checkpoint.model}: {VARIABLES_ENTRY} holds {sorted(variables)}, "  # type: ignore[union-attr]
-                f"the model {sorted(expected)}"
-            )
-        for name, value in variables.items():
-            target = getattr(model, name)
-            if target.shape != value.shape:
-                raise ValueError(f"{plan.checkpoint.model}: {name} has the wrong shape")  # type: ignore[union-attr]
-            target.data.copy_(value.data)
-        restore_buffer(model.replay_buffer, plan.buffer, plan.checkpoint.replay_buffer)  # type: ignore[union-attr]
+        for name, value in variables.items():  # checked by _check_variables
+            getattr(model, name).data.copy_(value.data)
+        buffer = plan.buffer  # restored and checked by _read_checkpoint
+        if hasattr(buffer, "set_env"):  # HER computes rewards through the env
+            buffer.set_env(model.get_env())
+        model.replay_buffer = buffer
+        model._n_updates = plan.n_updates
     model.num_timesteps = plan.timesteps
     return model

@@ -35,7 +35,7 @@ import numpy as np
 
 from agents.atomic import TMP_SUFFIX, atomic_open
 from agents.evaluate import mean_time_to_goal
-from agents.ppo.config import PolicyConfig, PPOConfig, TrainConfig
+from agents.ppo.config import HerConfig, PolicyConfig, PPOConfig, SACConfig, TrainConfig
 from simplecar_env.config import EnvConfig
 from simplecar_env.configfile import read_yaml
 from simplecar_env.dynamics import CarParams
@@ -59,6 +59,7 @@ BEST_VECNORMALIZE_FILE = "best_vecnormalize" + STATS_SUFFIX
 EVALUATIONS_FILE = "evaluations.npz"
 CHECKPOINT_DIR = "checkpoints"
 CHECKPOINT_PREFIX = "rl_model"  # SB3 CheckpointCallback's default, so its tools apply
+BUFFER_GLOB = f"{CHECKPOINT_PREFIX}_replay_buffer_*_steps{BUFFER_SUFFIX}"
 TENSORBOARD_DIR = "tb"
 LEARNING_CURVE_FILE = "learning_curve.png"
 RUN_FILES = (MODEL_FILE, BEST_MODEL_FILE, VECNORMALIZE_FILE, BEST_VECNORMALIZE_FILE)
@@ -223,7 +224,13 @@ def latest_checkpoint(run_dir: str | os.PathLike[str], normalize: bool) -> Check
 
 # The sections of a resolved run config, and the dataclass each must fill completely.
 _SECTIONS: dict[type, dict[str, type]] = {
-    TrainConfig: {"ppo": PPOConfig, "policy": PolicyConfig, "env": EnvConfig},
+    TrainConfig: {
+        "ppo": PPOConfig,
+        "sac": SACConfig,
+        "her": HerConfig,
+        "policy": PolicyConfig,
+        "env": EnvConfig,
+    },  # fmt: skip
     EnvConfig: {"car": CarParams},
 }
 

@@ -84,8 +84,13 @@ def test_the_yaml_configs_are_the_built_in_ones():
         ({"policy.mirror": True}, "policy.mirror: true is PPO's on a Box task"),
         ({"her.enabled": False, "normalize": True}, "normalize: true is PPO's on a Box task"),
         ({"sac.ent_coef": "autox"}, "sac.ent_coef must be a positive number, 'auto'"),
+        ({"sac.ent_coef": "auto_"}, "sac.ent_coef must be"),
+        ({"sac.ent_coef": "auto_inf"}, "sac.ent_coef must be"),
+        ({"sac.ent_coef": "auto_0.1_5"}, "sac.ent_coef must be"),
         ({"sac.ent_coef": -0.1}, "sac.ent_coef"),
-        ({"sac.batch_size": 300, "sac.buffer_size": 200}, "must not exceed sac.buffer_size"),
+        ({"sac.buffer_size": 300, "sac.batch_size": 64}, "needs sac.buffer_size >= n_envs"),
+        ({"policy.obs_scale": [1.0] * 12}, "observation\\['observation'\\] has 8"),
+        ({"sac.batch_size": 500, "sac.buffer_size": 450}, "must not exceed sac.buffer_size"),
         ({"n_envs": 4}, "needs sac.learning_starts >= n_envs · max_episode_steps \\(4 · 400"),
         ({"sac.n_quantiles": 2}, "top_quantiles_to_drop_per_net \\(2\\) must be below"),
         ({"her.goal_selection_strategy": "past"}, "her.goal_selection_strategy"),
@@ -95,6 +100,19 @@ def test_the_yaml_configs_are_the_built_in_ones():
 def test_bad_settings_are_refused_naming_the_field(changes, message):
     with pytest.raises(ValueError, match=message):
         sac_her_config().override(changes)
+
+
+def test_a_run_config_missing_a_sac_or_her_key_is_refused(her_run, tmp_path):
+    from agents.ppo.run import load_run_config
+
+    for section, key in (("sac", "tau"), ("her", "n_sampled_goal")):
+        run = tmp_path / section
+        run.mkdir()
+        data = yaml.safe_load((her_run / "config.yaml").read_text())
+        del data[section][key]
+        (run / "config.yaml").write_text(yaml.safe_dump(data))
+        with pytest.raises(ValueError, match=f"missing {section}.{key}"):
+            load_run_config(run)
 
 
 def test_sac_without_her_and_ppo_on_a_goal_task_are_valid():
@@ -179,7 +197,7 @@ def test_a_her_buffer_round_trips_as_data_and_refuses_what_is_not_its_own(tmp_pa
         (lambda a: a.update(rewards=np.full_like(a["rewards"], np.nan)), "non-finite"),
         (lambda a: a.update({"class": np.array("DictReplayBuffer")}), "it is a"),
         (lambda a: a.update(pos=np.array(10**6)), "outside the buffer"),
-        (lambda a: a.update(ep_start=a["ep_start"] - 10**6), "ep_start out of range"),
+        (lambda a: a.update(ep_start=a["ep_start"] - 10**6), "ep_start or ep_length out of range"),
     ]:
         bad = {k: v.copy() for k, v in arrays.items()}
         damage(bad)
@@ -187,6 +205,21 @@ def test_a_her_buffer_round_trips_as_data_and_refuses_what_is_not_its_own(tmp_pa
             restore_buffer(_her_model().replay_buffer, bad, path)
     with pytest.raises(ValueError, match="does not fit"):  # another capacity
         restore_buffer(_her_model(buffer_size=300).replay_buffer, arrays, path)
+    # HER's bookkeeping must describe episodes in the filled rows, or it samples empty ones.
+    pos = int(arrays["pos"])
+    for damage, message in [
+        (lambda a: a.update(ep_length=np.full_like(a["ep_length"], 900)), "runs past the filled"),
+        (lambda a: a.update(ep_start=np.full_like(a["ep_start"], pos - 1)), "outside the episode"
+         "|runs past"),
+        (lambda a: a.update(_current_ep_start=np.full_like(a["_current_ep_start"], pos + 1)),
+         "_current_ep_start"),
+        (lambda a: a.update(dones=a["dones"] * 7), "dones must be 0 or 1"),
+        (lambda a: a.update(actions=a["actions"] * 1e30), "actions must lie in"),
+    ]:  # fmt: skip
+        bad = {k: v.copy() for k, v in arrays.items()}
+        damage(bad)
+        with pytest.raises(ValueError, match=message):
+            restore_buffer(_her_model().replay_buffer, bad, path)
     (tmp_path / "pickled.npz").write_bytes(pickle.dumps({"format": "x"}))
     with pytest.raises(ValueError, match="corrupt"):
         load_buffer(tmp_path / "pickled.npz")
@@ -255,6 +288,33 @@ def test_resume_goes_on_with_the_buffer_and_entropy_and_falls_back_without_one(h
     result = train(tiny(total_timesteps=2000), run, resume=True, say=notes.append)
     assert any("unusable" in n and "replay buffer not found" in n for n in notes)
     assert result.start_timesteps == 1200 and result.num_timesteps == 2000
+    # A buffer whose contents are damaged falls back the same way.
+    newest = list_checkpoints(run)[-1]
+    arrays = load_buffer(newest.replay_buffer)
+    arrays["rewards"][3] = np.nan
+    with open(newest.replay_buffer, "wb") as fh:
+        np.savez(fh, **arrays)
+    (run / "model.zip").unlink()
+    notes.clear()
+    result = train(tiny(total_timesteps=2400), run, resume=True, say=notes.append)
+    assert any("unusable" in n and "non-finite" in n for n in notes)
+    assert result.start_timesteps == 1600
+    # Only the newest two buffers are kept, and none without its checkpoint.
+    buffers = sorted(p.name for p in (run / "checkpoints").glob("*replay_buffer*"))
+    assert buffers == ["rl_model_replay_buffer_2000_steps.npz",
+                       "rl_model_replay_buffer_2400_steps.npz"]  # fmt: skip
+
+
+def test_resume_carries_on_the_gradient_step_count(tmp_path):
+    cfg = tiny(total_timesteps=800, eval_freq=10**6, checkpoint_freq=400)
+    train(cfg, tmp_path / "whole")
+    train(cfg.override({"total_timesteps": 400}), tmp_path / "cut")
+    train(cfg, tmp_path / "cut", resume=True)
+    from agents.ppo.model_io import load_manifest
+
+    whole = load_manifest(tmp_path / "whole" / "model.zip").n_updates
+    assert whole > 0  # one gradient step per step after learning_starts
+    assert load_manifest(tmp_path / "cut" / "model.zip").n_updates == whole
 
 
 def test_loading_an_off_policy_model_runs_no_code_from_the_file(her_run, tmp_path):
@@ -346,7 +406,7 @@ def test_the_law_and_ppo_drive_the_goal_task_exactly_as_its_box_task():
         np.testing.assert_array_equal(on_goal.goals, on_box.goals)
 
 
-def test_compare_on_the_goal_task_sets_sac_beside_the_law_and_ppo(her_run, tmp_path):
+def test_compare_on_the_goal_task_sets_sac_beside_the_law_and_ppo(her_run, tmp_path, capsys):
     out = tmp_path / "out"
     argv = ["compare", "--task", GOAL, "--policy", "controller", "--policy", "ppo", "--policy",
             f"sac:{her_run}", "--episodes", "20", "--out", str(out), "--no-gif"]  # fmt: skip
@@ -357,6 +417,8 @@ def test_compare_on_the_goal_task_sets_sac_beside_the_law_and_ppo(her_run, tmp_p
     assert kinds == {"controller:critically_damped": "controller", "ppo": "ppo",
                      f"sac:{her_run}": "sac"}  # fmt: skip
     assert summary["policies"][f"sac:{her_run}"]["model"] == str(her_run / "model.zip")
+    # The Box task's PPO was trained on the config the goal task shares with it: no note.
+    assert "another env config" not in capsys.readouterr().out
 
 
 def test_record_renders_sac_and_the_law_on_the_goal_task(her_run, tmp_path, capsys):
