@@ -71,8 +71,9 @@ SHIPPED_MODEL_DIRS = {
     "SimpleCarTour-v0": SHIPPED_MODEL_DIR / "tour",
     "SimpleCarObstacles-v0": SHIPPED_MODEL_DIR / "obstacles",
 }
-# The shipped off-policy models, by (kind, task).
+# The shipped off-policy models, by (kind, task), and the name each goes by.
 SHIPPED_OFF_POLICY = {(SAC, "SimpleCarGoal-v0"): SHIPPED_MODEL_DIR / "goal"}
+SHIPPED_LABELS = {(SAC, "SimpleCarGoal-v0"): "SAC + HER"}
 
 
 def shipped_dir(kind: str, task: str) -> Path | None:
@@ -229,7 +230,7 @@ def parse_policy_spec(text: str, task: str = ENV_ID) -> PolicySpec:
             "`simplecar train`)"
         )
     if not target or (shipped is not None and Path(target).resolve() == shipped):
-        return PolicySpec(kind, str(shipped), LABELS[kind], task)
+        return PolicySpec(kind, str(shipped), SHIPPED_LABELS.get((kind, task), LABELS[kind]), task)
     return PolicySpec(kind, target, f"{LABELS[kind]} ({_short_name(target)})", task)
 
 

@@ -382,7 +382,7 @@ def test_ppo_trains_on_a_goal_task_through_goal_features(tmp_path):
 
 def test_specs_name_the_off_policy_kinds_and_refuse_what_does_not_ship(her_run):
     assert parse_policy_spec("sac", GOAL).shipped
-    assert parse_policy_spec("sac", GOAL).label == "SAC"
+    assert parse_policy_spec("sac", GOAL).label == "SAC + HER"
     with pytest.raises(ValueError, match="no TQC model ships for SimpleCarGoal-v0"):
         parse_policy_spec("tqc", GOAL)
     with pytest.raises(ValueError, match="no SAC model ships for SimpleCar-v0"):
@@ -471,8 +471,8 @@ def test_rl_zoo_trains_the_her_entries(tmp_path, algo, module):
 # The shipped SAC + HER model
 
 
-@pytest.mark.skipif(not (SHIPPED_GOAL / "model.zip").is_file(), reason="not trained yet")
 def test_the_shipped_sac_her_model_reaches_95_percent_of_unseen_goals():
+    assert (SHIPPED_GOAL / "model.zip").is_file() and (SHIPPED_GOAL / "config.yaml").is_file()
     policy = parse_policy_spec("sac", GOAL).load()
     assert policy.algo == "sac" and policy.train_config.her.enabled
     assert policy.num_timesteps <= 100_000
