@@ -13,7 +13,7 @@ the test seeds 0-999). The three configs:
 - PPO: ``configs/ppo.yaml`` on SimpleCarGoal-v0 (``policy.mirror: false``, the goal features
   of :class:`~agents.ppo.networks.GoalFeatures`), 100k steps and an evaluation every 5k.
 
-On this 2-core machine the SAC runs take about 30 minutes each (run two at once with
+On this 2-core machine the SAC runs take about 38 minutes each, two at once (run them with
 ``--only``), PPO about two. One training seed each: ``simplecar sweep`` (issue 13) is the
 tool for several.
 """

@@ -44,6 +44,7 @@ POLICY_CLASSES = (
     "agents.ppo.networks.GoalTQCPolicy",
 )
 MAX_BUFFER = 1 << 24  # replay buffer transitions: far above 1e5-step runs, bounded for memory
+MAX_MODEL_BYTES = 1 << 28  # a model file unpacked: what the loader reads at most (model_io)
 # Upper limits: a model file's manifest names its network, and a width of 10**12 would ask for
 # memory before any weight is read. Far above what this env needs (64 × 64).
 MAX_LAYER_WIDTH = 1024
@@ -351,6 +352,14 @@ class TrainConfig(ConfigFile):
         check(self, "device", choice, choices=DEVICES, label="device")
         check(self, "progress_bar", flag, label="progress_bar")
         check(self, "verbose", integer, ge=0, label="verbose")
+        size = self.model_bytes()
+        if size > MAX_MODEL_BYTES:
+            raise ValueError(
+                f"policy.net_arch {list(self.policy.net_arch)} with {self.algo}'s networks "
+                f"makes a model file of about {size / 2**20:,.0f} MiB, over the "
+                f"{MAX_MODEL_BYTES / 2**20:,.0f} MiB a model file may hold to load back; "
+                "use fewer or narrower layers (or fewer sac.n_critics)"
+            )
         if self.algo != "ppo":
             return
         rollout = self.rollout_size
@@ -363,6 +372,21 @@ class TrainConfig(ConfigFile):
             )
 
     # -- derived ----------------------------------------------------------------------------
+    def model_bytes(self) -> int:
+        """About how large this run's model file is unpacked [bytes]: float32 weights of the
+        networks, their targets and Adam's two moments (an upper estimate; the inputs are
+        taken as 64 wide)."""
+
+        def floats(outputs: int) -> int:
+            dims = [64, *self.policy.net_arch, outputs]
+            return sum(a * b + b for a, b in zip(dims, dims[1:], strict=False))
+
+        if self.algo == "ppo":
+            return 4 * 3 * (floats(2) + floats(1))  # actor, critic, each with Adam's moments
+        quantiles = self.sac.n_quantiles if self.algo == "tqc" else 1
+        critics = self.sac.n_critics * (3 + 1) * floats(quantiles)  # + moments, + target
+        return 4 * (3 * floats(4) + critics)
+
     @property
     def task_spec(self) -> Any:
         """The :class:`~simplecar_env.task.Task` trained on."""

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from agents.atomic import atomic_open
-from agents.ppo.config import POLICY_CLASSES, TrainConfig, policy_class_name
+from agents.ppo.config import MAX_MODEL_BYTES, POLICY_CLASSES, TrainConfig, policy_class_name
 from simplecar_env.validate import echo
 
 __all__ = [
@@ -61,7 +61,8 @@ MANIFEST = "simplecar.json"  # the archive entry that makes a model file data
 MODEL_FORMAT = "simplecar-model/1"
 STATS_FORMAT = "simplecar-vecnormalize/1"
 MAX_MANIFEST_BYTES = 1 << 20  # a manifest is a config, a few KB: refuse anything huge
-MAX_ARCHIVE_BYTES = 1 << 28  # unpacked; the largest network a config allows is ~70 MB
+# Unpacked; a config whose model would be larger is refused (TrainConfig.model_bytes).
+MAX_ARCHIVE_BYTES = MAX_MODEL_BYTES
 MAX_ENTRIES = 64
 # What each algorithm saves and set_parameters takes (SAC/TQC also save their entropy
 # coefficient as the tensor dict "pytorch_variables"; SB3's loader restores it by hand).
@@ -117,7 +118,7 @@ class Manifest:
     policy: str  # one of POLICY_CLASSES
     num_timesteps: int
     config: TrainConfig
-    n_updates: int = 0  # gradient steps so far (absent from files before 0.2: 0)
+    n_updates: int = 0  # gradient steps so far (0 in files written before it was recorded)
 
 
 def _open_archive(path: Path) -> zipfile.ZipFile:

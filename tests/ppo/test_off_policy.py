@@ -3,6 +3,7 @@ the safe loader, compare beside the law and PPO, rl-zoo, and the shipped SAC + H
 
 from __future__ import annotations
 
+import argparse
 import base64
 import json
 import os
@@ -94,7 +95,16 @@ def test_the_yaml_configs_are_the_built_in_ones():
         ({"n_envs": 4}, "needs sac.learning_starts >= n_envs · max_episode_steps \\(4 · 400"),
         ({"sac.n_quantiles": 2}, "top_quantiles_to_drop_per_net \\(2\\) must be below"),
         ({"her.goal_selection_strategy": "past"}, "her.goal_selection_strategy"),
-        ({"algo": "ddpg"}, "algo"),
+        ({"algo": "ddpg"}, "algo must be one of"),
+        ({"policy.net_arch": [1024] * 8, "sac.n_critics": 8}, "over the 256 MiB a model file"),
+        (
+            {"task": "SimpleCar-v0", "her.enabled": False, "policy.mirror": True},
+            "policy.mirror: true is PPO's on a Box task",
+        ),
+        (
+            {"task": "SimpleCar-v0", "her.enabled": False, "normalize": True},
+            "normalize: true is PPO's on a Box task",
+        ),
     ],
 )
 def test_bad_settings_are_refused_naming_the_field(changes, message):
@@ -113,6 +123,42 @@ def test_a_run_config_missing_a_sac_or_her_key_is_refused(her_run, tmp_path):
         (run / "config.yaml").write_text(yaml.safe_dump(data))
         with pytest.raises(ValueError, match=f"missing {section}.{key}"):
             load_run_config(run)
+
+
+def test_ppo_on_a_goal_task_refuses_the_mirror_and_normalisation():
+    base = TrainConfig().override({"task": GOAL, "policy.mirror": False})
+    with pytest.raises(ValueError, match="policy.mirror: true is PPO's on a Box task"):
+        base.override({"policy.mirror": True})
+    with pytest.raises(ValueError, match="normalize: true is PPO's on a Box task"):
+        base.override({"normalize": True})
+
+
+def test_the_cli_flags_set_the_algorithm_and_her_and_resume_refuses_them(her_run):
+    from agents.ppo.train import add_arguments, prepare
+
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    args = parser.parse_args(["--config", str(SAC_HER_YAML), "--algo", "tqc", "--her",
+                              "--set", "her.enabled=false", "--run-dir", "/tmp/none"])  # fmt: skip
+    cfg, _, resume = prepare(args)
+    assert cfg.algo == "tqc" and cfg.her.enabled and not resume  # --her wins over --set
+    args = parser.parse_args(["--config", str(SAC_HER_YAML), "--set", "her.enabled=false",
+                              "--run-dir", "/tmp/none"])  # fmt: skip
+    assert not prepare(args)[0].her.enabled
+    for flag in (["--algo", "sac"], ["--her"]):
+        args = parser.parse_args(["--resume", str(her_run), *flag])
+        with pytest.raises(ValueError, match=f"drop {flag[0]}"):
+            prepare(args)
+
+
+def test_sac_her_trains_on_the_arrive_goal_task_with_its_speed_goal(tmp_path):
+    cfg = tiny(task="SimpleCarArriveGoal-v0", total_timesteps=500, eval_freq=250,
+               checkpoint_freq=250)  # fmt: skip
+    train(cfg, tmp_path / "run")
+    policy = PPOPolicy.load(tmp_path / "run")
+    extractor = policy.policy.actor.features_extractor
+    assert isinstance(extractor, GoalFeatures) and extractor.features_dim == 9
+    assert evaluate(policy, episodes=4, task="SimpleCarArriveGoal-v0").episodes == 4
 
 
 def test_sac_without_her_and_ppo_on_a_goal_task_are_valid():
@@ -305,16 +351,36 @@ def test_resume_goes_on_with_the_buffer_and_entropy_and_falls_back_without_one(h
                        "rl_model_replay_buffer_2400_steps.npz"]  # fmt: skip
 
 
-def test_resume_carries_on_the_gradient_step_count(tmp_path):
-    cfg = tiny(total_timesteps=800, eval_freq=10**6, checkpoint_freq=400)
-    train(cfg, tmp_path / "whole")
-    train(cfg.override({"total_timesteps": 400}), tmp_path / "cut")
-    train(cfg, tmp_path / "cut", resume=True)
-    from agents.ppo.model_io import load_manifest
+@pytest.mark.parametrize(
+    "changes",
+    [{}, {"algo": "tqc"}, {"sac.ent_coef": 0.05}],
+    ids=["sac-her", "tqc-her", "fixed-entropy"],
+)
+def test_resume_restores_the_entropy_buffer_and_gradient_steps(tmp_path, changes):
+    from agents.ppo.model_io import load_manifest, load_parameters
+    from agents.ppo.resume import load_checkpoint, plan_resume
+    from agents.ppo.train import _make_env, algorithm_class, algorithm_kwargs
 
+    cfg = tiny(total_timesteps=800, eval_freq=10**6, checkpoint_freq=200, **changes)
+    train(cfg, tmp_path / "whole")
+    train(cfg.override({"total_timesteps": 600}), tmp_path / "cut")
+    cut = load_manifest(tmp_path / "cut" / "model.zip").n_updates
+    assert cut > 0  # 200 steps past learning_starts
+    saved = load_parameters(tmp_path / "cut" / "model.zip", algo=cfg.algo)["pytorch_variables"]
+    name = "ent_coef_tensor" if "sac.ent_coef" in changes else "log_ent_coef"
+    assert set(saved) == {name}
+
+    plan = plan_resume(tmp_path / "cut", cfg)
+    model = load_checkpoint(
+        plan, _make_env(cfg, cfg.n_envs, 0), cfg,
+        lambda env: algorithm_class(cfg.algo)(env=env, **algorithm_kwargs(cfg)),
+    )  # fmt: skip
+    assert th.equal(getattr(model, name).detach(), saved[name])
+    assert (model.num_timesteps, model._n_updates, model.replay_buffer.pos) == (600, cut, 600)
+
+    train(cfg, tmp_path / "cut", resume=True)  # and on to the end: the same step count
     whole = load_manifest(tmp_path / "whole" / "model.zip").n_updates
-    assert whole > 0  # one gradient step per step after learning_starts
-    assert load_manifest(tmp_path / "cut" / "model.zip").n_updates == whole
+    assert load_manifest(tmp_path / "cut" / "model.zip").n_updates == whole > cut
 
 
 def test_loading_an_off_policy_model_runs_no_code_from_the_file(her_run, tmp_path):
@@ -356,8 +422,9 @@ def test_loading_an_off_policy_model_runs_no_code_from_the_file(her_run, tmp_pat
     ],
 )
 def test_tqc_sac_without_her_and_sac_on_a_box_task_train_and_load(tmp_path, changes, algo):
-    cfg = tiny(total_timesteps=400, eval_freq=200, checkpoint_freq=200, **changes)
-    train(cfg, tmp_path / "run")
+    cfg = tiny(total_timesteps=500, eval_freq=250, checkpoint_freq=250, **changes)
+    result = train(cfg, tmp_path / "run")
+    assert result.num_timesteps == 500
     policy = PPOPolicy.load(tmp_path / "run")
     assert policy.algo == algo and policy.task == cfg.task
     result = evaluate(policy, episodes=4, task=cfg.task)
@@ -474,8 +541,11 @@ def test_rl_zoo_trains_the_her_entries(tmp_path, algo, module):
 def test_the_shipped_sac_her_model_reaches_95_percent_of_unseen_goals():
     assert (SHIPPED_GOAL / "model.zip").is_file() and (SHIPPED_GOAL / "config.yaml").is_file()
     policy = parse_policy_spec("sac", GOAL).load()
-    assert policy.algo == "sac" and policy.train_config.her.enabled
-    assert policy.num_timesteps <= 100_000
+    assert policy.algo == "sac" and policy.num_timesteps == 100_000
+    # configs/sac_her.yaml as it is (what the README says trained it), sparse reward
+    assert policy.train_config.override({"progress_bar": True}) == sac_her_config().resolved()
     assert policy.train_config.env_config().reward_type == "sparse"
     result = evaluate(policy, episodes=1000, seed=0, task=GOAL)
-    assert result.success_rate >= 0.95
+    assert result.success_rate == 1.0  # the target is 95 %; the README reports 100 %
+    law = evaluate(parse_policy_spec("controller:tuned", GOAL).load(), episodes=1000, task=GOAL)
+    assert result.mean_time_to_goal < law.mean_time_to_goal  # 2.74 s against 2.94 s
