@@ -28,6 +28,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     ),
     "record": ("agents.record", "render policy rollouts to MP4"),
     "benchmark": ("agents.benchmark", "every task's tuned law and shipped PPO, one table"),
+    "tune": ("agents.experiments.tune", "tune the law or PPO with Optuna on a shared storage"),
 }
 
 

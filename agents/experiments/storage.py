@@ -1,0 +1,201 @@
+"""Where a study lives: an Optuna storage from ``--storage``, with heartbeats and retries.
+
+``--storage`` takes
+
+- an RDB URL: ``postgresql://user@host:port/db`` (through psycopg 3: SQLAlchemy 2's plain
+  ``postgresql://`` would want psycopg2, so it becomes ``postgresql+psycopg://``),
+  ``sqlite:///path.db``, or any other SQLAlchemy URL Optuna takes;
+- a file path: an Optuna journal file (``JournalFileBackend``), embedded, no server; the
+  default is ``runs/studies/<study>.journal``.
+
+Every machine that opens the same storage and study name joins the study.
+
+**Faults.** Both kinds record a heartbeat of each running trial every
+:data:`HEARTBEAT_INTERVAL` seconds; a trial whose last heartbeat is older than
+:data:`GRACE_PERIOD` (its worker was killed, SIGKILL included, or lost its machine) is failed
+by the next worker that starts a trial, and Optuna's ``RetryHeartbeatStaleTrialCallback``
+queues it again with the same parameters (up to :data:`MAX_RETRY` times); a retried PPO trial
+resumes its run folder from its last checkpoint. RDB storages do this natively
+(``RDBStorage(heartbeat_interval=…)``); Optuna's journal storage has no heartbeat, so
+:class:`HeartbeatJournalStorage` adds Optuna's own heartbeat interface to it, storing each
+beat as a trial system attribute: the same machinery (``optimize`` starts the beat thread and
+fails stale trials) runs on both.
+
+The interval is seconds, not minutes: trials here last from seconds (a law) to minutes (a PPO
+run), and a dead worker's trial should be re-run before the study would otherwise end.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from simplecar_env.validate import echo
+
+__all__ = [
+    "DEFAULT_ROOT",
+    "GRACE_PERIOD",
+    "HEARTBEAT_INTERVAL",
+    "MAX_RETRY",
+    "HeartbeatJournalStorage",
+    "default_storage",
+    "open_storage",
+    "storage_label",
+]
+
+DEFAULT_ROOT = Path("runs") / "studies"
+HEARTBEAT_INTERVAL = 2  # [s] between a running trial's heartbeats
+GRACE_PERIOD = 10  # [s] without a heartbeat before a running trial counts as dead
+MAX_RETRY = 3  # times a dead worker's trial is queued again
+HEARTBEAT_KEY = "simplecar:heartbeat"  # the system attribute holding a journal trial's last beat
+OPEN_ATTEMPTS = 5  # tries to open an RDB storage that other workers are creating
+RDB_SCHEMES = ("postgresql", "sqlite", "mysql", "mariadb", "oracle", "mssql")
+
+
+def default_storage(study: str) -> str:
+    """``runs/studies/<study>.journal``: a journal file, the storage without a server."""
+    return str(DEFAULT_ROOT / f"{study}.journal")
+
+
+def _is_url(storage: str) -> bool:
+    return "://" in storage
+
+
+def storage_label(storage: str) -> str:
+    """``storage`` for messages and the README: an RDB URL without its password."""
+    if not _is_url(storage):
+        return storage
+    from sqlalchemy.engine import make_url
+
+    try:
+        return make_url(storage).render_as_string(hide_password=True)
+    except Exception:  # not a URL SQLAlchemy reads: shown as given, it is refused anyway
+        return storage
+
+
+def rdb_url(storage: str) -> str:
+    """An RDB URL as SQLAlchemy 2 needs it: ``postgresql://`` through psycopg 3."""
+    scheme = storage.split("://", 1)[0]
+    if scheme.split("+", 1)[0] not in RDB_SCHEMES:
+        raise ValueError(
+            f"--storage {echo(storage_label(storage))}: unknown scheme {scheme!r}; give an RDB "
+            "URL (postgresql://…, sqlite:///…) or a journal file path"
+        )
+    if scheme in ("postgresql", "postgres"):
+        return "postgresql+psycopg://" + storage.split("://", 1)[1]
+    return storage
+
+
+def _heartbeat_base() -> type:
+    from optuna.storages import JournalStorage
+    from optuna.storages._heartbeat import BaseHeartbeat
+
+    class _HeartbeatJournalStorage(JournalStorage, BaseHeartbeat):
+        """Optuna's journal storage with Optuna's heartbeat interface (see the module)."""
+
+        def __init__(
+            self,
+            backend: Any,
+            heartbeat_interval: int,
+            grace_period: int,
+            stale_trial_callback: Callable[..., None] | None,
+        ) -> None:
+            super().__init__(backend)
+            self.heartbeat_interval = heartbeat_interval
+            self.grace_period = grace_period
+            self.stale_trial_callback = stale_trial_callback
+
+        def record_heartbeat(self, trial_id: int) -> None:
+            self.set_trial_system_attr(trial_id, HEARTBEAT_KEY, time.time())
+
+        def _get_stale_trial_ids(self, study_id: int) -> list[int]:
+            from optuna.trial import TrialState
+
+            now = time.time()
+            stale = []
+            for trial in self.get_all_trials(study_id, deepcopy=False,
+                                             states=(TrialState.RUNNING,)):  # fmt: skip
+                beat = trial.system_attrs.get(HEARTBEAT_KEY)
+                if isinstance(beat, (int, float)) and now - beat > self.grace_period:
+                    stale.append(trial._trial_id)
+            return stale
+
+        def get_heartbeat_interval(self) -> int | None:
+            return self.heartbeat_interval
+
+        def get_heartbeat_stale_trial_callback(self) -> Callable[..., None] | None:
+            return self.stale_trial_callback
+
+    return _HeartbeatJournalStorage
+
+
+def HeartbeatJournalStorage(  # noqa: N802 - a class, built on first use (optuna is optional)
+    path: str | os.PathLike[str],
+    heartbeat_interval: int = HEARTBEAT_INTERVAL,
+    grace_period: int = GRACE_PERIOD,
+    stale_trial_callback: Callable[..., None] | None = None,
+) -> Any:
+    """A journal file storage with heartbeats: ``JournalStorage`` + Optuna's ``BaseHeartbeat``."""
+    from optuna.storages.journal import JournalFileBackend
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    backend = JournalFileBackend(str(path))
+    return _heartbeat_base()(backend, heartbeat_interval, grace_period, stale_trial_callback)
+
+
+def open_storage(
+    storage: str,
+    *,
+    heartbeat_interval: int = HEARTBEAT_INTERVAL,
+    grace_period: int = GRACE_PERIOD,
+    max_retry: int = MAX_RETRY,
+) -> Any:
+    """The Optuna storage ``storage`` names (an RDB URL or a journal path), heartbeats on."""
+    import warnings
+
+    from optuna.exceptions import ExperimentalWarning
+
+    with warnings.catch_warnings():  # heartbeats: experimental since Optuna 2.8, relied on here
+        warnings.simplefilter("ignore", ExperimentalWarning)
+        return _open(storage, heartbeat_interval, grace_period, max_retry)
+
+
+def _open(storage: str, heartbeat_interval: int, grace_period: int, max_retry: int) -> Any:
+    from optuna.storages import RDBStorage, RetryHeartbeatStaleTrialCallback
+
+    retry = RetryHeartbeatStaleTrialCallback(max_retry=max_retry)
+    if _is_url(storage):
+        url = rdb_url(storage)
+        for attempt in range(OPEN_ATTEMPTS):
+            try:
+                return RDBStorage(
+                    url,
+                    heartbeat_interval=heartbeat_interval,
+                    grace_period=grace_period,
+                    heartbeat_stale_trial_callback=retry,
+                )
+            except ModuleNotFoundError as exc:
+                raise ImportError(
+                    f"--storage {storage_label(storage)} needs a database driver: {exc} "
+                    "(pip install 'simplecar[experiments]' brings psycopg 3)"
+                ) from exc
+            except Exception as exc:  # SQLAlchemy: cannot connect, bad URL, refused login
+                # Workers that open a fresh database at once race to create Optuna's tables;
+                # the losers see a unique violation and find them there on the next try.
+                if "IntegrityError" in type(exc).__name__ and attempt + 1 < OPEN_ATTEMPTS:
+                    time.sleep(0.2 + random.random())
+                    continue
+                first = str(exc).splitlines()[0] if str(exc) else ""
+                raise ValueError(
+                    f"--storage {storage_label(storage)}: cannot open it: "
+                    f"{type(exc).__name__}: {echo(first)}"
+                ) from None
+    path = Path(storage)
+    if path.is_dir():
+        raise ValueError(f"--storage {storage}: is a folder; name a journal file")
+    return HeartbeatJournalStorage(path, heartbeat_interval, grace_period, retry)
