@@ -29,6 +29,8 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "record": ("agents.record", "render policy rollouts to MP4"),
     "benchmark": ("agents.benchmark", "every task's tuned law and shipped PPO, one table"),
     "tune": ("agents.experiments.tune", "tune the law or PPO with Optuna on a shared storage"),
+    "sweep": ("agents.experiments.sweep", "train PPO over tasks x seeds as one shared study"),
+    "report": ("agents.experiments.report", "IQM, intervals and profiles of a sweep (rliable)"),
 }
 
 

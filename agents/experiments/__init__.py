@@ -4,6 +4,8 @@
 |-----------|--------------------------------------------------------------------------|
 | `storage` | ``--storage``: an RDB URL or a journal file, heartbeats and retries      |
 | `tune`    | ``simplecar tune``: the law's gains or PPO's hyperparameters, one budget |
+| `sweep`   | ``simplecar sweep``: (task, seed) PPO runs as the trials of one study    |
+| `report`  | ``simplecar report``: IQM, intervals, profiles across seeds (rliable)    |
 
-Needs the ``experiments`` extra (Optuna, psycopg 3).
+Needs the ``experiments`` extra (Optuna, psycopg 3, rliable).
 """

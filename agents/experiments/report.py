@@ -1,0 +1,282 @@
+"""``simplecar report``: a sweep's runs across seeds, with rliable's estimators.
+
+    simplecar report --study seeds [--storage URL|FILE] --out results/seeds
+
+Reads the finished runs of a ``simplecar sweep`` study and writes, per task and over all
+tasks, across training seeds (Agarwal et al. 2021, "Deep RL at the edge of the statistical
+precipice", through their ``rliable``):
+
+- the **IQM** (interquartile mean) and the **mean** of each run's score, with 95 %
+  stratified-bootstrap intervals (runs resampled within each task);
+- the **probability that PPO beats the tuned law**, P(score_PPO > score_law) (ties count
+  half), with its interval;
+- **performance profiles**: the fraction of runs whose score exceeds τ, for τ from 0.5 to 1.5;
+- ``report.json``, ``report.md`` and ``report.png``.
+
+**The score** is the speed against the tuned law on the same test episodes, the failures
+penalised: ``score = objective_law / objective_PPO``, the objective being ``tune``'s (mean
+time to goal over the run's test episodes, a failure counting as twice the time limit). 1 is
+the law; 1.1 is 10 % faster; a run that fails often scores far below 1. The law is
+deterministic, so its score is 1 for every seed. Success rates and mean times are reported
+beside it, with the same estimators.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.atomic import write_text
+from agents.experiments.storage import default_storage, open_storage, storage_label
+from agents.options import add_options, check_output_path, given, option
+from simplecar_env.configfile import ConfigFile
+from simplecar_env.validate import check, integer
+
+__all__ = ["ReportConfig", "estimates", "report", "run_table"]
+
+REPORT_FORMAT = "simplecar-report/1"
+TAUS = np.linspace(0.5, 1.5, 41)
+
+
+@dataclass(frozen=True)
+class ReportConfig(ConfigFile):
+    """One ``simplecar report``."""
+
+    study: str = option(help="the sweep study to report")
+    storage: str | None = option(None, "its storage (default: runs/studies/<study>.journal)",
+                                 metavar="URL")  # fmt: skip
+    out: str = option("results/report", "output folder", metavar="DIR")
+    reps: int = option(2000, "bootstrap resamples per interval")
+    seed: int = option(0, "the bootstrap's RNG seed: same runs, same intervals")
+
+    _file_kind = "report config"
+
+    def __post_init__(self) -> None:
+        check(self, "reps", integer, ge=10, le=1_000_000, label="--reps")
+        check(self, "seed", integer, ge=0, le=2**32 - 1, label="--seed")
+        check_output_path("--out", self.out, folder=True)
+
+    @property
+    def storage_url(self) -> str:
+        return self.storage if self.storage is not None else default_storage(self.study)
+
+
+def run_table(study: Any) -> dict[str, dict[str, np.ndarray]]:
+    """Per task: each finished run's seed, success rate, mean time and score, and the law's."""
+    from optuna.trial import TrialState
+
+    rows: dict[str, list[Any]] = {}
+    for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
+        if "law" not in t.user_attrs or "task" not in t.params:
+            continue
+        rows.setdefault(t.params["task"], []).append(t)
+    if not rows:
+        raise ValueError(f"study {study.study_name!r} has no finished sweep runs to report")
+    table = {}
+    for task, trials in sorted(rows.items()):
+        trials.sort(key=lambda t: t.params["seed"])
+        law = trials[0].user_attrs["law"]
+        table[task] = {
+            "seed": np.array([t.params["seed"] for t in trials]),
+            "success": np.array([t.user_attrs["success_rate"] for t in trials]),
+            "time": np.array([t.user_attrs["mean_time"] for t in trials], dtype=float),
+            "score": np.array([law["objective"] / t.value for t in trials]),
+            "law_success": np.array(law["success_rate"]),
+            "law_time": np.array(law["mean_time"]),
+        }
+    return table
+
+
+def estimates(
+    scores: np.ndarray, reps: int, seed: int, baseline: float | None = 1.0
+) -> dict[str, list[float]]:
+    """IQM, mean and P(score > baseline) of a (runs, tasks) table, each [estimate, lo, hi]
+    (no P without a ``baseline``).
+
+    rliable's ``get_interval_estimates``: 95 % percentile intervals of a stratified bootstrap
+    (runs resampled within each task), seeded.
+    """
+    from rliable import library as rly
+    from rliable import metrics
+
+    scores = np.asarray(scores, dtype=float)
+    base = np.full_like(scores, 1.0 if baseline is None else baseline)
+
+    def aggregate(x: np.ndarray) -> np.ndarray:
+        return np.array([metrics.aggregate_iqm(x), metrics.aggregate_mean(x)])
+
+    with warnings.catch_warnings():  # arch deprecates RandomState, which rliable passes on
+        warnings.simplefilter("ignore", FutureWarning)
+        rs = np.random.RandomState(seed)
+        point, ci = rly.get_interval_estimates({"x": scores}, aggregate, reps=reps,
+                                               random_state=rs)  # fmt: skip
+        if baseline is None:
+            return {"iqm": [float(point["x"][0]), float(ci["x"][0, 0]), float(ci["x"][1, 0])],
+                    "mean": [float(point["x"][1]), float(ci["x"][0, 1]),
+                             float(ci["x"][1, 1])]}  # fmt: skip
+        pair = {"x,base": (scores, base)}
+        poi, poi_ci = rly.get_interval_estimates(
+            pair, metrics.probability_of_improvement, reps=reps,
+            random_state=np.random.RandomState(seed),
+        )  # fmt: skip
+    out = {
+        "iqm": [float(point["x"][0]), float(ci["x"][0, 0]), float(ci["x"][1, 0])],
+        "mean": [float(point["x"][1]), float(ci["x"][0, 1]), float(ci["x"][1, 1])],
+        "p_beats_baseline": [
+            float(poi["x,base"]),
+            float(np.ravel(poi_ci["x,base"])[0]),
+            float(np.ravel(poi_ci["x,base"])[1]),
+        ],
+    }
+    return out
+
+
+def report(cfg: ReportConfig, say: Any = print) -> dict[str, Any]:
+    """Write the report of ``cfg.study`` into ``cfg.out``; returns what ``report.json`` holds."""
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    storage = open_storage(cfg.storage_url)
+    try:
+        study = optuna.load_study(study_name=cfg.study, storage=storage)
+    except KeyError:
+        raise ValueError(f"no study {cfg.study!r} in {storage_label(cfg.storage_url)}") from None
+    table = run_table(study)
+    tasks: dict[str, Any] = {}
+    for task, t in table.items():
+        entry = {"runs": len(t["seed"]), "seeds": t["seed"].tolist()}
+        entry["score"] = estimates(t["score"][:, None], cfg.reps, cfg.seed)
+        entry["success_rate"] = estimates(t["success"][:, None], cfg.reps, cfg.seed, None)
+        entry["mean_time_s"] = estimates(t["time"][:, None], cfg.reps, cfg.seed, None)
+        entry["law"] = {"success_rate": float(t["law_success"]),
+                        "mean_time_s": float(t["law_time"]), "score": 1.0}  # fmt: skip
+        entry["runs_table"] = [
+            {"seed": int(s), "success_rate": float(a), "mean_time_s": float(b),
+             "score": float(c)}
+            for s, a, b, c in zip(t["seed"], t["success"], t["time"], t["score"], strict=True)
+        ]  # fmt: skip
+        tasks[task] = entry
+    # Over all tasks: runs × tasks, as many runs per task as the fewest has (rliable's shape).
+    n = min(len(t["seed"]) for t in table.values())
+    matrix = np.stack([t["score"][:n] for t in table.values()], axis=1)
+    overall = estimates(matrix, cfg.reps, cfg.seed)
+    profile = [float(np.mean(matrix > tau)) for tau in TAUS]
+    data = {
+        "format": REPORT_FORMAT,
+        "study": cfg.study,
+        "storage": storage_label(cfg.storage_url),
+        "score": "objective_law / objective_PPO (mean time to goal, a failure = 2 × the limit)",
+        "bootstrap": {
+            "reps": cfg.reps,
+            "seed": cfg.seed,
+            "interval": "95 % percentile, stratified by task",
+        },  # fmt: skip
+        "tasks": tasks,
+        "all_tasks": {"runs_per_task": n, "score": overall},
+        "performance_profile": {"tau": TAUS.tolist(), "fraction_above": profile},
+    }
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    write_text(out / "report.json", json.dumps(_finite(data), indent=1) + "\n")
+    write_text(out / "report.md", _markdown(data))
+    _figure(data, table, out / "report.png")
+    say(_markdown(data))
+    say(f"wrote report.json, report.md, report.png to {out}")
+    return data
+
+
+def _finite(value: Any) -> Any:
+    """``value`` with NaN as None (JSON has no NaN): a mean time of runs that never arrived."""
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_finite(v) for v in value]
+    return value
+
+
+def _fmt(e: list[float], digits: int = 3) -> str:
+    return f"{e[0]:.{digits}f} [{e[1]:.{digits}f}, {e[2]:.{digits}f}]"
+
+
+def _markdown(data: dict[str, Any]) -> str:
+    lines = [
+        f"# simplecar report: study {data['study']}",
+        "",
+        "Score = the tuned law's objective / PPO's (1: the law; > 1: faster, failures "
+        "penalised). 95 % stratified-bootstrap intervals "
+        f"({data['bootstrap']['reps']} resamples).",
+        "",
+        "| task | runs | score IQM | score mean | P(PPO beats law) | success IQM (law) "
+        "| mean time IQM [s] (law) |",
+        "| --- | --: | --: | --: | --: | --: | --: |",
+    ]
+    for task, e in data["tasks"].items():
+        lines.append(
+            f"| {task} | {e['runs']} | {_fmt(e['score']['iqm'])} | {_fmt(e['score']['mean'])} "
+            f"| {_fmt(e['score']['p_beats_baseline'], 2)} "
+            f"| {_fmt(e['success_rate']['iqm'])} ({e['law']['success_rate']:.3f}) "
+            f"| {_fmt(e['mean_time_s']['iqm'])} ({e['law']['mean_time_s']:.3f}) |"
+        )
+    a = data["all_tasks"]
+    lines.append(
+        f"| all tasks | {a['runs_per_task']} per task | {_fmt(a['score']['iqm'])} "
+        f"| {_fmt(a['score']['mean'])} | {_fmt(a['score']['p_beats_baseline'], 2)} | | |"
+    )
+    return "\n".join(lines) + "\n"
+
+
+def _figure(data: dict[str, Any], table: dict[str, Any], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4), dpi=110)
+    names = list(data["tasks"])
+    for i, task in enumerate(names):
+        iqm = data["tasks"][task]["score"]["iqm"]
+        left.errorbar(iqm[0], i, xerr=[[iqm[0] - iqm[1]], [iqm[2] - iqm[0]]], fmt="o",
+                      color="#d62728", capsize=4)  # fmt: skip
+        left.scatter(table[task]["score"], [i] * len(table[task]["score"]), color="k", s=8,
+                     alpha=0.5, zorder=3)  # fmt: skip
+    left.axvline(1.0, color="#1f77b4", lw=1.5, label="tuned law")
+    left.set(yticks=range(len(names)), yticklabels=names, xlabel="score (law = 1), IQM, 95 % CI",
+             title="PPO across training seeds")  # fmt: skip
+    left.legend(loc="lower right")
+    prof = data["performance_profile"]
+    right.plot(prof["tau"], prof["fraction_above"], color="#d62728", lw=2, label="PPO")
+    right.axvline(1.0, color="#1f77b4", lw=1.5, label="tuned law")
+    right.set(xlabel="score τ", ylabel="fraction of runs with score > τ", ylim=(-0.02, 1.02),
+              title="performance profile, all tasks")  # fmt: skip
+    right.grid(alpha=0.3)
+    right.legend()
+    fig.tight_layout()
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp)
+    tmp.replace(path)
+    plt.close(fig)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_options(parser, ReportConfig)
+
+
+def run(args: argparse.Namespace) -> int:
+    report(ReportConfig(**given(args, ReportConfig)))
+    return 0
+
+
+if __name__ == "__main__":
+    import sys
+
+    from agents.cli import main
+
+    raise SystemExit(main(["report", *sys.argv[1:]]))

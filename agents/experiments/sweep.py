@@ -1,0 +1,295 @@
+"""``simplecar sweep``: a grid of (task, training seed) PPO runs as the trials of one study.
+
+    simplecar sweep --task SimpleCar-v0 --task SimpleCarArrive-v0 --seeds 0-4 --study seeds \\
+                    [--storage URL|FILE] [--set KEY=VALUE ...] [--episodes 1000]
+
+Each cell trains the task's shipped config (``agents/pretrained/…/config.yaml``, what trained
+the shipped model) with the cell's seed into an ordinary run folder,
+``runs/studies/<study>/<task>-seed<k>/``, then evaluates the final model on the test episodes
+(seeds 0 … ``--episodes`` − 1, the README's) and records its success rate, mean time to goal
+and the tune objective (:func:`~agents.experiments.tune.penalised_time`) beside the tuned
+law's on the same episodes. ``simplecar report`` reads them.
+
+The worker that creates the study queues every cell as a waiting trial; any number of
+workers on any machines (the same command, the same ``--storage`` and ``--study``) take cells
+from the queue, each exactly once (Optuna hands a waiting trial to one worker). Heartbeats
+and retries are ``tune``'s: a cell whose worker died is queued again and resumes its run folder
+from the last checkpoint.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import time
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from agents.experiments.storage import (
+    DEFAULT_ROOT,
+    GRACE_PERIOD,
+    HEARTBEAT_INTERVAL,
+    default_storage,
+    open_storage,
+    storage_label,
+)
+from agents.options import add_options, given, option
+from simplecar_env.configfile import ConfigFile, parse_yaml
+from simplecar_env.tasks import TASK_IDS, task_of
+from simplecar_env.validate import check, echo, integer
+
+__all__ = ["SweepConfig", "parse_seeds", "sweep"]
+
+GRID_KEY = "simplecar:grid"  # the study's user attribute: its cells, once they are queued
+MAX_CELLS = 10_000
+
+
+def parse_seeds(text: str) -> tuple[int, ...]:
+    """``"0-9"``, ``"0,3,7"`` or ``"0-4,10"``: the training seeds, in order, each once."""
+    seeds: list[int] = []
+    if not isinstance(text, str) or not re.fullmatch(r"\s*\d+(-\d+)?(\s*,\s*\d+(-\d+)?)*\s*", text):
+        raise ValueError(f"--seeds must be like 0-9 or 0,3,7, got {echo(text)}")
+    for part in text.split(","):
+        lo, _, hi = part.strip().partition("-")
+        first, last = int(lo), int(hi or lo)
+        if last < first:
+            raise ValueError(f"--seeds: {part.strip()} runs backwards")
+        seeds.extend(range(first, last + 1))
+    if len(seeds) != len(set(seeds)):
+        raise ValueError(f"--seeds {text} names a seed twice")
+    if max(seeds) > 2**32 - 1 or len(seeds) > MAX_CELLS:
+        raise ValueError(f"--seeds {text}: seeds are 32-bit, at most {MAX_CELLS}")
+    return tuple(seeds)
+
+
+@dataclass(frozen=True)
+class SweepConfig(ConfigFile):
+    """One ``simplecar sweep`` worker. Every field is a flag."""
+
+    study: str = option(help="the study's name; workers with the same name and storage share it")
+    tasks: tuple[str, ...] = option((), f"a task, repeatable: {', '.join(TASK_IDS)}",
+                                    flag="--task", metavar="ID")  # fmt: skip
+    seeds: str = option("0-4", "training seeds: 0-9, 0,3,7 or 0-4,10")
+    storage: str | None = option(None, "an RDB URL or a journal file (default: "
+                                 "runs/studies/<study>.journal)", metavar="URL")  # fmt: skip
+    episodes: int = option(1000, "test episodes per run (seeds 0 … episodes − 1)")
+    overrides: tuple[str, ...] = option(
+        (), "a setting of every run, KEY=VALUE as simplecar train's --set, repeatable",
+        flag="--set", metavar="KEY=VALUE",
+    )  # fmt: skip
+    root: str = option(str(DEFAULT_ROOT), "the folder of the studies' run folders",
+                       metavar="DIR")  # fmt: skip
+    heartbeat_interval: int = option(HEARTBEAT_INTERVAL, "[s] between a run's heartbeats")
+    grace_period: int = option(GRACE_PERIOD, "[s] without a heartbeat before a run is dead")
+    fixed: dict[str, Any] = field(default_factory=dict)
+
+    _file_kind = "sweep config"
+
+    def __post_init__(self) -> None:
+        from agents.experiments.tune import _NAME
+
+        if not isinstance(self.study, str) or not _NAME.fullmatch(self.study):
+            raise ValueError(f"--study must be a name of letters, digits, '_', '.', '-', "
+                             f"got {echo(self.study)}")  # fmt: skip
+        tasks = tuple(self.tasks) or ("SimpleCar-v0",)
+        for t in tasks:
+            task_of(t)
+            if t not in TASK_IDS:
+                raise ValueError(f"--task: sweep takes the Box suite ({', '.join(TASK_IDS)})")
+        if len(set(tasks)) != len(tasks):
+            raise ValueError("--task: a task is given twice")
+        object.__setattr__(self, "tasks", tasks)
+        parse_seeds(self.seeds)
+        check(self, "episodes", integer, ge=1, le=100_000, label="--episodes")
+        check(self, "heartbeat_interval", integer, ge=1, le=3600, label="--heartbeat-interval")
+        check(self, "grace_period", integer, ge=2, le=86_400, label="--grace-period")
+        if self.grace_period <= self.heartbeat_interval:
+            raise ValueError("--grace-period must exceed --heartbeat-interval")
+        fixed = dict(self.fixed)
+        for item in self.overrides:
+            key, sep, value = item.partition("=")
+            if not sep or not key.strip():
+                raise ValueError(f"--set expects KEY=VALUE, got {echo(item)}")
+            if key.strip() in ("seed", "task"):
+                raise ValueError(f"--set {key.strip()}: the grid sets it (--seeds, --task)")
+            fixed[key.strip()] = parse_yaml(value, f"--set {echo(key.strip())}")
+        object.__setattr__(self, "fixed", fixed)
+        for t in tasks:  # every run's config checked now, not in the first cell
+            self.train_config(t, 0)
+
+    @property
+    def storage_url(self) -> str:
+        return self.storage if self.storage is not None else default_storage(self.study)
+
+    @property
+    def study_dir(self) -> Path:
+        return Path(self.root) / self.study
+
+    @property
+    def cells(self) -> list[dict[str, Any]]:
+        return [{"task": t, "seed": s} for t in self.tasks for s in parse_seeds(self.seeds)]
+
+    def train_config(self, task: str, seed: int) -> Any:
+        """The run of cell (task, seed): the task's shipped config, the --set values."""
+        from agents.ppo.config import TrainConfig
+        from agents.specs import SHIPPED_MODEL_DIRS
+
+        base = TrainConfig.from_yaml(SHIPPED_MODEL_DIRS[task] / "config.yaml")
+        return base.override({**self.fixed, "seed": seed, "progress_bar": False})
+
+    def identity(self) -> dict[str, Any]:
+        return {"sweep": [f"{c['task']}:{c['seed']}" for c in self.cells],
+                "episodes": self.episodes,
+                "fixed": {k: self.fixed[k] for k in sorted(self.fixed)}}  # fmt: skip
+
+
+def law_scores(task: str, episodes: int) -> dict[str, float]:
+    """The tuned law's scores on the test episodes (deterministic: one value per task)."""
+    from agents.controller import make_controller
+    from agents.evaluate import evaluate
+    from agents.experiments.tune import penalised_time
+
+    config = task_of(task).config_class()
+    result = evaluate(make_controller("tuned", task, config), episodes, seed=0, task=task)
+    limit = config.max_episode_steps * config.car.dt
+    return {"success_rate": result.success_rate, "mean_time": result.mean_time_to_goal,
+            "objective": penalised_time(result.success, result.time, limit)}  # fmt: skip
+
+
+def cell_objective(cfg: SweepConfig, trial: Any) -> float:
+    """Train the trial's cell (resuming its folder on a retry) and score it on the test seeds."""
+    from agents.evaluate import evaluate
+    from agents.experiments.tune import penalised_time
+    from agents.ppo.inference import PPOPolicy
+    from agents.ppo.resume import plan_resume
+    from agents.ppo.run import CONFIG_FILE, MODEL_FILE
+    from agents.ppo.train import train
+
+    task = trial.suggest_categorical("task", list(cfg.tasks))
+    seed = trial.suggest_int("seed", 0, 2**32 - 1)
+    run_dir = cfg.study_dir / f"{task}-seed{seed}"
+    train_cfg = cfg.train_config(task, seed)
+    trial.set_user_attr("run_dir", str(run_dir))
+    resume = (run_dir / CONFIG_FILE).is_file()
+    finished = False
+    if resume:
+        try:
+            plan_resume(run_dir, train_cfg.resolved())
+        except ValueError as exc:
+            finished = "already trained" in str(exc)
+            if not finished:
+                raise
+    if not finished:
+        train(train_cfg, run_dir, resume=resume, say=lambda _: None,
+              command=f"simplecar sweep (study {cfg.study}, {task} seed {seed})")  # fmt: skip
+    policy = PPOPolicy.load(run_dir / MODEL_FILE)
+    env_config = train_cfg.env_config()
+    result = evaluate(policy, cfg.episodes, seed=0, config=env_config, task=task)
+    limit = env_config.max_episode_steps * env_config.car.dt
+    value = penalised_time(result.success, result.time, limit)
+    trial.set_user_attr("success_rate", result.success_rate)
+    trial.set_user_attr("mean_time", result.mean_time_to_goal)
+    trial.set_user_attr("law", law_scores(task, cfg.episodes))
+    return value
+
+
+def sweep(cfg: SweepConfig, say: Any = print) -> Any:
+    """Run one worker of ``cfg``'s sweep until no cell is waiting or running."""
+    import optuna
+    from optuna.exceptions import DuplicatedStudyError, ExperimentalWarning
+    from optuna.storages import fail_stale_trials
+    from optuna.trial import TrialState
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    warnings.filterwarnings("ignore", category=ExperimentalWarning)
+    storage = open_storage(cfg.storage_url, heartbeat_interval=cfg.heartbeat_interval,
+                           grace_period=cfg.grace_period)  # fmt: skip
+    try:
+        study = optuna.create_study(study_name=cfg.study, storage=storage, direction="minimize")
+        created = True
+    except DuplicatedStudyError:
+        study = optuna.load_study(study_name=cfg.study, storage=storage)
+        created = False
+    if created:  # only the creator queues the grid, so no cell is queued twice
+        study.set_user_attr("simplecar", cfg.identity())
+        for cell in cfg.cells:
+            study.enqueue_trial(cell)
+        study.set_user_attr(GRID_KEY, len(cfg.cells))
+    deadline = time.monotonic() + 60
+    while GRID_KEY not in study.user_attrs:  # another worker is queueing it right now
+        if time.monotonic() > deadline:
+            raise ValueError(f"study {cfg.study!r} has no grid: not a sweep, or its creator died "
+                             "while queueing it; give another --study")  # fmt: skip
+        time.sleep(0.2)
+    if study.user_attrs.get("simplecar") != cfg.identity():
+        raise ValueError(
+            f"study {cfg.study!r} in {storage_label(cfg.storage_url)} sweeps "
+            f"{echo(study.user_attrs.get('simplecar'))}; this command sweeps "
+            f"{echo(cfg.identity())}: give another --study"
+        )
+
+    while True:
+        fail_stale_trials(study)
+        waiting = study.get_trials(deepcopy=False, states=(TrialState.WAITING,))
+        if waiting:
+            for frozen in waiting:
+                if _claim(storage, frozen._trial_id):
+                    _run_cell(cfg, study, frozen._trial_id)
+                    break
+            continue
+        if not study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+            break
+        time.sleep(cfg.heartbeat_interval)
+    done = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+    say(f"study {cfg.study}: {len(done)} of {study.user_attrs[GRID_KEY]} runs done")
+    return study
+
+
+def _claim(storage: Any, trial_id: int) -> bool:
+    """Take a waiting cell: True for the one worker whose WAITING → RUNNING went through."""
+    import optuna
+    from optuna.trial import TrialState
+
+    try:
+        return bool(storage.set_trial_state_values(trial_id, state=TrialState.RUNNING))
+    except optuna.exceptions.UpdateFinishedTrialError:
+        return False
+
+
+def _run_cell(cfg: SweepConfig, study: Any, trial_id: int) -> None:
+    """Run the claimed cell ``trial_id`` with its heartbeat; a failure fails the trial."""
+    import optuna
+    from optuna.storages._heartbeat import get_heartbeat_thread
+    from optuna.trial import TrialState
+
+    trial = optuna.Trial(study, trial_id)
+    with get_heartbeat_thread(trial_id, study._storage):
+        try:
+            value = cell_objective(cfg, trial)
+        except BaseException:
+            study.tell(trial, state=TrialState.FAIL)
+            raise
+    study.tell(trial, value)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_options(parser, SweepConfig)
+
+
+def run(args: argparse.Namespace) -> int:
+    cfg = SweepConfig(**given(args, SweepConfig))
+    print(f"simplecar sweep: study {cfg.study}, {len(cfg.cells)} runs "
+          f"({', '.join(cfg.tasks)} × seeds {cfg.seeds}) in "
+          f"{storage_label(cfg.storage_url)}", flush=True)  # fmt: skip
+    sweep(cfg)
+    return 0
+
+
+if __name__ == "__main__":
+    import sys
+
+    from agents.cli import main
+
+    raise SystemExit(main(["sweep", *sys.argv[1:]]))

@@ -1,0 +1,165 @@
+"""``simplecar sweep`` (tasks × seeds as one shared study) and ``simplecar report`` (rliable)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+optuna = pytest.importorskip("optuna")
+pytest.importorskip("rliable")
+
+from agents.experiments.report import ReportConfig, estimates, report  # noqa: E402
+from agents.experiments.storage import open_storage  # noqa: E402
+from agents.experiments.sweep import SweepConfig, parse_seeds  # noqa: E402
+
+TINY = ["--set", "total_timesteps=1024", "--set", "n_envs=8", "--set", "ppo.n_steps=64",
+        "--set", "ppo.batch_size=256", "--set", "ppo.n_epochs=1", "--set", "eval_freq=1024",
+        "--set", "checkpoint_freq=1024"]  # fmt: skip
+
+
+def test_seed_ranges():
+    assert parse_seeds("0-4") == (0, 1, 2, 3, 4)
+    assert parse_seeds("0,3, 7") == (0, 3, 7)
+    assert parse_seeds("0-2,10") == (0, 1, 2, 10)
+    for bad, message in [("4-0", "backwards"), ("0-2,1", "twice"), ("a", "like 0-9"),
+                         ("", "like 0-9")]:  # fmt: skip
+        with pytest.raises(ValueError, match=message):
+            parse_seeds(bad)
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"tasks": ("SimpleCarGoal-v0",)}, "sweep takes the Box suite"),
+        ({"tasks": ("SimpleCar-v0", "SimpleCar-v0")}, "given twice"),
+        ({"overrides": ("seed=3",)}, "the grid sets it"),
+        ({"overrides": ("ppo.nope=3",)}, "unknown key 'ppo.nope'"),
+        ({"seeds": "3-1"}, "backwards"),
+    ],
+)
+def test_bad_sweeps_are_refused_before_any_run(changes, message):
+    with pytest.raises(ValueError, match=message):
+        SweepConfig(**{"study": "s", **changes})
+
+
+def test_two_sweep_workers_share_the_grid_each_cell_once(tmp_path):
+    from optuna.trial import TrialState
+
+    storage = str(tmp_path / "grid.journal")
+    args = ["--study", "grid", "--task", "SimpleCar-v0", "--task", "SimpleCarArrive-v0",
+            "--seeds", "0-1", "--episodes", "20", "--storage", storage, "--root", str(tmp_path),
+            *TINY]  # fmt: skip
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    procs = [subprocess.Popen([sys.executable, "-m", "agents.experiments.sweep", *args],
+                              cwd=tmp_path, env=env, stdout=subprocess.PIPE,
+                              stderr=subprocess.STDOUT, text=True) for _ in range(2)]  # fmt: skip
+    for p in procs:
+        out, _ = p.communicate(timeout=300)
+        assert p.returncode == 0, out[-3000:]
+    trials = optuna.load_study(study_name="grid", storage=open_storage(storage)).trials
+    cells = sorted((t.params["task"], t.params["seed"]) for t in trials)
+    assert cells == [("SimpleCar-v0", 0), ("SimpleCar-v0", 1), ("SimpleCarArrive-v0", 0),
+                     ("SimpleCarArrive-v0", 1)]  # each cell exactly once  # fmt: skip
+    assert all(t.state == TrialState.COMPLETE for t in trials)
+    for task, seed in cells:
+        assert (tmp_path / "grid" / f"{task}-seed{seed}" / "model.zip").is_file()
+    # another grid under the same name is refused
+    other = SweepConfig(study="grid", tasks=("SimpleCar-v0",), seeds="0-2", storage=storage,
+                        root=str(tmp_path), overrides=tuple(TINY[1::2]))  # fmt: skip
+    from agents.experiments.sweep import sweep
+
+    with pytest.raises(ValueError, match="give another --study"):
+        sweep(other)
+    # and the report of it is written
+    data = report(ReportConfig(study="grid", storage=storage, out=str(tmp_path / "r"),
+                               reps=200), say=lambda _: None)  # fmt: skip
+    assert set(data["tasks"]) == {"SimpleCar-v0", "SimpleCarArrive-v0"}
+    assert {p.name for p in (tmp_path / "r").iterdir()} == {"report.json", "report.md",
+                                                             "report.png"}  # fmt: skip
+
+
+# ---------------------------------------------------------------------------------------
+# The estimators on a fixed small table
+
+
+def _bootstrap(table: np.ndarray, stat, reps: int, seed: int) -> tuple[float, float]:
+    """An independent stratified bootstrap: runs resampled within each task (column)."""
+    rng = np.random.default_rng(seed)
+    runs, tasks = table.shape
+    values = []
+    for _ in range(reps):
+        pick = rng.integers(0, runs, size=(runs, tasks))
+        values.append(stat(np.take_along_axis(table, pick, axis=0)))
+    return float(np.percentile(values, 2.5)), float(np.percentile(values, 97.5))
+
+
+def _iqm(x: np.ndarray) -> float:
+    """The interquartile mean by hand: sort, drop the lowest and highest quarter, average."""
+    flat = np.sort(np.ravel(x))
+    cut = len(flat) // 4
+    return float(np.mean(flat[cut : len(flat) - cut]))
+
+
+def test_iqm_mean_and_intervals_match_hand_computed_values():
+    # 8 seeds of one task: the middle four are 1.0, 1.1, 1.2, 1.3
+    scores = np.array([0.2, 1.0, 1.2, 1.1, 1.5, 1.3, 0.9, 2.0])[:, None]
+    e = estimates(scores, reps=4000, seed=0)
+    assert e["iqm"][0] == pytest.approx((1.0 + 1.1 + 1.2 + 1.3) / 4)
+    assert e["iqm"][0] == pytest.approx(_iqm(scores))
+    assert e["mean"][0] == pytest.approx(9.2 / 8)
+    assert e["p_beats_baseline"][0] == pytest.approx(5.5 / 8)  # five above 1, one tie (half)
+    lo, hi = _bootstrap(scores, np.mean, 4000, 1)
+    assert e["mean"][1] == pytest.approx(lo, abs=0.03) and e["mean"][2] == pytest.approx(
+        hi, abs=0.03
+    )
+    lo, hi = _bootstrap(scores, _iqm, 4000, 1)
+    assert e["iqm"][1] == pytest.approx(lo, abs=0.04) and e["iqm"][2] == pytest.approx(hi, abs=0.04)
+    # ties with the baseline count half; identical runs have a zero-width interval
+    flat = estimates(np.ones((5, 1)), reps=200, seed=0)
+    assert flat["p_beats_baseline"] == [0.5, 0.5, 0.5]
+    assert flat["iqm"] == [1.0, 1.0, 1.0]
+    # two tasks: stratified, the IQM over all 2 × 4 values
+    two = np.array([[1.0, 2.0], [1.2, 2.2], [1.4, 2.4], [1.6, 2.6]])
+    assert estimates(two, reps=200, seed=0)["iqm"][0] == pytest.approx(_iqm(two))
+
+
+def test_the_report_of_a_fixed_table_of_runs(tmp_path):
+    from optuna.distributions import CategoricalDistribution, IntDistribution
+    from optuna.trial import create_trial
+
+    storage = str(tmp_path / "t.journal")
+    study = optuna.create_study(study_name="t", storage=open_storage(storage))
+    law = {"success_rate": 1.0, "mean_time": 3.0, "objective": 3.0}
+    objectives = [2.5, 3.0, 2.0, 6.0]  # scores 1.2, 1.0, 1.5, 0.5
+    for seed, value in enumerate(objectives):
+        study.add_trial(create_trial(
+            params={"task": "SimpleCar-v0", "seed": seed},
+            distributions={"task": CategoricalDistribution(["SimpleCar-v0"]),
+                           "seed": IntDistribution(0, 2**32 - 1)},
+            value=value,
+            user_attrs={"law": law, "success_rate": 1.0 if value < 6 else 0.5,
+                        "mean_time": value if value < 6 else float("nan")},
+        ))  # fmt: skip
+    data = report(ReportConfig(study="t", storage=storage, out=str(tmp_path / "out"), reps=500),
+                  say=lambda _: None)  # fmt: skip
+    task = data["tasks"]["SimpleCar-v0"]
+    assert task["runs"] == 4 and task["seeds"] == [0, 1, 2, 3]
+    scores = [r["score"] for r in task["runs_table"]]
+    assert scores == pytest.approx([1.2, 1.0, 1.5, 0.5])
+    assert task["score"]["iqm"][0] == pytest.approx((1.0 + 1.2) / 2)
+    assert task["score"]["mean"][0] == pytest.approx(4.2 / 4)
+    assert task["score"]["p_beats_baseline"][0] == pytest.approx((1 + 0.5 + 1 + 0) / 4)
+    saved = json.loads((tmp_path / "out" / "report.json").read_text())  # strict JSON, no NaN
+    assert saved["tasks"]["SimpleCar-v0"]["runs_table"][3]["mean_time_s"] is None
+    profile = saved["performance_profile"]
+    at_one = profile["fraction_above"][profile["tau"].index(1.0)]
+    assert at_one == pytest.approx(2 / 4)  # 1.2 and 1.5 exceed the law
+    md = (tmp_path / "out" / "report.md").read_text()
+    assert "| SimpleCar-v0 | 4 | 1.100" in md
+    with pytest.raises(ValueError, match="no study 'none'"):
+        report(ReportConfig(study="none", storage=storage, out=str(tmp_path / "x")))
