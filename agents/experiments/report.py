@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -153,7 +154,15 @@ def report(cfg: ReportConfig, say: Any = print) -> dict[str, Any]:
         entry = {"runs": len(t["seed"]), "seeds": t["seed"].tolist()}
         entry["score"] = estimates(t["score"][:, None], cfg.reps, cfg.seed)
         entry["success_rate"] = estimates(t["success"][:, None], cfg.reps, cfg.seed, None)
-        entry["mean_time_s"] = estimates(t["time"][:, None], cfg.reps, cfg.seed, None)
+        # Over the runs that reached goals at all (a run that never did has no mean time;
+        # the score counts it, as failures).
+        arrived = t["time"][np.isfinite(t["time"])]
+        entry["mean_time_s"] = (
+            estimates(arrived[:, None], cfg.reps, cfg.seed, None)
+            if arrived.size
+            else {"iqm": [math.nan] * 3, "mean": [math.nan] * 3}
+        )
+        entry["mean_time_s"]["runs"] = int(arrived.size)
         entry["law"] = {"success_rate": float(t["law_success"]),
                         "mean_time_s": float(t["law_time"]), "score": 1.0}  # fmt: skip
         entry["runs_table"] = [

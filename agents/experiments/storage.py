@@ -27,6 +27,7 @@ run), and a dead worker's trial should be re-run before the study would otherwis
 
 from __future__ import annotations
 
+import math
 import os
 import random
 import time
@@ -38,6 +39,9 @@ from simplecar_env.validate import echo
 
 __all__ = [
     "DEFAULT_ROOT",
+    "claim",
+    "run_claimed",
+    "run_waiting",
     "GRACE_PERIOD",
     "HEARTBEAT_INTERVAL",
     "MAX_RETRY",
@@ -119,8 +123,14 @@ def _heartbeat_base() -> type:
             stale = []
             for trial in self.get_all_trials(study_id, deepcopy=False,
                                              states=(TrialState.RUNNING,)):  # fmt: skip
+                # The later of its last beat and its start: a retry inherits the dead trial's
+                # system attributes, beat included, and a worker killed before its first beat
+                # leaves none; both count from when the trial started running.
                 beat = trial.system_attrs.get(HEARTBEAT_KEY)
-                if isinstance(beat, (int, float)) and now - beat > self.grace_period:
+                last = beat if isinstance(beat, (int, float)) else -math.inf
+                if trial.datetime_start is not None:
+                    last = max(last, trial.datetime_start.timestamp())
+                if math.isfinite(last) and now - last > self.grace_period:
                     stale.append(trial._trial_id)
             return stale
 
@@ -186,8 +196,10 @@ def _open(storage: str, heartbeat_interval: int, grace_period: int, max_retry: i
                 ) from exc
             except Exception as exc:  # SQLAlchemy: cannot connect, bad URL, refused login
                 # Workers that open a fresh database at once race to create Optuna's tables;
-                # the losers see a unique violation and find them there on the next try.
-                if "IntegrityError" in type(exc).__name__ and attempt + 1 < OPEN_ATTEMPTS:
+                # the losers see a unique violation or a duplicate table, and find the
+                # tables there on the next try.
+                racing = "IntegrityError" in type(exc).__name__ or "already exists" in str(exc)
+                if racing and attempt + 1 < OPEN_ATTEMPTS:
                     time.sleep(0.2 + random.random())
                     continue
                 first = str(exc).splitlines()[0] if str(exc) else ""
@@ -199,3 +211,46 @@ def _open(storage: str, heartbeat_interval: int, grace_period: int, max_retry: i
     if path.is_dir():
         raise ValueError(f"--storage {storage}: is a folder; name a journal file")
     return HeartbeatJournalStorage(path, heartbeat_interval, grace_period, retry)
+
+
+def claim(storage: Any, trial_id: int) -> bool:
+    """Take a waiting trial: True for the one worker whose WAITING → RUNNING went through."""
+    import optuna
+    from optuna.trial import TrialState
+
+    try:
+        return bool(storage.set_trial_state_values(trial_id, state=TrialState.RUNNING))
+    except optuna.exceptions.UpdateFinishedTrialError:
+        return False
+
+
+def run_claimed(study: Any, trial_id: int, objective: Callable[[Any], float]) -> None:
+    """Run the claimed trial ``trial_id`` with its heartbeat, as ``optimize`` runs one: its
+    value, PRUNED on ``TrialPruned``, FAIL (and the error raised) on anything else."""
+    import optuna
+    from optuna.storages._heartbeat import get_heartbeat_thread
+    from optuna.trial import TrialState
+
+    trial = optuna.Trial(study, trial_id)
+    with get_heartbeat_thread(trial_id, study._storage):
+        try:
+            value = objective(trial)
+        except optuna.TrialPruned:
+            study.tell(trial, state=TrialState.PRUNED)
+            return
+        except BaseException:
+            study.tell(trial, state=TrialState.FAIL)
+            raise
+    study.tell(trial, value)
+
+
+def run_waiting(study: Any, objective: Callable[[Any], float]) -> bool:
+    """Claim and run one waiting trial (a queued cell, a dead worker's retry); False if there
+    was none left to claim. Never samples a new trial, unlike ``optimize``."""
+    from optuna.trial import TrialState
+
+    for frozen in study.get_trials(deepcopy=False, states=(TrialState.WAITING,)):
+        if claim(study._storage, frozen._trial_id):
+            run_claimed(study, frozen._trial_id, objective)
+            return True
+    return False

@@ -10,11 +10,12 @@ the shipped model) with the cell's seed into an ordinary run folder,
 and the tune objective (:func:`~agents.experiments.tune.penalised_time`) beside the tuned
 law's on the same episodes. ``simplecar report`` reads them.
 
-The worker that creates the study queues every cell as a waiting trial; any number of
-workers on any machines (the same command, the same ``--storage`` and ``--study``) take cells
-from the queue, each exactly once (Optuna hands a waiting trial to one worker). Heartbeats
-and retries are ``tune``'s: a cell whose worker died is queued again and resumes its run folder
-from the last checkpoint.
+The first worker writes the grid into the study and queues every cell as a waiting trial
+(a later worker queues what a creator killed half-way left out); any number of workers on
+any machines (the same command, the same ``--storage`` and ``--study``) take cells from the
+queue, each exactly once (a waiting trial's WAITING → RUNNING goes through for one
+worker). Heartbeats and retries are ``tune``'s: a cell whose worker died is queued again and
+resumes its run folder from the last checkpoint (on the same ``--root``).
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ from agents.experiments.storage import (
     HEARTBEAT_INTERVAL,
     default_storage,
     open_storage,
+    run_waiting,
     storage_label,
 )
 from agents.options import add_options, given, option
@@ -42,7 +44,6 @@ from simplecar_env.validate import check, echo, integer
 
 __all__ = ["SweepConfig", "parse_seeds", "sweep"]
 
-GRID_KEY = "simplecar:grid"  # the study's user attribute: its cells, once they are queued
 MAX_CELLS = 10_000
 
 
@@ -145,14 +146,15 @@ class SweepConfig(ConfigFile):
                 "fixed": {k: self.fixed[k] for k in sorted(self.fixed)}}  # fmt: skip
 
 
-def law_scores(task: str, episodes: int) -> dict[str, float]:
-    """The tuned law's scores on the test episodes (deterministic: one value per task)."""
+def law_scores(task: str, episodes: int, config: Any) -> dict[str, float]:
+    """The tuned law's scores on the test episodes of env ``config`` (the run's own), the
+    same episodes PPO is scored on; deterministic, so one value per task and config."""
     from agents.controller import make_controller
     from agents.evaluate import evaluate
     from agents.experiments.tune import penalised_time
 
-    config = task_of(task).config_class()
-    result = evaluate(make_controller("tuned", task, config), episodes, seed=0, task=task)
+    law = make_controller("tuned", task, config)
+    result = evaluate(law, episodes, seed=0, config=config, task=task)
     limit = config.max_episode_steps * config.car.dt
     return {"success_rate": result.success_rate, "mean_time": result.mean_time_to_goal,
             "objective": penalised_time(result.success, result.time, limit)}  # fmt: skip
@@ -160,6 +162,9 @@ def law_scores(task: str, episodes: int) -> dict[str, float]:
 
 def cell_objective(cfg: SweepConfig, trial: Any) -> float:
     """Train the trial's cell (resuming its folder on a retry) and score it on the test seeds."""
+    import optuna
+    from optuna.trial import TrialState
+
     from agents.evaluate import evaluate
     from agents.experiments.tune import penalised_time
     from agents.ppo.inference import PPOPolicy
@@ -169,6 +174,11 @@ def cell_objective(cfg: SweepConfig, trial: Any) -> float:
 
     task = trial.suggest_categorical("task", list(cfg.tasks))
     seed = trial.suggest_int("seed", 0, 2**32 - 1)
+    others = trial.study.get_trials(deepcopy=False, states=(TrialState.RUNNING,
+                                                            TrialState.COMPLETE))  # fmt: skip
+    if any(t.number != trial.number and _cell(t) == (task, seed) for t in others):
+        trial.set_user_attr("duplicate", True)  # queued twice by two workers at once
+        raise optuna.TrialPruned()
     run_dir = cfg.study_dir / f"{task}-seed{seed}"
     train_cfg = cfg.train_config(task, seed)
     trial.set_user_attr("run_dir", str(run_dir))
@@ -191,7 +201,7 @@ def cell_objective(cfg: SweepConfig, trial: Any) -> float:
     value = penalised_time(result.success, result.time, limit)
     trial.set_user_attr("success_rate", result.success_rate)
     trial.set_user_attr("mean_time", result.mean_time_to_goal)
-    trial.set_user_attr("law", law_scores(task, cfg.episodes))
+    trial.set_user_attr("law", law_scores(task, cfg.episodes, env_config))
     return value
 
 
@@ -208,70 +218,56 @@ def sweep(cfg: SweepConfig, say: Any = print) -> Any:
                            grace_period=cfg.grace_period)  # fmt: skip
     try:
         study = optuna.create_study(study_name=cfg.study, storage=storage, direction="minimize")
-        created = True
     except DuplicatedStudyError:
         study = optuna.load_study(study_name=cfg.study, storage=storage)
-        created = False
-    if created:  # only the creator queues the grid, so no cell is queued twice
+    identity = study.user_attrs.get("simplecar")
+    if identity is None:  # the grid is the identity: written first, then queued
         study.set_user_attr("simplecar", cfg.identity())
-        for cell in cfg.cells:
-            study.enqueue_trial(cell)
-        study.set_user_attr(GRID_KEY, len(cfg.cells))
-    deadline = time.monotonic() + 60
-    while GRID_KEY not in study.user_attrs:  # another worker is queueing it right now
-        if time.monotonic() > deadline:
-            raise ValueError(f"study {cfg.study!r} has no grid: not a sweep, or its creator died "
-                             "while queueing it; give another --study")  # fmt: skip
-        time.sleep(0.2)
-    if study.user_attrs.get("simplecar") != cfg.identity():
+        identity = optuna.load_study(study_name=cfg.study, storage=storage).user_attrs.get(
+            "simplecar"
+        )
+    if identity != cfg.identity():
         raise ValueError(
             f"study {cfg.study!r} in {storage_label(cfg.storage_url)} sweeps "
-            f"{echo(study.user_attrs.get('simplecar'))}; this command sweeps "
-            f"{echo(cfg.identity())}: give another --study"
+            f"{echo(identity)}; this command sweeps {echo(cfg.identity())}: give another --study"
         )
+    _queue_missing(study, cfg)
+
+    def objective(trial: Any) -> float:
+        return cell_objective(cfg, trial)
 
     while True:
         fail_stale_trials(study)
-        waiting = study.get_trials(deepcopy=False, states=(TrialState.WAITING,))
-        if waiting:
-            for frozen in waiting:
-                if _claim(storage, frozen._trial_id):
-                    _run_cell(cfg, study, frozen._trial_id)
-                    break
+        if run_waiting(study, objective):
             continue
-        if not study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+        if not study.get_trials(deepcopy=False, states=(TrialState.RUNNING, TrialState.WAITING)):
             break
         time.sleep(cfg.heartbeat_interval)
     done = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
-    say(f"study {cfg.study}: {len(done)} of {study.user_attrs[GRID_KEY]} runs done")
+    say(f"study {cfg.study}: {len(done)} of {len(cfg.cells)} runs done")
     return study
 
 
-def _claim(storage: Any, trial_id: int) -> bool:
-    """Take a waiting cell: True for the one worker whose WAITING → RUNNING went through."""
-    import optuna
-    from optuna.trial import TrialState
-
-    try:
-        return bool(storage.set_trial_state_values(trial_id, state=TrialState.RUNNING))
-    except optuna.exceptions.UpdateFinishedTrialError:
-        return False
+def _cell(trial: Any) -> tuple[str, int] | None:
+    """The (task, seed) a trial runs: its params, or the fixed params it was queued with."""
+    params = dict(trial.system_attrs.get("fixed_params", {}), **trial.params)
+    if "task" in params and "seed" in params:
+        return params["task"], int(params["seed"])
+    return None
 
 
-def _run_cell(cfg: SweepConfig, study: Any, trial_id: int) -> None:
-    """Run the claimed cell ``trial_id`` with its heartbeat; a failure fails the trial."""
-    import optuna
-    from optuna.storages._heartbeat import get_heartbeat_thread
-    from optuna.trial import TrialState
+def _queue_missing(study: Any, cfg: SweepConfig) -> None:
+    """Queue every cell of the grid no trial holds yet.
 
-    trial = optuna.Trial(study, trial_id)
-    with get_heartbeat_thread(trial_id, study._storage):
-        try:
-            value = cell_objective(cfg, trial)
-        except BaseException:
-            study.tell(trial, state=TrialState.FAIL)
-            raise
-    study.tell(trial, value)
+    The first worker queues the whole grid; a later one queues what a creator that died
+    half-way left out. Two workers queueing at once may queue a cell twice: the second copy
+    is dropped when claimed (:func:`cell_objective` refuses a cell another trial has done or
+    is doing).
+    """
+    held = {_cell(t) for t in study.get_trials(deepcopy=False)}
+    for cell in cfg.cells:
+        if (cell["task"], cell["seed"]) not in held:
+            study.enqueue_trial(cell)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

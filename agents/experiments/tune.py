@@ -30,6 +30,13 @@ that run's last checkpoint. A worker that runs out of trials waits for the study
 trials to finish or go stale, and runs the retries, so when it returns no dead worker's trial
 is still RUNNING.
 
+**Machines.** A retried PPO trial resumes its run folder where the retrying worker finds it:
+give every machine the same ``--root`` on a shared file system for that; on a local
+``--root`` a retry on another machine trains its trial again from the start (the same
+parameters, the same result on the same versions). Journal heartbeats compare this
+machine's clock with the beating one's: keep the machines' clocks in sync (NTP) to well
+within ``--grace-period``; an RDB storage uses the database server's clock.
+
 **The result.** Each worker writes the best trial so far to
 ``runs/studies/<study>/best.yaml``: for PPO a whole ``TrainConfig`` (``simplecar train
 --config``), for the law a presets file (``agents.controller.load_presets(path)``). PPO
@@ -58,6 +65,7 @@ from agents.experiments.storage import (
     HEARTBEAT_INTERVAL,
     default_storage,
     open_storage,
+    run_waiting,
     storage_label,
 )
 from agents.options import add_options, given, option
@@ -293,7 +301,8 @@ def ppo_objective(cfg: TuneConfig, trial: Any) -> float:
             lengths = np.asarray(history.ep_lengths[-1]) * train_cfg.env_config().car.dt
             value = penalised_time(np.asarray(history.successes[-1]), lengths, limit)
             trial.report(value, step=steps)
-            if steps > 0 and trial.should_prune():
+            last = steps >= train_cfg.total_timesteps  # trained: scored, never pruned
+            if steps > 0 and not last and trial.should_prune():
                 self.pruned = True
                 return False
             return True
@@ -344,9 +353,12 @@ def open_study(cfg: TuneConfig) -> Any:
         direction="minimize", load_if_exists=True,
     )  # fmt: skip
     identity = study.user_attrs.get("simplecar")
-    if identity is None:
+    if identity is None:  # the first worker; read back, for two first workers at once
         study.set_user_attr("simplecar", cfg.identity())
-    elif identity != cfg.identity():
+        identity = optuna.load_study(study_name=cfg.study, storage=storage).user_attrs.get(
+            "simplecar"
+        )
+    if identity != cfg.identity():
         raise ValueError(
             f"study {cfg.study!r} in {storage_label(cfg.storage_url)} tunes {echo(identity)}; "
             f"this command tunes {echo(cfg.identity())}: give another --study"
@@ -355,17 +367,19 @@ def open_study(cfg: TuneConfig) -> Any:
 
 
 def _run_retries(study: Any, objective: Any, cfg: TuneConfig, deadline: float) -> None:
-    """Wait for the running trials to end or go stale, running the retries they leave."""
+    """Wait for the running trials to end or go stale, running the retries they leave.
+
+    A retry is claimed from the queue (never sampled anew), so the study gets no trial
+    beyond its budget here.
+    """
     from optuna.storages import fail_stale_trials
     from optuna.trial import TrialState
 
     while time.monotonic() < deadline:
         fail_stale_trials(study)
-        waiting = study.get_trials(deepcopy=False, states=(TrialState.WAITING,))
-        if waiting:
-            study.optimize(objective, n_trials=len(waiting), catch=())
+        if run_waiting(study, objective):
             continue
-        if not study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+        if not study.get_trials(deepcopy=False, states=(TrialState.RUNNING, TrialState.WAITING)):
             return
         time.sleep(cfg.heartbeat_interval)
 

@@ -83,6 +83,35 @@ def test_two_sweep_workers_share_the_grid_each_cell_once(tmp_path):
                                                              "report.png"}  # fmt: skip
 
 
+def test_a_grid_a_dead_creator_left_half_queued_is_completed(tmp_path):
+    from optuna.trial import TrialState
+
+    from agents.experiments.sweep import sweep
+
+    storage = str(tmp_path / "half.journal")
+    cfg = SweepConfig(study="half", tasks=("SimpleCar-v0",), seeds="0-2", episodes=10,
+                      storage=storage, root=str(tmp_path), overrides=tuple(TINY[1::2]))  # fmt: skip
+    study = optuna.create_study(study_name="half", storage=open_storage(storage))
+    study.set_user_attr("simplecar", cfg.identity())
+    study.enqueue_trial(cfg.cells[0])  # ... and the creator died
+    study.enqueue_trial(cfg.cells[0])  # a cell queued twice by two workers at once
+    sweep(cfg, say=lambda _: None)
+    trials = optuna.load_study(study_name="half", storage=open_storage(storage)).trials
+    done = sorted(t.params["seed"] for t in trials if t.state == TrialState.COMPLETE)
+    assert done == [0, 1, 2]  # each cell once
+    (dropped,) = [t for t in trials if t.state == TrialState.PRUNED]
+    assert dropped.user_attrs["duplicate"] is True
+
+
+def test_the_law_is_scored_on_the_runs_own_env_config():
+    from agents.experiments.sweep import law_scores
+    from simplecar_env.config import EnvConfig
+
+    wide = law_scores("SimpleCar-v0", 20, EnvConfig(goal_radius=60.0))
+    default = law_scores("SimpleCar-v0", 20, EnvConfig())
+    assert wide["mean_time"] < default["mean_time"]  # a wider goal is reached sooner
+
+
 # ---------------------------------------------------------------------------------------
 # The estimators on a fixed small table
 
@@ -156,6 +185,9 @@ def test_the_report_of_a_fixed_table_of_runs(tmp_path):
     assert task["score"]["p_beats_baseline"][0] == pytest.approx((1 + 0.5 + 1 + 0) / 4)
     saved = json.loads((tmp_path / "out" / "report.json").read_text())  # strict JSON, no NaN
     assert saved["tasks"]["SimpleCar-v0"]["runs_table"][3]["mean_time_s"] is None
+    # the mean time over the three runs that arrived, not NaN for all
+    assert task["mean_time_s"]["runs"] == 3
+    assert task["mean_time_s"]["mean"][0] == pytest.approx((2.5 + 3.0 + 2.0) / 3)
     profile = saved["performance_profile"]
     at_one = profile["fraction_above"][profile["tau"].index(1.0)]
     assert at_one == pytest.approx(2 / 4)  # 1.2 and 1.5 exceed the law

@@ -164,6 +164,30 @@ def test_a_ppo_study_exports_a_train_config_that_trains(tmp_path):
     assert (tmp_path / "ppo" / f"trial-{study.best_trial.number:04d}" / "model.zip").is_file()
 
 
+def test_journal_staleness_counts_from_the_later_of_the_beat_and_the_start(tmp_path, monkeypatch):
+    import warnings
+
+    import agents.experiments.storage as module
+    from agents.experiments.storage import HEARTBEAT_KEY, HeartbeatJournalStorage
+
+    storage = HeartbeatJournalStorage(tmp_path / "s.journal", heartbeat_interval=1,
+                                      grace_period=5)  # fmt: skip
+    study = optuna.create_study(storage=storage)
+    with warnings.catch_warnings():  # "heartbeat is supposed to be used with optimize"
+        warnings.simplefilter("ignore")
+        silent = study.ask()  # killed before its first beat
+        old = study.ask()  # a retry that inherited a dead trial's old beat, just claimed
+        live = study.ask()
+    storage.set_trial_system_attr(old._trial_id, HEARTBEAT_KEY, time.time() - 60)
+    storage.record_heartbeat(live._trial_id)
+    assert storage._get_stale_trial_ids(study._study_id) == []  # all started just now
+    later = time.time() + 10
+    storage.set_trial_system_attr(live._trial_id, HEARTBEAT_KEY, later - 1)  # still beating
+    monkeypatch.setattr(module.time, "time", lambda: later)
+    stale = set(storage._get_stale_trial_ids(study._study_id))
+    assert stale == {silent._trial_id, old._trial_id}
+
+
 # ---------------------------------------------------------------------------------------
 # Several workers on one storage
 
