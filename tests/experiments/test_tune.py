@@ -247,6 +247,7 @@ def test_two_workers_on_a_real_postgresql_server_complete_the_study(postgres, tm
 
 
 @pytest.mark.slow
+@pytest.mark.filterwarnings("ignore::optuna.exceptions.ExperimentalWarning")
 def test_a_sigkilled_workers_trial_is_failed_and_rerun_from_its_checkpoint(tmp_path):
     from optuna.storages import RetryHeartbeatStaleTrialCallback
     from optuna.trial import TrialState
