@@ -40,6 +40,8 @@ from simplecar_env.validate import echo
 __all__ = [
     "DEFAULT_ROOT",
     "claim",
+    "claim_identity",
+    "drain",
     "run_claimed",
     "run_waiting",
     "GRACE_PERIOD",
@@ -56,6 +58,7 @@ HEARTBEAT_INTERVAL = 2  # [s] between a running trial's heartbeats
 GRACE_PERIOD = 10  # [s] without a heartbeat before a running trial counts as dead
 MAX_RETRY = 3  # times a dead worker's trial is queued again
 HEARTBEAT_KEY = "simplecar:heartbeat"  # the system attribute holding a journal trial's last beat
+IDENTITY_KEY = "simplecar"  # the study's user attribute: the settings its workers share
 OPEN_ATTEMPTS = 5  # tries to open an RDB storage that other workers are creating
 RDB_SCHEMES = ("postgresql", "sqlite", "mysql", "mariadb", "oracle", "mssql")
 
@@ -254,3 +257,40 @@ def run_waiting(study: Any, objective: Callable[[Any], float]) -> bool:
             run_claimed(study, frozen._trial_id, objective)
             return True
     return False
+
+
+def claim_identity(study: Any, identity: dict[str, Any], what: str) -> None:
+    """Make ``identity`` the study's (the first worker writes it) or refuse a study of other
+    settings; read back after writing, so two first workers with different settings at once
+    cannot both pass. ``what``: the verb for the message ("tunes", "sweeps")."""
+    import optuna
+
+    found = study.user_attrs.get(IDENTITY_KEY)
+    if found is None:
+        study.set_user_attr(IDENTITY_KEY, identity)
+        again = optuna.load_study(study_name=study.study_name, storage=study._storage)
+        found = again.user_attrs.get(IDENTITY_KEY)
+    if found != identity:
+        raise ValueError(
+            f"study {study.study_name!r} {what} {echo(found)}; this command {what} "
+            f"{echo(identity)}: give another --study"
+        )
+
+
+def drain(study: Any, objective: Callable[[Any], float], interval: float, deadline: float) -> None:
+    """Run the study's waiting trials until none is waiting or running, failing stale ones.
+
+    What a worker does last: the retries of dead workers' trials are claimed from the queue
+    and run, and the running trials of live workers are waited for (until ``deadline``, a
+    ``time.monotonic()`` value), so that when it returns no dead worker's trial is RUNNING.
+    """
+    from optuna.storages import fail_stale_trials
+    from optuna.trial import TrialState
+
+    while time.monotonic() < deadline:
+        fail_stale_trials(study)
+        if run_waiting(study, objective):
+            continue
+        if not study.get_trials(deepcopy=False, states=(TrialState.RUNNING, TrialState.WAITING)):
+            return
+        time.sleep(interval)

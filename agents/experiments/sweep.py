@@ -21,8 +21,8 @@ resumes its run folder from the last checkpoint (on the same ``--root``).
 from __future__ import annotations
 
 import argparse
+import math
 import re
-import time
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -32,9 +32,10 @@ from agents.experiments.storage import (
     DEFAULT_ROOT,
     GRACE_PERIOD,
     HEARTBEAT_INTERVAL,
+    claim_identity,
     default_storage,
+    drain,
     open_storage,
-    run_waiting,
     storage_label,
 )
 from agents.options import add_options, given, option
@@ -209,7 +210,6 @@ def sweep(cfg: SweepConfig, say: Any = print) -> Any:
     """Run one worker of ``cfg``'s sweep until no cell is waiting or running."""
     import optuna
     from optuna.exceptions import DuplicatedStudyError, ExperimentalWarning
-    from optuna.storages import fail_stale_trials
     from optuna.trial import TrialState
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -220,29 +220,13 @@ def sweep(cfg: SweepConfig, say: Any = print) -> Any:
         study = optuna.create_study(study_name=cfg.study, storage=storage, direction="minimize")
     except DuplicatedStudyError:
         study = optuna.load_study(study_name=cfg.study, storage=storage)
-    identity = study.user_attrs.get("simplecar")
-    if identity is None:  # the grid is the identity: written first, then queued
-        study.set_user_attr("simplecar", cfg.identity())
-        identity = optuna.load_study(study_name=cfg.study, storage=storage).user_attrs.get(
-            "simplecar"
-        )
-    if identity != cfg.identity():
-        raise ValueError(
-            f"study {cfg.study!r} in {storage_label(cfg.storage_url)} sweeps "
-            f"{echo(identity)}; this command sweeps {echo(cfg.identity())}: give another --study"
-        )
+    claim_identity(study, cfg.identity(), "sweeps")  # the grid, written before it is queued
     _queue_missing(study, cfg)
 
     def objective(trial: Any) -> float:
         return cell_objective(cfg, trial)
 
-    while True:
-        fail_stale_trials(study)
-        if run_waiting(study, objective):
-            continue
-        if not study.get_trials(deepcopy=False, states=(TrialState.RUNNING, TrialState.WAITING)):
-            break
-        time.sleep(cfg.heartbeat_interval)
+    drain(study, objective, cfg.heartbeat_interval, math.inf)
     done = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
     say(f"study {cfg.study}: {len(done)} of {len(cfg.cells)} runs done")
     return study

@@ -63,9 +63,10 @@ from agents.experiments.storage import (
     DEFAULT_ROOT,
     GRACE_PERIOD,
     HEARTBEAT_INTERVAL,
+    claim_identity,
     default_storage,
+    drain,
     open_storage,
-    run_waiting,
     storage_label,
 )
 from agents.options import add_options, given, option
@@ -352,36 +353,8 @@ def open_study(cfg: TuneConfig) -> Any:
         study_name=cfg.study, storage=storage, sampler=sampler, pruner=pruner,
         direction="minimize", load_if_exists=True,
     )  # fmt: skip
-    identity = study.user_attrs.get("simplecar")
-    if identity is None:  # the first worker; read back, for two first workers at once
-        study.set_user_attr("simplecar", cfg.identity())
-        identity = optuna.load_study(study_name=cfg.study, storage=storage).user_attrs.get(
-            "simplecar"
-        )
-    if identity != cfg.identity():
-        raise ValueError(
-            f"study {cfg.study!r} in {storage_label(cfg.storage_url)} tunes {echo(identity)}; "
-            f"this command tunes {echo(cfg.identity())}: give another --study"
-        )
+    claim_identity(study, cfg.identity(), "tunes")
     return study
-
-
-def _run_retries(study: Any, objective: Any, cfg: TuneConfig, deadline: float) -> None:
-    """Wait for the running trials to end or go stale, running the retries they leave.
-
-    A retry is claimed from the queue (never sampled anew), so the study gets no trial
-    beyond its budget here.
-    """
-    from optuna.storages import fail_stale_trials
-    from optuna.trial import TrialState
-
-    while time.monotonic() < deadline:
-        fail_stale_trials(study)
-        if run_waiting(study, objective):
-            continue
-        if not study.get_trials(deepcopy=False, states=(TrialState.RUNNING, TrialState.WAITING)):
-            return
-        time.sleep(cfg.heartbeat_interval)
 
 
 def export_best(study: Any, cfg: TuneConfig) -> Path | None:
@@ -437,7 +410,7 @@ def tune(cfg: TuneConfig, say: Any = print) -> Any:
     done = MaxTrialsCallback(cfg.n_trials, states=(TrialState.COMPLETE, TrialState.PRUNED))
     if _finished(study) < cfg.n_trials:
         study.optimize(objective, timeout=cfg.timeout, callbacks=[done], catch=())
-    _run_retries(study, objective, cfg, deadline)
+    drain(study, objective, cfg.heartbeat_interval, deadline)  # retries; no dead trial left
     best = export_best(study, cfg)
     if best is not None:
         say(f"study {cfg.study}: {_finished(study)} trials finished; best trial "
