@@ -175,11 +175,16 @@ def cell_objective(cfg: SweepConfig, trial: Any) -> float:
 
     task = trial.suggest_categorical("task", list(cfg.tasks))
     seed = trial.suggest_int("seed", 0, 2**32 - 1)
-    others = trial.study.get_trials(deepcopy=False, states=(TrialState.RUNNING,
-                                                            TrialState.COMPLETE))  # fmt: skip
-    if any(t.number != trial.number and _cell(t) == (task, seed) for t in others):
-        trial.set_user_attr("duplicate", True)  # queued twice by two workers at once
-        raise optuna.TrialPruned()
+    # A cell queued twice (two workers queueing at once) runs once: as its lowest-numbered
+    # live copy. A copy steps aside for a finished one, or for a lower one still waiting or
+    # running; two copies claimed at the same moment thus keep the lower.
+    for other in trial.study.get_trials(deepcopy=False):
+        if other.number == trial.number or _cell(other) != (task, seed):
+            continue
+        live = other.state in (TrialState.WAITING, TrialState.RUNNING)
+        if other.state == TrialState.COMPLETE or (live and other.number < trial.number):
+            trial.set_user_attr("duplicate", True)
+            raise optuna.TrialPruned()
     run_dir = cfg.study_dir / f"{task}-seed{seed}"
     train_cfg = cfg.train_config(task, seed)
     trial.set_user_attr("run_dir", str(run_dir))

@@ -62,10 +62,13 @@ def test_two_sweep_workers_share_the_grid_each_cell_once(tmp_path):
         out, _ = p.communicate(timeout=300)
         assert p.returncode == 0, out[-3000:]
     trials = optuna.load_study(study_name="grid", storage=open_storage(storage)).trials
-    cells = sorted((t.params["task"], t.params["seed"]) for t in trials)
+    done = [t for t in trials if t.state == TrialState.COMPLETE]
+    cells = sorted((t.params["task"], t.params["seed"]) for t in done)
     assert cells == [("SimpleCar-v0", 0), ("SimpleCar-v0", 1), ("SimpleCarArrive-v0", 0),
-                     ("SimpleCarArrive-v0", 1)]  # each cell exactly once  # fmt: skip
-    assert all(t.state == TrialState.COMPLETE for t in trials)
+                     ("SimpleCarArrive-v0", 1)]  # each cell run exactly once  # fmt: skip
+    # Both workers may queue the grid at once; the copies step aside, run nothing.
+    rest = [t for t in trials if t.state != TrialState.COMPLETE]
+    assert all(t.state == TrialState.PRUNED and t.user_attrs["duplicate"] for t in rest)
     for task, seed in cells:
         assert (tmp_path / "grid" / f"{task}-seed{seed}" / "model.zip").is_file()
     # another grid under the same name is refused
