@@ -21,7 +21,7 @@ from collections.abc import Sequence
 # name -> (module, one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "response": ("agents.response", "plot the control law's heading step response per preset"),
-    "train": ("agents.ppo.train", "train a PPO agent with stable-baselines3"),
+    "train": ("agents.ppo.train", "train PPO, SAC or TQC (+ HER) with stable-baselines3"),
     "compare": (
         "agents.compare.cli",
         "compare the control law and PPO agents on the same episodes",
@@ -37,8 +37,9 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
 def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="simplecar",
-        description="SimpleCar's tools: the control law's step responses, PPO training, "
-        "the law-vs-PPO comparison, rollout videos and the task-suite benchmark.",
+        description="SimpleCar's tools: the control law's step responses, training (PPO, "
+        "SAC, TQC), the law-vs-learned comparison, rollout videos, the task-suite benchmark "
+        "and Optuna experiments (tune, sweep, report).",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name, (module, help_) in SUBCOMMANDS.items():
