@@ -32,6 +32,7 @@ from simplecar_env.validate import echo
 
 __all__ = [
     "MAX_SEED",
+    "parse_sets",
     "OptionSpec",
     "add_options",
     "check_output_path",
@@ -155,6 +156,20 @@ def given(
 
 # ---------------------------------------------------------------------------------------
 # Checks several commands' options share
+
+
+def parse_sets(items: Iterable[str]) -> dict[str, Any]:
+    """``--set KEY=VALUE`` items as ``{key: value}``, each VALUE read as YAML (train, tune,
+    sweep); ``ValueError`` naming an item without ``=`` or a key."""
+    from simplecar_env.configfile import parse_yaml
+
+    updates: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ValueError(f"--set expects KEY=VALUE, got {echo(item)}")
+        updates[key.strip()] = parse_yaml(value, f"--set {echo(key.strip())}")
+    return updates
 
 
 def check_seed_range(label: str, seed: int, episodes: int) -> None:

@@ -47,6 +47,7 @@ __all__ = [
     "GRACE_PERIOD",
     "HEARTBEAT_INTERVAL",
     "MAX_RETRY",
+    "check_heartbeat",
     "HeartbeatJournalStorage",
     "default_storage",
     "open_storage",
@@ -61,6 +62,20 @@ HEARTBEAT_KEY = "simplecar:heartbeat"  # the system attribute holding a journal 
 IDENTITY_KEY = "simplecar"  # the study's user attribute: the settings its workers share
 OPEN_ATTEMPTS = 5  # tries to open an RDB storage that other workers are creating
 RDB_SCHEMES = ("postgresql", "sqlite", "mysql", "mariadb", "oracle", "mssql")
+
+
+def check_heartbeat(config: Any) -> None:
+    """A worker config's ``heartbeat_interval`` and ``grace_period`` [s]: in range, and the
+    grace longer than the interval, or live trials would count as dead."""
+    from simplecar_env.validate import check, integer
+
+    check(config, "heartbeat_interval", integer, ge=1, le=3600, label="--heartbeat-interval")
+    check(config, "grace_period", integer, ge=1, le=86_400, label="--grace-period")
+    if config.grace_period <= config.heartbeat_interval:
+        raise ValueError(
+            f"--grace-period ({config.grace_period} s) must exceed --heartbeat-interval "
+            f"({config.heartbeat_interval} s), or live trials count as dead"
+        )
 
 
 def default_storage(study: str) -> str:

@@ -32,14 +32,15 @@ from agents.experiments.storage import (
     DEFAULT_ROOT,
     GRACE_PERIOD,
     HEARTBEAT_INTERVAL,
+    check_heartbeat,
     claim_identity,
     default_storage,
     drain,
     open_storage,
     storage_label,
 )
-from agents.options import add_options, given, option
-from simplecar_env.configfile import ConfigFile, parse_yaml
+from agents.options import add_options, given, option, parse_sets
+from simplecar_env.configfile import ConfigFile
 from simplecar_env.tasks import TASK_IDS, task_of
 from simplecar_env.validate import check, echo, integer
 
@@ -105,18 +106,11 @@ class SweepConfig(ConfigFile):
         object.__setattr__(self, "tasks", tasks)
         parse_seeds(self.seeds)
         check(self, "episodes", integer, ge=1, le=100_000, label="--episodes")
-        check(self, "heartbeat_interval", integer, ge=1, le=3600, label="--heartbeat-interval")
-        check(self, "grace_period", integer, ge=2, le=86_400, label="--grace-period")
-        if self.grace_period <= self.heartbeat_interval:
-            raise ValueError("--grace-period must exceed --heartbeat-interval")
-        fixed = dict(self.fixed)
-        for item in self.overrides:
-            key, sep, value = item.partition("=")
-            if not sep or not key.strip():
-                raise ValueError(f"--set expects KEY=VALUE, got {echo(item)}")
-            if key.strip() in ("seed", "task"):
-                raise ValueError(f"--set {key.strip()}: the grid sets it (--seeds, --task)")
-            fixed[key.strip()] = parse_yaml(value, f"--set {echo(key.strip())}")
+        check_heartbeat(self)
+        fixed = {**self.fixed, **parse_sets(self.overrides)}
+        for key in ("seed", "task"):
+            if key in fixed:
+                raise ValueError(f"--set {key}: the grid sets it (--seeds, --task)")
         object.__setattr__(self, "fixed", fixed)
         for t in tasks:  # every run's config checked now, not in the first cell
             self.train_config(t, 0)

@@ -63,14 +63,15 @@ from agents.experiments.storage import (
     DEFAULT_ROOT,
     GRACE_PERIOD,
     HEARTBEAT_INTERVAL,
+    check_heartbeat,
     claim_identity,
     default_storage,
     drain,
     open_storage,
     storage_label,
 )
-from agents.options import add_options, given, option
-from simplecar_env.configfile import ConfigFile, parse_yaml
+from agents.options import add_options, given, option, parse_sets
+from simplecar_env.configfile import ConfigFile
 from simplecar_env.tasks import ENV_ID, TASK_IDS, task_of
 from simplecar_env.validate import check, choice, echo, integer
 
@@ -143,19 +144,8 @@ class TuneConfig(ConfigFile):
         check(self, "episodes", integer, ge=REPORTS, le=100_000, label="--episodes")
         if self.seed is not None:
             check(self, "seed", integer, ge=0, le=2**32 - 1, label="--seed")
-        check(self, "heartbeat_interval", integer, ge=1, le=3600, label="--heartbeat-interval")
-        check(self, "grace_period", integer, ge=1, le=86_400, label="--grace-period")
-        if self.grace_period <= self.heartbeat_interval:
-            raise ValueError(
-                f"--grace-period ({self.grace_period} s) must exceed --heartbeat-interval "
-                f"({self.heartbeat_interval} s), or live trials count as dead"
-            )
-        fixed = dict(self.fixed)
-        for item in self.overrides:
-            key, sep, value = item.partition("=")
-            if not sep or not key.strip():
-                raise ValueError(f"--set expects KEY=VALUE, got {echo(item)}")
-            fixed[key.strip()] = parse_yaml(value, f"--set {echo(key.strip())}")
+        check_heartbeat(self)
+        fixed = {**self.fixed, **parse_sets(self.overrides)}
         object.__setattr__(self, "fixed", fixed)
         if self.policy == "controller" and (fixed or self.config is not None):
             raise ValueError("--set and --config set PPO trials; a law trial has only its gains")

@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 
 from agents.atomic import write_text
-from agents.options import add_options, given
+from agents.options import add_options, given, parse_sets
 from agents.ppo.config import TrainConfig, policy_class_name
 from agents.ppo.model_io import new_vec_normalize, save_model, save_stats
 from agents.ppo.resume import check_fresh, check_same_run, load_checkpoint, plan_resume
@@ -61,8 +61,6 @@ from agents.ppo.run import (
     run_lock,
 )
 from agents.provenance import provenance_line
-from simplecar_env.configfile import parse_yaml
-from simplecar_env.validate import echo
 
 EVAL_SEED = 1_000_000  # evaluation episode k during training uses seed EVAL_SEED + k
 TRAIN_SEED_OFFSET = 2_000_000  # training seeds are this plus a 32-bit mix (see _seeds)
@@ -374,12 +372,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _overrides(args: argparse.Namespace) -> dict[str, Any]:
-    updates: dict[str, Any] = {}
-    for item in args.overrides:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            raise ValueError(f"--set expects KEY=VALUE, got {echo(item)}")
-        updates[key.strip()] = parse_yaml(value, f"--set {echo(key.strip())}")
+    updates = parse_sets(args.overrides)
     updates.update(given(args, TrainConfig, only=_FLAGS))
     if getattr(args, "her", None):
         updates["her.enabled"] = True
