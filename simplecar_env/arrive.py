@@ -150,7 +150,7 @@ def transition(cars, action, p, obs, out):
     if bad >= 0:
         return bad
     for i in range(cars.shape[0]):
-        _transition_row(cars, act, p, obs, out, i)
+        _transition_row(cars, act, p[i], obs, out, i)
     return -1
 
 
@@ -162,7 +162,7 @@ def transition_parallel(cars, action, p, obs, out):
     if bad >= 0:
         return bad
     for i in numba.prange(cars.shape[0]):
-        _transition_row(cars, act, p, obs, out, i)
+        _transition_row(cars, act, p[i], obs, out, i)
     return -1
 
 

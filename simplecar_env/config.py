@@ -15,6 +15,7 @@ from typing import Any
 
 from simplecar_env.configfile import ConfigFile
 from simplecar_env.dynamics import CarParams
+from simplecar_env.randomize import MAX_ACTION_DELAY, FrozenMapping, Randomization, check_noise
 from simplecar_env.validate import check, echo, integer, number
 
 __all__ = ["EnvConfig", "EnvConfigLike", "env_reference", "resolve_config"]
@@ -47,6 +48,12 @@ class EnvConfig(ConfigFile):
     success_bonus: float = 10.0  # paid on the step that reaches the goal, <= 1e6 [reward]
     out_of_bounds_penalty: float = 10.0  # paid on the step that leaves the arena, <= 1e6 [reward]
     screen_size: int = 512  # rgb_array frames are screen_size², a multiple of 16 <= 4096 [px]
+    # Model mismatch (simplecar_env.randomize), all off by default: the episode's car drawn
+    # per reset as factors [lo, hi] of the nominal one, Gaussian noise per observation entry
+    # (its name: std, in its unit), and the steps between giving an action and its effect.
+    randomize: Randomization = field(default_factory=Randomization)
+    observation_noise: Mapping[str, float] = field(default_factory=FrozenMapping)
+    action_delay: int = 0  # the action of step t acts at step t + k, k <= 1000 [steps]
 
     _file_kind = "env config file"
 
@@ -55,6 +62,16 @@ class EnvConfig(ConfigFile):
             object.__setattr__(self, "car", CarParams.from_dict(self.car))
         if not isinstance(self.car, CarParams):
             raise ValueError(f"EnvConfig.car must be CarParams or a mapping, got {echo(self.car)}")
+        if isinstance(self.randomize, Mapping):
+            object.__setattr__(self, "randomize", Randomization.from_dict(self.randomize))
+        if not isinstance(self.randomize, Randomization):
+            raise ValueError(
+                "EnvConfig.randomize must be Randomization or a mapping, got "
+                f"{echo(self.randomize)}"
+            )
+        self.randomize.check_car(self.car)
+        object.__setattr__(self, "observation_noise", check_noise(self.observation_noise))
+        check(self, "action_delay", integer, ge=0, le=MAX_ACTION_DELAY)
         check(self, "arena_half_size", number, gt=0.0, le=MAX_ARENA_HALF_SIZE)
         for name in ("goal_radius", "min_goal_distance"):
             check(self, name, number, gt=0.0)
@@ -112,16 +129,19 @@ class EnvConfig(ConfigFile):
         return math.sqrt(2.0) * (self.arena_half_size + self.position_bound)
 
     def replace(self, **overrides: Any) -> EnvConfig:
-        """A copy with ``overrides`` applied; ``car`` may be a partial mapping."""
+        """A copy with ``overrides`` applied; ``car`` and ``randomize`` may be partial mappings."""
         data = self.to_dict()
-        car = overrides.pop("car", None)
-        if isinstance(car, CarParams):
-            data["car"] = car.to_dict()
-        elif car is not None:
-            if not isinstance(car, Mapping):
-                raise ValueError(f"EnvConfig.car must be CarParams or a mapping, got {echo(car)}")
-            CarParams.from_dict(car)  # names an unknown key before merging
-            data["car"].update(car)
+        for name, cls in (("car", CarParams), ("randomize", Randomization)):
+            section = overrides.pop(name, None)
+            if isinstance(section, cls):
+                data[name] = section.to_dict()
+            elif section is not None:
+                if not isinstance(section, Mapping):
+                    raise ValueError(
+                        f"EnvConfig.{name} must be {cls.__name__} or a mapping, got {echo(section)}"
+                    )
+                cls.from_dict(section)  # names an unknown key before merging
+                data[name].update(section)
         data.update(overrides)
         return type(self).from_dict(data)
 

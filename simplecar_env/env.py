@@ -15,6 +15,7 @@ import numpy as np
 from simplecar_env import arrive, goal, obstacles, reach, tour
 from simplecar_env.config import EnvConfigLike, resolve_config
 from simplecar_env.dynamics import ACTION_DIM, STATE_DIM
+from simplecar_env.randomize import Mismatch
 from simplecar_env.reach import KERNEL_DTYPES
 from simplecar_env.task import GX, Task
 from simplecar_env.validate import echo
@@ -32,6 +33,7 @@ __all__ = [
 
 _ACTION_SHAPE = (ACTION_DIM,)
 _ROWS = np.zeros(1, dtype=np.int64)  # observe_rows' rows argument for the one car
+_ZERO_STEPS = np.zeros(1, dtype=np.int64)  # the noise's step at reset
 
 
 class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -62,7 +64,10 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.config.car.dt)}
         self.observation_space, self.action_space = task.spaces(self.config)
 
-        self._params = task.pack_params(self.config)
+        # Its car (drawn per episode, with randomize), noise and action queue; the kernels'
+        # parameters are its (1, P) array.
+        self._mismatch = Mismatch(task, self.config, 1)
+        self._params = self._mismatch.params
         # One row (x, y, θ, v, ω, gx, gy, task columns …): the kernels take it as one buffer.
         self._cars = np.zeros((1, task.row_dim(self.config)))
         self._obs = np.zeros(task.obs_dim(self.config), dtype=np.float32)
@@ -78,6 +83,10 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
         self._goal = self._cars[:, GX : GX + 2]
         self._transition = self.task.transition
         self._single_step = self.task.outputs.single_step
+        m = self._mismatch
+        self._delayed = m.delayed if m.delay else None
+        self._noisy = m.noisy if m.noise else None
+        self._car_info = m.randomization is not None
 
     # -- the Gymnasium API --------------------------------------------------------------
     def reset(
@@ -92,17 +101,23 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
         else:
             row = self._sample_or_restore(seed, parsed)
         self._cars[0] = row
+        self._mismatch.start(_ROWS, (self.np_random,))  # after the start: the same draws
         obs = np.empty_like(self._obs)
         task.observe_rows(self._cars, _ROWS, obs.reshape(1, -1), self._params)
         self._out[:] = 0.0
         task.reset_outputs(self._cars, self._out.reshape(1, -1), self.config)
         self._has_reset = True
         self._elapsed_steps = 0
+        if self._noisy is not None:
+            self._noisy(obs.reshape(1, -1), _ROWS, _ZERO_STEPS)
         if self._renderer is not None:
             self._renderer.reset()
         if self.render_mode == "human":
             self.render()
-        return obs, task.outputs.row_reset_info(self._out)
+        info = task.outputs.row_reset_info(self._out)
+        if self._car_info:
+            info["car"] = self._mismatch.car_info(0)
+        return obs, info
 
     def _sample_or_restore(self, seed: int | None, parsed: Any) -> np.ndarray:
         """A start drawn for options that may leave none (given obstacles); if the draw is
@@ -128,9 +143,15 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
             raise ValueError(f"action must have shape {_ACTION_SHAPE}, got {a.shape}")
         if a.dtype not in KERNEL_DTYPES:
             a = reach.kernel_actions(a)
+        if self._delayed is not None:  # the kernel checks the applied action: check this one
+            if reach.first_non_finite(a) >= 0:
+                raise ValueError(f"action must be finite, got {echo(action)}")
+            a = self._delayed(a)
         if self._transition(self._cars, a, self._params, self._obs, self._out) >= 0:
             raise ValueError(f"action must be finite, got {echo(action)}")
         self._elapsed_steps += 1
+        if self._noisy is not None:
+            self._noisy(self._obs.reshape(1, -1), _ROWS, np.array([self._elapsed_steps]))
         reward, terminated, info = self._single_step(self._out)
         if self.render_mode == "human":
             self.render()
@@ -178,7 +199,7 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_renderer"] = None  # pygame surfaces don't pickle; a new one is made lazily
-        for key in ("_state", "_goal", "_transition", "_single_step"):
+        for key in ("_state", "_goal", "_transition", "_single_step", "_delayed", "_noisy"):
             del state[key]  # rebuilt by _derive, so that views stay views
         return state
 

@@ -297,7 +297,7 @@ def transition(cars, action, p, obs, out):
     obs_dim = obs.shape[0] // n
     size = (obs_dim - OBS_DIM) // 2
     for i in range(n):
-        _transition_row(cars, act, p, obs, out, obs_dim, size, i)
+        _transition_row(cars, act, p[i], obs, out, obs_dim, size, i)
     return -1
 
 
@@ -312,7 +312,7 @@ def transition_parallel(cars, action, p, obs, out):
     obs_dim = obs.shape[0] // n
     size = (obs_dim - OBS_DIM) // 2
     for i in numba.prange(n):
-        _transition_row(cars, act, p, obs, out, obs_dim, size, i)
+        _transition_row(cars, act, p[i], obs, out, obs_dim, size, i)
     return -1
 
 

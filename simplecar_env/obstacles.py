@@ -54,6 +54,7 @@ from simplecar_env.reach import (
     target_distance,
 )
 from simplecar_env.schema import Field, FieldList, OutputSchema
+from simplecar_env.splitmix import splitmix_uniform
 from simplecar_env.starts import (
     GOAL_DRAWS,
     check_option_keys,
@@ -343,12 +344,12 @@ def observe_rows(cars, rows, obs, p):
     """The observations of cars ``rows`` into ``obs`` (N, 8 + R)."""
     flat = obs.reshape(-1)
     obs_dim = obs.shape[1]
-    scratch = _scratch(p)
+    scratch = _scratch(p[0])
     for i in rows:
         th = cars[i, 2]
         _observe_obstacles(
             cars, i, cars[i, X], cars[i, Y], math.cos(th), math.sin(th), cars[i, 3], cars[i, 4],
-            p, flat, obs_dim, scratch,
+            p[i], flat, obs_dim, scratch,
         )  # fmt: skip
 
 
@@ -393,9 +394,9 @@ def transition(cars, action, p, obs, out):
         return bad
     n = cars.shape[0]
     obs_dim = obs.shape[0] // n
-    scratch = _scratch(p)
+    scratch = _scratch(p[0])
     for i in range(n):
-        _transition_row(cars, act, p, obs, out, obs_dim, scratch, i)
+        _transition_row(cars, act, p[i], obs, out, obs_dim, scratch, i)
     return -1
 
 
@@ -412,9 +413,9 @@ def transition_parallel(cars, action, p, obs, out):
     n = cars.shape[0]
     obs_dim = obs.shape[0] // n
     for chunk in numba.prange((n + _CHUNK - 1) // _CHUNK):
-        scratch = _scratch(p)
+        scratch = _scratch(p[0])
         for i in range(chunk * _CHUNK, min(n, (chunk + 1) * _CHUNK)):
-            _transition_row(cars, act, p, obs, out, obs_dim, scratch, i)
+            _transition_row(cars, act, p[i], obs, out, obs_dim, scratch, i)
     return -1
 
 
@@ -425,22 +426,7 @@ def transition_parallel(cars, action, p, obs, out):
 # obstacles' uniforms) cost ~12 µs, and under random actions ~13 of 4,096 cars reset each
 # step (measured). SplitMix64 (Steele, Lea & Flood 2014) passes BigCrush; each reset's stream
 # is its own, seeded from the car's PCG64.
-_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
-_MIX1 = np.uint64(0xBF58476D1CE4E5B9)
-_MIX2 = np.uint64(0x94D049BB133111EB)
 _LAYOUT_SALT = np.uint64(0xD1B54A32D192ED03)  # the obstacles' stream: seed ^ this
-_TO_UNIT = 2.0**-53
-
-
-@numba.njit(cache=True, inline="always")
-def _uniform(state):
-    """(next state, a uniform in [0, 1) from its top 53 bits): one SplitMix64 step."""
-    state = state + _GOLDEN
-    z = state
-    z = (z ^ (z >> np.uint64(30))) * _MIX1
-    z = (z ^ (z >> np.uint64(27))) * _MIX2
-    z = z ^ (z >> np.uint64(31))
-    return state, float(z >> np.uint64(11)) * _TO_UNIT
 
 
 @numba.njit(cache=True)
@@ -454,9 +440,9 @@ def _draw_starts(seeds, rows, inner, min_goal, tries):
     failed = np.zeros(rows.shape[0], dtype=np.bool_)
     for j in range(rows.shape[0]):
         state = seeds[j]
-        state, ux = _uniform(state)
-        state, uy = _uniform(state)
-        state, uth = _uniform(state)
+        state, ux = splitmix_uniform(state)
+        state, uy = splitmix_uniform(state)
+        state, uth = splitmix_uniform(state)
         x = inner * (2.0 * ux - 1.0)
         y = inner * (2.0 * uy - 1.0)
         rows[j, 0] = x
@@ -466,8 +452,8 @@ def _draw_starts(seeds, rows, inner, min_goal, tries):
         rows[j, 4] = 0.0
         failed[j] = True
         for _ in range(tries):
-            state, ugx = _uniform(state)
-            state, ugy = _uniform(state)
+            state, ugx = splitmix_uniform(state)
+            state, ugy = splitmix_uniform(state)
             gx = inner * (2.0 * ugx - 1.0)
             gy = inner * (2.0 * ugy - 1.0)
             if math.hypot(gx - x, gy - y) >= min_goal:
@@ -497,9 +483,9 @@ def _place_rows(seeds, rows, r_min, r_max, arena, gap, keep):
         placed = 0
         for m in range(m_count):
             for t in range(PLACE_TRIES):
-                state, u0 = _uniform(state)
-                state, u1 = _uniform(state)
-                state, u2 = _uniform(state)
+                state, u0 = splitmix_uniform(state)
+                state, u1 = splitmix_uniform(state)
+                state, u2 = splitmix_uniform(state)
                 r = r_min + (r_max - r_min) * u2
                 if m == 0 and 2 * t < PLACE_TRIES and length > 0.0:
                     f = 0.25 + 0.5 * u0
@@ -687,7 +673,7 @@ def scene(row: np.ndarray, config: ObstaclesConfig) -> dict[str, Any]:
     if config.render_rays:
         p = pack_params(config)
         obs = np.empty((1, OBS_DIM + config.num_rays), dtype=np.float32)
-        observe_rows(row[None, :], np.zeros(1, dtype=np.int64), obs, p)
+        observe_rows(row[None, :], np.zeros(1, dtype=np.int64), obs, p[None, :])
         r = config.num_rays
         angles = row[2] + 2.0 * math.pi * np.arange(r) / r
         t = obs[0, OBS_DIM:].astype(np.float64) * config.ray_range

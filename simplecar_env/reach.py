@@ -356,7 +356,7 @@ def transition(cars, action, p, obs, out):
     if bad >= 0:
         return bad
     for i in range(n):
-        _transition_row(cars, act, p, obs, out, n, i)
+        _transition_row(cars, act, p[i], obs, out, n, i)
     return -1
 
 
@@ -369,7 +369,7 @@ def transition_parallel(cars, action, p, obs, out):
     if bad >= 0:
         return bad
     for i in numba.prange(n):
-        _transition_row(cars, act, p, obs, out, n, i)
+        _transition_row(cars, act, p[i], obs, out, n, i)
     return -1
 
 

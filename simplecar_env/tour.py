@@ -174,7 +174,7 @@ def observe_rows(cars, rows, obs, p):
         th = cars[i, 2]
         _observe_tour(
             cars, i, cars[i, X], cars[i, Y], math.cos(th), math.sin(th), cars[i, 3], cars[i, 4],
-            p, flat,
+            p[i], flat,
         )  # fmt: skip
 
 
@@ -230,7 +230,7 @@ def transition(cars, action, p, obs, out):
     if bad >= 0:
         return bad
     for i in range(cars.shape[0]):
-        _transition_row(cars, act, p, obs, out, i)
+        _transition_row(cars, act, p[i], obs, out, i)
     return -1
 
 
@@ -242,7 +242,7 @@ def transition_parallel(cars, action, p, obs, out):
     if bad >= 0:
         return bad
     for i in numba.prange(cars.shape[0]):
-        _transition_row(cars, act, p, obs, out, i)
+        _transition_row(cars, act, p[i], obs, out, i)
     return -1
 
 

@@ -21,6 +21,7 @@ from gymnasium.vector.utils import batch_space
 from simplecar_env import arrive, goal, obstacles, reach, tour
 from simplecar_env.config import MAX_EPISODE_STEPS, EnvConfigLike, resolve_config
 from simplecar_env.dynamics import ACTION_DIM, PARALLEL_MIN_CARS, STATE_DIM
+from simplecar_env.randomize import CAR_FIELDS, Mismatch
 from simplecar_env.reach import KERNEL_DTYPES
 from simplecar_env.task import GX, Task
 from simplecar_env.validate import echo, integer
@@ -128,7 +129,10 @@ class TaskVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, self.num_envs)
 
         n = self.num_envs
-        self._params = task.pack_params(self.config)
+        # The cars' episode cars (drawn per episode, with randomize), noise and action queues;
+        # the kernels' parameters are its (N, P) array, a row per car.
+        self._mismatch = Mismatch(task, self.config, n)
+        self._params = self._mismatch.params
         self._obs_dim = task.obs_dim(self.config)
         self._width = task.outputs.width
         # Row i is car i's (x, y, θ, v, ω, gx, gy, task columns …): the kernels take it as one.
@@ -160,11 +164,17 @@ class TaskVectorEnv(VectorEnv):
         self._everyone.setflags(write=False)
         parallel = self.num_envs >= PARALLEL_MIN_CARS
         self._transition = self.task.transition_parallel if parallel else self.task.transition
+        m = self._mismatch
+        self._delayed = m.delayed if m.delay else None
+        self._noisy = m.noisy if m.noise else None
+        self._car_info = m.randomization is not None
+        self._rows = np.arange(self.num_envs)
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_renderers"] = []  # pygame surfaces don't pickle; new ones are made lazily
-        for key in ("_state", "_goal", "_outputs", "_everyone", "_transition"):
+        derived = ("_state", "_goal", "_outputs", "_everyone", "_transition", "_delayed", "_noisy")
+        for key in derived:
             del state[key]  # rebuilt by _derive, so that views stay views
         return state
 
@@ -233,7 +243,8 @@ class TaskVectorEnv(VectorEnv):
             self._out = np.zeros((n, self._width))
             self._start_rows(rows, sampled, obs, self._out)
             self._obs = obs
-            return obs, self._outputs.batched_reset(self._out, self._everyone)
+            info = self._outputs.batched_reset(self._out, self._everyone)
+            return obs, self._with_car(info, self._everyone, True)
         # The other cars' rows: their last observation, as sync concatenates its sub-envs'.
         assert self._obs is not None
         obs = self._obs.copy()
@@ -245,7 +256,7 @@ class TaskVectorEnv(VectorEnv):
         self._out = self._out.copy()
         self._out[rows] = reset_out[rows]
         self._obs = obs
-        return obs, self._outputs.batched_reset(reset_out, mask)
+        return obs, self._with_car(self._outputs.batched_reset(reset_out, mask), mask, True)
 
     def _sample_rows(
         self, rows: np.ndarray, rngs: list[np.random.Generator], parsed: Any, restore: bool
@@ -272,10 +283,33 @@ class TaskVectorEnv(VectorEnv):
         env's)."""
         task, cars, config = self.task, self._cars, self.config
         cars[rows] = sampled
+        assert self._rngs is not None
+        self._mismatch.start(rows, self._rngs)  # after the starts: the single envs' draws
         started = np.zeros((len(rows), out.shape[1]))
         task.reset_outputs(sampled, started, config)
         out[rows] = started
         task.observe_rows(cars, rows, obs, self._params)
+        if self._noisy is not None:
+            self._noisy(obs, rows, self._steps)  # the callers zeroed their counters first
+
+    def _with_car(self, info: dict[str, Any], mask: np.ndarray, first: bool) -> dict[str, Any]:
+        """``info`` with the cars ``mask`` reset: their ``info["car"]``, as sync adds it.
+
+        Sync meets a reset car's ``car`` key right after its reset keys: ``first`` puts it
+        there (car 0 was reset, so its info set the order), else it comes last.
+        """
+        if not self._car_info:
+            return info
+        cars = self._mismatch.cars
+        car: dict[str, Any] = {}
+        for j, name in enumerate(CAR_FIELDS):
+            car[name] = np.where(mask, cars[:, j], 0.0)
+            car["_" + name] = mask
+        if not first:
+            return {**info, "car": car, "_car": mask}
+        reset_keys = [k for key in self._outputs.reset for k in (key, "_" + key)]
+        head = {k: info[k] for k in reset_keys if k in info}
+        return {**head, "car": car, "_car": mask, **info}
 
     def _restart(self, rows: np.ndarray, obs: np.ndarray, out: np.ndarray) -> None:
         """Reset cars ``rows`` within a step: their observations, counters and results.
@@ -285,8 +319,8 @@ class TaskVectorEnv(VectorEnv):
         """
         assert self._rngs is not None
         parsed = self.task.parse_options(None, self.config)
-        self._start_rows(rows, self._sample_rows(rows, self._rngs, parsed, False), obs, out)
         self._steps[rows] = 0
+        self._start_rows(rows, self._sample_rows(rows, self._rngs, parsed, False), obs, out)
         if self._renderers:  # their trails restart now, whether or not render() runs now
             self._reset_renderers(rows)
 
@@ -326,6 +360,11 @@ class TaskVectorEnv(VectorEnv):
             )
         if not a.flags.c_contiguous:
             a = np.ascontiguousarray(a)
+        if self._delayed is not None:  # the kernel checks the applied actions: check these
+            bad = reach.first_non_finite(a.ravel())
+            if bad >= 0:
+                raise ValueError(f"actions must be finite, got {echo(a[bad])} for env {bad}")
+            a = self._delayed(a)
         flat_obs = np.empty(n * self._obs_dim, dtype=np.float32)
         flat_out = np.empty(n * self._width)
         bad = self._transition(self._cars, a, self._params, flat_obs, flat_out)
@@ -335,6 +374,8 @@ class TaskVectorEnv(VectorEnv):
         obs = self._obs = flat_obs.reshape(n, self._obs_dim)
         out = self._out = flat_out.reshape(n, self._width)
         self._steps += 1
+        if self._noisy is not None:
+            self._noisy(obs, self._rows, self._steps)
         everyone = self._everyone
         outputs = self._outputs
         reward_col = outputs.reward
@@ -344,7 +385,8 @@ class TaskVectorEnv(VectorEnv):
                 info, terminated = outputs.batched_step(out, everyone, everyone)
             elif len(resetting) == n:  # only reset infos: only their keys
                 self._restart(resetting, obs, out)
-                info, terminated = outputs.batched_reset(out, everyone), np.zeros(n, dtype=bool)
+                info = self._with_car(outputs.batched_reset(out, everyone), everyone, True)
+                terminated = np.zeros(n, dtype=bool)
             else:
                 stepped = ~self._done
                 stepped.setflags(write=False)
@@ -352,6 +394,10 @@ class TaskVectorEnv(VectorEnv):
                 info, terminated = outputs.batched_step(out, stepped, everyone)
                 if resetting[0] == 0:  # sync orders the keys as it first meets them
                     info = outputs.reset_first(info)
+                if self._car_info:
+                    reset = self._done.copy()
+                    reset.setflags(write=False)
+                    info = self._with_car(info, reset, resetting[0] == 0)
             truncated = self._steps >= self.max_episode_steps
             self._done = terminated | truncated
             return obs, out[:, reward_col], terminated, truncated, info
@@ -380,12 +426,15 @@ class TaskVectorEnv(VectorEnv):
         out[rows, reward_col] = final_cols[reward_col, rows]  # the ended step's reward is returned
         rewards = out[:, reward_col]
         if len(rows) == n:
-            info = {**final, **outputs.batched_reset(out, everyone)}
+            info = {**final, **self._with_car(outputs.batched_reset(out, everyone), done, True)}
         else:
             stepped = ~done
             stepped.setflags(write=False)
             outputs.restarted(info, rows, stepped, out)  # its values are views of `out`: cleared
-            info = {**final, **outputs.reset_first(info)} if done[0] else {**info, **final}
+            if done[0]:
+                info = {**final, **self._with_car(outputs.reset_first(info), done, True)}
+            else:
+                info = self._with_car({**info, **final}, done, False)
         return obs, rewards, terminated, truncated, info
 
     # -- rendering --------------------------------------------------------------------------

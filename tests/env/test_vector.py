@@ -48,10 +48,20 @@ def step_singles(envs, actions, done):
     return obs, rew, te, tr, succ
 
 
+# Model mismatch on: a car drawn per episode, noise and a delay; the vector env must still be
+# N single envs, info["car"] included.
+MISMATCH = {
+    "randomize": {"mass": [0.5, 2.0], "inertia": [0.5, 2.0], "max_torque": [0.5, 1.5]},
+    "observation_noise": {"x": 2.0, "v": 4.0, "sin_theta": 0.1, "goal_dy_body": 3.0},
+    "action_delay": 2,
+}
+
+
+@pytest.mark.parametrize("mismatch", [{}, MISMATCH], ids=["nominal", "mismatch"])
 @pytest.mark.parametrize("n", [1, 3, 10])
-def test_native_and_sync_equal_single_envs_across_autoresets(n):
+def test_native_and_sync_equal_single_envs_across_autoresets(n, mismatch):
     seed, steps = 100, 400
-    kwargs = {"max_episode_steps": 60}  # short, so every car autoresets several times
+    kwargs = {"max_episode_steps": 60, **mismatch}  # short: every car autoresets many times
     native = gym.make_vec("SimpleCar-v0", n, vectorization_mode="vector_entry_point", **kwargs)
     sync = gym.make_vec("SimpleCar-v0", n, vectorization_mode="sync", **kwargs)
     assert isinstance(native, SimpleCarVectorEnv)
@@ -103,10 +113,11 @@ def partial_reset(native, sync, rng, mask):
     return got, want
 
 
+@pytest.mark.parametrize("mismatch", [{}, MISMATCH], ids=["nominal", "mismatch"])
 @pytest.mark.parametrize("mode", MODES, ids=lambda m: m.value)
 @pytest.mark.parametrize("n", [1, 3, 10])
-def test_every_info_is_identical_to_the_sync_vector_envs(n, mode):
-    native, sync = native_and_sync(n, mode, **MIXED)
+def test_every_info_is_identical_to_the_sync_vector_envs(n, mode, mismatch):
+    native, sync = native_and_sync(n, mode, **MIXED, **mismatch)
     got, want = native.reset(seed=7), sync.reset(seed=7)
     assert_identical(got[0], want[0], "obs")
     assert_identical(got[1], want[1], "reset info")
@@ -282,10 +293,12 @@ def test_parallel_kernel_equals_serial_bit_for_bit():
     from simplecar_env import reach
 
     n = 3000  # above PARALLEL_MIN_CARS
-    env = SimpleCarVectorEnv(n)
+    env = SimpleCarVectorEnv(n, randomize={"mass": [0.5, 2], "max_torque": [0.5, 2]})
     env.reset(seed=0)
     rng = np.random.default_rng(0)
-    cars, p = np.hstack([env.states, env.goals]), reach.pack_params(env.config)
+    cars, p = np.hstack([env.states, env.goals]), env._params.copy()  # a row per car
+    assert p.shape == (n, len(reach.pack_params(env.config)))
+    assert len(np.unique(p[:, 0])) == n  # every car its own mass
     for _ in range(20):
         a = rng.uniform(-1.5, 1.5, (n, 2))
         s1, s2 = cars.copy(), cars.copy()
