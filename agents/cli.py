@@ -31,6 +31,10 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "tune": ("agents.experiments.tune", "tune the law or PPO with Optuna on a shared storage"),
     "sweep": ("agents.experiments.sweep", "train PPO over tasks x seeds as one shared study"),
     "report": ("agents.experiments.report", "IQM, intervals and profiles of a sweep (rliable)"),
+    "robustness": (
+        "agents.robustness",
+        "every policy on a grid of cars it was not built for (mass, inertia, limits)",
+    ),
 }
 
 
@@ -38,8 +42,8 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="simplecar",
         description="SimpleCar's tools: the control law's step responses, training (PPO, "
-        "SAC, TQC), the law-vs-learned comparison, rollout videos, the task-suite benchmark "
-        "and Optuna experiments (tune, sweep, report).",
+        "SAC, TQC), the law-vs-learned comparison, rollout videos, the task-suite benchmark, "
+        "Optuna experiments (tune, sweep, report) and the robustness grid.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name, (module, help_) in SUBCOMMANDS.items():

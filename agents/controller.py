@@ -77,6 +77,8 @@ __all__ = [
     "LoopAnalysis",
     "ProportionalDampingController",
     "analyze",
+    "critical_ratios",
+    "effective_gains",
     "heading_error",
     "load_gains",
     "load_presets",
@@ -209,6 +211,45 @@ def load_gains(name: str, path: str | os.PathLike[str] | None = None, task: str 
 # Analysis
 
 
+def effective_gains(gains: Gains, mass_ratio: float = 1.0, inertia_ratio: float = 1.0) -> Gains:
+    """The gains a car of ``mass_ratio``·m and ``inertia_ratio``·I feels from the law for m, I.
+
+    The law's force m·k_v1·(v_d − v) accelerates the true car by (m / m_true)·k_v1·(v_d − v),
+    and its torque likewise: k_v1 is divided by the mass ratio, k_p and k_v2 by the inertia
+    ratio. So ω_n scales by 1/√(inertia ratio) and ζ = k_v2 / (2√k_p) by the same.
+    """
+    mass_ratio = number("mass_ratio", mass_ratio, gt=0.0)
+    inertia_ratio = number("inertia_ratio", inertia_ratio, gt=0.0)
+    if (mass_ratio, inertia_ratio) == (1.0, 1.0):
+        return gains
+    return Gains(
+        k_v1=gains.k_v1 / mass_ratio,
+        k_p=gains.k_p / inertia_ratio,
+        k_v2=gains.k_v2 / inertia_ratio,
+    )
+
+
+def critical_ratios(gains: Gains, dt: float = EnvConfig().car.dt) -> tuple[float, float]:
+    """(inertia ratio, mass ratio) below which the law's Euler loops diverge on a lighter car.
+
+    With k' = k / r in the module docstring's conditions: the heading loop's upper bound
+    k_v2/r < 2/dt + k_p·dt/(2r) holds iff r > dt·(k_v2 − k_p·dt/2)/2, and the speed loop's
+    k_v1·dt/r < 2 iff r > k_v1·dt/2. (The lower bound k_p·dt < k_v2 does not depend on r:
+    a heavier car never destabilises the law, it slows it.) A value <= 0: stable at any ratio.
+    """
+    dt = number("dt", dt, gt=0.0)
+    return dt * (gains.k_v2 - gains.k_p * dt / 2.0) / 2.0, gains.k_v1 * dt / 2.0
+
+
+def _mismatch(effective: Gains, law: Gains) -> str:
+    if effective is law:
+        return ""
+    return (
+        f" (the law's gains on a car of m × {law.k_v1 / effective.k_v1:g}, "
+        f"I × {law.k_p / effective.k_p:g})"
+    )
+
+
 class EulerStabilityWarning(UserWarning):
     """A gain times dt puts the env's explicit-Euler integration outside its stable range."""
 
@@ -217,7 +258,10 @@ class EulerStabilityWarning(UserWarning):
 class LoopAnalysis:
     """Linear analysis of both loops, continuous-time and as explicit Euler integrates them."""
 
-    gains: Gains
+    gains: Gains  # the law's, per unit of the nominal m and I
+    effective: Gains  # what the true car feels: effective_gains(gains, mass_ratio, inertia_ratio)
+    mass_ratio: float  # true m / nominal m
+    inertia_ratio: float  # true I / nominal I
     dt: float  # integration step [s]
     natural_frequency: float  # ω_n = √k_p of the heading loop [rad/s]
     damping_ratio: float  # ζ = k_v2 / (2√k_p)
@@ -248,8 +292,14 @@ class LoopAnalysis:
         """A few human-readable lines."""
         g = self.gains
         poles = ", ".join(f"{p.real:.3f}{p.imag:+.3f}j" for p in self.heading_poles)
-        lines = [
-            f"gains: k_v1={g.k_v1:g} /s, k_p={g.k_p:g} /s², k_v2={g.k_v2:g} /s",
+        lines = [f"gains: k_v1={g.k_v1:g} /s, k_p={g.k_p:g} /s², k_v2={g.k_v2:g} /s"]
+        if (self.mass_ratio, self.inertia_ratio) != (1.0, 1.0):
+            e = self.effective
+            lines.append(
+                f"true car: m × {self.mass_ratio:g}, I × {self.inertia_ratio:g} of the law's; "
+                f"effective k_v1={e.k_v1:.4g} /s, k_p={e.k_p:.4g} /s², k_v2={e.k_v2:.4g} /s"
+            )
+        lines += [
             f"heading loop: ω_n={self.natural_frequency:.3f} rad/s, ζ={self.damping_ratio:.3f}, "
             f"overshoot (continuous)={self.overshoot:.1f} %",
             f"  explicit Euler at dt={self.dt:g} s: poles {poles}, "
@@ -261,17 +311,31 @@ class LoopAnalysis:
         return "\n".join(lines)
 
 
-def analyze(gains: Gains, dt: float = EnvConfig().car.dt, *, warn: bool = True) -> LoopAnalysis:
+def analyze(
+    gains: Gains,
+    dt: float = EnvConfig().car.dt,
+    *,
+    mass_ratio: float = 1.0,
+    inertia_ratio: float = 1.0,
+    warn: bool = True,
+) -> LoopAnalysis:
     """Natural frequency, damping ratio, speed time constant and Euler stability of ``gains``.
 
     Args:
         gains: the law's gains.
         dt: the integration step [s] (default: SimpleCar-v0's 0.05 s).
+        mass_ratio, inertia_ratio: the true car's m and I over the nominal ones the law
+            multiplies by (:mod:`simplecar_env.randomize`). The law then acts with
+            :func:`effective_gains`, and everything here is of those.
         warn: also issue each problem found as an :class:`EulerStabilityWarning`.
 
     The analysis is linear: it ignores the torque, force, speed and turn-rate limits.
     """
     dt = number("dt", dt, gt=0.0)
+    mass_ratio = number("mass_ratio", mass_ratio, gt=0.0)
+    inertia_ratio = number("inertia_ratio", inertia_ratio, gt=0.0)
+    law = gains
+    gains = effective_gains(gains, mass_ratio, inertia_ratio)
     a = gains.k_p * dt * dt
     b = gains.k_v2 * dt
     # λ² − (2 − b)λ + (1 − b + a) = 0, the Euler heading loop (module docstring).
@@ -301,7 +365,7 @@ def analyze(gains: Gains, dt: float = EnvConfig().car.dt, *, warn: bool = True) 
             why = f"k_v2·dt = {b:.3g} >= 2 + k_p·dt²/2 = {2 + a / 2:.3g}"
         problems.append(
             f"heading loop unstable under explicit Euler at dt = {dt:g} s ({why}); "
-            f"the amplitude grows by |λ| = {radius:.4f} per step"
+            f"the amplitude grows by |λ| = {radius:.4f} per step{_mismatch(gains, law)}"
         )
     elif min(p.real for p in poles) < 0:
         problems.append(
@@ -311,6 +375,7 @@ def analyze(gains: Gains, dt: float = EnvConfig().car.dt, *, warn: bool = True) 
     if gains.k_v1 * dt >= 2.0:
         problems.append(
             f"speed loop unstable under explicit Euler: k_v1·dt = {gains.k_v1 * dt:.3g} >= 2"
+            f"{_mismatch(gains, law)}"
         )
     elif gains.k_v1 * dt > 1.0:
         problems.append(
@@ -321,7 +386,10 @@ def analyze(gains: Gains, dt: float = EnvConfig().car.dt, *, warn: bool = True) 
         for p in problems:
             warnings.warn(p, EulerStabilityWarning, stacklevel=2)
     return LoopAnalysis(
-        gains=gains,
+        gains=law,
+        effective=gains,
+        mass_ratio=mass_ratio,
+        inertia_ratio=inertia_ratio,
         dt=float(dt),
         natural_frequency=gains.natural_frequency,
         damping_ratio=gains.damping_ratio,

@@ -11,6 +11,8 @@
 | ``tqc:PATH``       | the same way, as data                                            |
 | ``sac``            | the shipped SAC + HER model of SimpleCarGoal-v0,                 |
 |                    | ``agents/pretrained/goal/``                                      |
+| ``ppo:robust``     | the shipped PPO of SimpleCarArrive-v0 trained on randomized cars |
+|                    | (``configs/ppo_robust.yaml``), ``agents/pretrained/robust/``     |
 
 On a goal-conditioned task (SimpleCarGoal-v0, SimpleCarArriveGoal-v0) a preset and ``ppo``
 are those of its Box task (:data:`~simplecar_env.tasks.GOAL_BASE`), driving from
@@ -49,6 +51,7 @@ __all__ = [
     "SHIPPED_MODEL_DIRS",
     "PolicySpec",
     "inference_threads",
+    "named_models",
     "parse_policy_spec",
     "shared_config",
     "shipped_dir",
@@ -74,6 +77,17 @@ SHIPPED_MODEL_DIRS = {
 # The shipped off-policy models, by (kind, task), and the name each goes by.
 SHIPPED_OFF_POLICY = {(SAC, "SimpleCarGoal-v0"): SHIPPED_MODEL_DIR / "goal"}
 SHIPPED_LABELS = {(SAC, "SimpleCarGoal-v0"): "SAC + HER"}
+# Shipped models beside the tasks' own, by (kind, name): the spec ``kind:name``, the task the
+# model drives, its folder and its label. A folder of that name in the working directory is
+# reached as ``kind:./name``.
+NAMED_MODELS = {
+    (PPO, "robust"): ("SimpleCarArrive-v0", SHIPPED_MODEL_DIR / "robust", "PPO (robust)"),
+}
+
+
+def named_models(task: str) -> list[tuple[str, str]]:
+    """(kind, name) of the named shipped models of ``task``, for specs ``kind:name``."""
+    return [key for key, (own, _, _) in NAMED_MODELS.items() if own == task]
 
 
 def shipped_dir(kind: str, task: str) -> Path | None:
@@ -94,8 +108,14 @@ class PolicySpec:
 
     @property
     def spec(self) -> str:
-        """The canonical spec string, ``kind:target`` (``ppo``, ``sac`` for a shipped model)."""
-        return self.kind if self.shipped else f"{self.kind}:{self.target}"
+        """The canonical spec string, ``kind:target`` (``ppo``, ``sac`` for a shipped model,
+        ``ppo:robust`` for a named one)."""
+        if self.shipped:
+            return self.kind
+        for (kind, name), (_, folder, _) in NAMED_MODELS.items():
+            if kind == self.kind and self.target == str(folder):
+                return f"{kind}:{name}"
+        return f"{self.kind}:{self.target}"
 
     @property
     def learned(self) -> bool:
@@ -231,6 +251,15 @@ def parse_policy_spec(text: str, task: str = ENV_ID) -> PolicySpec:
         )
     if not target or (shipped is not None and Path(target).resolve() == shipped):
         return PolicySpec(kind, str(shipped), SHIPPED_LABELS.get((kind, task), LABELS[kind]), task)
+    named = NAMED_MODELS.get((kind, target))
+    if named is not None:
+        own, folder, label = named
+        if task != own and GOAL_BASE.get(task) != own:
+            raise ValueError(
+                f"{kind}:{target} is the shipped model of {own}; pass --task {own} (a folder "
+                f"named {target} here is {kind}:./{target})"
+            )
+        return PolicySpec(kind, str(folder), label, task)
     return PolicySpec(kind, target, f"{LABELS[kind]} ({_short_name(target)})", task)
 
 

@@ -39,6 +39,7 @@ from agents.ppo.config import HerConfig, PolicyConfig, PPOConfig, SACConfig, Tra
 from simplecar_env.config import EnvConfig
 from simplecar_env.configfile import read_yaml
 from simplecar_env.dynamics import CarParams
+from simplecar_env.randomize import Randomization
 from simplecar_env.tasks import ALL_TASKS, ENV_ID
 
 try:  # POSIX; elsewhere a run folder is not locked (see run_lock)
@@ -231,13 +232,17 @@ _SECTIONS: dict[type, dict[str, type]] = {
         "policy": PolicyConfig,
         "env": EnvConfig,
     },  # fmt: skip
-    EnvConfig: {"car": CarParams},
+    EnvConfig: {"car": CarParams, "randomize": Randomization},
 }
 
 
 # Keys a later version added, with the value every file written before it meant: a run folder
 # or model of version 0.1 trained SimpleCar-v0, the only task there was.
-ADDED_KEYS: dict[type, frozenset[str]] = {TrainConfig: frozenset({"task", "algo", "sac", "her"})}
+ADDED_KEYS: dict[type, frozenset[str]] = {
+    TrainConfig: frozenset({"task", "algo", "sac", "her"}),
+    # Model mismatch (0.3): every task's config, so keyed by the base class.
+    EnvConfig: frozenset({"randomize", "observation_noise", "action_delay"}),
+}
 
 
 def missing_keys(cls: type, data: Any, prefix: str = "") -> list[str]:
@@ -254,10 +259,11 @@ def missing_keys(cls: type, data: Any, prefix: str = "") -> list[str]:
         name = data.get("task", ENV_ID)
         task = ALL_TASKS.get(name) if isinstance(name, str) else None
         sections["env"] = task.config_class if task is not None else EnvConfig
+    added = ADDED_KEYS.get(EnvConfig if issubclass(cls, EnvConfig) else cls, frozenset())
     missing = []
     for f in fields(cls):
         if f.name not in data:
-            if f.name not in ADDED_KEYS.get(cls, ()):
+            if f.name not in added:
                 missing.append(prefix + f.name)
         elif f.name in sections:
             missing += missing_keys(sections[f.name], data[f.name], f"{prefix}{f.name}.")
