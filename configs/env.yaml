@@ -19,3 +19,14 @@ control_weight: 0.001       # [reward/step per ‖u‖²]
 success_bonus: 10.0         # [reward]
 out_of_bounds_penalty: 10.0 # [reward]
 screen_size: 512            # [px]
+# Model mismatch (simplecar_env.randomize), all off here. randomize: factors [lo, hi] of the
+# car above, drawn log-uniformly per episode ([f, f] fixes one); observation_noise: {entry:
+# standard deviation} of Gaussian noise, in the entry's unit; action_delay: steps between
+# giving an action and its effect.
+randomize:
+  mass: [1.0, 1.0]
+  inertia: [1.0, 1.0]
+  max_force: [1.0, 1.0]
+  max_torque: [1.0, 1.0]
+observation_noise: {}       # e.g. {x: 2.0, y: 2.0, v: 5.0}
+action_delay: 0             # [steps]

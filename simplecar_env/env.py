@@ -307,9 +307,23 @@ class SimpleCarEnv(TaskEnv, gym.Env):
     ``min_goal_distance`` must stay below √2·(L − spawn_margin) (566 cm by default): from a
     start at the centre of the spawn square, no point of it is farther than a corner.
 
+    ## Model mismatch (every task; all off by default, see :mod:`simplecar_env.randomize`)
+    - ``randomize={"mass": [lo, hi], "inertia": …, "max_force": …, "max_torque": …}``:
+      factors of the nominal ``car``'s fields in [0.01, 100], drawn log-uniformly per
+      episode at reset from the env's generator, after the start (so the starts and goals
+      are the nominal ones); ``[f, f]`` fixes a factor and draws nothing. The drawn car is
+      ``info["car"]`` at reset (its CarParams fields); the observation does not show it.
+    - ``observation_noise={"x": 2.0, "v": 5.0, …}``: Gaussian noise of that standard
+      deviation on those observation entries, in their units, clipped to the observation
+      space; reward and termination see the true state.
+    - ``action_delay=k`` (≤ 1000): each action acts k steps after it is given; the first k
+      steps of an episode apply none. ``info["force"]``, ``info["torque"]`` and the control
+      cost are those of the applied action.
+
     ## Info
     ``distance`` [cm], ``force``, ``torque`` (physical), ``is_success``, ``out_of_bounds``,
-    ``reward_terms``. ``reset`` returns ``distance`` and ``is_success`` (False).
+    ``reward_terms``. ``reset`` returns ``distance`` and ``is_success`` (False), and with
+    ``randomize`` the episode's ``car``.
 
     ## Version history
     - v0: initial release.

@@ -512,6 +512,12 @@ class SimpleCarVectorEnv(TaskVectorEnv, VectorEnv):
     ``max_episode_steps``-th step since its last reset (default: the config's, 400), as
     ``TimeLimit`` does it.
 
+    Model mismatch (``randomize``, ``observation_noise``, ``action_delay``; see
+    :class:`~simplecar_env.env.SimpleCarEnv`): each car draws its own car, noise stream and
+    action queue per episode from its own generator, as the single env seeded the same way
+    does, and the one compiled call reads a parameter row per car. A reset info then carries
+    ``car``, a dict of ``(N,)`` arrays with masks, as the sync vector env builds it.
+
     Autoreset (``autoreset_mode``):
 
     - ``"next_step"`` (default, Gymnasium's): the step after a car's episode ends resets it,

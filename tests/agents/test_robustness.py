@@ -123,6 +123,19 @@ def test_the_grid_shows_the_boundary_as_chatter_and_writes_every_file(tmp_path):
     assert "controller:tuned" in (out / "config.yaml").read_text()
 
 
+def test_the_law_fails_below_the_predicted_mass_ratio_where_its_speed_loop_diverges(tmp_path):
+    config = RobustnessConfig(
+        policies=("controller:tuned",), grid=("mass=0.02,0.05",), episodes=30,
+        out=str(tmp_path), plots=False,
+    )  # fmt: skip
+    light, lighter = sorted(robustness(config, echo_=None)["cells"], key=lambda c: -c["mass"])
+    _, mass = critical_ratios(load_gains("tuned"), 0.05)
+    assert 0.02 < mass < 0.05
+    assert light["predicted"]["stable"] and light["success"]["rate"] == 1.0
+    assert not lighter["predicted"]["stable"] and lighter["success"]["rate"] == 0.0
+    assert abs(lighter["predicted"]["speed_pole"]) > 1.0
+
+
 def test_a_cell_is_the_nominal_episodes_with_another_car():
     config = RobustnessConfig(grid=("mass=1,2", "inertia=1"), out="/tmp/unused-robustness")
     cells = config.cells()
@@ -176,7 +189,17 @@ def test_ppo_robust_names_the_shipped_model_of_arrive():
 
 @pytest.mark.slow
 def test_the_shipped_robust_ppo_reaches_99_percent_in_every_cell():
+    import dataclasses
+    from pathlib import Path
+
+    from agents.ppo.config import TrainConfig
+
     spec = parse_policy_spec("ppo:robust", "SimpleCarArrive-v0")
+    # Trained from configs/ppo_robust.yaml as it stands (the progress bar only changes the display).
+    shipped = TrainConfig.from_yaml(spec.path / "config.yaml")
+    root = Path(__file__).resolve().parents[2]
+    want = TrainConfig.from_yaml(root / "configs" / "ppo_robust.yaml").resolved()
+    assert dataclasses.replace(shipped, progress_bar=want.progress_bar) == want
     config = RobustnessConfig(task="SimpleCarArrive-v0", episodes=100, out="/tmp/unused-robustness")
     policy = spec.load(config.env_config())
     assert policy.train_config.env_config().randomize.active
