@@ -1,8 +1,10 @@
 """``simplecar report``: a sweep's runs across seeds, with rliable's estimators.
 
     simplecar report --study seeds [--storage URL|FILE] --out results/seeds
+    simplecar report --study seeds --storage a.journal --study seeds-long --storage b.journal
 
-Reads the finished runs of a ``simplecar sweep`` study and writes, per task and over all
+Reads the finished runs of ``simplecar sweep`` studies (several side by side, each with its
+own storage or one shared; a task may come from one of them only) and writes, per task and over all
 tasks, across training seeds (Agarwal et al. 2021, "Deep RL at the edge of the statistical
 precipice", through their ``rliable``):
 
@@ -49,9 +51,14 @@ TAUS = np.linspace(0.5, 1.5, 41)
 class ReportConfig(ConfigFile):
     """One ``simplecar report``."""
 
-    study: str = option(help="the sweep study to report")
-    storage: str | None = option(None, "its storage (default: runs/studies/<study>.journal)",
-                                 metavar="URL")  # fmt: skip
+    studies: tuple[str, ...] = option(
+        (), "a sweep study to report, repeatable: their tasks side by side", flag="--study",
+        metavar="NAME",
+    )  # fmt: skip
+    storages: tuple[str, ...] = option(
+        (), "the studies' storage, repeatable: one for every study, or one per --study in "
+        "order (default: runs/studies/<study>.journal)", flag="--storage", metavar="URL",
+    )  # fmt: skip
     out: str = option("results/report", "output folder", metavar="DIR")
     reps: int = option(2000, "bootstrap resamples per interval")
     seed: int = option(0, "the bootstrap's RNG seed: same runs, same intervals")
@@ -59,13 +66,36 @@ class ReportConfig(ConfigFile):
     _file_kind = "report config"
 
     def __post_init__(self) -> None:
+        for name in ("studies", "storages"):
+            value = getattr(self, name)
+            if isinstance(value, str):  # one name, as a single --study gives it
+                value = (value,)
+            if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) for v in value):
+                raise ValueError(f"ReportConfig.{name} must be a list of strings, got {value!r}")
+            object.__setattr__(self, name, tuple(value))
+        if not self.studies:
+            raise ValueError("--study: name at least one sweep study to report")
+        if len(self.storages) not in (0, 1, len(self.studies)):
+            raise ValueError(
+                f"--storage: give one for every study or one per --study ({len(self.studies)}), "
+                f"got {len(self.storages)}"
+            )
+        pairs = list(zip(self.studies, self.storage_urls, strict=True))
+        twice = sorted({s for s, u in pairs if pairs.count((s, u)) > 1})
+        if twice:
+            raise ValueError(f"--study: {twice} given more than once")
         check(self, "reps", integer, ge=10, le=1_000_000, label="--reps")
         check(self, "seed", integer, ge=0, le=2**32 - 1, label="--seed")
         check_output_path("--out", self.out, folder=True)
 
     @property
-    def storage_url(self) -> str:
-        return self.storage if self.storage is not None else default_storage(self.study)
+    def storage_urls(self) -> tuple[str, ...]:
+        """Each study's storage, in order."""
+        if not self.storages:
+            return tuple(default_storage(s) for s in self.studies)
+        if len(self.storages) == 1:
+            return self.storages * len(self.studies)
+        return self.storages
 
 
 def run_table(study: Any) -> dict[str, dict[str, np.ndarray]]:
@@ -138,17 +168,31 @@ def estimates(
     return out
 
 
-def report(cfg: ReportConfig, say: Any = print) -> dict[str, Any]:
-    """Write the report of ``cfg.study`` into ``cfg.out``; returns what ``report.json`` holds."""
+def load_table(cfg: ReportConfig) -> dict[str, dict[str, np.ndarray]]:
+    """Every study's :func:`run_table`, merged; a task found in two studies is refused."""
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    storage = open_storage(cfg.storage_url)
-    try:
-        study = optuna.load_study(study_name=cfg.study, storage=storage)
-    except KeyError:
-        raise ValueError(f"no study {cfg.study!r} in {storage_label(cfg.storage_url)}") from None
-    table = run_table(study)
+    table: dict[str, dict[str, np.ndarray]] = {}
+    source: dict[str, str] = {}
+    for name, url in zip(cfg.studies, cfg.storage_urls, strict=True):
+        try:
+            study = optuna.load_study(study_name=name, storage=open_storage(url))
+        except KeyError:
+            raise ValueError(f"no study {name!r} in {storage_label(url)}") from None
+        for task, runs in run_table(study).items():
+            if task in table:
+                raise ValueError(
+                    f"{task} has runs in both study {source[task]!r} and {name!r}: report "
+                    "them apart, or sweep the task in one study"
+                )
+            table[task], source[task] = runs, name
+    return dict(sorted(table.items()))
+
+
+def report(cfg: ReportConfig, say: Any = print) -> dict[str, Any]:
+    """Write the report of ``cfg.studies`` into ``cfg.out``; returns what ``report.json`` holds."""
+    table = load_table(cfg)
     tasks: dict[str, Any] = {}
     for task, t in table.items():
         entry = {"runs": len(t["seed"]), "seeds": t["seed"].tolist()}
@@ -178,8 +222,11 @@ def report(cfg: ReportConfig, say: Any = print) -> dict[str, Any]:
     profile = [float(np.mean(matrix > tau)) for tau in TAUS]
     data = {
         "format": REPORT_FORMAT,
-        "study": cfg.study,
-        "storage": storage_label(cfg.storage_url),
+        "study": " + ".join(cfg.studies),
+        "studies": [
+            {"study": s, "storage": storage_label(u)}
+            for s, u in zip(cfg.studies, cfg.storage_urls, strict=True)
+        ],
         "score": "objective_law / objective_PPO (mean time to goal, a failure = 2 × the limit)",
         "bootstrap": {
             "reps": cfg.reps,

@@ -79,7 +79,7 @@ def test_two_sweep_workers_share_the_grid_each_cell_once(tmp_path):
     with pytest.raises(ValueError, match="give another --study"):
         sweep(other)
     # and the report of it is written
-    data = report(ReportConfig(study="grid", storage=storage, out=str(tmp_path / "r"),
+    data = report(ReportConfig(studies=("grid",), storages=(storage,), out=str(tmp_path / "r"),
                                reps=200), say=lambda _: None)  # fmt: skip
     assert set(data["tasks"]) == {"SimpleCar-v0", "SimpleCarArrive-v0"}
     assert {p.name for p in (tmp_path / "r").iterdir()} == {"report.json", "report.md",
@@ -177,8 +177,8 @@ def test_the_report_of_a_fixed_table_of_runs(tmp_path):
             user_attrs={"law": law, "success_rate": 1.0 if value < 6 else 0.5,
                         "mean_time": value if value < 6 else float("nan")},
         ))  # fmt: skip
-    data = report(ReportConfig(study="t", storage=storage, out=str(tmp_path / "out"), reps=500),
-                  say=lambda _: None)  # fmt: skip
+    cfg = ReportConfig(studies=("t",), storages=(storage,), out=str(tmp_path / "out"), reps=500)
+    data = report(cfg, say=lambda _: None)
     task = data["tasks"]["SimpleCar-v0"]
     assert task["runs"] == 4 and task["seeds"] == [0, 1, 2, 3]
     scores = [r["score"] for r in task["runs_table"]]
@@ -197,4 +197,42 @@ def test_the_report_of_a_fixed_table_of_runs(tmp_path):
     md = (tmp_path / "out" / "report.md").read_text()
     assert "| SimpleCar-v0 | 4 | 1.100" in md
     with pytest.raises(ValueError, match="no study 'none'"):
-        report(ReportConfig(study="none", storage=storage, out=str(tmp_path / "x")))
+        report(ReportConfig(studies=("none",), storages=(storage,), out=str(tmp_path / "x")))
+
+
+def _fixed_study(path, name, task, objectives):
+    from optuna.distributions import CategoricalDistribution, IntDistribution
+    from optuna.trial import create_trial
+
+    study = optuna.create_study(study_name=name, storage=open_storage(str(path)))
+    law = {"success_rate": 1.0, "mean_time": 3.0, "objective": 3.0}
+    for seed, value in enumerate(objectives):
+        study.add_trial(create_trial(
+            params={"task": task, "seed": seed},
+            distributions={"task": CategoricalDistribution([task]),
+                           "seed": IntDistribution(0, 2**32 - 1)},
+            value=value, user_attrs={"law": law, "success_rate": 1.0, "mean_time": value},
+        ))  # fmt: skip
+
+
+def test_a_report_sets_several_studies_side_by_side(tmp_path):
+    a, b = tmp_path / "a.journal", tmp_path / "b.journal"
+    _fixed_study(a, "short", "SimpleCar-v0", [2.5, 3.0])
+    _fixed_study(b, "long", "SimpleCarTour-v0", [2.0, 1.5, 3.0])
+    cfg = ReportConfig(studies=("short", "long"), storages=(str(a), str(b)),
+                       out=str(tmp_path / "out"), reps=200)  # fmt: skip
+    data = report(cfg, say=lambda _: None)
+    assert list(data["tasks"]) == ["SimpleCar-v0", "SimpleCarTour-v0"]
+    assert data["tasks"]["SimpleCarTour-v0"]["runs"] == 3
+    assert data["all_tasks"]["runs_per_task"] == 2
+    assert [s["study"] for s in data["studies"]] == ["short", "long"]
+    assert "study short + long" in (tmp_path / "out" / "report.md").read_text()
+    # A task in two studies is ambiguous; storages must pair with the studies.
+    _fixed_study(b, "again", "SimpleCar-v0", [2.0])
+    with pytest.raises(ValueError, match="SimpleCar-v0 has runs in both study 'short' and"):
+        report(ReportConfig(studies=("short", "again"), storages=(str(a), str(b)),
+                            out=str(tmp_path / "x")), say=lambda _: None)  # fmt: skip
+    with pytest.raises(ValueError, match="one per --study"):
+        ReportConfig(studies=("a", "b", "c"), storages=("x", "y"))
+    with pytest.raises(ValueError, match="at least one"):
+        ReportConfig()
