@@ -578,10 +578,15 @@ class PotentialFieldController(ProportionalDampingController):
 
 
 def make_controller(
-    name: str, task: str = ENV_ID, config: EnvConfigLike = None, **kwargs: Any
+    name: str,
+    task: str = ENV_ID,
+    config: EnvConfigLike = None,
+    path: str | os.PathLike[str] | None = None,
+    **kwargs: Any,
 ) -> ProportionalDampingController:
-    """The shipped preset ``name`` of ``task``'s law: the potential-field law on Obstacles."""
-    gains = load_gains(name, task=task)
+    """The preset ``name`` of ``task``'s law (of the presets file ``path``, default the shipped
+    one): the potential-field law on Obstacles."""
+    gains = load_gains(name, path, task=task)
     if task_of(task).env_id == "SimpleCarObstacles-v0":
         return PotentialFieldController(gains, config, **kwargs)
     law = ProportionalDampingController(

@@ -4,6 +4,8 @@
 |--------------------|------------------------------------------------------------------|
 | ``controller:NAME`` | the control law with the shipped preset NAME                   |
 | ``controller``     | ``controller:critically_damped``                                 |
+| ``controller:FILE`` | a preset of a presets YAML file (``FILE.yaml:NAME``, or the     |
+|                    | file's only preset), e.g. ``simplecar tune``'s ``best.yaml``      |
 | ``ppo:PATH``       | a PPO model: a ``.zip``, or a folder with ``model.zip`` (and its  |
 |                    | statistics), loaded by :class:`~agents.ppo.inference.PPOPolicy`   |
 | ``ppo``            | the task's shipped model, ``agents/pretrained/``                 |
@@ -157,6 +159,9 @@ class PolicySpec:
         if self.kind == CONTROLLER:
             from agents.controller import make_controller
 
+            file, name = _preset_file(self.target)
+            if file is not None:
+                return make_controller(str(name), self.task, config, path=file)
             return make_controller(self.target, self.task, config)
         from agents.evaluate import OnGoalTask
         from agents.ppo.inference import PPOPolicy
@@ -235,6 +240,20 @@ def parse_policy_spec(text: str, task: str = ENV_ID) -> PolicySpec:
     if sep and not target:
         raise ValueError(f"policy spec {echo(text)} has nothing after ':'; {valid}")
     if kind == CONTROLLER:
+        file, name = _preset_file(target)
+        if file is not None:
+            presets = list(load_presets(file, task))  # a missing or bad file: named here
+            if name is None and len(presets) != 1:
+                raise ValueError(
+                    f"{echo(text)}: {file} holds {len(presets)} presets; name one, "
+                    f"controller:{file}:NAME, NAME one of {', '.join(presets)}"
+                )
+            name = presets[0] if name is None else name
+            if name not in presets:
+                raise ValueError(
+                    f"no preset {echo(name)} in {file}; its presets: {', '.join(presets)}"
+                )
+            return PolicySpec(CONTROLLER, f"{file}:{name}", f"{name} ({Path(file).name})", task)
         name = target or DEFAULT_PRESET
         presets = list(load_presets(task=task))
         if name not in presets:
@@ -261,6 +280,20 @@ def parse_policy_spec(text: str, task: str = ENV_ID) -> PolicySpec:
             )
         return PolicySpec(kind, str(folder), label, task)
     return PolicySpec(kind, target, f"{LABELS[kind]} ({_short_name(target)})", task)
+
+
+PRESET_SUFFIXES = (".yaml", ".yml")
+
+
+def _preset_file(target: str) -> tuple[str | None, str | None]:
+    """(file, preset name or None) of a ``controller:FILE[:NAME]`` target; (None, None) for a
+    shipped preset's name. A file is a path ending in .yaml or .yml."""
+    if target.lower().endswith(PRESET_SUFFIXES):
+        return target, None
+    head, sep, name = target.rpartition(":")
+    if sep and head.lower().endswith(PRESET_SUFFIXES):
+        return head, name.strip() or None
+    return None, None
 
 
 def _short_name(target: str) -> str:

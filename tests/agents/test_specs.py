@@ -88,3 +88,28 @@ def test_inference_threads_restores_the_torch_setting():
         assert torch.get_num_threads() == 1
     assert torch.get_num_threads() == before
     assert policies.KINDS == ("controller", "ppo", "sac", "tqc")
+
+
+def test_a_presets_file_is_a_policy_spec_as_tune_exports_it(tmp_path):
+    from agents.cli import main
+
+    best = tmp_path / "best.yaml"
+    # What `simplecar tune --policy controller` writes: one preset named after the study.
+    best.write_text("# simplecar tune, study law\nlaw:\n  k_v1: 2.0\n  k_p: 225.0\n  k_v2: 27.0\n")
+    spec = parse_policy_spec(f"controller:{best}")
+    assert (spec.spec, spec.label) == (f"controller:{best}:law", "law (best.yaml)")
+    assert parse_policy_spec(f"controller:{best}:law") == spec
+    law = spec.load()
+    assert (law.gains.k_v1, law.gains.k_p, law.gains.k_v2) == (2.0, 225.0, 27.0)
+    with pytest.raises(ValueError, match="no preset 'other' in .*; its presets: law"):
+        parse_policy_spec(f"controller:{best}:other")
+    two = tmp_path / "two.yml"
+    two.write_text("a: {k_v1: 1, k_p: 4, k_v2: 4}\nb: {k_v1: 1, k_p: 9, k_v2: 6}\n")
+    with pytest.raises(ValueError, match="holds 2 presets; name one"):
+        parse_policy_spec(f"controller:{two}")
+    with pytest.raises(FileNotFoundError, match="controller config file not found"):
+        parse_policy_spec(f"controller:{tmp_path / 'none.yaml'}")
+    out = tmp_path / "cmp"
+    argv = ["compare", "--policy", f"controller:{best}", "--policy", "controller:tuned"]
+    assert main([*argv, "--episodes", "20", "--no-plots", "--no-gif", "--out", str(out)]) == 0
+    assert "law (best.yaml)" in (out / "summary.md").read_text()
