@@ -22,6 +22,7 @@ from stable_baselines3.common.vec_env.base_vec_env import (
     VecEnvStepReturn,
 )
 
+from simplecar_env.randomize import CAR_FIELDS
 from simplecar_env.tasks import ENV_ID
 from simplecar_env.validate import echo
 from simplecar_env.vector import vector_env_class
@@ -69,7 +70,7 @@ class SimpleCarVecEnv(VecEnv):
         obs, info = self.venv.reset(seed=list(self._seeds), options=options)
         first = self._outputs.reset[0]
         for i in np.flatnonzero(info["_" + first]).tolist():  # all, unless a reset_mask
-            self.reset_infos[i] = self._outputs.car_info(info, i, self._outputs.reset)
+            self.reset_infos[i] = self._reset_info(info, i)
         self._reset_seeds()
         self._reset_options()
         return obs
@@ -102,8 +103,15 @@ class SimpleCarVecEnv(VecEnv):
                 infos[i].update(self._outputs.car_info(final, i, self._step_keys))
             infos[i]["terminal_observation"] = info["final_obs"][i]
             # DummyVecEnv keeps each env's latest reset info, autoresets included.
-            self.reset_infos[i] = self._outputs.car_info(info, i, self._outputs.reset)
+            self.reset_infos[i] = self._reset_info(info, i)
         return obs, rewards.astype(np.float32), dones, infos
+
+    def _reset_info(self, info: dict[str, Any], i: int) -> dict[str, Any]:
+        """Env ``i``'s reset info as its single env returns it, ``car`` included (randomize)."""
+        one = self._outputs.car_info(info, i, self._outputs.reset)
+        if "car" in info:
+            one["car"] = {k: info["car"][k][i].item() for k in CAR_FIELDS}
+        return one
 
     def close(self) -> None:
         self.venv.close()

@@ -11,7 +11,12 @@ MIXED = {"arena_half_size": 200.0, "spawn_margin": 50.0, "goal_radius": 50.0,
          "min_goal_distance": 60.0}  # fmt: skip
 
 
-@pytest.mark.parametrize("config", [{}, MIXED], ids=["default", "mixed"])
+# With a car drawn per episode, noise and a delay: reset_infos carry each episode's car.
+MISMATCH = {**MIXED, "randomize": {"mass": [0.5, 2.0], "inertia": [0.5, 2.0]},
+            "observation_noise": {"x": 2.0, "omega": 0.1}, "action_delay": 1}  # fmt: skip
+
+
+@pytest.mark.parametrize("config", [{}, MIXED, MISMATCH], ids=["default", "mixed", "mismatch"])
 @pytest.mark.parametrize("n", [1, 4])
 def test_adapter_matches_dummy_vec_env_transition_for_transition(n, config):
     steps = 60
@@ -40,6 +45,7 @@ def test_adapter_matches_dummy_vec_env_transition_for_transition(n, config):
         assert ours.reset_infos == ref.reset_infos  # autoresets refresh them
         dones += got[2].sum()
     assert dones >= 5 * n
+    assert ("car" in ours.reset_infos[0]) == ("randomize" in config)
 
 
 def test_adapter_under_vec_monitor_reports_episodes():
