@@ -420,8 +420,16 @@ class TrainConfig(ConfigFile):
 
     # -- (de)serialisation ------------------------------------------------------------------
     def override(self, updates: Mapping[str, Any]) -> TrainConfig:
-        """A copy with ``updates`` applied; keys may be dotted (``"ppo.learning_rate"``)."""
+        """A copy with ``updates`` applied; keys may be dotted (``"ppo.learning_rate"``).
+
+        An ``env.…`` key sets a field of the task's config: an ``env`` that is null or a path
+        is spelled out first (``env.randomize.mass=[0.5, 2]`` on the shipped configs).
+        """
         data = self.to_dict()
+        if any(k.split(".", 1)[0] == "env" and "." in k for k in updates) and not isinstance(
+            data.get("env"), dict
+        ):
+            data["env"] = self.env_config().to_dict()
         for key, value in updates.items():
             *parents, leaf = key.split(".")
             node: Any = data

@@ -32,6 +32,7 @@ from agents.ppo.run import (
     vecnormalize_path,
 )
 from agents.ppo.train import EVAL_SEED, train
+from simplecar_env.config import EnvConfig
 
 ROOT = Path(__file__).resolve().parents[2]
 PPO_YAML = ROOT / "configs" / "ppo.yaml"
@@ -493,3 +494,14 @@ def test_pretrained_model_is_small_and_reaches_every_goal():
         assert result.success_rate >= 0.995, seed
         # Measured 2.626 s and 2.594 s; the control law takes 2.936 s and 2.905 s.
         assert result.mean_time_to_goal < 2.7, seed
+
+
+def test_set_reaches_the_env_fields_of_a_config_whose_env_is_null():
+    base = TrainConfig.from_yaml(PPO_YAML)
+    assert base.env is None
+    cfg = base.override({"env.randomize.mass": [0.5, 2.0], "env.goal_radius": 30})
+    env = cfg.env_config()
+    assert env.randomize.mass == (0.5, 2.0) and env.goal_radius == 30.0
+    assert env.replace(randomize={"mass": [1, 1]}, goal_radius=20) == EnvConfig()
+    with pytest.raises(ValueError, match="section 'env.randomize' has"):
+        base.override({"env.randomize.weight": [1, 2]})
