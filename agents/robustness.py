@@ -185,6 +185,11 @@ class RobustnessConfig(ConfigFile):
         check_out_folder(self.out)
         env = env_reference("RobustnessConfig.env", self.env, task_of(self.task).config_class)
         object.__setattr__(self, "env", env)
+        for cell in self.cells():  # a factor that takes the car past its limits: refused now
+            try:
+                self.cell_config(cell)
+            except ValueError as exc:
+                raise ValueError(f"RobustnessConfig.grid: {exc}") from None
         check(self, "plots", flag)
         check(self, "trust_pickle", flag)
 
@@ -226,19 +231,36 @@ def _cell_entry(result: EvalResult) -> dict[str, Any]:
     }
 
 
-def _prediction(policy: Any, cell: dict[str, float]) -> dict[str, Any]:
-    """What the linear analysis of the law's gains says of this car (the mismatch's ratios)."""
+def felt_ratios(config: EnvConfig) -> tuple[float, float]:
+    """(mass ratio, inertia ratio) the law feels on the cars ``config`` draws, the worst case.
+
+    The law scales its commands by the nominal force and torque limits, so a limit f times the
+    nominal one acts as a car 1/f times as heavy: the ratio is the mass (inertia) factor over
+    the force (torque) factor. Of a range, the lightest car it can draw: the analysis predicts
+    divergence on light cars only (:func:`~agents.controller.critical_ratios`).
+    """
+    r = config.randomize
+    return r.mass[0] / r.max_force[1], r.inertia[0] / r.max_torque[1]
+
+
+def _prediction(policy: Any, config: EnvConfig) -> dict[str, Any]:
+    """What the linear analysis of the law's gains says of the cell's cars and delay."""
+    mass, inertia = felt_ratios(config)
     a = analyze(
         policy.gains,
         policy.config.car.dt,
-        mass_ratio=cell.get("mass", 1.0),
-        inertia_ratio=cell.get("inertia", 1.0),
+        mass_ratio=mass,
+        inertia_ratio=inertia,
+        delay=config.action_delay,
         warn=False,
     )
     return {
         "stable": a.stable,
+        "mass_ratio": mass,
+        "inertia_ratio": inertia,
+        "delay": config.action_delay,
         "heading_spectral_radius": a.heading_spectral_radius,
-        "speed_pole": a.speed_pole,
+        "speed_spectral_radius": a.speed_spectral_radius,
         "damping_ratio": a.damping_ratio,
         "euler_damping_ratio": a.euler_damping_ratio,
     }
@@ -267,9 +289,10 @@ def robustness(
         entry: dict[str, Any] = {"label": label, "spec": spec.spec}
         if spec.kind == CONTROLLER:
             g = policy.gains
-            inertia, mass = critical_ratios(g, nominal.car.dt)
+            inertia, mass = critical_ratios(g, nominal.car.dt, nominal.action_delay)
             entry["gains"] = {"k_v1": g.k_v1, "k_p": g.k_p, "k_v2": g.k_v2}
-            # Below these true/nominal ratios the Euler loops diverge (controller.critical_ratios).
+            # Below these felt ratios the Euler loops diverge (controller.critical_ratios, with
+            # the env's delay); a ratio is the mass (inertia) factor over the force (torque) one.
             entry["unstable_below"] = {"inertia": inertia, "mass": mass}
         described.append(entry)
     clock = time.perf_counter()
@@ -281,7 +304,7 @@ def robustness(
                 row: dict[str, Any] = {"policy": label, "spec": spec.spec, **cell}
                 row.update(_cell_entry(result))
                 if spec.kind == CONTROLLER:
-                    row["predicted"] = _prediction(policy, cell)
+                    row["predicted"] = _prediction(policy, cfg)
                 rows.append(row)
             shown = ", ".join(f"{k} × {v:g}" for k, v in cell.items())
             said = "; ".join(
@@ -300,6 +323,14 @@ def robustness(
         "versions": versions(),
     }
     files = [ROBUSTNESS_JSON, ROBUSTNESS_MD, CONFIG_YAML, COMMAND_TXT]
+    if config.plots:
+        names: list[str] = []
+        for entry in described:
+            name = heatmap_file(entry["label"])
+            while name in names:  # labels that differ only in case or punctuation
+                name = name.replace(".png", "_.png")
+            entry["heatmap"] = name
+            names.append(name)
     text = json.dumps(json_safe(data), indent=2, ensure_ascii=False, allow_nan=False)
     write_text(out / ROBUSTNESS_JSON, text + "\n")
     write_text(out / ROBUSTNESS_MD, markdown(data))
@@ -310,9 +341,8 @@ def robustness(
         from agents.robustness_plots import heatmap
 
         for entry in described:
-            name = heatmap_file(entry["label"])
-            heatmap(data, entry["label"], out / name)
-            files.append(name)
+            heatmap(data, entry["label"], out / entry["heatmap"])
+            files.append(entry["heatmap"])
     say(f"wrote {', '.join(files)} to {shorten(out)}{os.sep}")
     return data
 
@@ -372,10 +402,19 @@ def markdown(data: dict[str, Any]) -> str:
     for p in laws:
         u = p["unstable_below"]
         lines.append(
-            f"- {p['label']}: the analysis predicts divergence below {u['inertia']:.3g}× the "
-            f"nominal inertia (heading loop) and {u['mass']:.3g}× the nominal mass (speed loop)."
+            f"- {p['label']}: the analysis predicts its heading loop {_below(u['inertia'])} and "
+            f"its speed loop {_below(u['mass'])}, a ratio being the car's inertia (mass) factor "
+            "over its torque (force) limit's."
         )
     return "\n".join(lines) + "\n"
+
+
+def _below(ratio: float) -> str:
+    if ratio <= 0.0:
+        return "stable at every ratio"
+    if math.isinf(ratio):
+        return "unstable at every ratio"
+    return f"diverges below {ratio:.3g}×"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

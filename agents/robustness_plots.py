@@ -36,7 +36,9 @@ def _span(data: dict[str, Any], key: str) -> tuple[float, float]:
     values = [c[key]["mean"] for c in data["cells"]]
     finite = [v for v in values if v is not None and math.isfinite(v)]
     lo, hi = (min(finite), max(finite)) if finite else (0.0, 1.0)
-    return lo, max(hi, lo + 1e-9)
+    if hi - lo < 1e-6 * max(1.0, abs(hi)):  # one value: a range around it, not a sliver
+        lo, hi = lo - 0.5, hi + 0.5
+    return lo, hi
 
 
 def heatmap(data: dict[str, Any], label: str, path: str | os.PathLike[str]) -> Path:

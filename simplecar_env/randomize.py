@@ -14,6 +14,8 @@ episode is bit for bit what it was before they existed):
   the reset seeds from the env's generator and that the step number and entry index address,
   so a vector env adds exactly the single envs' noise, in one compiled call. The noisy
   observation is clipped to the observation space; rewards and termination see the truth.
+  A goal task's ``achieved_goal`` and ``desired_goal`` take none (its ``compute_reward``
+  reads them), so a policy reading ``achieved_goal`` still sees the true position.
 - ``action_delay``: k steps of latency. The action given at step t is applied at step t + k;
   the first k steps of an episode apply zero force and torque. ``info["force"]`` and
   ``info["torque"]`` (and the control cost) are those of the applied action.
@@ -121,6 +123,13 @@ class Randomization(ConfigFile):
                     f"EnvConfig.randomize.{name}: car.{name} × {hi:g} = {top:g} exceeds "
                     f"car.{name}'s limit {CAR_LIMITS[name]:g}"
                 )
+        for end in (0, 1):  # the lightest and heaviest cars it draws (a subnormal 1/m, say)
+            try:
+                self.drawn(car, [r[end] for r in self.ranges])
+            except ValueError as exc:
+                raise ValueError(
+                    f"EnvConfig.randomize draws a car the limits refuse: {exc}"
+                ) from None
 
     def drawn(self, car: CarParams, factors: Sequence[float]) -> CarParams:
         """The nominal ``car`` with ``factors`` applied (the car an episode drives)."""

@@ -133,7 +133,7 @@ def test_the_law_fails_below_the_predicted_mass_ratio_where_its_speed_loop_diver
     assert 0.02 < mass < 0.05
     assert light["predicted"]["stable"] and light["success"]["rate"] == 1.0
     assert not lighter["predicted"]["stable"] and lighter["success"]["rate"] == 0.0
-    assert abs(lighter["predicted"]["speed_pole"]) > 1.0
+    assert lighter["predicted"]["speed_spectral_radius"] > 1.0
 
 
 def test_a_cell_is_the_nominal_episodes_with_another_car():
@@ -206,3 +206,87 @@ def test_the_shipped_robust_ppo_reaches_99_percent_in_every_cell():
     for cell in config.cells():
         result = evaluate(policy, 100, 0, config.cell_config(cell), task="SimpleCarArrive-v0")
         assert result.success_rate >= 0.99, (cell, result.success_rate)
+
+
+def map_radius(step, size):
+    """Spectral radius of a linear step map, built column by column from ``step`` itself."""
+    columns = [step(np.eye(size)[i]) for i in range(size)]
+    return max(abs(np.linalg.eigvals(np.column_stack(columns))))
+
+
+@pytest.mark.parametrize("delay", [1, 2, 3])
+def test_the_delayed_loops_poles_are_those_of_the_env_order_simulated(delay):
+    g, dt = load_gains("tuned"), 0.05
+    for ratio in (0.5, 1.0, 3.0, 8.0):
+        e = effective_gains(g, inertia_ratio=ratio)
+        a = analyze(g, dt, inertia_ratio=ratio, delay=delay, warn=False)
+        assert len(a.heading_poles) == 2 + delay and a.delay == delay
+
+        def heading(x, e=e):  # [θ, ω, commands in flight, newest first]: the env's order
+            theta, omega, queue = x[0], x[1], list(x[2:])
+            u = -e.k_p * theta - e.k_v2 * omega
+            return np.array([theta + omega * dt, omega + dt * queue[-1], u, *queue[:-1]])
+
+        assert map_radius(heading, 2 + delay) == pytest.approx(a.heading_spectral_radius)
+
+        def speed(x, k_v1=g.k_v1 / ratio):  # [v − v_d, commands in flight]
+            return np.array([x[0] + dt * x[-1], -k_v1 * x[0], *x[1:-1]])
+
+        b = analyze(g, dt, mass_ratio=ratio, delay=delay, warn=False)
+        assert map_radius(speed, 1 + delay) == pytest.approx(b.speed_spectral_radius)
+    # Latency destabilises the law: the tuned gains diverge with one step of it, nominally.
+    assert analyze(g, dt, warn=False).stable and not analyze(g, dt, delay=1, warn=False).stable
+    inertia, mass = critical_ratios(g, dt, delay=1)
+    assert not analyze(g, dt, inertia_ratio=inertia * 0.99, delay=1, warn=False).heading_stable
+    assert analyze(g, dt, inertia_ratio=inertia * 1.01, delay=1, warn=False).heading_stable
+    assert analyze(g, dt, mass_ratio=mass * 1.01, delay=1, warn=False).speed_stable
+    assert not analyze(g, dt, mass_ratio=mass * 0.99, delay=1, warn=False).speed_stable
+    with pytest.warns(UserWarning, match="1 step"):
+        analyze(g, dt, delay=1)
+
+
+def test_a_loop_without_enough_damping_is_unstable_at_every_ratio():
+    g = load_gains("oscillating")  # k_v2 = 0 <= k_p·dt
+    inertia, _ = critical_ratios(g, 0.05)
+    assert inertia == math.inf
+    assert not any(
+        analyze(g, 0.05, inertia_ratio=r, warn=False).heading_stable for r in (0.1, 1, 10, 100)
+    )
+
+
+def test_the_prediction_counts_the_limits_the_env_config_and_the_delay(tmp_path):
+    # The law scales by the nominal torque limit: twice the limit is half the inertia.
+    config = RobustnessConfig(
+        policies=("controller:tuned",), grid=("inertia=0.5,1", "max_torque=1,2"), episodes=10,
+        out=str(tmp_path / "a"), plots=False,
+    )  # fmt: skip
+    cells = {(c["inertia"], c["max_torque"]): c for c in robustness(config, echo_=None)["cells"]}
+    assert cells[(0.5, 1.0)]["predicted"]["inertia_ratio"] == 0.5
+    assert cells[(1.0, 2.0)]["predicted"]["inertia_ratio"] == 0.5
+    assert not cells[(1.0, 2.0)]["predicted"]["stable"] and cells[(1.0, 1.0)]["predicted"]["stable"]
+    assert cells[(1.0, 2.0)]["control_effort"] == cells[(0.5, 1.0)]["control_effort"]
+    # The base env's own randomize and delay count too (the lightest car a range draws).
+    env = {"randomize": {"inertia": [0.4, 1.0]}, "action_delay": 1}
+    config = RobustnessConfig(
+        policies=("controller:tuned",), grid=("mass=1",), episodes=5, env=env,
+        out=str(tmp_path / "b"), plots=False,
+    )  # fmt: skip
+    (cell,) = robustness(config, echo_=None)["cells"]
+    assert cell["predicted"]["inertia_ratio"] == 0.4 and cell["predicted"]["delay"] == 1
+    assert not cell["predicted"]["stable"]
+    md = (tmp_path / "b" / "robustness.md").read_text()
+    assert "heading loop diverges below 2.76×" in md
+    config = RobustnessConfig(
+        policies=("controller:oscillating",), grid=("mass=1",), episodes=5,
+        out=str(tmp_path / "c"), plots=False,
+    )  # fmt: skip
+    robustness(config, echo_=None)
+    assert "heading loop unstable at every ratio" in (tmp_path / "c" / "robustness.md").read_text()
+
+
+def test_a_grid_beyond_the_car_limits_is_refused_before_any_cell_runs(tmp_path):
+    with pytest.raises(ValueError, match=r"RobustnessConfig.grid: .*max_force × 10 = 2e\+06"):
+        RobustnessConfig(env={"car": {"max_force": 2e5}}, grid=("max_force=1,10",),
+                         out=str(tmp_path))  # fmt: skip
+    with pytest.raises(ValueError, match="draws a car the limits refuse"):
+        EnvConfig(car={"mass": 1e-307}, randomize={"mass": [0.01, 0.01]})

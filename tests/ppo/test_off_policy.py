@@ -543,7 +543,9 @@ def test_the_shipped_sac_her_model_reaches_95_percent_of_unseen_goals():
     policy = parse_policy_spec("sac", GOAL).load()
     assert policy.algo == "sac" and policy.num_timesteps == 100_000
     # configs/sac_her.yaml as it is (what the README says trained it), sparse reward
-    assert policy.train_config.override({"progress_bar": True}) == sac_her_config().resolved()
+    # resolved: the env keys added since (model mismatch, 0.3) take their defaults, as on load
+    got = policy.train_config.override({"progress_bar": True}).resolved()
+    assert got == sac_her_config().resolved()
     assert policy.train_config.env_config().reward_type == "sparse"
     result = evaluate(policy, episodes=1000, seed=0, task=GOAL)
     assert result.success_rate == 1.0  # the target is 95 %; the README reports 100 %

@@ -98,7 +98,7 @@ def test_the_shipped_model_of_each_task_meets_its_targets(task):
         pytest.skip(f"no shipped model for {task} yet ({folder})")
     files = {p.name for p in folder.iterdir()}
     assert {"model.zip", "config.yaml", "command.txt", "learning_curve.png"} <= files
-    cfg = TrainConfig.from_yaml(folder / "config.yaml")
+    cfg = TrainConfig.from_yaml(folder / "config.yaml").resolved()  # keys added since: defaults
     want = TrainConfig.from_yaml(ROOT / "configs" / f"ppo_{NAMES[task]}.yaml").resolved()
     # Trained from the task's config as it stands (the progress bar only changes the display).
     assert dataclasses.replace(cfg, progress_bar=want.progress_bar) == want

@@ -482,7 +482,7 @@ def test_pretrained_model_is_small_and_reaches_every_goal():
     assert sum((PRETRAINED / f).stat().st_size for f in files) < 1_000_000
     # Trained from configs/ppo.yaml as it stands, selected on seeds off the test block.
     assert (
-        TrainConfig.from_yaml(PRETRAINED / "config.yaml")
+        TrainConfig.from_yaml(PRETRAINED / "config.yaml").resolved()  # keys added since: defaults
         == TrainConfig.from_yaml(PPO_YAML).resolved()
     )
     cfg = TrainConfig.from_yaml(PRETRAINED / "config.yaml")
