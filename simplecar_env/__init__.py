@@ -28,7 +28,7 @@ __all__ = [
     "step",
     "task_of",
 ]
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 
 # The class names of each task's env and vector env, in simplecar_env.env / .vector.
 _CLASSES = {
