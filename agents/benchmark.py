@@ -95,7 +95,7 @@ class BenchmarkConfig:
         if not isinstance(self.out, (str, os.PathLike)) or not os.fspath(self.out):
             raise ValueError(f"BenchmarkConfig.out must be a folder path, got {echo(self.out)}")
         object.__setattr__(self, "out", os.fspath(self.out))
-        check_out_folder(self.out)
+        check_out_folder(self.out, "BenchmarkConfig.out")
         check(self, "plots", flag)
         check(self, "trust_pickle", flag)
 
@@ -218,7 +218,7 @@ def benchmark(
 
     say = echo_ or (lambda _: None)
     out = Path(config.out)
-    check_out_folder(out)
+    check_out_folder(out, "BenchmarkConfig.out")
     probe_folder("BenchmarkConfig.out", out)
     tasks: dict[str, Any] = {}
     bounds: dict[str, Any] = {}

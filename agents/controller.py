@@ -372,6 +372,11 @@ class LoopAnalysis:
             f"speed loop: time constant={self.speed_time_constant:.3f} s, "
             f"Euler pole 1 − k_v1·dt={self.speed_pole:.3f}",
         ]
+        if self.delay:
+            lines.append(
+                f"with each command {self.delay} step(s) late: heading |λ|max="
+                f"{self.heading_spectral_radius:.3f}, speed |λ|max={self.speed_spectral_radius:.3f}"
+            )
         lines += [f"warning: {w}" for w in self.warnings]
         return "\n".join(lines)
 
@@ -416,13 +421,14 @@ def analyze(
         poles = _delayed_poles(heading, [gains.k_p, gains.k_v2], dt, delay)
         speed_poles = _delayed_poles([[1.0]], [gains.k_v1], dt, delay)  # e ← e + dt·u
     # Map the poles back to continuous time, s = ln(λ)/dt, and read ω_n and ζ off them.
-    if all(p.imag == 0 and p.real > 0 for p in poles):  # real and monotone: ζ >= 1
+    if not delay and all(p.imag == 0 and p.real > 0 for p in poles):  # monotone: ζ >= 1
         s1, s2 = (math.log(p.real) / dt for p in poles)
         w_e = math.sqrt(s1 * s2)
         z_e = -(s1 + s2) / (2.0 * w_e)
     elif max(abs(p) for p in poles) == 0 or (delay and max(abs(p) for p in poles) < 1e-12):
         w_e, z_e = math.inf, 1.0  # deadbeat: θ_d in two steps
-    else:  # a complex pair, or a pole on the negative axis: the slower one sets the damping
+    else:  # a complex pair, a pole on the negative axis, or a delayed loop's 2 + k poles:
+        # the slowest one sets the damping
         s = cmath.log(max(poles, key=abs)) / dt
         w_e, z_e = abs(s), -s.real / abs(s)
     speed_pole = 1.0 - gains.k_v1 * dt

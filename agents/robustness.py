@@ -182,7 +182,7 @@ class RobustnessConfig(ConfigFile):
         if not isinstance(self.out, (str, os.PathLike)) or not os.fspath(self.out):
             raise ValueError(f"RobustnessConfig.out must be a folder path, got {echo(self.out)}")
         object.__setattr__(self, "out", os.fspath(self.out))
-        check_out_folder(self.out)
+        check_out_folder(self.out, "RobustnessConfig.out")
         env = env_reference("RobustnessConfig.env", self.env, task_of(self.task).config_class)
         object.__setattr__(self, "env", env)
         for cell in self.cells():  # a factor that takes the car past its limits: refused now
@@ -272,7 +272,7 @@ def robustness(
     """Evaluate every policy in every cell; write the JSON, the Markdown and the heatmaps."""
     say = echo_ or (lambda _: None)
     out = Path(config.out)
-    check_out_folder(out)
+    check_out_folder(out, "RobustnessConfig.out")
     nominal = config.env_config()
     specs = config.policy_specs()
     for spec in specs:
@@ -380,7 +380,7 @@ def markdown(data: dict[str, Any]) -> str:
         "car differs). Factors are of the nominal car; the law multiplies by the nominal m and "
         "I. Success with its Wilson 95 % interval; mean time to goal over the successful "
         "episodes. † marks a cell where the linear analysis predicts the law's Euler loops "
-        "diverge (its control effort in brackets).",
+        "diverge (its control effort in parentheses).",
         "",
         "| " + " | ".join([*factors, *labels]) + " |",
         "| " + " | ".join(["--:"] * (len(factors) + len(labels))) + " |",

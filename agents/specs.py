@@ -270,7 +270,10 @@ def parse_policy_spec(text: str, task: str = ENV_ID) -> PolicySpec:
         )
     if not target or (shipped is not None and Path(target).resolve() == shipped):
         return PolicySpec(kind, str(shipped), SHIPPED_LABELS.get((kind, task), LABELS[kind]), task)
-    named = NAMED_MODELS.get((kind, target))
+    named = NAMED_MODELS.get((kind, target)) or next(
+        (v for (k, _), v in NAMED_MODELS.items() if k == kind and Path(target).resolve() == v[1]),
+        None,
+    )  # by its name, or by its folder's path: one model, one spec
     if named is not None:
         own, folder, label = named
         if task != own and GOAL_BASE.get(task) != own:
@@ -288,11 +291,11 @@ PRESET_SUFFIXES = (".yaml", ".yml")
 def _preset_file(target: str) -> tuple[str | None, str | None]:
     """(file, preset name or None) of a ``controller:FILE[:NAME]`` target; (None, None) for a
     shipped preset's name. A file is a path ending in .yaml or .yml."""
+    head, sep, name = target.rpartition(":")
+    if sep and head.lower().endswith(PRESET_SUFFIXES):  # FILE:NAME, whatever NAME ends in
+        return head, name.strip() or None
     if target.lower().endswith(PRESET_SUFFIXES):
         return target, None
-    head, sep, name = target.rpartition(":")
-    if sep and head.lower().endswith(PRESET_SUFFIXES):
-        return head, name.strip() or None
     return None, None
 
 

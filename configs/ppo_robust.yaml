@@ -5,7 +5,7 @@
 # log-uniformly from [0.4, 2.5]× nominal (simplecar_env.randomize); the observation is
 # unchanged, so the policy never sees the car it drives. Why Arrive: on SimpleCar-v0 the
 # nominal PPO already reaches every goal in every cell of the {0.5, 1, 2}² grid, while on
-# Arrive, which must stop on the goal, it falls to 58 % on a heavy car with light inertia.
+# Arrive, which must stop on the goal, it falls to 55 % on a heavy car with light inertia.
 seed: 0
 task: SimpleCarArrive-v0
 total_timesteps: 2000000  # [timesteps] over all cars: twice Arrive's, for the many cars

@@ -53,16 +53,16 @@ def is_compare_folder(path: str | os.PathLike[str]) -> bool:
     return (Path(path) / SUMMARY_JSON).is_file()
 
 
-def check_out_folder(out: str | os.PathLike[str]) -> None:
+def check_out_folder(out: str | os.PathLike[str], label: str = "CompareConfig.out") -> None:
     """Refuse an output folder compare cannot or must not write, before any work.
 
     A ``simplecar train`` run folder is refused: compare would write its config.yaml and
     command.txt over the run's, and the run could no longer resume.
     """
-    check_output_path("CompareConfig.out", out, folder=True)
+    check_output_path(label, out, folder=True)
     if is_run_folder(out):
         raise ValueError(
-            f"CompareConfig.out: {shorten(out)} is a `simplecar train` run folder; writing "
+            f"{label}: {shorten(out)} is a `simplecar train` run folder; writing "
             "the comparison there would replace the run's config.yaml and command.txt, so "
             "it could no longer resume: choose another folder"
         )

@@ -43,7 +43,7 @@ from simplecar_env.validate import check, integer
 
 __all__ = ["ReportConfig", "estimates", "report", "run_table"]
 
-REPORT_FORMAT = "simplecar-report/1"
+REPORT_FORMAT = "simplecar-report/2"  # 2: "studies" (each with its storage)
 TAUS = np.linspace(0.5, 1.5, 41)
 
 
@@ -57,7 +57,7 @@ class ReportConfig(ConfigFile):
     )  # fmt: skip
     storages: tuple[str, ...] = option(
         (), "the studies' storage, repeatable: one for every study, or one per --study in "
-        "order (default: runs/studies/<study>.journal)", flag="--storage", metavar="URL",
+        "order; none: runs/studies/<study>.journal", flag="--storage", metavar="URL",
     )  # fmt: skip
     out: str = option("results/report", "output folder", metavar="DIR")
     reps: int = option(2000, "bootstrap resamples per interval")

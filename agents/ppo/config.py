@@ -426,10 +426,11 @@ class TrainConfig(ConfigFile):
         is spelled out first (``env.randomize.mass=[0.5, 2]`` on the shipped configs).
         """
         data = self.to_dict()
-        if any(k.split(".", 1)[0] == "env" and "." in k for k in updates) and not isinstance(
-            data.get("env"), dict
-        ):
-            data["env"] = self.env_config().to_dict()
+        if any(k.split(".", 1)[0] == "env" and "." in k for k in updates):
+            # Every field spelled out (null, a path or a partial mapping alike), as the task
+            # the updates train sees it: --task Tour --set env.x=… keeps Tour's defaults.
+            task = task_of(updates.get("task", self.task))
+            data["env"] = resolve_config(self.env, task.config_class).to_dict()
         for key, value in updates.items():
             *parents, leaf = key.split(".")
             node: Any = data

@@ -290,3 +290,22 @@ def test_a_grid_beyond_the_car_limits_is_refused_before_any_cell_runs(tmp_path):
                          out=str(tmp_path))  # fmt: skip
     with pytest.raises(ValueError, match="draws a car the limits refuse"):
         EnvConfig(car={"mass": 1e-307}, randomize={"mass": [0.01, 0.01]})
+
+
+def test_delayed_analysis_of_overdamped_gains_and_its_summary():
+    # Real, positive poles under delay (gains simplecar tune can draw): no special case.
+    g = Gains(k_v1=1.0, k_p=15.0, k_v2=10.844)
+    a = analyze(g, 0.05, inertia_ratio=2.0, delay=1, warn=False)
+    assert len(a.heading_poles) == 3 and math.isfinite(a.euler_damping_ratio)
+    assert "1 step(s) late" in a.summary() and "speed |λ|max" in a.summary()
+    inertia, mass = critical_ratios(Gains(k_v1=1.0, k_p=1.0, k_v2=40.0), 0.05, 1)
+    assert 0 < inertia < math.inf and 0 < mass < math.inf
+
+
+def test_a_model_named_two_ways_is_one_policy():
+    by_path = parse_policy_spec("ppo:agents/pretrained/robust", "SimpleCarArrive-v0")
+    assert (by_path.spec, by_path.label) == ("ppo:robust", "PPO (robust)")
+    with pytest.raises(ValueError, match="given more than once"):
+        RobustnessConfig(
+            task="SimpleCarArrive-v0", policies=("ppo:robust", "ppo:agents/pretrained/robust")
+        )

@@ -113,3 +113,11 @@ def test_a_presets_file_is_a_policy_spec_as_tune_exports_it(tmp_path):
     argv = ["compare", "--policy", f"controller:{best}", "--policy", "controller:tuned"]
     assert main([*argv, "--episodes", "20", "--no-plots", "--no-gif", "--out", str(out)]) == 0
     assert "law (best.yaml)" in (out / "summary.md").read_text()
+
+
+def test_a_preset_name_ending_in_yaml_round_trips(tmp_path):
+    odd = tmp_path / "weird.yaml"
+    odd.write_text("x.yaml: {k_v1: 1, k_p: 4, k_v2: 4}\n")
+    spec = parse_policy_spec(f"controller:{odd}")
+    assert spec.spec == f"controller:{odd}:x.yaml"
+    assert parse_policy_spec(spec.spec) == spec

@@ -505,3 +505,16 @@ def test_set_reaches_the_env_fields_of_a_config_whose_env_is_null():
     assert env.replace(randomize={"mass": [1, 1]}, goal_radius=20) == EnvConfig()
     with pytest.raises(ValueError, match="section 'env.randomize' has"):
         base.override({"env.randomize.weight": [1, 2]})
+
+
+def test_set_env_fields_keep_the_new_tasks_defaults_and_reach_partial_envs():
+    base = TrainConfig.from_yaml(PPO_YAML)
+    tour = base.override({"task": "SimpleCarTour-v0", "env.action_delay": 1}).env_config()
+    assert tour.max_episode_steps == 800 and tour.action_delay == 1  # Tour's, not 400
+    obstacles = base.override({"task": "SimpleCarObstacles-v0", "env.num_rays": 8})
+    assert obstacles.env_config().num_rays == 8
+    robust = TrainConfig.from_yaml(PPO_YAML.parent / "ppo_robust.yaml")  # env: a partial map
+    cfg = robust.override({"env.action_delay": 1, "env.randomize.max_torque": [0.5, 2]})
+    env = cfg.env_config()
+    assert env.action_delay == 1 and env.randomize.mass == (0.4, 2.5)
+    assert env.randomize.max_torque == (0.5, 2.0) and env.max_episode_steps == 400
