@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from agents.atomic import write_text
-from agents.experiments.storage import default_storage, open_storage, storage_label
+from agents.experiments.storage import default_storage, is_url, open_storage, storage_label
 from agents.options import add_options, check_output_path, given, option
 from simplecar_env.configfile import ConfigFile
 from simplecar_env.validate import check, integer
@@ -176,6 +176,8 @@ def load_table(cfg: ReportConfig) -> dict[str, dict[str, np.ndarray]]:
     table: dict[str, dict[str, np.ndarray]] = {}
     source: dict[str, str] = {}
     for name, url in zip(cfg.studies, cfg.storage_urls, strict=True):
+        if not is_url(url) and not Path(url).is_file():  # reading must not create a journal
+            raise ValueError(f"no journal file {url} (study {name!r}): is the path right?")
         try:
             study = optuna.load_study(study_name=name, storage=open_storage(url))
         except KeyError:

@@ -83,13 +83,13 @@ def default_storage(study: str) -> str:
     return str(DEFAULT_ROOT / f"{study}.journal")
 
 
-def _is_url(storage: str) -> bool:
+def is_url(storage: str) -> bool:
     return "://" in storage
 
 
 def storage_label(storage: str) -> str:
     """``storage`` for messages and the README: an RDB URL without its password."""
-    if not _is_url(storage):
+    if not is_url(storage):
         return storage
     from sqlalchemy.engine import make_url
 
@@ -197,7 +197,7 @@ def _open(storage: str, heartbeat_interval: int, grace_period: int, max_retry: i
     from optuna.storages import RDBStorage, RetryHeartbeatStaleTrialCallback
 
     retry = RetryHeartbeatStaleTrialCallback(max_retry=max_retry)
-    if _is_url(storage):
+    if is_url(storage):
         url = rdb_url(storage)
         for attempt in range(OPEN_ATTEMPTS):
             try:

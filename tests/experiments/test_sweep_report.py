@@ -236,3 +236,7 @@ def test_a_report_sets_several_studies_side_by_side(tmp_path):
         ReportConfig(studies=("a", "b", "c"), storages=("x", "y"))
     with pytest.raises(ValueError, match="at least one"):
         ReportConfig()
+    typo = tmp_path / "typo.journal"
+    with pytest.raises(ValueError, match="no journal file"):
+        report(ReportConfig(studies=("short",), storages=(str(typo),), out=str(tmp_path / "y")))
+    assert not typo.exists()  # a report reads; it never creates a storage
