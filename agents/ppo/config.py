@@ -311,16 +311,26 @@ class TrainConfig(ConfigFile):
                 f"finished episodes, and an episode may last {limit} steps; got "
                 f"{self.sac.learning_starts}"
             )
-        if self.her.enabled and self.sac.buffer_size // self.n_envs < limit:
-            raise ValueError(
-                f"her.enabled: true needs sac.buffer_size >= n_envs · max_episode_steps "
-                f"({self.n_envs} · {limit} = {self.n_envs * limit}): the buffer must hold a "
-                f"whole episode of every car; got {self.sac.buffer_size}"
-            )
         if self.algo in OFF_POLICY and self.sac.batch_size > self.sac.buffer_size:
             raise ValueError(
                 f"sac.batch_size ({self.sac.batch_size}) must not exceed sac.buffer_size "
                 f"({self.sac.buffer_size})"
+            )
+        # SB3's HerReplayBuffer gives each car buffer_size // n_envs rows, samples only
+        # finished episodes, and drops a whole episode once its first row is overwritten. With
+        # one under way for up to limit - 1 steps, the finished one before it (up to limit
+        # steps) survives only if a car's rows hold both: with one row fewer, every car can
+        # be left with no finished episode at once, and sampling raises mid-run
+        # ("Unable to sample before the end of the first episode"; tests/ppo/
+        # test_her_buffer_bound.py trains at the bound and crashes a row below it).
+        rows = her_rows_per_car(limit)
+        if self.her.enabled and self.sac.buffer_size // self.n_envs < rows:
+            raise ValueError(
+                f"her.enabled: true needs sac.buffer_size >= n_envs · (2 · max_episode_steps "
+                f"- 1) ({self.n_envs} · {rows} = {self.n_envs * rows}): HER samples only "
+                f"finished episodes and drops one once the buffer wraps onto it, so each car's "
+                f"share must hold a finished episode of up to {limit} steps beside the "
+                f"{limit - 1} of the one under way; got {self.sac.buffer_size}"
             )
         if self.policy.mirror and not self.normalize:
             try:
@@ -444,6 +454,13 @@ class TrainConfig(ConfigFile):
                 raise ValueError(f"unknown key {key!r}; {where} has {sorted(node)}")
             node[leaf] = value
         return TrainConfig.from_dict(data)
+
+
+def her_rows_per_car(max_episode_steps: int) -> int:
+    """The rows of SB3's ``HerReplayBuffer`` each car needs (``buffer_size // n_envs``) so
+    that one finished episode is always there to sample: the longest finished one and the
+    longest one still under way, ``2 · max_episode_steps - 1``."""
+    return 2 * max_episode_steps - 1
 
 
 def policy_class_name(config: TrainConfig) -> str:
