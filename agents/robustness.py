@@ -65,6 +65,8 @@ CONFIG_YAML = "config.yaml"
 COMMAND_TXT = "command.txt"
 DEFAULT_GRID = ("mass=0.5,1,2", "inertia=0.5,1,2")
 MAX_GRID_FACTORS = 2  # a heatmap's two axes
+# A factor as written in a grid: ASCII digits, an optional fraction and exponent.
+_DECIMAL = re.compile(r"[+-]?([0-9]+(\.[0-9]*)?|\.[0-9]+)([eE][+-]?[0-9]+)?")
 
 
 def parse_grid(items: tuple[str, ...]) -> dict[str, tuple[float, ...]]:
@@ -87,12 +89,19 @@ def parse_grid(items: tuple[str, ...]) -> dict[str, tuple[float, ...]]:
             raise ValueError(f"RobustnessConfig.grid: {name} given twice")
         factors = []
         for text in values.split(","):
-            try:
-                value = float(text)
-            except ValueError:
+            # float() also reads "1_0" (as 10), "１" and "nan": only a plain decimal is a factor.
+            text = text.strip()
+            if "_" in text:
                 raise ValueError(
-                    f"RobustnessConfig.grid: {name}: {echo(text.strip())} is not a number"
-                ) from None
+                    f"RobustnessConfig.grid: {name}: {echo(text)} has a '_' (Python's "
+                    "float() reads 1_0 as 10): write the factor as a plain decimal"
+                )
+            if not _DECIMAL.fullmatch(text):
+                raise ValueError(
+                    f"RobustnessConfig.grid: {name}: {echo(text)} is not a number (a plain "
+                    "decimal such as 0.5, 2 or 1e-1)"
+                )
+            value = float(text)
             label = f"RobustnessConfig.grid {name}"
             factors.append(number(label, value, ge=MIN_FACTOR, le=MAX_FACTOR))
         if len(set(factors)) != len(factors):

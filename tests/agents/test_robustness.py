@@ -157,6 +157,11 @@ def test_bad_grids_and_policies_are_refused_naming_them():
         (("mass=1,1",), "repeats a value"),
         (("mass=0,1",), "must be in"),
         (("mass=1,x",), "'x' is not a number"),
+        # float() reads these as 10, 1 and nan: a typo is not a factor.
+        (("mass=1_0",), "mass: '1_0' has a '_'"),
+        (("inertia=0.5,1_000",), "inertia: '1_000' has a '_'"),
+        (("mass=\uff11",), "is not a number"),  # a full-width digit one
+        (("mass=nan",), "'nan' is not a number"),
         (("mass",), "expected NAME=v1,v2"),
         (("mass=1", "inertia=1", "max_force=1"), "at most 2 factors"),
         ((), "at least one"),
@@ -179,6 +184,11 @@ def test_the_cli_runs_and_refuses_in_one_line(tmp_path, capsys):
     assert (out / "robustness.json").is_file()
     assert main([*argv, "--grid", "weight=2", "--out", str(out)]) == 2
     assert "simplecar robustness: error:" in capsys.readouterr().err
+    typo = tmp_path / "typo"
+    assert main([*argv, "--grid", "mass=1_0", "--out", str(typo)]) == 2
+    err = capsys.readouterr().err
+    assert "mass: '1_0' has a '_'" in err and err.count("\n") == 1
+    assert not typo.exists()
 
 
 def test_ppo_robust_names_the_shipped_model_of_arrive():
