@@ -39,7 +39,7 @@ def test_the_same_seed_gives_the_same_interval_and_another_seed_another():
     # given, so two calls with one seed differed; here the seed fixes every draw.
     a = stratified_bootstrap(iqm, TABLE, reps=3000, seed=7)
     assert stratified_bootstrap(iqm, TABLE, reps=3000, seed=7) == a
-    np.random.seed(123)  # the global generator plays no part
+    np.random.seed(123)  # noqa: NPY002 - the global generator plays no part
     assert stratified_bootstrap(iqm, TABLE, reps=3000, seed=7) == a
     assert stratified_bootstrap(iqm, TABLE, reps=3000, seed=8) != a
 
@@ -103,7 +103,7 @@ def test_the_same_numbers_as_rliable(name, reps, tol):
         "poi": ({"x": (TABLE, np.ones_like(TABLE))}, metrics.probability_of_improvement),
     }
     data, func = theirs[name]
-    np.random.seed(0)  # rliable's resamples come from here (see the module docstring)
+    np.random.seed(0)  # noqa: NPY002 - rliable draws its resamples from here
     point, ci = rly.get_interval_estimates(data, func, reps=reps)
     want = [float(np.ravel(point["x"])[0]), *map(float, np.ravel(ci["x"])[:2])]
     got = ours[name]()
