@@ -193,6 +193,7 @@ def train(
     command: str | None = None,
     trust_pickle: bool = False,
     say: Any = print,
+    announce: Any = None,
 ) -> TrainResult:
     """Train (or, with ``resume``, continue training) PPO into ``run_dir``.
 
@@ -204,14 +205,10 @@ def train(
     of which only ``total_timesteps``, ``progress_bar`` and ``verbose`` may differ.
     ``command`` is appended to ``command.txt``. ``callback_after_eval`` is an SB3 callback
     run after each evaluation (returning False stops training). ``say`` gets the notes on
-    what a resume had to work around.
+    what a resume had to work around. ``announce`` (no arguments) is called once the lock is
+    held and every check has passed, before the slow part: what says training starts must
+    not come before a refusal.
     """
-    import torch
-    from stable_baselines3.common.utils import set_random_seed
-    from stable_baselines3.common.vec_env import VecNormalize
-
-    from agents.ppo.callbacks import RunCheckpointCallback, RunEvalCallback
-
     cfg = config.resolved()
     run_dir = Path(run_dir)
     # Checked before the lock creates the folder (a refused call leaves no trace), and again
@@ -236,6 +233,15 @@ def train(
             check_fresh(run_dir)
         start = 0 if plan is None else plan.start
         previous_commands = _read_commands(run_dir)
+        if announce is not None:
+            announce()
+        # Imported only now: torch and SB3 take seconds, and a refusal above needs neither.
+        import torch
+        from stable_baselines3.common.utils import set_random_seed
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        from agents.ppo.callbacks import RunCheckpointCallback, RunEvalCallback
+
         torch.set_num_threads(cfg.torch_threads)
         lib_seed, env_seed = _seeds(cfg.seed, start)
         set_random_seed(lib_seed)
@@ -434,12 +440,15 @@ def prepare(args: argparse.Namespace) -> tuple[TrainConfig, Path, bool]:
 def run(args: argparse.Namespace) -> int:
     cfg, run_dir, resume = prepare(args)
     verb = "resuming" if resume else "training"
-    print(
-        f"simplecar train: {verb} {run_dir} to {cfg.total_timesteps:,} timesteps "
-        f"({cfg.algo.upper()}{' + HER' if cfg.her.enabled else ''}, {cfg.task}, "
-        f"{cfg.n_envs} envs, seed {cfg.seed})",
-        flush=True,
-    )
+
+    def announce() -> None:  # under the run's lock: a refused run never says it starts
+        print(
+            f"simplecar train: {verb} {run_dir} to {cfg.total_timesteps:,} timesteps "
+            f"({cfg.algo.upper()}{' + HER' if cfg.her.enabled else ''}, {cfg.task}, "
+            f"{cfg.n_envs} envs, seed {cfg.seed})",
+            flush=True,
+        )
+
     try:
         result = train(
             cfg,
@@ -447,6 +456,7 @@ def run(args: argparse.Namespace) -> int:
             resume=resume,
             command=getattr(args, "command_line", None) or shlex.join(sys.argv),
             trust_pickle=args.trust_pickle,
+            announce=announce,
         )
     except KeyboardInterrupt:
         print(
