@@ -18,22 +18,48 @@ import shlex
 import sys
 from collections.abc import Sequence
 
-# name -> (module, one-line help)
-SUBCOMMANDS: dict[str, tuple[str, str]] = {
-    "response": ("agents.response", "plot the control law's heading step response per preset"),
-    "train": ("agents.ppo.train", "train PPO, SAC or TQC (+ HER) with stable-baselines3"),
+from agents.extras import missing_extra, require
+
+# name -> (module, one-line help, the optional packages it cannot start without). Those are
+# imported before the command runs (agents.extras.require), so a missing or broken extra is
+# one line naming it; a policy's own needs (torch for ppo:) are checked where it is loaded.
+SUBCOMMANDS: dict[str, tuple[str, str, tuple[str, ...]]] = {
+    "response": (
+        "agents.response",
+        "plot the control law's heading step response per preset",
+        ("matplotlib",),
+    ),
+    "train": (
+        "agents.ppo.train",
+        "train PPO, SAC or TQC (+ HER) with stable-baselines3",
+        ("torch", "stable_baselines3", "sb3_contrib", "matplotlib", "tqdm", "rich"),
+    ),
     "compare": (
         "agents.compare.cli",
         "compare the control law and PPO agents on the same episodes",
+        ("matplotlib",),
     ),
-    "record": ("agents.record", "render policy rollouts to MP4"),
-    "benchmark": ("agents.benchmark", "every task's tuned law and shipped PPO, one table"),
-    "tune": ("agents.experiments.tune", "tune the law or PPO with Optuna on a shared storage"),
-    "sweep": ("agents.experiments.sweep", "train PPO over tasks x seeds as one shared study"),
-    "report": ("agents.experiments.report", "IQM, intervals and profiles of a sweep (rliable)"),
+    "record": ("agents.record", "render policy rollouts to MP4", ("pygame", "imageio_ffmpeg")),
+    "benchmark": ("agents.benchmark", "every task's tuned law and shipped PPO, one table", ()),
+    "tune": (
+        "agents.experiments.tune",
+        "tune the law or PPO with Optuna on a shared storage",
+        ("optuna",),
+    ),
+    "sweep": (
+        "agents.experiments.sweep",
+        "train PPO over tasks x seeds as one shared study",
+        ("optuna", "torch", "stable_baselines3"),
+    ),
+    "report": (
+        "agents.experiments.report",
+        "IQM, intervals and profiles of a sweep across seeds",
+        ("optuna", "matplotlib"),
+    ),
     "robustness": (
         "agents.robustness",
         "every policy on a grid of cars it was not built for (mass, inertia, limits)",
+        ("matplotlib",),
     ),
 }
 
@@ -46,7 +72,7 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
         "Optuna experiments (tune, sweep, report) and the robustness grid.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for name, (module, help_) in SUBCOMMANDS.items():
+    for name, (module, help_, _) in SUBCOMMANDS.items():
         p = sub.add_parser(name, help=help_, description=help_)
         if name == selected:  # only the chosen command's module is imported
             importlib.import_module(module).add_arguments(p)
@@ -59,12 +85,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         parser = build_parser(selected)
     except ModuleNotFoundError as exc:  # a missing extra (torch for train), not a bug of ours
-        return _error(selected or "", exc)
+        return _error(selected or "", missing_extra(exc) or exc)
     args = parser.parse_args(argv)
     args.command_line = shlex.join(["simplecar", *argv])  # for the command.txt files
-    module = importlib.import_module(SUBCOMMANDS[args.command][0])
+    module_name, _, needs = SUBCOMMANDS[args.command]
     try:
-        result = module.run(args)
+        require(needs)
+        result = importlib.import_module(module_name).run(args)
+    except ModuleNotFoundError as exc:  # an optional package imported where it is used
+        return _error(args.command, missing_extra(exc) or exc)
     # ImportError: a missing extra; OSError (FileNotFoundError included): a file the user
     # named, or an output the commands' own checks could not foresee (a full disk).
     except (ValueError, OSError, ImportError) as exc:
