@@ -39,7 +39,8 @@ class SimpleCarVecEnv(VecEnv):
     env, e.g. :class:`~simplecar_env.vector.SimpleCarVectorEnv` (``config``,
     ``max_episode_steps``, ``render_mode``, EnvConfig overrides). Per-env infos carry the
     task's info values and flags (``distance``, ``force``, ``torque``, ``is_success``,
-    ``out_of_bounds``; :data:`simplecar_env.reach.OUTPUTS`) and ``TimeLimit.truncated``, plus
+    ``out_of_bounds``; :data:`simplecar_env.reach.OUTPUTS`), their ``reward_terms`` (a dict of
+    the terms the reward sums) and ``TimeLimit.truncated``, plus
     ``terminal_observation`` when an episode ends (that env's values are then its last
     step's, as DummyVecEnv's); wrap it in ``VecMonitor`` for episode returns and lengths.
     ``reset_infos`` holds each env's latest reset info, autoresets included, as DummyVecEnv's.
@@ -59,6 +60,8 @@ class SimpleCarVecEnv(VecEnv):
         self.venv = vector_env_class(task)(num_envs=n_envs, **env_kwargs)
         self._outputs = outputs = self.venv.task.outputs
         self._step_keys = outputs.info_keys[:-1]  # what per_env_infos reads
+        self._term_names = outputs.terms.names
+        self._per_env_infos = _compile_per_env_infos(self._step_keys, self._term_names)
         super().__init__(n_envs, self.venv.single_observation_space, self.venv.single_action_space)
         self.metadata = self.venv.metadata
         self._actions: np.ndarray | None = None
@@ -84,23 +87,22 @@ class SimpleCarVecEnv(VecEnv):
         obs, rewards, terminated, truncated, info = self.venv.step(self._actions)
         self._actions = None
         dones = terminated | truncated
-        extra = {"TimeLimit.truncated": truncated & ~terminated}
+        timeouts = truncated & ~terminated
         final = info.get("final_info")
         if final is None:  # no episode ended
-            return (
-                obs,
-                rewards.astype(np.float32),
-                dones,
-                self._outputs.per_env_infos(info, **extra),
-            )
+            infos = self._per_env_infos(info, info["reward_terms"], timeouts)
+            return obs, rewards.astype(np.float32), dones, infos
         # A finished env's info is its last step's, as DummyVecEnv reports it: the top level
         # holds the new episode's reset info there (and only that if every env finished).
         ended = np.flatnonzero(dones).tolist()
         every = len(ended) == self.num_envs
-        infos = self._outputs.per_env_infos(final if every else info, **extra)
+        source = final if every else info
+        infos = self._per_env_infos(source, source["reward_terms"], timeouts)
         for i in ended:
-            if not every:
+            if not every:  # assigned in place: the keys keep DummyVecEnv's order
                 infos[i].update(self._outputs.car_info(final, i, self._step_keys))
+                terms = final["reward_terms"]
+                infos[i]["reward_terms"] = {k: terms[k][i].item() for k in self._term_names}
             infos[i]["terminal_observation"] = info["final_obs"][i]
             # DummyVecEnv keeps each env's latest reset info, autoresets included.
             self.reset_infos[i] = self._reset_info(info, i)
@@ -159,6 +161,32 @@ class SimpleCarVecEnv(VecEnv):
 
     def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
         return [False for _ in self._get_indices(indices)]
+
+
+def _compile_per_env_infos(keys: Sequence[str], terms: Sequence[str]) -> Any:
+    """``per_env_infos(info, reward_terms, timeouts)``: a dict per env of a batched step info.
+
+    Each holds what a single env's step info holds (its values, flags and counts, then
+    ``reward_terms``, as Python scalars) and then ``TimeLimit.truncated``, in DummyVecEnv's
+    key order. Generated as one comprehension over dict literals, as
+    :class:`~simplecar_env.schema.OutputSchema` builds its own: for 64 cars this takes
+    ~51 µs, a loop of ``dict(zip(...))`` ~140 µs, most of a ~105 µs step (measured). The
+    names are the task schema's identifiers, never input.
+    """
+    xs = [f"x{i}" for i in range(len(keys))]
+    ts = [f"t{i}" for i in range(len(terms))]
+    items = ", ".join(f"{k!r}: {x}" for k, x in zip(keys, xs, strict=True))
+    inner = ", ".join(f"{k!r}: {t}" for k, t in zip(terms, ts, strict=True))
+    columns = [f"info[{k!r}].tolist()" for k in keys] + [f"rt[{k!r}].tolist()" for k in terms]
+    source = (
+        "def per_env_infos(info, rt, timeouts):\n"
+        f"    return [{{{items}, 'reward_terms': {{{inner}}}, 'TimeLimit.truncated': tl}}\n"
+        f"            for {', '.join([*xs, *ts, 'tl'])}, in zip({', '.join(columns)}, "
+        "timeouts.tolist())]\n"
+    )
+    namespace: dict[str, Any] = {}
+    exec(compile(source, "<SimpleCarVecEnv.per_env_infos>", "exec"), namespace)  # noqa: S102
+    return namespace["per_env_infos"]
 
 
 def _same_options(a: dict[str, Any], b: dict[str, Any]) -> bool:
