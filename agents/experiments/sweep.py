@@ -16,6 +16,11 @@ any machines (the same command, the same ``--storage`` and ``--study``) take cel
 queue, each exactly once (a waiting trial's WAITING → RUNNING goes through for one
 worker). Heartbeats and retries are ``tune``'s: a cell whose worker died is queued again and
 resumes its run folder from the last checkpoint (on the same ``--root``).
+
+**Reruns.** Every worker runs each cell that has no finished run, so running the same
+command again finishes the cells that failed (their run raised, or their workers died more
+often than a trial is retried), each resuming its folder. A worker that ends with cells
+left unfinished says which, and exits with status 1.
 """
 
 from __future__ import annotations
@@ -44,27 +49,48 @@ from simplecar_env.configfile import ConfigFile
 from simplecar_env.tasks import TASK_IDS, task_of
 from simplecar_env.validate import check, echo, integer
 
-__all__ = ["SweepConfig", "parse_seeds", "sweep"]
+__all__ = ["SweepConfig", "parse_seeds", "sweep", "unfinished"]
 
-MAX_CELLS = 10_000
+MAX_CELLS = 10_000  # training seeds a sweep takes
+MAX_SEED = 2**32 - 1  # seeds are 32-bit (numpy's, SB3's)
+_SEEDS = re.compile(r"\s*\d+(-\d+)?(\s*,\s*\d+(-\d+)?)*\s*")
+
+
+def _seed(digits: str) -> int:
+    """One seed of ``--seeds``, its size checked on the text: a long number is never built."""
+    significant = digits.lstrip("0") or "0"
+    if len(significant) > len(str(MAX_SEED)) or int(significant) > MAX_SEED:
+        raise ValueError(f"--seeds: seed {echo(significant)} is above {MAX_SEED} (seeds are "
+                         "32-bit)")  # fmt: skip
+    return int(significant)
 
 
 def parse_seeds(text: str) -> tuple[int, ...]:
-    """``"0-9"``, ``"0,3,7"`` or ``"0-4,10"``: the training seeds, in order, each once."""
-    seeds: list[int] = []
-    if not isinstance(text, str) or not re.fullmatch(r"\s*\d+(-\d+)?(\s*,\s*\d+(-\d+)?)*\s*", text):
+    """``"0-9"``, ``"0,3,7"`` or ``"0-4,10"``: the training seeds, in order, each once.
+
+    Counted and bounded on the ranges, before any list of seeds is built: ``0-10000000000``
+    is a one-line refusal, not gigabytes and a ``MemoryError``.
+    """
+    if not isinstance(text, str) or not _SEEDS.fullmatch(text):
         raise ValueError(f"--seeds must be like 0-9 or 0,3,7, got {echo(text)}")
+    too_many = f"--seeds {echo(text)} names more than {MAX_CELLS:,} seeds, a sweep's most"
+    ranges: list[tuple[int, int]] = []
+    count = 0
     for part in text.split(","):
         lo, _, hi = part.strip().partition("-")
-        first, last = int(lo), int(hi or lo)
+        first, last = _seed(lo), _seed(hi or lo)
         if last < first:
-            raise ValueError(f"--seeds: {part.strip()} runs backwards")
-        seeds.extend(range(first, last + 1))
-    if len(seeds) != len(set(seeds)):
-        raise ValueError(f"--seeds {text} names a seed twice")
-    if max(seeds) > 2**32 - 1 or len(seeds) > MAX_CELLS:
-        raise ValueError(f"--seeds {text}: seeds are 32-bit, at most {MAX_CELLS}")
-    return tuple(seeds)
+            raise ValueError(f"--seeds: {echo(part.strip())} runs backwards")
+        ranges.append((first, last))
+        count += last - first + 1
+        if len(ranges) > MAX_CELLS:  # each range holds a seed: this many cannot be fewer
+            raise ValueError(too_many)
+    ordered = sorted(ranges)
+    if any(b[0] <= a[1] for a, b in zip(ordered, ordered[1:], strict=False)):
+        raise ValueError(f"--seeds {echo(text)} names a seed twice")
+    if count > MAX_CELLS:
+        raise ValueError(too_many)
+    return tuple(seed for first, last in ranges for seed in range(first, last + 1))
 
 
 @dataclass(frozen=True)
@@ -206,10 +232,15 @@ def cell_objective(cfg: SweepConfig, trial: Any) -> float:
 
 
 def sweep(cfg: SweepConfig, say: Any = print) -> Any:
-    """Run one worker of ``cfg``'s sweep until no cell is waiting or running."""
+    """Run one worker of ``cfg``'s sweep until no cell is waiting or running.
+
+    Every cell without a finished run is run, resuming its folder: a rerun of the command
+    finishes what failed, or died more often than a trial is retried
+    (:data:`~agents.experiments.storage.MAX_RETRY`).
+    """
     import optuna
     from optuna.exceptions import DuplicatedStudyError, ExperimentalWarning
-    from optuna.trial import TrialState
+    from optuna.storages import fail_stale_trials
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     warnings.filterwarnings("ignore", category=ExperimentalWarning)
@@ -220,14 +251,28 @@ def sweep(cfg: SweepConfig, say: Any = print) -> Any:
     except DuplicatedStudyError:
         study = optuna.load_study(study_name=cfg.study, storage=storage)
     claim_identity(study, cfg.identity(), "sweeps")  # the grid, written before it is queued
-    _queue_missing(study, cfg)
 
     def objective(trial: Any) -> float:
         return cell_objective(cfg, trial)
 
+    # A dead worker's trial is failed first (and retried, if it has retries left), so that a
+    # cell it held and may not retry is queued now, not left for the next rerun.
+    fail_stale_trials(study)
+    queued = _queue_missing(study, cfg)
     drain(study, objective, cfg.heartbeat_interval, math.inf)
-    done = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
-    say(f"study {cfg.study}: {len(done)} of {len(cfg.cells)} runs done")
+    # A cell that was running when this worker started (a worker killed within the grace
+    # period) may since have failed with its retries spent: queued now, once, like the others.
+    if _queue_missing(study, cfg, skip=queued):
+        drain(study, objective, cfg.heartbeat_interval, math.inf)
+    left = unfinished(study, cfg)
+    done = len(cfg.cells) - len(left)
+    if left:
+        names = ", ".join(f"{task} seed {seed}" for task, seed in left[:5])
+        more = f" and {len(left) - 5} more" if len(left) > 5 else ""
+        say(f"study {cfg.study}: {done} of {len(cfg.cells)} runs done; failed: {names}{more}; "
+            "run the same command again to resume them")  # fmt: skip
+    else:
+        say(f"study {cfg.study}: {done} of {len(cfg.cells)} runs done")
     return study
 
 
@@ -239,18 +284,46 @@ def _cell(trial: Any) -> tuple[str, int] | None:
     return None
 
 
-def _queue_missing(study: Any, cfg: SweepConfig) -> None:
-    """Queue every cell of the grid no trial holds yet.
+def _cells_by_state(study: Any) -> tuple[set[Any], set[Any]]:
+    """The cells with a COMPLETE trial, and those with a trial that may yet finish them."""
+    from optuna.trial import TrialState
+
+    done, live = set(), set()
+    for t in study.get_trials(deepcopy=False):
+        if t.state == TrialState.COMPLETE:
+            done.add(_cell(t))
+        elif t.state in (TrialState.WAITING, TrialState.RUNNING):
+            live.add(_cell(t))
+    return done, live
+
+
+def unfinished(study: Any, cfg: SweepConfig) -> list[tuple[str, int]]:
+    """The grid's cells without a COMPLETE trial, in grid order."""
+    done, _ = _cells_by_state(study)
+    return [(c["task"], c["seed"]) for c in cfg.cells if (c["task"], c["seed"]) not in done]
+
+
+def _queue_missing(
+    study: Any, cfg: SweepConfig, skip: frozenset[Any] | set[Any] = frozenset()
+) -> set[tuple[str, int]]:
+    """Queue every cell of the grid (but ``skip``) that no trial has finished or may yet
+    finish: none COMPLETE, none WAITING or RUNNING; returns the cells it queued.
 
     The first worker queues the whole grid; a later one queues what a creator that died
-    half-way left out. Two workers queueing at once may queue a cell twice: the second copy
-    is dropped when claimed (:func:`cell_objective` refuses a cell another trial has done or
-    is doing).
+    half-way left out, and the cells whose trials all failed or were dropped: a run that
+    raised, or one whose workers died more often than it is retried. Such a cell's new trial
+    resumes its run folder. Two workers queueing at once may queue a cell twice: the second
+    copy is dropped when claimed (:func:`cell_objective` refuses a cell another trial has
+    done or is doing).
     """
-    held = {_cell(t) for t in study.get_trials(deepcopy=False)}
+    done, live = _cells_by_state(study)
+    queued = set()
     for cell in cfg.cells:
-        if (cell["task"], cell["seed"]) not in held:
+        key = (cell["task"], cell["seed"])
+        if key not in done and key not in live and key not in skip:
             study.enqueue_trial(cell)
+            queued.add(key)
+    return queued
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -262,8 +335,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"simplecar sweep: study {cfg.study}, {len(cfg.cells)} runs "
           f"({', '.join(cfg.tasks)} × seeds {cfg.seeds}) in "
           f"{storage_label(cfg.storage_url)}", flush=True)  # fmt: skip
-    sweep(cfg)
-    return 0
+    study = sweep(cfg)
+    return 1 if unfinished(study, cfg) else 0  # a script must see that cells are left
 
 
 if __name__ == "__main__":

@@ -32,6 +32,32 @@ def test_seed_ranges():
             parse_seeds(bad)
 
 
+def test_huge_seed_ranges_are_refused_before_any_list_is_built():
+    import time
+    import tracemalloc
+
+    too_many = "names more than 10,000 seeds"
+    cases = [("0-10000000000", "is above 4294967295"),  # was a MemoryError traceback
+             ("0-30000000", too_many),  # was 2.8 GB and 8 s before the refusal
+             ("0-4294967295", too_many), ("4294967296", "is above 4294967295"),
+             ("9" * 5000, "is above 4294967295"),  # no int of 5,000 digits is built
+             (",".join(map(str, range(10_001))), too_many),
+             ("0-9999,0", "names a seed twice"),
+             ("0-5000,5000-9000", "names a seed twice")]  # fmt: skip
+    for text, message in cases:
+        tracemalloc.start()
+        start = time.perf_counter()
+        with pytest.raises(ValueError, match=message):
+            parse_seeds(text)
+        seconds = time.perf_counter() - start
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        assert seconds < 0.5 and peak < 20_000_000, (text[:20], seconds, peak)  # not the 2.8 GB
+    assert len(parse_seeds("0-9999")) == 10_000  # the most, still taken
+    assert parse_seeds("4294967295") == (2**32 - 1,)
+    assert parse_seeds("0007,3") == (7, 3)  # in the order given
+
+
 @pytest.mark.parametrize(
     ("changes", "message"),
     [
