@@ -26,8 +26,10 @@ beside it, with the same estimators.
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import math
+import os
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.atomic import write_text
+from agents.atomic import atomic_open, write_text
 from agents.experiments.storage import default_storage, is_url, open_storage, storage_label
 from agents.options import add_options, check_output_path, given, option
 from simplecar_env.configfile import ConfigFile
@@ -176,7 +178,9 @@ def load_table(cfg: ReportConfig) -> dict[str, dict[str, np.ndarray]]:
     table: dict[str, dict[str, np.ndarray]] = {}
     source: dict[str, str] = {}
     for name, url in zip(cfg.studies, cfg.storage_urls, strict=True):
-        if not is_url(url) and not Path(url).is_file():  # reading must not create a journal
+        # Reading must not create a journal; what is there but is no journal, open_storage
+        # refuses by name (a folder, /dev/null, a text file).
+        if not is_url(url) and not os.path.lexists(url):
             raise ValueError(f"no journal file {url} (study {name!r}): is the path right?")
         try:
             study = optuna.load_study(study_name=name, storage=open_storage(url))
@@ -317,10 +321,15 @@ def _figure(data: dict[str, Any], table: dict[str, Any], path: Path) -> None:
     right.grid(alpha=0.3)
     right.legend()
     fig.tight_layout()
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp)
-    tmp.replace(path)
-    plt.close(fig)
+    # Drawn to memory, then written by atomic_open: a fixed temporary name in a shared --out
+    # would be a file anyone could plant a link at, and savefig would write through it.
+    buffer = io.BytesIO()
+    try:
+        fig.savefig(buffer, format="png")
+    finally:
+        plt.close(fig)
+    with atomic_open(path) as fh:
+        fh.write(buffer.getvalue())
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -27,14 +27,18 @@ run), and a dead worker's trial should be re-run before the study would otherwis
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import random
+import re
+import stat
 import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from simplecar_env.configfile import shorten
 from simplecar_env.validate import echo
 
 __all__ = [
@@ -48,8 +52,10 @@ __all__ = [
     "HEARTBEAT_INTERVAL",
     "MAX_RETRY",
     "check_heartbeat",
+    "check_journal",
     "HeartbeatJournalStorage",
     "default_storage",
+    "mask",
     "open_storage",
     "storage_label",
 ]
@@ -62,6 +68,8 @@ HEARTBEAT_KEY = "simplecar:heartbeat"  # the system attribute holding a journal 
 IDENTITY_KEY = "simplecar"  # the study's user attribute: the settings its workers share
 OPEN_ATTEMPTS = 5  # tries to open an RDB storage that other workers are creating
 RDB_SCHEMES = ("postgresql", "sqlite", "mysql", "mariadb", "oracle", "mssql")
+JOURNAL_PEEK = 1 << 16  # [bytes] read of a journal's first line (a study's creation: ~150)
+_QUERY_SECRET = re.compile(r"(?i)\b(password|passwd|pwd)=([^&#\s]*)")  # libpq takes these too
 
 
 def check_heartbeat(config: Any) -> None:
@@ -87,16 +95,60 @@ def is_url(storage: str) -> bool:
     return "://" in storage
 
 
+def _password(storage: str) -> str | None:
+    """The password of an RDB URL's ``user:password@`` part, found by text alone: from the
+    first ``:`` after the user to the *last* ``@`` (SQLAlchemy stops at the first; a password
+    holding an unescaped ``@`` is refused in :func:`rdb_url`), so all of it is masked.
+
+    Without an ``@``, a "port" that is no number counts too: ``user:password/db`` (the
+    ``@host`` forgotten) reads as host ``user``, and SQLAlchemy's refusal of the port
+    ``int('password')`` would print it.
+    """
+    rest = storage.split("://", 1)[1]
+    at = rest.rfind("@")
+    if at >= 0:
+        _, colon, password = rest[:at].partition(":")
+        return password if colon else None
+    _, colon, port = re.split(r"[/?]", rest, maxsplit=1)[0].partition(":")
+    if colon and not port.isdigit() and "]" not in port:  # not a port, nor an IPv6 host
+        return port
+    return None
+
+
 def storage_label(storage: str) -> str:
-    """``storage`` for messages and the README: an RDB URL without its password."""
+    """``storage`` for messages and the README: an RDB URL without its password.
+
+    Masked by text, never by parsing: a URL that does not parse is exactly the one a message
+    echoes, and its password must not show either. A ``password=`` in the query goes too.
+    """
     if not is_url(storage):
         return storage
-    from sqlalchemy.engine import make_url
+    scheme, rest = storage.split("://", 1)
+    password = _password(storage)
+    if password is not None:
+        user = rest.split(":", 1)[0]
+        rest = f"{user}:***{rest[len(user) + 1 + len(password) :]}"
+    return f"{scheme}://" + _QUERY_SECRET.sub(r"\1=***", rest)
 
-    try:
-        return make_url(storage).render_as_string(hide_password=True)
-    except Exception:  # not a URL SQLAlchemy reads: shown as given, it is refused anyway
-        return storage
+
+def mask(text: str, storage: str) -> str:
+    """``text`` (a driver's or SQLAlchemy's message about ``storage``) without its secrets:
+    every occurrence of the password, as written and URL-decoded, becomes ``***``.
+
+    A short password may mask a few other letters too; that beats printing it.
+    """
+    from urllib.parse import unquote
+
+    if not is_url(storage):
+        return text
+    rest = storage.split("://", 1)[1]
+    secrets = [m.group(2) for m in _QUERY_SECRET.finditer(rest)]
+    password = _password(storage)
+    if password is not None:
+        secrets.append(password)
+    for secret in sorted({*secrets, *map(unquote, secrets)} - {""}, key=len, reverse=True):
+        text = text.replace(secret, "***")
+    return text
 
 
 def rdb_url(storage: str) -> str:
@@ -106,6 +158,14 @@ def rdb_url(storage: str) -> str:
         raise ValueError(
             f"--storage {echo(storage_label(storage))}: unknown scheme {scheme!r}; give an RDB "
             "URL (postgresql://…, sqlite:///…) or a journal file path"
+        )
+    password = _password(storage)
+    if password is not None and "@" in password:
+        # SQLAlchemy ends the password at its first "@" and takes the rest for the host name,
+        # which a "cannot resolve host" message would then print: refused before connecting.
+        raise ValueError(
+            f"--storage {echo(storage_label(storage))}: an '@' before the one that ends the "
+            "password; write an '@' of the password URL-escaped, as %40"
         )
     if scheme in ("postgresql", "postgres"):
         return "postgresql+psycopg://" + storage.split("://", 1)[1]
@@ -209,9 +269,10 @@ def _open(storage: str, heartbeat_interval: int, grace_period: int, max_retry: i
                 )
             except ModuleNotFoundError as exc:
                 raise ImportError(
-                    f"--storage {storage_label(storage)} needs a database driver: {exc} "
-                    "(pip install 'simplecar[experiments]' brings psycopg 3)"
-                ) from exc
+                    f"--storage {storage_label(storage)} needs a database driver: "
+                    f"{mask(str(exc), storage)} (pip install 'simplecar[experiments]' brings "
+                    "psycopg 3)"
+                ) from None
             except Exception as exc:  # SQLAlchemy: cannot connect, bad URL, refused login
                 # Workers that open a fresh database at once race to create Optuna's tables;
                 # the losers see a unique violation or a duplicate table, and find the
@@ -221,14 +282,61 @@ def _open(storage: str, heartbeat_interval: int, grace_period: int, max_retry: i
                     time.sleep(0.2 + random.random())
                     continue
                 first = str(exc).splitlines()[0] if str(exc) else ""
+                # Masked before echo: a repr would escape the password's quotes and slashes.
                 raise ValueError(
                     f"--storage {storage_label(storage)}: cannot open it: "
-                    f"{type(exc).__name__}: {echo(first)}"
+                    f"{type(exc).__name__}: {echo(mask(first, storage))}"
                 ) from None
     path = Path(storage)
-    if path.is_dir():
-        raise ValueError(f"--storage {storage}: is a folder; name a journal file")
-    return HeartbeatJournalStorage(path, heartbeat_interval, grace_period, retry)
+    check_journal(path)
+    try:
+        return HeartbeatJournalStorage(path, heartbeat_interval, grace_period, retry)
+    except OSError as exc:  # a parent that is a file, a folder we may not write to
+        raise ValueError(
+            f"--storage {shorten(path)}: cannot open it: {exc.strerror or exc}"
+        ) from None
+    except (ValueError, KeyError, TypeError) as exc:  # Optuna replaying a damaged journal
+        # Its first line was a journal entry (check_journal): a later one is not.
+        what = "not JSON" if isinstance(exc, json.JSONDecodeError) else shorten(repr(exc))
+        raise ValueError(
+            f"--storage {shorten(path)} is a damaged Optuna journal file: a line of it is no "
+            f"journal entry ({what})"
+        ) from None
+
+
+def check_journal(path: Path) -> None:
+    """Refuse a ``--storage`` path that is not a journal file, or not a new one, before Optuna
+    touches it: Optuna appends to whatever file it is given (a one-line text file reads as a
+    journal whose last entry is still being written), and /dev/null fails on the fsync."""
+    name = shorten(path)
+    try:
+        info = path.stat()  # through a link: a journal on a shared disk may be linked to
+    except FileNotFoundError:
+        return  # a new journal, created on open
+    except OSError as exc:  # a loop of links, a name too long, a parent that is a file
+        raise ValueError(f"--storage {name}: cannot use it: {exc.strerror or exc}") from None
+    if stat.S_ISDIR(info.st_mode):
+        raise ValueError(f"--storage {name}: is a folder; name a journal file")
+    if not stat.S_ISREG(info.st_mode):
+        raise ValueError(f"--storage {name} is not a regular file; a journal is one")
+    if info.st_size == 0:
+        return  # created and not yet written, by another worker or a run killed at once
+    try:
+        with path.open("rb") as fh:
+            first = fh.read(JOURNAL_PEEK).split(b"\n", 1)[0]
+    except OSError as exc:
+        raise ValueError(f"--storage {name}: cannot read it: {exc.strerror or exc}") from None
+    try:
+        entry = json.loads(first)
+    except ValueError:  # not JSON, not UTF-8
+        entry = None
+    # Every journal starts with a study's creation: an operation code and its worker.
+    if not (isinstance(entry, dict) and isinstance(entry.get("op_code"), int)
+            and isinstance(entry.get("worker_id"), str)):  # fmt: skip
+        raise ValueError(
+            f"--storage {name} is not an Optuna journal file (its first line is no journal "
+            "entry); name a journal, or a new file"
+        )
 
 
 def claim(storage: Any, trial_id: int) -> bool:
