@@ -6,7 +6,8 @@
 Reads the finished runs of ``simplecar sweep`` studies (several side by side, each with its
 own storage or one shared; a task may come from one of them only) and writes, per task and over all
 tasks, across training seeds (Agarwal et al. 2021, "Deep RL at the edge of the statistical
-precipice", through their ``rliable``):
+precipice", the estimators of their ``rliable``, computed by
+:mod:`agents.experiments.estimators`):
 
 - the **IQM** (interquartile mean) and the **mean** of each run's score, with 95 %
   stratified-bootstrap intervals (runs resampled within each task);
@@ -30,7 +31,6 @@ import io
 import json
 import math
 import os
-import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -38,6 +38,12 @@ from typing import Any
 import numpy as np
 
 from agents.atomic import atomic_open, write_text
+from agents.experiments.estimators import (
+    iqm,
+    mean_of_means,
+    probability_of_improvement,
+    stratified_bootstrap,
+)
 from agents.experiments.storage import default_storage, is_url, open_storage, storage_label
 from agents.options import add_options, check_output_path, given, option
 from simplecar_env.configfile import ConfigFile
@@ -130,43 +136,19 @@ def estimates(
     scores: np.ndarray, reps: int, seed: int, baseline: float | None = 1.0
 ) -> dict[str, list[float]]:
     """IQM, mean and P(score > baseline) of a (runs, tasks) table, each [estimate, lo, hi]
-    (no P without a ``baseline``).
-
-    rliable's ``get_interval_estimates``: 95 % percentile intervals of a stratified bootstrap
-    (runs resampled within each task), seeded.
-    """
-    from rliable import library as rly
-    from rliable import metrics
-
+    (no P without a ``baseline``): 95 % percentile intervals of a stratified bootstrap (runs
+    resampled within each task) from ``seed``, as rliable's ``get_interval_estimates``
+    (:mod:`agents.experiments.estimators` says why not rliable itself)."""
     scores = np.asarray(scores, dtype=float)
-    base = np.full_like(scores, 1.0 if baseline is None else baseline)
-
-    def aggregate(x: np.ndarray) -> np.ndarray:
-        return np.array([metrics.aggregate_iqm(x), metrics.aggregate_mean(x)])
-
-    with warnings.catch_warnings():  # arch deprecates RandomState, which rliable passes on
-        warnings.simplefilter("ignore", FutureWarning)
-        rs = np.random.RandomState(seed)
-        point, ci = rly.get_interval_estimates({"x": scores}, aggregate, reps=reps,
-                                               random_state=rs)  # fmt: skip
-        if baseline is None:
-            return {"iqm": [float(point["x"][0]), float(ci["x"][0, 0]), float(ci["x"][1, 0])],
-                    "mean": [float(point["x"][1]), float(ci["x"][0, 1]),
-                             float(ci["x"][1, 1])]}  # fmt: skip
-        pair = {"x,base": (scores, base)}
-        poi, poi_ci = rly.get_interval_estimates(
-            pair, metrics.probability_of_improvement, reps=reps,
-            random_state=np.random.RandomState(seed),
-        )  # fmt: skip
     out = {
-        "iqm": [float(point["x"][0]), float(ci["x"][0, 0]), float(ci["x"][1, 0])],
-        "mean": [float(point["x"][1]), float(ci["x"][0, 1]), float(ci["x"][1, 1])],
-        "p_beats_baseline": [
-            float(poi["x,base"]),
-            float(np.ravel(poi_ci["x,base"])[0]),
-            float(np.ravel(poi_ci["x,base"])[1]),
-        ],
+        "iqm": list(stratified_bootstrap(iqm, scores, reps=reps, seed=seed)),
+        "mean": list(stratified_bootstrap(mean_of_means, scores, reps=reps, seed=seed)),
     }
+    if baseline is not None:
+        base = np.full_like(scores, baseline)
+        out["p_beats_baseline"] = list(
+            stratified_bootstrap(probability_of_improvement, scores, base, reps=reps, seed=seed)
+        )
     return out
 
 

@@ -7,7 +7,6 @@ from __future__ import annotations
 import pytest
 
 optuna = pytest.importorskip("optuna")
-pytest.importorskip("rliable")
 
 from agents.experiments.report import ReportConfig, report  # noqa: E402
 from agents.experiments.storage import open_storage  # noqa: E402

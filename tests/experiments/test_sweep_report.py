@@ -1,4 +1,4 @@
-"""``simplecar sweep`` (tasks × seeds as one shared study) and ``simplecar report`` (rliable)."""
+"""``simplecar sweep`` (tasks × seeds as one shared study) and ``simplecar report``."""
 
 from __future__ import annotations
 
@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 optuna = pytest.importorskip("optuna")
-pytest.importorskip("rliable")
 
 from agents.experiments.report import ReportConfig, estimates, report  # noqa: E402
 from agents.experiments.storage import open_storage  # noqa: E402
@@ -33,7 +32,6 @@ def test_seed_ranges():
 
 
 def test_huge_seed_ranges_are_refused_before_any_list_is_built():
-    import time
     import tracemalloc
 
     too_many = "names more than 10,000 seeds"
@@ -45,14 +43,13 @@ def test_huge_seed_ranges_are_refused_before_any_list_is_built():
              ("0-9999,0", "names a seed twice"),
              ("0-5000,5000-9000", "names a seed twice")]  # fmt: skip
     for text, message in cases:
+        # Memory, not time (the machines are shared): expanding 0-30000000 first took 2.8 GB.
         tracemalloc.start()
-        start = time.perf_counter()
         with pytest.raises(ValueError, match=message):
             parse_seeds(text)
-        seconds = time.perf_counter() - start
         peak = tracemalloc.get_traced_memory()[1]
         tracemalloc.stop()
-        assert seconds < 0.5 and peak < 20_000_000, (text[:20], seconds, peak)  # not the 2.8 GB
+        assert peak < 20_000_000, (text[:20], peak)
     assert len(parse_seeds("0-9999")) == 10_000  # the most, still taken
     assert parse_seeds("4294967295") == (2**32 - 1,)
     assert parse_seeds("0007,3") == (7, 3)  # in the order given

@@ -13,7 +13,6 @@ import warnings
 import pytest
 
 optuna = pytest.importorskip("optuna")
-pytest.importorskip("rliable")
 
 from agents.experiments.report import ReportConfig, report  # noqa: E402
 from agents.experiments.storage import (  # noqa: E402
