@@ -219,7 +219,6 @@ def benchmark(
     say = echo_ or (lambda _: None)
     out = Path(config.out)
     check_out_folder(out, "BenchmarkConfig.out")
-    probe_folder("BenchmarkConfig.out", out)
     tasks: dict[str, Any] = {}
     bounds: dict[str, Any] = {}
     ratios: dict[str, dict[str, float]] = {}
@@ -228,6 +227,12 @@ def benchmark(
     # Every task's compare config first: each checks its output folder, so that one a train
     # run owns, say, refuses the benchmark before any task has run.
     configs = {task: config.compare_config(task) for task in config.task_ids}
+    # And every task's models, from their manifests: a damaged shipped model of the last task
+    # refuses the benchmark before the first runs, and before its folder is created.
+    for cfg in configs.values():
+        for spec in cfg.policy_specs():
+            spec.check(cfg.env_config(), trust_pickle=cfg.trust_pickle)
+    probe_folder("BenchmarkConfig.out", out)
     for task, cfg in configs.items():
         if PPO not in cfg.policies:
             model = parse_policy_spec(PPO, task).model_file

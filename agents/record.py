@@ -351,6 +351,8 @@ class RecordConfig:
 def record(config: RecordConfig, *, verbose: bool = True) -> list[list[EpisodeOutcome]]:
     """Render ``config``'s episodes to ``config.out``; returns every episode's outcomes."""
     env_config = config.env_config()
+    for spec in config.specs:  # both checked before either is loaded (or torch imported)
+        spec.check(env_config, trust_pickle=config.trust_pickle)
     labels = unique_labels([s.label for s in config.specs])
     policies = [
         (label, spec.load(env_config, trust_pickle=config.trust_pickle))

@@ -284,12 +284,13 @@ def robustness(
     check_out_folder(out, "RobustnessConfig.out")
     nominal = config.env_config()
     specs = config.policy_specs()
+    # Every model checked (from its manifest, at once), then loaded, and only then is the
+    # folder created: a refused policy leaves no empty --out behind.
     for spec in specs:
-        if not spec.exists():
-            raise FileNotFoundError(f"model not found: {spec.model_file} (policy {spec})")
-    probe_folder("RobustnessConfig.out", out)
+        spec.check(nominal, trust_pickle=config.trust_pickle)
     labels = unique_labels([s.label for s in specs])
     policies = [s.load(nominal, trust_pickle=config.trust_pickle) for s in specs]
+    probe_folder("RobustnessConfig.out", out)
     grid = parse_grid(config.grid)
     cells = config.cells()
     rows: list[dict[str, Any]] = []

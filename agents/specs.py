@@ -20,14 +20,17 @@ On a goal-conditioned task (SimpleCarGoal-v0, SimpleCarArriveGoal-v0) a preset a
 are those of its Box task (:data:`~simplecar_env.tasks.GOAL_BASE`), driving from
 ``obs["observation"]``, which is that task's observation (:class:`~agents.evaluate.OnGoalTask`).
 
-:func:`parse_policy_spec` checks a spec's syntax and preset name without loading anything;
-:meth:`PolicySpec.load` builds the policy (for a model, this is when a missing file is found).
+:func:`parse_policy_spec` checks a spec's syntax and preset name without touching the disk;
+:meth:`PolicySpec.check` reads a model's manifest (a missing file, a file of no model, a model of
+another kind or task are refused there, without torch); :meth:`PolicySpec.load` builds the
+policy.
 """
 
 from __future__ import annotations
 
 import os
 import sys
+import zipfile
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -149,12 +152,51 @@ class PolicySpec:
         model = self.model_file
         return model is None or model.is_file()
 
+    def check(self, config: EnvConfig | None = None, *, trust_pickle: bool = False) -> None:
+        """Refuse now, without loading it, a model this spec cannot drive its task with.
+
+        A missing file (``FileNotFoundError``), one that is not a model archive, or a model of
+        another kind or task, or (given the ``config`` it will be driven on) of another
+        observation shape: ``ValueError`` naming the file and the spec's kind. Reads only the
+        model's manifest, no torch: commands check every policy this way before they load
+        one, build an env or create their output folder. A controller passes. A file with no
+        manifest passes with ``trust_pickle`` (only unpickling it tells what it is), and is
+        refused without it, as :meth:`load` would.
+        """
+        if not self.learned:
+            return
+        from agents.ppo.model_io import UntrustedFileError, load_manifest
+
+        model = self.model_file
+        assert model is not None
+        label = LABELS[self.kind]
+        if not model.is_file():
+            raise FileNotFoundError(f"{label} model not found: {model} (policy {self})")
+        if not zipfile.is_zipfile(model):
+            raise ValueError(f"{model} is not a {label} model file (not a zip archive)")
+        try:
+            manifest = load_manifest(model)
+        except UntrustedFileError:
+            if trust_pickle:
+                return
+            raise
+        except (ValueError, FileNotFoundError) as exc:
+            raise _relabelled(exc, self.kind) from None
+        trained = manifest.config
+        self._check_trained(
+            trained.algo,
+            trained.task,
+            lambda: trained.task_spec.spaces(trained.env_config())[0],
+            config,
+        )
+
     def load(self, config: EnvConfig | None = None, *, trust_pickle: bool = False) -> Any:
         """The policy, with SB3's ``predict``. A missing model raises FileNotFoundError.
 
         A model is loaded as data only; ``trust_pickle`` also accepts the pickled PPO files
         of older versions, which run code when loaded (see the README's Security section).
         A model of a goal task's Box task drives it through :class:`~agents.evaluate.OnGoalTask`.
+        Everything :meth:`check` refuses is refused before torch is imported.
         """
         if self.kind == CONTROLLER:
             from agents.controller import make_controller
@@ -163,36 +205,60 @@ class PolicySpec:
             if file is not None:
                 return make_controller(str(name), self.task, config, path=file)
             return make_controller(self.target, self.task, config)
+        self.check(config, trust_pickle=trust_pickle)
         from agents.evaluate import OnGoalTask
         from agents.ppo.inference import PPOPolicy
 
-        policy = PPOPolicy.load(self.target, trust_pickle=trust_pickle)
-        if policy.algo != self.kind:
+        try:
+            policy = PPOPolicy.load(self.target, trust_pickle=trust_pickle)
+        except (ValueError, FileNotFoundError) as exc:
+            raise _relabelled(exc, self.kind) from None
+        # Again on what was loaded: a pickled file had no manifest to check first.
+        self._check_trained(policy.algo, policy.task, lambda: policy.policy.observation_space,
+                            config)  # fmt: skip
+        return policy if policy.task == self.task else OnGoalTask(policy)
+
+    def _check_trained(
+        self, algo: str, task: str, observation_space: Any, config: EnvConfig | None
+    ) -> None:
+        """Refuse a model of ``algo`` trained on ``task`` that this spec cannot drive with.
+
+        ``observation_space()`` gives the model's; it is compared with the one ``config``
+        makes (when given), so a model of another ``num_rays``, say, is named."""
+        if algo != self.kind:
             raise ValueError(
-                f"{self.model_file}: this is a {LABELS[policy.algo]} model, not "
-                f"{LABELS[self.kind]}; pass it as {policy.algo}:{self.target}"
+                f"{self.model_file}: this is a {LABELS[algo]} model, not "
+                f"{LABELS[self.kind]}; pass it as {algo}:{self.target}"
             )
         base = GOAL_BASE.get(self.task)
-        if policy.task != self.task and policy.task != base:
+        if task != self.task and task != base:
             raise ValueError(
-                f"{self.model_file}: this model was trained on {policy.task}, not {self.task}; "
-                f"pass --task {policy.task}, or a model of {self.task}"
+                f"{self.model_file}: this model was trained on {task}, not {self.task}; "
+                f"pass --task {task}, or a model of {self.task}"
             )
         if config is not None:
-            task = task_of(policy.task)
-            own = config if policy.task == self.task else shared_config(config, task)
-            want = task.spaces(own)[0]
-            got = policy.policy.observation_space
+            own_task = task_of(task)
+            own = config if task == self.task else shared_config(config, own_task)
+            want = own_task.spaces(own)[0]
+            got = observation_space()
             if _shapes(got) != _shapes(want):
                 raise ValueError(
                     f"{self.model_file}: this model takes observations of shape {_shapes(got)}, "
                     f"the env config compared on gives {_shapes(want)} (a num_rays of its "
                     "own?); compare it on the env config it was trained on"
                 )
-        return policy if policy.task == self.task else OnGoalTask(policy)
 
     def __str__(self) -> str:
         return self.spec
+
+
+def _relabelled(exc: BaseException, kind: str) -> BaseException:
+    """``exc`` naming the model kind the spec gave: the loader calls every model file a PPO
+    one (PPO came first), and "corrupt PPO model file" misleads about a ``tqc:`` spec."""
+    text = str(exc)
+    if kind == PPO or not text.startswith("PPO model"):
+        return exc
+    return type(exc)(LABELS[kind] + text[len("PPO") :])
 
 
 def _shapes(space: Any) -> Any:

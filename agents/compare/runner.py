@@ -141,6 +141,10 @@ def _load_policies(
             raise FileNotFoundError(
                 f"{LABELS[spec.kind]} model not found: {spec.model_file} (policy {spec})"
             )
+    # Every model checked from its manifest before any is loaded: a model of another task
+    # or kind is refused at once, not after torch is imported and the others are built.
+    for spec in specs:
+        spec.check(env_config, trust_pickle=config.trust_pickle)
     labels = unique_labels([s.label for s in specs])
     loaded = []
     for spec, label in zip(specs, labels, strict=True):
