@@ -27,6 +27,7 @@ plus a seed mixed from the run's seed and the timestep it (re)starts at.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import math
 import os
 import shlex
@@ -211,6 +212,7 @@ def train(
     """
     cfg = config.resolved()
     run_dir = Path(run_dir)
+    _check_installed(cfg.algo)
     # Checked before the lock creates the folder (a refused call leaves no trace), and again
     # under it, where no other writer can change the answer.
     if resume:
@@ -331,6 +333,21 @@ def train(
         eval_mean_time_to_goal=eval_callback.last_mean_time_to_goal,
         best_mean_reward=eval_callback.best_mean_reward,
     )
+
+
+def _check_installed(algo: str) -> None:
+    """Refuse, before the lock creates the run folder, a run whose libraries are missing.
+
+    They are imported under the lock (a refusal there comes without their seconds of
+    import), so a missing extra must be found here, where nothing has been written yet.
+    """
+    needed = ["torch", "stable_baselines3", *(["sb3_contrib"] if algo == "tqc" else [])]
+    missing = [name for name in needed if importlib.util.find_spec(name) is None]
+    if missing:
+        raise ModuleNotFoundError(
+            f"simplecar train --algo {algo} needs {', '.join(missing)}: "
+            "pip install 'simplecar[train]'"
+        )
 
 
 # ---------------------------------------------------------------------------------------

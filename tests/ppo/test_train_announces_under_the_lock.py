@@ -6,6 +6,8 @@ A refused run must print its error alone: "resuming … to 300,000 timesteps" fo
 
 from __future__ import annotations
 
+import sys
+
 import pytest
 
 from agents import cli
@@ -66,3 +68,13 @@ def test_the_announcement_comes_under_the_lock_and_before_anything_is_written(tm
     assert seen == [[".simplecar-run", CONFIG_FILE]]  # nothing new written yet
     with run_lock(folder):  # and released on the way out
         pass
+
+
+def test_a_missing_library_is_refused_before_the_folder_is_created(tmp_path, monkeypatch):
+    # The libraries are imported under the lock now: what is missing must be found first.
+    monkeypatch.setitem(sys.modules, "sb3_contrib", None)  # as if sb3-contrib were absent
+    cfg = TrainConfig(algo="tqc", task="SimpleCarGoal-v0", policy={"mirror": False})
+    folder = tmp_path / "run"
+    with pytest.raises(ModuleNotFoundError, match=r"needs sb3_contrib: pip install"):
+        train(cfg, folder, announce=lambda: pytest.fail("announced a run it cannot train"))
+    assert not folder.exists()
