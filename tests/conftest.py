@@ -7,6 +7,9 @@ os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 
 import pytest  # noqa: E402
 
+# Under CI=true a skip is a failure (tests/ci_skips.py says why); its hooks, registered here.
+from ci_skips import pytest_make_collect_report, pytest_runtest_makereport  # noqa: E402, F401
+
 
 @pytest.fixture(scope="session")
 def tiny_ppo(tmp_path_factory):

@@ -1,7 +1,5 @@
 import copy
 import pickle
-import sys
-import types
 
 import gymnasium as gym
 import numpy as np
@@ -362,23 +360,28 @@ def test_gymnasium_record_video_records_the_native_vector_env(tmp_path):
     assert len(videos) >= 2 and all(v.stat().st_size > 1000 for v in videos)
 
 
-def test_gymnasium_human_rendering_shows_the_native_vector_env(monkeypatch):
+def test_gymnasium_human_rendering_shows_the_native_vector_env():
+    """Each car's frame, scaled by the real OpenCV (the render extra's), in its own tile."""
+    import cv2
+    import pygame
     from gymnasium.wrappers.vector import HumanRendering
 
-    # HumanRendering tiles the frames with cv2.resize; OpenCV is no dependency of the project,
-    # so a nearest-neighbour stand-in with its signature, resize(image, (width, height)).
-    def resize(image, size):
-        width, height = size
-        rows = np.arange(height) * image.shape[0] // height
-        cols = np.arange(width) * image.shape[1] // width
-        return image[rows][:, cols]
-
-    monkeypatch.setitem(sys.modules, "cv2", types.SimpleNamespace(resize=resize))
     env = HumanRendering(vector_env_to_record(4))
     env.reset(seed=0)
     for _ in range(3):
         env.step(np.zeros((4, 2), dtype=np.float32))
-    assert env.window is not None and env.num_rows * env.num_cols == 4
+    frames = env.env.render()  # what the window was drawn from, the state unchanged since
+    shown = pygame.surfarray.array3d(env.window)  # (x, y, rgb), as the wrapper indexes it
+    width, height = env.scaled_subenv_size
+    assert env.num_rows * env.num_cols >= 4
+    tiles = []
+    for i in range(4):
+        x = (i % env.num_cols) * width
+        y = (i // env.num_cols) * height
+        tile = shown[x : x + width, y : y + height].transpose(1, 0, 2)  # as (rows, columns)
+        assert np.array_equal(tile, cv2.resize(frames[i], (width, height))), i
+        tiles.append(tile)
+    assert not np.array_equal(tiles[0], tiles[1])  # four cars, four different pictures
     env.close()
 
 
@@ -461,8 +464,7 @@ def test_disabled_autoreset_refuses_to_step_a_finished_car_as_sync_does():
             assert_identical(g, w)
     assert want[3].all()  # both truncated, neither reset
     before = native.states
-    with pytest.raises(AssertionError):
-        sync.step(actions)  # sync's refusal (it raises before stepping env 0 here)
+    # sync refuses too, with an assert (which python -O removes), so only ours is checked
     with pytest.raises(RuntimeError, match=r"env\(s\) \[0, 1\].*reset_mask"):
         native.step(actions)
     assert np.array_equal(native.states, before)

@@ -1,9 +1,9 @@
 """The README's "Using other libraries" recipes, run as written from a temporary folder.
 
-rl-zoo's recipes run wherever the dev extra is installed (CI). Tianshou's, skrl's and sbx's run
-where that library is importable and are skipped, saying so, elsewhere; CleanRL's where
-``CLEANRL_SCRIPT`` names a copy of its script (CleanRL itself can't be installed beside
-Gymnasium 1.x).
+rl-zoo's, Tianshou's and skrl's recipes run wherever the dev extra is installed, and under
+``CI=true`` their skip is a failure (tests/ci_skips.py). sbx's (the ``interop`` extra: jax is
+780 MiB) and CleanRL's (its script is no package: ``CLEANRL_SCRIPT`` names a copy; CleanRL
+itself can't be installed beside Gymnasium 1.x) are not run by CI, and their skips say so.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from ci_skips import NOT_IN_CI
 
 ROOT = Path(__file__).resolve().parents[2]
 README = (ROOT / "README.md").read_text()
@@ -54,9 +55,12 @@ def python(command: str) -> list[str]:
     return [sys.executable, *args[1:]]
 
 
-def requires_module(module: str, why: str) -> None:
+def requires_module(module: str, why: str, *, dev: bool) -> None:
+    """Skip where ``module`` is missing. One that ``.[dev]`` declares (``dev``) makes that skip
+    a failure under CI (tests/ci_skips.py); the others are recipes CI does not run, and say so."""
     if importlib.util.find_spec(module) is None:
-        pytest.skip(f"{module} is not installed ({why})")
+        prefix = "" if dev else f"{NOT_IN_CI} "
+        pytest.skip(f"{prefix}{module} is not installed ({why})")
 
 
 # ---------------------------------------------------------------------------------------
@@ -219,7 +223,8 @@ def test_rl_zoo_optimize_runs_a_trial_from_the_zoo_entry(tmp_path):
     ],
 )
 def test_library_snippet_runs_as_written(label, module, extra, check, tmp_path):
-    requires_module(module, f"pip install -e '.[{extra}]' to run its README recipe")
+    requires_module(module, f"pip install -e '.[{extra}]' to run its README recipe",
+                    dev=extra == "dev")  # fmt: skip
     done = run([sys.executable, "-c", recipe(label, "python")], tmp_path)
     assert check(tmp_path, done.stdout), done.stdout[-2000:]
 
@@ -244,10 +249,11 @@ def test_cleanrl_ppo_continuous_action_runs_with_the_readme_edits(tmp_path):
     script = os.environ.get("CLEANRL_SCRIPT")
     if not script:
         pytest.skip(
-            "CLEANRL_SCRIPT is not set: point it at a copy of CleanRL's "
+            f"{NOT_IN_CI} CLEANRL_SCRIPT is not set: point it at a copy of CleanRL's "
             "cleanrl/ppo_continuous_action.py (CleanRL can't be installed beside Gymnasium 1.x)"
         )
-    requires_module("tyro", "CleanRL's script parses its flags with it: pip install tyro")
+    requires_module("tyro", "CleanRL's script parses its flags with it: pip install tyro",
+                    dev=False)  # fmt: skip
     source = Path(script).read_text()
     command = re.search(r"`(python ppo_continuous_action\.py [^`]+)`", section())
     assert command, "the README gives no command for the edited script"
