@@ -27,3 +27,24 @@ def assert_identical(got, want, path="info"):
             assert got.tobytes() == want.tobytes(), (path, got, want)
     else:
         assert got == want, path
+
+
+def assert_seeded_episodes(result, episodes, task=None):
+    """``result`` (an EvalResult) holds ``episodes`` real episodes of ``task``: episode k starts
+    where ``reset(seed=result.seed + k)`` does, and each ended for a reason the env gives
+    (success, leaving the arena, a collision, or the time limit) within the limit."""
+    import gymnasium as gym
+
+    import simplecar_env  # noqa: F401
+
+    env = gym.make(task or result.task)
+    limit = env.spec.max_episode_steps
+    assert result.episodes == episodes, (result.episodes, episodes)
+    for k in sorted({0, episodes - 1}):
+        env.reset(seed=result.seed + k)
+        assert np.array_equal(result.starts[k], env.unwrapped.state), k
+    ended = result.success | result.out_of_bounds | (result.steps == limit)
+    if result.collision is not None:
+        ended |= result.collision
+    assert ended.all(), result.steps
+    assert np.all((result.steps >= 1) & (result.steps <= limit)), result.steps

@@ -1,6 +1,7 @@
 import argparse
 import json
 import math
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -292,9 +293,19 @@ def test_policy_and_paired_metrics_on_known_numbers():
         paired_metrics(other, base)
 
 
-def test_python_dash_m_works():
+def test_python_dash_m_runs_a_comparison(tmp_path):
     proc = subprocess.run(
-        [sys.executable, "-m", "agents.compare", "--help"], capture_output=True, text=True
-    )
-    assert proc.returncode == 0
-    assert "--policy" in proc.stdout and "--no-gif" in proc.stdout
+        [sys.executable, "-m", "agents.compare", "--episodes", "5", "--policy", "controller:tuned",
+         "--policy", "controller:oscillating", "--no-gif", "--no-plots", "--out", "out"],
+        capture_output=True, text=True, cwd=tmp_path, timeout=300,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())["policies"]
+    assert "tuned" in proc.stdout and "oscillating" in proc.stdout
+    # the same numbers as an in-process evaluation of the same five episodes
+    for name in ("tuned", "oscillating"):
+        law = evaluate(policies.parse_policy_spec(f"controller:{name}").load(), episodes=5)
+        row = summary[f"controller:{name}"]
+        assert row["episodes"] == 5 and row["success"]["count"] == int(law.success.sum())
+        assert row["time_to_goal_s"]["mean"] == pytest.approx(law.mean_time_to_goal, abs=0.005)

@@ -28,20 +28,32 @@ def test_screen_size_is_configurable():
     assert env.render().shape == (256, 256, 3)
 
 
-def test_human_mode_headless():
-    env = gym.make("SimpleCar-v0", render_mode="human")
-    env.reset(seed=0)
-    env.step(np.zeros(2))
-    assert env.render() is None
-    env.close()
+def test_human_mode_headless_shows_what_rgb_array_draws():
+    import pygame
+
+    drive = np.array([1.0, 0.5], dtype=np.float32)
+    human = gym.make("SimpleCar-v0", render_mode="human")
+    frames = gym.make("SimpleCar-v0", render_mode="rgb_array")
+    for env in (human, frames):
+        env.reset(seed=0)
+        for _ in range(5):
+            env.step(drive)
+    assert human.render() is None
+    window = pygame.display.get_surface()  # under SDL's dummy driver, still a real surface
+    shown = pygame.surfarray.array3d(window).transpose(1, 0, 2)  # (x, y) -> (rows, columns)
+    assert np.array_equal(shown, frames.render())  # the same picture, trail included
+    human.close()
+    human.close()  # closing twice is safe
 
 
 def test_env_pickles_after_rendering():
     env = gym.make("SimpleCar-v0", render_mode="rgb_array")
     env.reset(seed=0)
     env.render()
+    for _ in range(5):
+        env.step(np.array([1.0, 0.5], dtype=np.float32))
     clone = pickle.loads(pickle.dumps(env))
-    assert clone.render().shape == env.render().shape
+    assert np.array_equal(clone.render(), env.render())  # the same state, the same trail
 
 
 def test_trail_is_cleared_on_reset():

@@ -290,8 +290,10 @@ def test_rays_match_a_brute_force_reference_on_sampled_layouts():
         row = env.unwrapped._cars[0]
         if np.all(np.abs(row[:2]) <= cfg.arena_half_size):
             worst = max(worst, float(np.max(np.abs(obs[8:] - _reference_rays(row, cfg)))))
-    # float32 rounding of readings in [0, 1]; a ray within ~1e-4 cm of grazing an obstacle
-    # can differ more (up to ~3e-4 over 3.2M sampled rays), none of these 150 episodes do.
+    # A regression guard from a measurement: these 150 episodes' worst is 3.1e-6 (float32
+    # rounding of readings in [0, 1] is ~6e-8 each, and the culled, branch-free kernel sums a
+    # few). 2e-5 leaves 6x for numba or numpy drift. A ray within ~1e-4 cm of grazing an
+    # obstacle can differ more (up to ~3e-4 over 3.2M sampled rays); none of these do.
     assert worst < 2e-5, worst
 
 
@@ -405,10 +407,14 @@ def test_task_configs_and_options_are_checked():
             env.reset(options={"obstacles": bad})
     with pytest.raises(ValueError, match="'start' must be an array of numbers"):
         env.reset(options={"start": ["0", "0", "0", "0", "0"]})
-    assert TourConfig(num_waypoints=1)  # a one-waypoint tour has a valid Box too
+    # A one-waypoint tour is a reach: its Box holds, the next waypoint is the goal, one left.
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        gym.make("SimpleCarTour-v0", num_waypoints=1).reset(seed=0)
+        one = gym.make("SimpleCarTour-v0", num_waypoints=1)
+        obs, _ = one.reset(seed=0)
+    assert one.unwrapped.config == TourConfig(num_waypoints=1)
+    assert one.observation_space.contains(obs) and one.observation_space.high[10] == 1.0
+    assert np.array_equal(obs[6:8], obs[8:10]) and obs[10] == 1.0
 
 
 @pytest.mark.parametrize("vector", [False, True])
@@ -454,8 +460,14 @@ def test_frames_draw_the_task_scene(env_id):
     assert frame.shape == (512, 512, 3) and frame.dtype == np.uint8
     plain = gym.make("SimpleCar-v0", render_mode="rgb_array")
     plain.reset(seed=0)
-    assert not np.array_equal(frame, plain.render()) or env_id == "SimpleCarArrive-v0"
+    if env_id == "SimpleCarArrive-v0":  # the same start and goal as SimpleCar-v0 draws, and no more
+        assert np.array_equal(frame, plain.render())
+    else:  # the waypoints or the obstacles are drawn
+        assert not np.array_equal(frame, plain.render())
     vec = gym.make_vec(env_id, 2, vectorization_mode="vector_entry_point", render_mode="rgb_array")
     vec.reset(seed=0)
     frames = vec.render()
     assert len(frames) == 2 and np.array_equal(frames[0], frame)
+    for _ in range(10):  # and the car moves on the picture
+        env.step(np.array([1.0, 0.0], dtype=np.float32))
+    assert not np.array_equal(env.render(), frame)

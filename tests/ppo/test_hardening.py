@@ -401,15 +401,25 @@ def test_damaged_files_raise_a_clean_error_and_a_checkpoint_falls_back(run, tmp_
 
 
 @pytest.mark.parametrize(
-    "manifest_change",
+    ("manifest_change", "message"),
     [
-        {"config": {}},
-        {"config_env": "/etc/passwd"},
-        {"config_net_arch": [10**12]},
-        {"policy": "builtins.eval"},
+        ({"config": {}}, r"manifest's config is incomplete, missing \['seed'"),
+        ({"config_env": "/etc/passwd"}, r"manifest's config is incomplete, missing \['env'\]"),
+        ({"config_net_arch": [10**12]}, r"policy\.net_arch\[\] must be in \[1, 1024\]"),
+        ({"policy": "builtins.eval"}, r"policy 'builtins\.eval' is not one of \['MlpPolicy'"),
     ],
 )
-def test_a_crafted_manifest_is_refused_before_anything_is_built(run, tmp_path, manifest_change):
+def test_a_crafted_manifest_is_refused_before_anything_is_built(
+    run, tmp_path, monkeypatch, manifest_change, message
+):
+    from agents.ppo import model_io
+
+    def built(*args, **kwargs):
+        raise AssertionError("a network was built or its weights read before the refusal")
+
+    # Spies, not stand-ins: reaching either means the manifest's check came too late.
+    monkeypatch.setattr(model_io, "build_policy", built)
+    monkeypatch.setattr(model_io, "load_parameters", built)
     folder = tmp_path / "m"
     shutil.copytree(run, folder)
     path = folder / "model.zip"
@@ -428,9 +438,10 @@ def test_a_crafted_manifest_is_refused_before_anything_is_built(run, tmp_path, m
     with zipfile.ZipFile(path, "w") as archive:
         for name, content in entries.items():
             archive.writestr(name, content)
-    with pytest.raises(ValueError) as err:
+    with pytest.raises(ValueError, match=message) as err:
         PPOPolicy.load(folder)
-    assert "passwd" not in str(err.value) or "root:" not in str(err.value)
+    assert str(path) in str(err.value)  # names the file
+    assert "root:" not in str(err.value)  # and never echoes what a named path holds
 
 
 def test_weights_only_predictions_equal_sb3s_loader(run):

@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 import torch as th
 import yaml
+from helpers import assert_seeded_episodes
 
 import simplecar_env  # noqa: F401  (registers the envs)
 from agents import cli
@@ -158,7 +159,7 @@ def test_sac_her_trains_on_the_arrive_goal_task_with_its_speed_goal(tmp_path):
     policy = PPOPolicy.load(tmp_path / "run")
     extractor = policy.policy.actor.features_extractor
     assert isinstance(extractor, GoalFeatures) and extractor.features_dim == 9
-    assert evaluate(policy, episodes=4, task="SimpleCarArriveGoal-v0").episodes == 4
+    assert_seeded_episodes(evaluate(policy, episodes=4, task="SimpleCarArriveGoal-v0"), 4)
 
 
 def test_sac_without_her_and_ppo_on_a_goal_task_are_valid():
@@ -427,8 +428,7 @@ def test_tqc_sac_without_her_and_sac_on_a_box_task_train_and_load(tmp_path, chan
     assert result.num_timesteps == 500
     policy = PPOPolicy.load(tmp_path / "run")
     assert policy.algo == algo and policy.task == cfg.task
-    result = evaluate(policy, episodes=4, task=cfg.task)
-    assert result.episodes == 4
+    assert_seeded_episodes(evaluate(policy, episodes=4, task=cfg.task), 4)
 
 
 def test_ppo_trains_on_a_goal_task_through_goal_features(tmp_path):
@@ -440,7 +440,7 @@ def test_ppo_trains_on_a_goal_task_through_goal_features(tmp_path):
     train(cfg, tmp_path / "run")
     policy = PPOPolicy.load(tmp_path / "run")
     assert type(policy.policy).__name__ == "GoalPolicy"
-    assert evaluate(policy, episodes=4, task=GOAL).episodes == 4
+    assert_seeded_episodes(evaluate(policy, episodes=4, task=GOAL), 4)
 
 
 # ---------------------------------------------------------------------------------------
@@ -548,6 +548,8 @@ def test_the_shipped_sac_her_model_reaches_95_percent_of_unseen_goals():
     assert got == sac_her_config().resolved()
     assert policy.train_config.env_config().reward_type == "sparse"
     result = evaluate(policy, episodes=1000, seed=0, task=GOAL)
-    assert result.success_rate == 1.0  # the target is 95 %; the README reports 100 %
+    # The target is 95 %; measured 1,000 of 1,000 (the README's 100 %). A regression guard at
+    # 99 %: a torch or numba drift may flip an episode near the goal's edge, not ten.
+    assert result.success_rate >= 0.99
     law = evaluate(parse_policy_spec("controller:tuned", GOAL).load(), episodes=1000, task=GOAL)
     assert result.mean_time_to_goal < law.mean_time_to_goal  # 2.74 s against 2.94 s

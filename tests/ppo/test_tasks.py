@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import assert_seeded_episodes
 
 from agents.evaluate import evaluate
 from agents.ppo.config import TrainConfig
@@ -78,7 +79,8 @@ def test_a_tiny_run_on_each_task_trains_loads_and_drives_it(task, tmp_path):
     policy = PPOPolicy.load(tmp_path / "run")
     assert policy.task == task
     result = evaluate(policy, 16, seed=0, task=task)
-    assert result.episodes == 16 and result.task == task
+    assert result.task == task
+    assert_seeded_episodes(result, 16)
     # MirrorPolicy is exactly equivariant: a goal behind is the mirror of one ahead.
     import gymnasium as gym
 

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from helpers import assert_seeded_episodes
 
 from agents import cli
 from agents.atomic import atomic_open
@@ -313,8 +314,7 @@ def test_trained_model_loads_and_predicts(smoke_run):
     obs = np.zeros((5, 8), dtype=np.float32)
     action, _ = policy.predict(obs)
     assert action.shape == (5, 2) and np.all(np.abs(action) <= 1.0)
-    result = evaluate(policy, 20, seed=0)
-    assert result.episodes == 20 and np.all(result.steps >= 1)
+    assert_seeded_episodes(evaluate(policy, 20, seed=0), 20)
     best = PPOPolicy.load(smoke_run / "best_model.zip")
     assert best.normalizer is not None
     assert (smoke_run / "model.zip").stat().st_size < 1_000_000
@@ -336,7 +336,7 @@ def test_shipped_config_trains_a_mirror_policy_without_statistics(mirror_run):
     action, _ = policy.predict(obs)
     mirrored, _ = policy.predict(mirror_observation(obs))
     assert np.allclose(mirrored, mirror_action(action), atol=1e-6)
-    assert evaluate(policy, 20, seed=0).episodes == 20
+    assert_seeded_episodes(evaluate(policy, 20, seed=5), 20)
 
 
 def test_missing_or_corrupt_files_are_named(smoke_run, tmp_path):
@@ -491,8 +491,10 @@ def test_pretrained_model_is_small_and_reaches_every_goal():
     policy = PPOPolicy.load(PRETRAINED)
     for seed in (0, 100_000):  # the test block and an unseen one
         result = evaluate(policy, 1000, seed=seed)
+        # Regression guards from measurements: 100 % at 2.626 s and 2.594 s (the control law:
+        # 2.936 s and 2.905 s). 2.7 s leaves about 3 %, where torch's float drift moves a
+        # deterministic policy's mean by ~1e-4 s; a model no better than the law fails it.
         assert result.success_rate >= 0.995, seed
-        # Measured 2.626 s and 2.594 s; the control law takes 2.936 s and 2.905 s.
         assert result.mean_time_to_goal < 2.7, seed
 
 
