@@ -9,16 +9,21 @@ as an ``.npz`` of plain arrays: every array the buffer holds (``observations`` a
 
 Loading reads it with ``allow_pickle=False`` into a fresh buffer built from the run's own
 config, and checks each array against the one it replaces: the same names, dtypes and
-shapes (the filled rows of it), finite floats. HER's per-transition ``infos`` are an object
+shapes (the filled rows of it), from the ``.npy`` headers before any array is unpacked (a
+small compressed file may declare gigabytes), then finite floats and observations inside
+the observation space (a value the env never gives, such as 3e38, turns the run's losses
+into NaN on every resume). HER's per-transition ``infos`` are an object
 array; they are only used with ``copy_info_dict``, which ``simplecar train`` leaves off
 (the goal tasks' ``compute_reward`` reads no info), so they are not saved.
 """
 
 from __future__ import annotations
 
+import math
 import os
 import warnings
 import zipfile
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +32,15 @@ import numpy as np
 from agents.atomic import atomic_open
 from simplecar_env.validate import echo
 
-__all__ = ["BUFFER_FORMAT", "load_buffer", "new_buffer", "restore_buffer", "save_buffer"]
+__all__ = [
+    "BUFFER_FORMAT",
+    "load_buffer",
+    "new_buffer",
+    "npz_headers",
+    "read_npz_array",
+    "restore_buffer",
+    "save_buffer",
+]
 
 BUFFER_FORMAT = "simplecar-replay-buffer/1"
 MAX_BUFFER_FILE_BYTES = 1 << 33  # 8 GiB: far above any buffer a config allows here
@@ -35,6 +48,60 @@ _SEP = "/"  # "observations/achieved_goal": a Dict space's key within an array's
 _SCALARS = ("pos", "full")
 _SKIPPED = ("infos",)  # HER's object array of info dicts (copy_info_dict only)
 _WHOLE = ("_current_ep_start",)  # HER: (n_envs,) where each car's episode began, kept whole
+_LABELS = ("format", "class", *_SCALARS)  # read first, to know what the rest must be
+MAX_LABEL_BYTES = 1024  # a label is a short string or one number
+# Python's zipfile inflates these in bounded steps; bzip2 and LZMA a whole read at once.
+_NPZ_METHODS = (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED)
+
+_Layout = dict[str, tuple[np.dtype, tuple[int, ...]]]  # an array's name: its dtype and shape
+
+
+def npz_headers(
+    archive: zipfile.ZipFile, corrupt: Callable[[str], ValueError]
+) -> dict[str, tuple[zipfile.ZipInfo, np.dtype, tuple[int, ...]]]:
+    """Each array of the ``.npz`` ``archive`` by name: its entry, dtype and shape.
+
+    Only the ``.npy`` headers are read, the first bytes of each entry, so this inflates a few
+    KB whatever the arrays declare. ``corrupt(why)`` is raised for an entry that is not an
+    array (or is one twice), an object array (a pickle), a compression Python's zipfile does
+    not inflate in bounded steps, or data of another size than the header declares.
+    """
+    headers: dict[str, tuple[zipfile.ZipInfo, np.dtype, tuple[int, ...]]] = {}
+    for info in archive.infolist():
+        name = info.filename
+        key = name.removesuffix(".npy")
+        if key == name or key in headers:
+            raise corrupt(f"entry {echo(name)} is not an array of its own")
+        if info.compress_type not in _NPZ_METHODS:
+            raise corrupt(f"{echo(key)} is neither stored nor deflated")
+        try:
+            with archive.open(info) as fh:
+                version = np.lib.format.read_magic(fh)
+                if version == (1, 0):
+                    shape, _, dtype = np.lib.format.read_array_header_1_0(fh)
+                elif version == (2, 0):
+                    shape, _, dtype = np.lib.format.read_array_header_2_0(fh)
+                else:  # 3.0 is for non-Latin-1 field names, which no buffer has
+                    raise ValueError(f"npy format {version}")
+                offset = fh.tell()
+        except Exception as exc:  # zip, encryption and header refusals alike
+            raise corrupt(f"{echo(key)}: {type(exc).__name__}: {echo(exc)}") from None
+        if dtype.hasobject:
+            raise corrupt(f"{echo(key)} is an object array, which only pickle can read")
+        nbytes = math.prod(shape) * dtype.itemsize
+        if info.file_size - offset != nbytes:
+            raise corrupt(
+                f"{echo(key)} holds {info.file_size - offset:,} bytes of data, its header "
+                f"declares {nbytes:,}"
+            )
+        headers[key] = (info, dtype, shape)
+    return headers
+
+
+def read_npz_array(archive: zipfile.ZipFile, info: zipfile.ZipInfo) -> np.ndarray:
+    """The array of entry ``info`` (checked by :func:`npz_headers`), without pickle."""
+    with archive.open(info) as fh:  # numpy reads a non-file in bounded chunks
+        return np.lib.format.read_array(fh, allow_pickle=False)
 
 
 def _arrays(buffer: Any) -> dict[str, np.ndarray]:
@@ -70,30 +137,113 @@ def save_buffer(buffer: Any, path: str | os.PathLike[str]) -> None:
         np.savez(fh, **arrays)  # type: ignore[arg-type]
 
 
-def load_buffer(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
+def load_buffer(path: str | os.PathLike[str], buffer: Any = None) -> dict[str, np.ndarray]:
     """The arrays of a buffer file written by :func:`save_buffer`, read as data only.
 
     ``FileNotFoundError`` if missing; ``ValueError`` naming the file if it is not one.
-    The arrays are checked against a buffer by :func:`restore_buffer`.
+    With ``buffer``, the fresh buffer they are to fill, each array's name, dtype and shape
+    are checked against it from the ``.npy`` headers before any array is unpacked, as
+    :func:`restore_buffer` checks them (which does so anyway, and checks the values).
     """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"replay buffer not found: {path}")
-    try:  # the unpacked size: a small compressed file may declare huge arrays
-        with zipfile.ZipFile(path) as archive:
-            unpacked = sum(info.file_size for info in archive.infolist())
-    except (zipfile.BadZipFile, OSError) as exc:
-        raise ValueError(f"replay buffer is corrupt: {path}: {echo(exc)}") from None
-    if unpacked > MAX_BUFFER_FILE_BYTES:
-        raise ValueError(f"replay buffer file is too large: {path} ({unpacked:,} bytes unpacked)")
+
+    def corrupt(why: str) -> ValueError:
+        return ValueError(f"replay buffer is corrupt: {path}: {why}")
+
     try:
-        with np.load(path, allow_pickle=False) as data:
-            arrays = {k: data[k] for k in data.files}
-    except Exception as exc:  # zip, format and pickle refusals alike
-        raise ValueError(f"replay buffer is corrupt: {path}: {echo(exc)}") from None
-    if str(arrays.get("format", "")) != BUFFER_FORMAT:
-        raise ValueError(f"replay buffer is corrupt: {path}: not a {BUFFER_FORMAT} file")
+        archive = zipfile.ZipFile(path)
+    except Exception as exc:  # not a zip, or a damaged one
+        raise corrupt(echo(exc)) from None
+    with archive:
+        headers = npz_headers(archive, corrupt)
+        # Declared by the headers, each checked against its entry's size: a small compressed
+        # file may declare huge arrays.
+        unpacked = sum(info.file_size for info, _, _ in headers.values())
+        if unpacked > MAX_BUFFER_FILE_BYTES:
+            raise ValueError(
+                f"replay buffer file is too large: {path} ({unpacked:,} bytes unpacked)"
+            )
+        arrays = {
+            key: _read(archive, info, path)
+            for key, (info, dtype, shape) in headers.items()
+            if key in _LABELS and shape == () and dtype.itemsize <= MAX_LABEL_BYTES
+        }
+        if str(arrays.get("format", "")) != BUFFER_FORMAT:
+            raise corrupt(f"not a {BUFFER_FORMAT} file")
+        if buffer is not None:
+            layout = {key: (dtype, shape) for key, (_, dtype, shape) in headers.items()}
+            _check_layout(buffer, arrays, layout, _misfit(path))
+        for key, (info, _, _) in headers.items():
+            if key not in arrays:
+                arrays[key] = _read(archive, info, path)
     return arrays
+
+
+def _read(archive: zipfile.ZipFile, info: zipfile.ZipInfo, path: Path) -> np.ndarray:
+    try:
+        return read_npz_array(archive, info)
+    except Exception as exc:  # zlib, CRC, truncation
+        raise ValueError(f"replay buffer is corrupt: {path}: {echo(exc)}") from None
+
+
+def _misfit(path: Path) -> Callable[[str], ValueError]:
+    def bad(why: str) -> ValueError:
+        return ValueError(f"replay buffer {path} does not fit this run: {why}")
+
+    return bad
+
+
+def _check_layout(
+    buffer: Any, labels: dict[str, np.ndarray], layout: _Layout, bad: Callable[[str], ValueError]
+) -> tuple[int, bool]:
+    """Refuse arrays that are not ``buffer``'s: another class, array set, dtype or shape (of
+    the filled rows). ``layout``: each array's dtype and shape; ``labels``: the arrays
+    ``class``, ``pos`` and ``full``. Returns ``(pos, full)``.
+
+    It reads no other array, so :func:`load_buffer` runs it on the ``.npy`` headers before
+    reading one, and :func:`restore_buffer` on what was read.
+    """
+    if str(labels.get("class", "")) != type(buffer).__name__:
+        raise bad(f"it is a {echo(labels.get('class'))}, the run uses {type(buffer).__name__}")
+    for key in _SCALARS:
+        if key not in layout or layout[key][1] != () or key not in labels:
+            raise bad(f"{key} is missing or not a scalar")
+    if layout["full"][0] != np.bool_ or layout["pos"][0].kind != "i":
+        raise bad("pos must be an int and full a bool")
+    pos, full = int(labels["pos"]), bool(labels["full"])
+    if not 0 <= pos < buffer.buffer_size:
+        raise bad(f"pos {pos} is outside the buffer of {buffer.buffer_size}")
+    rows = buffer.buffer_size if full else pos
+    expected: _Layout = {
+        name: (target.dtype, (rows, *target.shape[1:])) for name, target in _arrays(buffer).items()
+    }
+    expected.update(
+        {name: (getattr(buffer, name).dtype, getattr(buffer, name).shape)
+         for name in _WHOLE if hasattr(buffer, name)}
+    )  # fmt: skip
+    given = {k for k in layout if k not in ("format", "class", *_SCALARS)}
+    if given != set(expected):
+        raise bad(f"it holds {sorted(given)}, the buffer {sorted(expected)}")
+    for name, (dtype, shape) in expected.items():
+        if layout[name] != (dtype, shape):
+            raise bad(f"{name} is {layout[name][0]} {layout[name][1]}, expected {dtype} {shape}")
+    return pos, full
+
+
+def _observation_bounds(buffer: Any) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """``(low, high)`` of each observation array of ``buffer`` that a ``Box`` bounds."""
+    from gymnasium import spaces
+
+    space = buffer.observation_space
+    parts = space.spaces if isinstance(space, spaces.Dict) else {None: space}
+    bounds = {}
+    for key, part in parts.items():
+        if isinstance(part, spaces.Box):
+            for name in ("observations", "next_observations"):
+                bounds[name if key is None else f"{name}{_SEP}{key}"] = (part.low, part.high)
+    return bounds
 
 
 def _check_episodes(arrays: dict[str, np.ndarray], pos: int, full: bool, size: int,
@@ -124,39 +274,27 @@ def _check_episodes(arrays: dict[str, np.ndarray], pos: int, full: bool, size: i
 def restore_buffer(buffer: Any, arrays: dict[str, np.ndarray], path: Path) -> None:
     """Fill the fresh ``buffer`` with :func:`load_buffer`'s ``arrays``; ``ValueError`` if they
     are not this buffer's: another class, array set, dtype, shape or size, or bad values."""
-
-    def bad(why: str) -> ValueError:
-        return ValueError(f"replay buffer {path} does not fit this run: {why}")
-
-    if str(arrays.get("class", "")) != type(buffer).__name__:
-        raise bad(f"it is a {echo(arrays.get('class'))}, the run uses {type(buffer).__name__}")
-    for key in _SCALARS:
-        if key not in arrays or arrays[key].shape != ():
-            raise bad(f"{key} is missing or not a scalar")
-    if arrays["full"].dtype != np.bool_ or arrays["pos"].dtype.kind != "i":
-        raise bad("pos must be an int and full a bool")
-    pos, full = int(arrays["pos"]), bool(arrays["full"])
-    if not 0 <= pos < buffer.buffer_size:
-        raise bad(f"pos {pos} is outside the buffer of {buffer.buffer_size}")
+    bad = _misfit(path)
+    layout = {key: (a.dtype, a.shape) for key, a in arrays.items()}
+    pos, full = _check_layout(buffer, arrays, layout, bad)
     rows = buffer.buffer_size if full else pos
     targets = _arrays(buffer)
     whole = {name: getattr(buffer, name) for name in _WHOLE if hasattr(buffer, name)}
-    given = {k for k in arrays if k not in ("format", "class", *_SCALARS)}
-    if given != set(targets) | set(whole):
-        raise bad(f"it holds {sorted(given)}, the buffer {sorted(set(targets) | set(whole))}")
-    for name, target in whole.items():
-        if arrays[name].dtype != target.dtype or arrays[name].shape != target.shape:
-            raise bad(f"{name} is {arrays[name].dtype} {arrays[name].shape}, expected "
-                      f"{target.dtype} {target.shape}")  # fmt: skip
-    for name, target in targets.items():
+    for name in targets:
         a = arrays[name]
-        if a.dtype != target.dtype or a.shape != (rows, *target.shape[1:]):
-            raise bad(
-                f"{name} is {a.dtype} {a.shape}, expected {target.dtype} "
-                f"{(rows, *target.shape[1:])}"
-            )
         if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
             raise bad(f"{name} holds non-finite values")
+    # The env clips what it observes to its space: a value outside it is not one it gave.
+    for name, (low, high) in _observation_bounds(buffer).items():
+        if name in targets:
+            outside = (arrays[name] < low) | (arrays[name] > high)
+            if outside.any():  # the first one, found in place (argwhere lists them all)
+                at = tuple(int(i) for i in np.unravel_index(np.argmax(outside), outside.shape))
+                entry = at[2:]  # (row, env, *entry)
+                raise bad(  # numpy's str: the shortest that its dtype reads back
+                    f"{name} holds {arrays[name][at]!s} (row {at[0]}, entry {list(entry)}), "
+                    f"outside the observation space's [{low[entry]!s}, {high[entry]!s}]"
+                )
     for name in ("dones", "timeouts"):
         if name in arrays and not np.isin(arrays[name], (0.0, 1.0)).all():
             raise bad(f"{name} must be 0 or 1")

@@ -13,6 +13,10 @@ its ``data`` entry, so ``PPO.load`` of a crafted file runs the crafter's code, a
   ``torch.load(weights_only=True)`` entry by entry, never touching ``data`` (torch >= 2.10:
   older weights-only unpicklers had code-execution and memory-corruption flaws,
   CVE-2025-32434 and CVE-2026-24747);
+- what the file says of its own sizes is checked before anything is unpacked: the zip
+  entries, the records of the torch archive each ``.pth`` entry is (torch inflates those
+  itself, so a small file could otherwise unpack to gigabytes) against what the config's
+  network can hold (:func:`parameter_budget`), and the ``.npy`` headers of the statistics;
 - normalisation statistics are an ``.npz`` of plain arrays, read with ``allow_pickle=False``.
 
 A file without a manifest (an SB3 or rl-zoo model, or one saved before simplecar 0.2) or a
@@ -25,6 +29,8 @@ from __future__ import annotations
 import io
 import json
 import os
+import pickle
+import warnings
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from agents.atomic import atomic_open
+from agents.ppo.buffer_io import npz_headers, read_npz_array
 from agents.ppo.config import MAX_MODEL_BYTES, POLICY_CLASSES, TrainConfig, policy_class_name
 from simplecar_env.validate import echo
 
@@ -50,6 +57,7 @@ __all__ = [
     "load_policy",
     "load_stats",
     "new_vec_normalize",
+    "parameter_budget",
     "read_pickled_vecnormalize",
     "restore_stats",
     "save_model",
@@ -73,6 +81,9 @@ PARAMETER_ENTRIES = {
 }
 VARIABLES_ENTRY = "pytorch_variables"
 MAX_STATS_BYTES = 1 << 24
+# Python's zipfile reads these in bounded steps; bzip2 and LZMA it inflates a whole read at
+# once, however far, and neither SB3 nor torch writes them.
+ZIP_METHODS = (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED)
 TRUST_FLAG = "--trust-pickle"
 
 
@@ -136,7 +147,23 @@ def _open_archive(path: Path) -> zipfile.ZipFile:
             f"{path}: {len(entries)} entries, {total:,} bytes unpacked: not a model of this "
             f"project (at most {MAX_ENTRIES} entries and {MAX_ARCHIVE_BYTES:,} bytes)"
         )
+    odd = [info.filename for info in entries if info.compress_type not in ZIP_METHODS]
+    if odd:
+        archive.close()
+        raise ValueError(f"{path}: entry {echo(odd[0])} is neither stored nor deflated")
     return archive
+
+
+def _read_entry(archive: zipfile.ZipFile, name: str) -> bytes:
+    """Entry ``name``, inflating no more than the size its header gives.
+
+    ``archive.read`` inflates a read of the whole entry in one step, and only then cuts it to
+    that size: an entry whose header claims a few bytes could still unpack to gigabytes.
+    A bounded ``read(n)`` inflates at most about ``n`` bytes.
+    """
+    info = archive.getinfo(name)
+    with archive.open(info) as fh:
+        return fh.read(info.file_size)
 
 
 def _corrupt(path: Path, exc: BaseException) -> ValueError:
@@ -159,7 +186,7 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
         if archive.getinfo(MANIFEST).file_size > MAX_MANIFEST_BYTES:
             raise ValueError(f"{path}: {MANIFEST} is too large to be a manifest")
         try:
-            data = json.loads(archive.read(MANIFEST).decode("utf-8"))
+            data = json.loads(_read_entry(archive, MANIFEST).decode("utf-8"))
         except Exception as exc:  # zlib, encryption, deep nesting, bad UTF-8 or JSON alike
             raise _corrupt(path, exc) from None
     if not isinstance(data, dict) or data.get("format") != MODEL_FORMAT:
@@ -195,7 +222,7 @@ def archive_timesteps(path: str | os.PathLike[str]) -> int:
     path = Path(path)
     with _open_archive(path) as archive:
         try:
-            steps = json.loads(archive.read("data").decode("utf-8")).get("num_timesteps")
+            steps = json.loads(_read_entry(archive, "data").decode("utf-8")).get("num_timesteps")
         except Exception as exc:
             raise _corrupt(path, exc) from None
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
@@ -203,33 +230,55 @@ def archive_timesteps(path: str | os.PathLike[str]) -> int:
     return steps
 
 
+def parameter_budget(policy: Any) -> int:
+    """What the ``.pth`` entries of a model of ``policy``'s network unpack to at most, all
+    together [bytes].
+
+    They hold its weights once (``policy.pth``) and Adam's two moments of the trained ones (the
+    optimisers'): three times the weights, plus pickles, step counts and torch's small records
+    of a few hundred bytes per tensor. Twice that, 4 KiB per tensor and 1 MiB leave room for
+    any file this project writes, far below what a crafted record could inflate to.
+    """
+    state = policy.state_dict()
+    weights = sum(t.numel() * t.element_size() for t in state.values())
+    return 2 * 3 * weights + 4096 * len(state) + (1 << 20)
+
+
 def load_parameters(
-    path: str | os.PathLike[str], device: str = "cpu", algo: str = "ppo"
+    path: str | os.PathLike[str],
+    device: str = "cpu",
+    algo: str = "ppo",
+    *,
+    budget: int | None = None,
 ) -> dict[str, Any]:
     """The state dicts of the archive (``policy`` and the optimisers'), as weights only.
 
     For ``algo`` sac/tqc also ``pytorch_variables``, the entropy coefficient's tensor. Each
     ``.pth`` entry goes through ``torch.load(weights_only=True)``, whose unpickler builds
     tensors and plain containers and refuses everything else; the pickled ``data`` entry is
-    never read.
+    never read. ``budget``: what those entries may unpack to, together [bytes]
+    (:func:`parameter_budget` of the network they are for); by default that of the network its
+    manifest describes, or for a file without one the archive's cap.
     """
     import torch
 
     path = Path(path)
+    if budget is None:
+        try:
+            budget = parameter_budget(build_policy(load_manifest(path).config))
+        except UntrustedFileError:  # an old-format file, loaded under trust_pickle
+            budget = MAX_ARCHIVE_BYTES
     params: dict[str, Any] = {}
     wanted = PARAMETER_ENTRIES[algo] + ((VARIABLES_ENTRY,) if algo != "ppo" else ())
+    left = budget
     with _open_archive(path) as archive:
         for name in archive.namelist():
             stem, suffix = os.path.splitext(name)
             if suffix != ".pth" or stem not in wanted:
                 continue
-            try:
-                blob = io.BytesIO(archive.read(name))
-                params[stem] = torch.load(blob, map_location=device, weights_only=True)
-            except Exception as exc:  # torch refuses a pickle that is not plain weights
-                raise ValueError(
-                    f"PPO model file could not be read: {path}: {name}: {echo(exc)}"
-                ) from None
+            blob = _torch_archive(path, archive, name, left)
+            left -= blob.unpacked
+            params[stem] = _load_weights(path, name, blob.data, device)
     if not isinstance(params.get("policy"), dict):
         raise ValueError(f"PPO model file has no policy parameters: {path}")
     variables = params.get(VARIABLES_ENTRY, {})
@@ -239,6 +288,98 @@ def load_parameters(
     ):
         raise ValueError(f"{path}: {VARIABLES_ENTRY} must hold finite tensors")
     return params
+
+
+@dataclass(frozen=True)
+class _TorchArchive:
+    data: io.BytesIO  # the records, stored: nothing left for torch to inflate
+    unpacked: int  # their size [bytes]
+
+
+def _torch_archive(path: Path, archive: zipfile.ZipFile, name: str, budget: int) -> _TorchArchive:
+    """Entry ``name``, a torch archive, with every record checked and unpacked here.
+
+    A ``.pth`` is itself a zip whose records torch inflates, each to the size its header gives,
+    so the outer archive's sizes say nothing of them. The headers' sizes are summed and held
+    to ``budget`` before a byte is inflated; then each record is inflated by a read bounded by
+    its header (a stream longer than its header is cut there) and written into a new archive,
+    stored: torch reads only what was checked here, never its own reading of the headers.
+    """
+
+    def refuse(why: str) -> ValueError:
+        return ValueError(f"PPO model file could not be read: {path}: {name}: {why}")
+
+    def over(what: str, size: int) -> ValueError:
+        return refuse(
+            f"{what} to {size:,} bytes, more than the {budget:,} bytes left of what "
+            "the parameters of the config's network can take"
+        )
+
+    size = archive.getinfo(name).file_size
+    if size > budget:
+        raise over("the entry unpacks", size)
+    try:
+        nested = zipfile.ZipFile(io.BytesIO(_read_entry(archive, name)))
+    except zipfile.BadZipFile:
+        raise refuse("not a torch archive (torch.save writes a zip)") from None
+    except Exception as exc:  # zlib, CRC, encryption, truncation of the outer entry
+        raise refuse(f"{type(exc).__name__}: {echo(exc)}") from None
+    with nested:
+        records = nested.infolist()
+        names = [info.filename for info in records]
+        if len(set(names)) != len(names):  # torch would read one, this check maybe another
+            raise refuse("a record name appears twice")
+        for info in records:
+            if info.compress_type not in ZIP_METHODS:
+                raise refuse(f"record {echo(info.filename)} is neither stored nor deflated")
+            if info.file_size > budget:
+                raise over(f"record {echo(info.filename)} unpacks", info.file_size)
+        unpacked = sum(info.file_size for info in records)
+        if unpacked > budget:
+            raise over(f"its {len(records)} records unpack", unpacked)
+        out = io.BytesIO()
+        try:
+            with zipfile.ZipFile(out, "w", zipfile.ZIP_STORED) as clean:
+                for info in records:
+                    with nested.open(info) as fh:
+                        data = fh.read(info.file_size)
+                    if len(data) != info.file_size:
+                        raise EOFError(f"record {info.filename} is cut short")
+                    clean.writestr(info.filename, data)
+        except Exception as exc:  # zlib, CRC, encryption, a record cut short
+            raise refuse(f"{type(exc).__name__}: {echo(exc)}") from None
+    out.seek(0)
+    return _TorchArchive(out, unpacked)
+
+
+def _load_weights(path: Path, name: str, data: io.BytesIO, device: str) -> Any:
+    """``torch.load(weights_only=True)`` of entry ``name``; a one-line ``ValueError`` if torch
+    refuses it.
+
+    Torch warns before it refuses some pickles (a protocol it does not expect): the refusal
+    is the message, so its warnings are not shown, and of its long refusal only the lines
+    that say what it found are kept.
+    """
+    import torch
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return torch.load(data, map_location=device, weights_only=True)
+    except pickle.UnpicklingError as exc:  # a pickle that is not plain weights
+        said = [line.strip() for line in str(exc).splitlines()]
+        said = [
+            line.split("WeightsUnpickler error:")[-1].strip()
+            for line in said
+            if not line.startswith(("Weights only load failed", "Check the documentation"))
+        ]
+        detail = " ".join(line for line in said if line) or str(exc)
+        raise ValueError(
+            f"PPO model file could not be read: {path}: {name}: it holds more than weights, "
+            f"torch's weights-only loader refused it: {echo(detail)}"
+        ) from None
+    except Exception as exc:  # records that do not match their tensors, a damaged pickle
+        raise ValueError(f"PPO model file could not be read: {path}: {name}: {echo(exc)}") from None
 
 
 def build_policy(config: TrainConfig, device: str = "cpu") -> Any:
@@ -279,7 +420,8 @@ def load_policy(path: str | os.PathLike[str], device: str = "cpu") -> tuple[Any,
     """The trained policy network of model file ``path`` and its manifest, as data only."""
     manifest = load_manifest(path)
     policy = build_policy(manifest.config, device)
-    fit_parameters(policy, load_parameters(path, device, manifest.config.algo), Path(path))
+    params = load_parameters(path, device, manifest.config.algo, budget=parameter_budget(policy))
+    fit_parameters(policy, params, Path(path))
     policy.set_training_mode(False)
     return policy, manifest
 
@@ -342,14 +484,27 @@ def load_stats(path: str | os.PathLike[str], obs_dim: int | None = None) -> dict
         raise FileNotFoundError(f"normalisation statistics not found: {path}")
     if path.stat().st_size > MAX_STATS_BYTES:
         raise ValueError(f"normalisation statistics file is too large: {path}")
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            stats = {k: data[k] for k in data.files}
-    except Exception as exc:  # zip, format and pickle refusals alike
-        raise ValueError(f"normalisation statistics are corrupt: {path}: {echo(exc)}") from None
 
     def bad(why: str) -> ValueError:
         return ValueError(f"normalisation statistics are corrupt: {path}: {why}")
+
+    try:
+        archive = zipfile.ZipFile(path)
+    except Exception as exc:  # not a zip, or a damaged one
+        raise bad(echo(exc)) from None
+    with archive:
+        # What the .npy headers declare, before any array is unpacked: a compressed file under
+        # the cap could otherwise unpack to a thousand times more.
+        headers = npz_headers(archive, bad)
+        unpacked = sum(info.file_size for info, _, _ in headers.values())
+        if unpacked > MAX_STATS_BYTES:
+            raise ValueError(
+                f"normalisation statistics file is too large: {path} ({unpacked:,} bytes unpacked)"
+            )
+        try:
+            stats = {key: read_npz_array(archive, info) for key, (info, _, _) in headers.items()}
+        except Exception as exc:  # zlib, CRC, truncation
+            raise bad(echo(exc)) from None
 
     if str(stats.get("format", "")) != STATS_FORMAT:
         raise bad(f"not a {STATS_FORMAT} file")

@@ -37,6 +37,7 @@ from agents.ppo.model_io import (
     load_parameters,
     load_stats,
     new_vec_normalize,
+    parameter_budget,
     read_pickled_vecnormalize,
     restore_stats,
     untrusted,
@@ -136,13 +137,17 @@ def _read_checkpoint(checkpoint: Checkpoint, cfg: TrainConfig, trust_pickle: boo
         check_same_run(manifest.config, cfg, where=f"checkpoint {checkpoint.model.name}")
     if steps != checkpoint.timesteps:
         raise ValueError(f"{checkpoint.model}: it says {steps} timesteps, its name otherwise")
-    params = load_parameters(checkpoint.model, cfg.device, cfg.algo)
-    fit_parameters(build_policy(cfg, cfg.device), params, checkpoint.model)
+    policy = build_policy(cfg, cfg.device)  # what the file's parameters may unpack to
+    params = load_parameters(
+        checkpoint.model, cfg.device, cfg.algo, budget=parameter_budget(policy)
+    )
+    fit_parameters(policy, params, checkpoint.model)
     buffer = None
     if cfg.algo in OFF_POLICY:  # a checkpoint without its replay buffer cannot go on exactly
         _check_variables(params.get(VARIABLES_ENTRY, {}), cfg, checkpoint.model)
-        buffer = new_buffer(cfg)
-        restore_buffer(buffer, load_buffer(checkpoint.replay_buffer), checkpoint.replay_buffer)
+        buffer = new_buffer(cfg)  # the headers are checked against it before a row is read
+        arrays = load_buffer(checkpoint.replay_buffer, buffer)
+        restore_buffer(buffer, arrays, checkpoint.replay_buffer)
     stats: Any = None
     if cfg.normalize:
         legacy = vecnormalize_path(checkpoint.model, LEGACY_STATS_SUFFIX)

@@ -1,0 +1,303 @@
+"""What a model file may cost to load: its nested torch archives are held to the config's
+network before torch inflates them, an entry inflates no further than its header says, and
+a pickle in the parameters is refused in one line. The crafted files are real zips, written
+byte by byte so that their headers say what a crafter wants."""
+
+from __future__ import annotations
+
+import io
+import os
+import re
+import resource
+import shutil
+import struct
+import warnings
+import zipfile
+import zlib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agents import cli
+from agents.ppo.inference import PPOPolicy
+from agents.ppo.model_io import build_policy, load_manifest, parameter_budget
+
+ROOT = Path(__file__).resolve().parents[2]
+PRETRAINED = ROOT / "agents" / "pretrained"
+MiB = 1 << 20
+GiB = 1 << 30
+# Refusing a crafted file, or loading one whose header is honest, costs about a MiB; what the
+# files below would unpack to is 1 to 3 GiB.
+MAX_GROWTH = 64 * MiB
+
+
+def zeros_deflated(size: int) -> bytes:
+    """A raw deflate stream of ``size`` zero bytes (whole MiB), built in a few KB of work.
+
+    A full flush resets the compressor, so the block that one MiB of zeros compresses to may
+    be repeated; a final empty block ends the stream.
+    """
+    c = zlib.compressobj(9, zlib.DEFLATED, -15)
+    block = c.compress(bytes(MiB)) + c.flush(zlib.Z_FULL_FLUSH)
+    return block * (size // MiB) + zlib.compressobj(9, zlib.DEFLATED, -15).flush()
+
+
+def deflated(data: bytes) -> bytes:
+    """``data`` as a raw deflate stream that has not ended yet (a full flush, no final block)."""
+    c = zlib.compressobj(9, zlib.DEFLATED, -15)
+    return c.compress(data) + c.flush(zlib.Z_FULL_FLUSH)
+
+
+LOCAL = struct.Struct("<4s5H3L2H")  # a local file header, before the name
+CENTRAL = struct.Struct("<4s6H3L5H2L")  # a central directory record, before the name
+END = struct.Struct("<4s4H2LH")  # the end of the central directory
+DOS_DATE = 0x21  # 1980-01-01
+
+
+def raw_zip(entries: list[tuple[str, int, bytes, int, int]]) -> bytes:
+    """A zip of ``(name, method, data as written, size given, crc given)``: the headers say
+    what they are told, whatever the data inflates to."""
+    out, central = bytearray(), bytearray()
+    for name, method, data, size, crc in entries:
+        encoded, offset = name.encode(), len(out)
+        sizes = (crc, len(data), size, len(encoded))
+        out += LOCAL.pack(b"PK\x03\x04", 20, 0, method, 0, DOS_DATE, *sizes, 0) + encoded + data
+        central += CENTRAL.pack(b"PK\x01\x02", 20, 20, 0, method, 0, DOS_DATE, *sizes,
+                                0, 0, 0, 0, 0, offset) + encoded  # fmt: skip
+    n = len(entries)
+    return bytes(out + central + END.pack(b"PK\x05\x06", 0, 0, n, n, len(central), len(out), 0))
+
+
+def stored(name: str, data: bytes) -> tuple[str, int, bytes, int, int]:
+    return name, zipfile.ZIP_STORED, data, len(data), zlib.crc32(data)
+
+
+def entries_of(path: Path) -> dict[str, bytes]:
+    with zipfile.ZipFile(path) as archive:
+        return {name: archive.read(name) for name in archive.namelist()}
+
+
+def model_folder(tmp_path: Path, model: bytes) -> Path:
+    """The shipped PPO model's folder with ``model`` as its ``model.zip``."""
+    folder = tmp_path / "model"
+    folder.mkdir()
+    for name in ("config.yaml", "command.txt"):
+        shutil.copy(PRETRAINED / name, folder / name)
+    (folder / "model.zip").write_bytes(model)
+    return folder
+
+
+def peak_growth(action) -> tuple[int, object]:
+    """How far the resident memory's peak rises while ``action()`` runs [bytes], and what it
+    returned or raised. Linux resets the peak (VmHWM) on request; elsewhere the process's
+    peak so far is the baseline, which only hides growth below it."""
+
+    def peak() -> int:
+        try:
+            status = Path("/proc/self/status").read_text()
+            return int(re.search(r"VmHWM:\s+(\d+) kB", status)[1]) * 1024
+        except (OSError, TypeError):
+            return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+    def current() -> int:
+        try:
+            return (
+                int(re.search(r"VmRSS:\s+(\d+) kB", Path("/proc/self/status").read_text())[1])
+                * 1024
+            )
+        except (OSError, TypeError):
+            return peak()
+
+    try:
+        Path("/proc/self/clear_refs").write_text("5")  # the peak is now what is resident
+    except OSError:
+        pass
+    before = current()
+    try:
+        result: object = action()
+    except Exception as exc:  # noqa: BLE001 - the caller asserts what it was
+        result = exc
+    return peak() - before, result
+
+
+@pytest.fixture(scope="module")
+def shipped() -> dict[str, bytes]:
+    """The shipped PPO model's entries, loaded once first: torch and SB3 are imported before
+    any peak is measured."""
+    PPOPolicy.load(PRETRAINED)
+    return entries_of(PRETRAINED / "model.zip")
+
+
+def nested_records(blob: bytes) -> list[tuple[str, bytes]]:
+    with zipfile.ZipFile(io.BytesIO(blob)) as nested:
+        return [(info.filename, nested.read(info)) for info in nested.infolist()]
+
+
+def outer_zip(entries: dict[str, bytes], policy: tuple[str, int, bytes, int, int]) -> bytes:
+    """The shipped model's entries, stored, with ``policy`` as its ``policy.pth``."""
+    return raw_zip([policy if n == "policy.pth" else stored(n, c) for n, c in entries.items()])
+
+
+# ---------------------------------------------------------------------------------------
+# A torch archive inside an entry: its records' sizes, from their headers
+
+
+@pytest.mark.parametrize(
+    ("record_size", "refusal"),
+    [
+        (GiB, r"record 'archive/data/6' unpacks to 1,073,741,824 bytes"),  # 1.1 MB file
+        (3 * GiB, r"the entry unpacks to 3,\d{3},\d{3} bytes"),  # its nested archive, 3 MB
+    ],
+    ids=["record-1GiB", "entry-3GiB"],
+)
+def test_a_nested_record_that_unpacks_to_gigabytes_is_refused_from_its_header(
+    tmp_path, shipped, record_size, refusal
+):
+    # policy.pth's 16 KB weight record as a deflated stream of zeros, its header honest.
+    records = [
+        (name, zipfile.ZIP_DEFLATED, zeros_deflated(record_size), record_size, 0)
+        if name.endswith("/data/6")
+        else stored(name, data)
+        for name, data in nested_records(shipped["policy.pth"])
+    ]
+    nested = raw_zip(records)
+    policy = ("policy.pth", zipfile.ZIP_DEFLATED, zlib.compress(nested, 9)[2:-4], len(nested),
+              zlib.crc32(nested))  # fmt: skip
+    folder = model_folder(tmp_path, outer_zip(shipped, policy))
+    assert (folder / "model.zip").stat().st_size < 4 * MiB
+    growth, result = peak_growth(lambda: PPOPolicy.load(folder))
+    assert isinstance(result, ValueError), result
+    assert growth < MAX_GROWTH, f"{growth / MiB:.0f} MiB before the refusal"
+    message = str(result)
+    assert "\n" not in message and str(folder / "model.zip") in message and "policy.pth" in message
+    assert re.search(refusal, message), message
+    assert "the parameters of the config's network can take" in message
+
+
+def test_records_that_together_exceed_the_network_are_refused(tmp_path, shipped):
+    # Each record alone within what the network may take, all of them not.
+    budget = parameter_budget(build_policy(load_manifest(PRETRAINED / "model.zip").config))
+    each = (budget // 3 // MiB + 1) * MiB
+    records = [stored(n, d) for n, d in nested_records(shipped["policy.pth"])]
+    records += [(f"archive/extra/{i}", zipfile.ZIP_DEFLATED, zeros_deflated(each), each, 0)
+                for i in range(3)]  # fmt: skip
+    folder = model_folder(tmp_path, outer_zip(shipped, stored("policy.pth", raw_zip(records))))
+    with pytest.raises(ValueError, match=r"policy\.pth: its 25 records unpack to [\d,]+ bytes"):
+        PPOPolicy.load(folder)
+
+
+def test_an_entry_inflates_no_further_than_its_header_says(tmp_path, shipped):
+    # policy.pth's header gives its true size and CRC, its stream goes on for a GiB of zeros:
+    # what the header describes is the file, and reading it costs no more than that.
+    nested = shipped["policy.pth"]
+    stream = deflated(nested) + zeros_deflated(GiB)
+    policy = ("policy.pth", zipfile.ZIP_DEFLATED, stream, len(nested), zlib.crc32(nested))
+    folder = model_folder(tmp_path, outer_zip(shipped, policy))
+    growth, result = peak_growth(lambda: PPOPolicy.load(folder))
+    assert isinstance(result, PPOPolicy), result
+    assert growth < MAX_GROWTH, f"{growth / MiB:.0f} MiB to read a {len(nested):,}-byte entry"
+    obs = np.random.default_rng(0).normal(0, 50, (64, 8)).astype(np.float32)
+    assert np.array_equal(result.predict(obs)[0], PPOPolicy.load(PRETRAINED).predict(obs)[0])
+
+
+def test_honestly_deflated_records_still_load_the_same_weights(tmp_path, shipped):
+    entries = dict(shipped)
+    for name in ("policy.pth", "policy.optimizer.pth"):
+        out = io.BytesIO()
+        with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as nested:
+            for record, data in nested_records(shipped[name]):
+                nested.writestr(record, data)
+        entries[name] = out.getvalue()
+    out = io.BytesIO()
+    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as archive:
+        for name, content in entries.items():
+            archive.writestr(name, content)
+    folder = model_folder(tmp_path, out.getvalue())
+    ours, theirs = PPOPolicy.load(folder).policy.state_dict(), PPOPolicy.load(PRETRAINED).policy
+    assert all(np.array_equal(v.numpy(), theirs.state_dict()[k].numpy()) for k, v in ours.items())
+
+
+def test_every_shipped_model_fits_well_inside_its_networks_budget():
+    for path in sorted(PRETRAINED.rglob("model.zip")):
+        config = load_manifest(path).config
+        unpacked = 0
+        with zipfile.ZipFile(path) as archive:
+            for name in archive.namelist():
+                if name.endswith(".pth"):
+                    with zipfile.ZipFile(io.BytesIO(archive.read(name))) as nested:
+                        unpacked += sum(info.file_size for info in nested.infolist())
+        assert 1.5 * unpacked < parameter_budget(build_policy(config)), path
+        PPOPolicy.load(path.parent)
+
+
+# ---------------------------------------------------------------------------------------
+# A pickle in the parameters: one line, no torch warning first
+
+
+class Payload:
+    """Pickled, it creates ``marker`` when unpickled: proof that loading ran code."""
+
+    def __init__(self, marker: Path) -> None:
+        self.marker = str(marker)
+
+    def __reduce__(self):
+        return (os.mkdir, (self.marker,))
+
+
+def test_a_pickle_in_the_parameters_is_refused_in_one_line_without_torchs_warning(
+    tmp_path, shipped, capsys
+):
+    import torch
+
+    marker = tmp_path / "pwned"
+    blob = io.BytesIO()
+    # Protocol 4: torch warns that it did not expect it, then refuses the payload.
+    torch.save({"weight": Payload(marker)}, blob, pickle_protocol=4)
+    entries = {**shipped, "policy.pth": blob.getvalue()}
+    folder = model_folder(tmp_path, raw_zip([stored(n, c) for n, c in entries.items()]))
+    out = tmp_path / "out"
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        code = cli.main(["compare", "--policy", f"ppo:{folder}", "--episodes", "1", "--out",
+                         str(out), "--no-plots", "--no-gif"])  # fmt: skip
+    assert code == 2
+    assert [str(w.message) for w in caught] == []
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert err[0].startswith("simplecar compare: error: PPO model file could not be read: ")
+    assert "model.zip: policy.pth: it holds more than weights" in err[0]
+    assert "posix.mkdir" in err[0] or "Unsupported" in err[0]
+    assert not marker.exists()
+
+
+# ---------------------------------------------------------------------------------------
+# Normalisation statistics: the .npy headers first
+
+
+def npy_bytes(array: np.ndarray) -> bytes:
+    out = io.BytesIO()
+    np.save(out, array)
+    return out.getvalue()
+
+
+def test_statistics_declaring_a_gigabyte_are_refused_from_their_headers(tmp_path, shipped):
+    from agents.ppo.model_io import STATS_FORMAT, load_stats
+
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        header, {"descr": "<f8", "fortran_order": False, "shape": (GiB // 8,)}
+    )
+    head = header.getvalue()
+    path = tmp_path / "vecnormalize.npz"
+    path.write_bytes(raw_zip([
+        stored("format.npy", npy_bytes(np.array(STATS_FORMAT))),
+        ("obs_mean.npy", zipfile.ZIP_DEFLATED, deflated(head) + zeros_deflated(GiB),
+         len(head) + GiB, 0),
+    ]))  # fmt: skip
+    assert path.stat().st_size < 2 * MiB  # far under the file's cap
+    growth, result = peak_growth(lambda: load_stats(path))
+    assert isinstance(result, ValueError), result
+    assert growth < MAX_GROWTH, f"{growth / MiB:.0f} MiB before the refusal"
+    too_large = rf"normalisation statistics file is too large: {re.escape(str(path))} "
+    assert re.fullmatch(too_large + r"\(1,073,7\d\d,\d{3} bytes unpacked\)", str(result)), result
