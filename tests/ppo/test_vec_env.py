@@ -103,3 +103,42 @@ def test_set_attr_and_env_method_refuse_indices_naming_only_some_envs():
     env.set_attr("max_episode_steps", 5, indices=[2, 0, 1])
     assert env.get_attr("max_episode_steps", indices=[1]) == [5]
     assert len(env.env_method("reset", seed=0, indices=range(3))) == 3
+
+
+SPAWNED = """
+import sys
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import SubprocVecEnv
+
+if __name__ == "__main__":
+    env_id = sys.argv[1]
+    env = make_vec_env(env_id, n_envs=2, vec_env_cls=SubprocVecEnv,
+                       vec_env_kwargs={"start_method": sys.argv[2]})
+    obs = env.reset()
+    print("ok", obs.shape)
+    env.close()
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("start_method", ["spawn", "forkserver"])
+def test_subproc_vec_env_needs_the_module_in_the_id_as_the_readme_says(tmp_path, start_method):
+    """Gymnasium's rule for a third-party env: a fresh worker process knows only the ids of
+    the modules it imports, so ``SimpleCar-v0`` fails there and ``simplecar_env:SimpleCar-v0``
+    (the README's form) works."""
+    import os
+    import subprocess
+    import sys
+
+    script = tmp_path / "spawned.py"
+    script.write_text(SPAWNED)
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+
+    def run(env_id):
+        return subprocess.run([sys.executable, str(script), env_id, start_method], cwd=tmp_path,
+                              env=env, capture_output=True, text=True, timeout=300)  # fmt: skip
+
+    works = run("simplecar_env:SimpleCar-v0")
+    assert works.returncode == 0 and "ok (2, 8)" in works.stdout, works.stderr[-2000:]
+    fails = run("SimpleCar-v0")
+    assert fails.returncode != 0 and "NameNotFound" in fails.stderr
