@@ -72,14 +72,18 @@ def test_trust_pickle_is_a_flag_that_reaches_the_model_loader(
     model = tmp_path / "model.zip"
     model.write_bytes(b"")
 
-    real_load = PolicySpec.load
+    real_check, real_load = PolicySpec.check, PolicySpec.load
 
-    def load(self, config=None, *, trust_pickle=False):
-        if self.kind == "controller":  # compare's baseline, loaded first
-            return real_load(self, config, trust_pickle=trust_pickle)
-        raise ValueError(f"load {self.target} trust_pickle={trust_pickle}")  # stop right here
+    def stop(real):  # the model's check (its manifest) comes first, then its load
+        def spy(self, config=None, *, trust_pickle=False):
+            if self.kind == "controller":  # compare's baseline
+                return real(self, config, trust_pickle=trust_pickle)
+            raise ValueError(f"load {self.target} trust_pickle={trust_pickle}")  # stop here
 
-    monkeypatch.setattr(PolicySpec, "load", load)
+        return spy
+
+    monkeypatch.setattr(PolicySpec, "check", stop(real_check))
+    monkeypatch.setattr(PolicySpec, "load", stop(real_load))
     out = tmp_path / ("out" if command == "compare" else "out.gif")
     argv = [command, "--policy", f"ppo:{model}", "--out", str(out)]
     assert cli.main(argv + (["--trust-pickle"] if trusted else [])) == 2
