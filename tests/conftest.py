@@ -11,6 +11,25 @@ import pytest  # noqa: E402
 from ci_skips import pytest_make_collect_report, pytest_runtest_makereport  # noqa: E402, F401
 
 
+@pytest.fixture(autouse=True)
+def _gymnasium_time_limit_unpatched():
+    """Undo what importing rl_zoo3 does to Gymnasium: it swaps in a TimeLimit that adds
+    ``TimeLimit.truncated`` to every env's info, for the rest of the process. A test that
+    imports it would change every later test's infos (the order depends on the scheduler)."""
+    import gymnasium.envs.registration as registration
+    import gymnasium.wrappers as wrappers
+    import gymnasium.wrappers.common as common
+
+    missing = object()
+    saved = [(m, m.__dict__.get("TimeLimit", missing)) for m in (wrappers, common, registration)]
+    yield
+    for module, value in saved:
+        if value is missing:
+            module.__dict__.pop("TimeLimit", None)
+        else:
+            module.TimeLimit = value
+
+
 @pytest.fixture(scope="session")
 def tiny_ppo(tmp_path_factory):
     """An untrained PPO model with VecNormalize statistics beside it, as training saves them."""

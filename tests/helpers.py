@@ -48,3 +48,14 @@ def assert_seeded_episodes(result, episodes, task=None):
         ended |= result.collision
     assert ended.all(), result.steps
     assert np.all((result.steps >= 1) & (result.steps <= limit)), result.steps
+
+
+def require_installed(module):
+    """Skip (a failure under CI: tests/ci_skips.py) unless ``module`` is installed, without
+    importing it in this process (rl_zoo3's import patches Gymnasium for good)."""
+    import importlib.util
+
+    import pytest
+
+    if importlib.util.find_spec(module) is None:
+        pytest.skip(f"could not import {module!r}: it is not installed")

@@ -1,5 +1,7 @@
 """The CI hook: under ``CI=true`` a skip fails, unless it says it is not for CI."""
 
+from pathlib import Path
+
 import pytest
 
 pytest_plugins = ["pytester"]
@@ -47,6 +49,7 @@ def test_skips_fail_under_ci_and_stay_skips_outside(pytester, monkeypatch, ci):
         monkeypatch.delenv("CI", raising=False)
     else:
         monkeypatch.setenv("CI", ci)
+    monkeypatch.setenv("PYTHONPATH", str(Path(__file__).parent))  # where ci_skips.py is
     pytester.makepyfile(test_cases=CASES, test_module_skip=MODULE_SKIP)
     result = pytester.runpytest_subprocess(
         "-p", "ci_skips", "-p", "no:cacheprovider", "--continue-on-collection-errors"

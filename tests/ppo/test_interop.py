@@ -20,6 +20,7 @@ from pathlib import Path
 import pytest
 import yaml
 from ci_skips import NOT_IN_CI
+from helpers import require_installed
 
 ROOT = Path(__file__).resolve().parents[2]
 README = (ROOT / "README.md").read_text()
@@ -161,7 +162,7 @@ def test_the_zoo_module_is_light_and_a_trial_collects_at_most_32k_steps():
 
 @pytest.mark.slow
 def test_rl_zoo_train_enjoy_and_record_video_run_from_any_folder(tmp_path):
-    pytest.importorskip("rl_zoo3")
+    require_installed("rl_zoo3")  # not imported here: it patches Gymnasium's TimeLimit
     # Two rollouts of 8 × 64, no evaluation: the README's command, short.
     run([*zoo_command("train"), "-n", "1024", "--seed", "0", "--eval-freq", "-1",
          "--hyperparams", "n_steps:64"], tmp_path)  # fmt: skip
@@ -187,7 +188,7 @@ def test_rl_zoo_train_enjoy_and_record_video_run_from_any_folder(tmp_path):
 @pytest.mark.slow
 def test_rl_zoo_optimize_runs_a_trial_from_the_zoo_entry(tmp_path):
     optuna = pytest.importorskip("optuna")
-    pytest.importorskip("rl_zoo3")
+    require_installed("rl_zoo3")  # not imported here: it patches Gymnasium's TimeLimit
     # rl-zoo's sampler may draw 4096 steps per env and batches of 4 (minutes of updates), so the
     # test queues a small trial in the study first; rl-zoo runs queued trials before sampling.
     storage = str(tmp_path / "study.log")

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 import torch as th
 import yaml
-from helpers import assert_seeded_episodes
+from helpers import assert_seeded_episodes, require_installed
 
 import simplecar_env  # noqa: F401  (registers the envs)
 from agents import cli
@@ -519,7 +519,7 @@ def test_rl_zoo_files_are_the_modules_and_the_configs(algo, module):
 @pytest.mark.slow
 @pytest.mark.parametrize(("algo", "module"), [("sac", "rl_zoo"), ("tqc", "rl_zoo_tqc")])
 def test_rl_zoo_trains_the_her_entries(tmp_path, algo, module):
-    pytest.importorskip("rl_zoo3")
+    require_installed("rl_zoo3")  # not imported here: it patches Gymnasium's TimeLimit
     command = [
         sys.executable, "-m", "rl_zoo3.train", "--algo", algo, "--env", GOAL,
         "--gym-packages", "simplecar_env", "--conf-file", f"agents.ppo.{module}",

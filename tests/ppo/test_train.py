@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from helpers import assert_seeded_episodes
+from helpers import assert_seeded_episodes, require_installed
 
 from agents import cli
 from agents.atomic import atomic_open
@@ -447,7 +447,7 @@ def test_sigkill_loses_at_most_one_checkpoint_interval(tmp_path):
 
 @pytest.mark.slow
 def test_rl_zoo_trains_the_zoo_config(tmp_path):
-    pytest.importorskip("rl_zoo3")
+    require_installed("rl_zoo3")  # not imported here: it patches Gymnasium's TimeLimit
     # The YAML copy, passed by path from outside the checkout: one rollout of 8 × 64.
     command = [
         sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "SimpleCar-v0",
