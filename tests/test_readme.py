@@ -24,5 +24,6 @@ def test_ci_runs_the_readme_test_command_and_the_main_command_is_compare():
     assert "<!-- test-command -->" in ci and "<!-- test-command -->" in README
     test_cmd = README.split("<!-- test-command -->", 1)[1].split("\n")[2]
     main_cmd = README.split("<!-- main-command -->", 1)[1].split("\n")[2]
-    assert test_cmd.endswith("python -m pytest -q") and 'pip install -q -e ".[dev]"' in test_cmd
+    assert test_cmd.endswith("python -m pytest -q -n 2 --dist loadfile")
+    assert 'pip install -q -e ".[dev]"' in test_cmd
     assert main_cmd.endswith("simplecar compare") and "torch==2.13.0" in main_cmd
