@@ -10,6 +10,9 @@ import pytest  # noqa: E402
 # Under CI=true a skip is a failure (tests/ci_skips.py says why); its hooks, registered here.
 from ci_skips import pytest_make_collect_report, pytest_runtest_makereport  # noqa: E402, F401
 
+# The summary names tests over 3 s without the slow marker (tests/slow_marker.py).
+from slow_marker import pytest_runtest_logreport, pytest_terminal_summary  # noqa: E402, F401
+
 
 @pytest.fixture(autouse=True)
 def _gymnasium_time_limit_unpatched():

@@ -150,6 +150,7 @@ def test_cli_reports_bad_input(tmp_path, capsys, extra, message):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_python_dash_m_runs_from_another_cwd(tmp_path):
     out = tmp_path / "resp.png"
     proc = subprocess.run(

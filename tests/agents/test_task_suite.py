@@ -112,6 +112,7 @@ def test_specs_and_models_belong_to_their_task(tiny_ppo):
         spec.load()
 
 
+@pytest.mark.slow
 def test_benchmark_writes_every_tasks_compare_summary_and_the_table(tmp_path):
     out = tmp_path / "bench"
     with warnings.catch_warnings():
@@ -135,6 +136,7 @@ def test_benchmark_writes_every_tasks_compare_summary_and_the_table(tmp_path):
         BenchmarkConfig(tasks=("CartPole-v1",))
 
 
+@pytest.mark.slow
 def test_compare_and_record_take_a_task_on_the_command_line(tmp_path, capsys):
     from agents import cli
 

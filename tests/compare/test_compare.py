@@ -293,6 +293,7 @@ def test_policy_and_paired_metrics_on_known_numbers():
         paired_metrics(other, base)
 
 
+@pytest.mark.slow
 def test_python_dash_m_runs_a_comparison(tmp_path):
     proc = subprocess.run(
         [sys.executable, "-m", "agents.compare", "--episodes", "5", "--policy", "controller:tuned",

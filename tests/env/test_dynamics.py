@@ -126,6 +126,7 @@ def test_params_are_frozen():
         CarParams().mass = 2.0  # type: ignore[misc]
 
 
+@pytest.mark.slow
 def test_large_batches_take_the_parallel_path_with_identical_results():
     from simplecar_env.dynamics import PARALLEL_MIN_CARS
 

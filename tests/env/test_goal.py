@@ -60,6 +60,7 @@ def test_both_checkers_are_silent(env_id):
     assert list(env.observation_space) == ["achieved_goal", "desired_goal", "observation"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("env_id", GOAL_IDS)
 @pytest.mark.parametrize("reward_type", ["sparse", "dense"])
 def test_compute_reward_of_recorded_transitions_equals_the_step_rewards(env_id, reward_type):
@@ -258,6 +259,7 @@ def test_partial_resets_and_disabled_autoreset_return_dicts_as_sync_does(env_id)
     assert_identical(twin.step(act), native.unwrapped.step(act), "pickled")
 
 
+@pytest.mark.slow
 def test_sac_with_her_learns_a_few_hundred_steps_on_it():
     """SB3's HerReplayBuffer relabels with compute_reward (a batch, through env_method)."""
     from stable_baselines3 import SAC, HerReplayBuffer

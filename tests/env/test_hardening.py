@@ -78,6 +78,7 @@ def test_a_min_goal_distance_that_leaves_the_centre_no_goal_is_refused():
     assert EnvConfig(min_goal_distance=565.0).min_goal_distance == 565.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fraction", [0.999, 1.0 - 1e-9])
 def test_ten_thousand_resets_finish_near_the_limit_with_feasible_goals(fraction):
     env = SimpleCarEnv(min_goal_distance=LIMIT * fraction)

@@ -162,6 +162,7 @@ def test_vector_env_is_identical_to_the_sync_vector_env(env_id, mode):
     assert all(ended.values()), ended
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("env_id", NEW)
 def test_vector_env_copies_pickles_and_the_parallel_kernel(env_id):
     n = 3000  # past PARALLEL_MIN_CARS: the threaded kernel

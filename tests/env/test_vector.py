@@ -287,6 +287,7 @@ def test_metadata_declares_next_step_autoreset():
     assert env.max_episode_steps == 400
 
 
+@pytest.mark.slow
 def test_parallel_kernel_equals_serial_bit_for_bit():
     from simplecar_env import reach
 
@@ -344,6 +345,7 @@ def vector_env_to_record(n):
     )  # fmt: skip
 
 
+@pytest.mark.slow
 def test_gymnasium_record_video_records_the_native_vector_env(tmp_path):
     pytest.importorskip("moviepy")  # comes with the dev extra (rl_zoo3)
     from gymnasium.wrappers.vector import RecordVideo

@@ -82,6 +82,7 @@ def test_refusals():
 # (name, resamples, tolerance of each bound): rliable's probability of improvement runs a
 # Mann-Whitney test per task and resample in Python (20 s per 10,000), and its values are
 # steps of 1/30 here, so it gets fewer resamples and a step's tolerance.
+@pytest.mark.slow
 @pytest.mark.parametrize(("name", "reps", "tol"), [("iqm", 8000, 0.03), ("mean", 8000, 0.03),
                                                    ("poi", 1500, 0.05)])  # fmt: skip
 def test_the_same_numbers_as_rliable(name, reps, tol):

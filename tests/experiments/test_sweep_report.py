@@ -70,6 +70,7 @@ def test_bad_sweeps_are_refused_before_any_run(changes, message):
         SweepConfig(**{"study": "s", **changes})
 
 
+@pytest.mark.slow
 def test_two_sweep_workers_share_the_grid_each_cell_once(tmp_path):
     from optuna.trial import TrialState
 
@@ -109,6 +110,7 @@ def test_two_sweep_workers_share_the_grid_each_cell_once(tmp_path):
                                                              "report.png"}  # fmt: skip
 
 
+@pytest.mark.slow
 def test_a_grid_a_dead_creator_left_half_queued_is_completed(tmp_path):
     from optuna.trial import TrialState
 

@@ -153,6 +153,7 @@ def test_optuna_dashboard_reads_the_journal_file_as_a_path(tmp_path):
     assert summary["study_name"] == "dash"
 
 
+@pytest.mark.slow
 def test_a_ppo_study_exports_a_train_config_that_trains(tmp_path):
     cfg = TuneConfig(policy="ppo", study="ppo", n_trials=2, episodes=8,
                      storage=str(tmp_path / "p.journal"), root=str(tmp_path),
@@ -192,6 +193,7 @@ def test_journal_staleness_counts_from_the_later_of_the_beat_and_the_start(tmp_p
 # Several workers on one storage
 
 
+@pytest.mark.slow
 def test_two_workers_on_one_journal_file_complete_the_study_without_duplicates(tmp_path):
     storage = str(tmp_path / "shared.journal")
     args = ["--policy", "controller", "--study", "two", "--n-trials", "16", "--episodes", "40",
@@ -230,6 +232,7 @@ def postgres() -> Iterator[str]:
         shutil.rmtree(folder, ignore_errors=True)
 
 
+@pytest.mark.slow
 def test_two_workers_on_a_real_postgresql_server_complete_the_study(postgres, tmp_path):
     pytest.importorskip("psycopg")
     args = ["--policy", "controller", "--study", "pg", "--n-trials", "16", "--episodes", "40",

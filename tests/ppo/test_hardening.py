@@ -192,6 +192,7 @@ def test_a_planted_link_is_not_followed(tmp_path):
 # One writer per run folder
 
 
+@pytest.mark.slow
 def test_a_second_writer_is_refused_at_once(tmp_path):
     folder = tmp_path / "run"
     with run_lock(folder):
@@ -212,6 +213,7 @@ def test_a_second_writer_is_refused_at_once(tmp_path):
 # Every kill window resumes
 
 
+@pytest.mark.slow
 def test_killed_before_the_first_checkpoint_resumes_from_zero(tmp_path):
     folder = tmp_path / "run"
     folder.mkdir()

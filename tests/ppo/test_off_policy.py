@@ -306,6 +306,7 @@ def test_a_sac_her_run_trains_into_a_run_folder_with_buffers_beside_checkpoints(
     assert action.shape == (2,) and np.all(np.abs(action) <= 1)
 
 
+@pytest.mark.slow
 def test_the_same_config_and_seed_train_the_same_sac_her_parameters(tmp_path):
     cfg = tiny(total_timesteps=500, eval_freq=10**6, checkpoint_freq=10**6)
     a, b = train(cfg, tmp_path / "a"), train(cfg, tmp_path / "b")
@@ -315,6 +316,7 @@ def test_the_same_config_and_seed_train_the_same_sac_her_parameters(tmp_path):
     assert all(th.equal(pa[k], pb[k]) for k in pa)
 
 
+@pytest.mark.slow
 def test_resume_goes_on_with_the_buffer_and_entropy_and_falls_back_without_one(her_run, tmp_path):
     run = tmp_path / "run"
     shutil.copytree(her_run, run)
@@ -352,6 +354,7 @@ def test_resume_goes_on_with_the_buffer_and_entropy_and_falls_back_without_one(h
                        "rl_model_replay_buffer_2400_steps.npz"]  # fmt: skip
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "changes",
     [{}, {"algo": "tqc"}, {"sac.ent_coef": 0.05}],
@@ -414,6 +417,7 @@ def test_loading_an_off_policy_model_runs_no_code_from_the_file(her_run, tmp_pat
     assert not marker.exists()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("changes", "algo"),
     [
@@ -473,6 +477,7 @@ def test_the_law_and_ppo_drive_the_goal_task_exactly_as_its_box_task():
         np.testing.assert_array_equal(on_goal.goals, on_box.goals)
 
 
+@pytest.mark.slow
 def test_compare_on_the_goal_task_sets_sac_beside_the_law_and_ppo(her_run, tmp_path, capsys):
     out = tmp_path / "out"
     argv = ["compare", "--task", GOAL, "--policy", "controller", "--policy", "ppo", "--policy",
