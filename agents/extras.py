@@ -26,7 +26,7 @@ EXTRAS: dict[str, tuple[str, str]] = {
     "tqdm": ("tqdm", "train"),
     "tensorboard": ("tensorboard", "train"),
     "pygame": ("pygame-ce", "render"),
-    "cv2": ("opencv-python-headless", "render"),
+    "cv2": ("opencv-python", "render"),
     "imageio": ("imageio", "video"),
     "imageio_ffmpeg": ("imageio", "video"),  # imageio[ffmpeg] brings it
     "moviepy": ("moviepy", "video"),
