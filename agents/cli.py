@@ -34,10 +34,10 @@ SUBCOMMANDS: dict[str, tuple[str, str, tuple[str, ...]]] = {
         "train PPO, SAC or TQC (+ HER) with stable-baselines3",
         ("torch", "stable_baselines3", "sb3_contrib", "matplotlib", "tqdm", "rich"),
     ),
-    "compare": (
+    "compare": (  # its figures' needs depend on --plots/--gif: checked by compare itself
         "agents.compare.cli",
         "compare the control law and PPO agents on the same episodes",
-        ("matplotlib",),
+        (),
     ),
     "record": ("agents.record", "render policy rollouts to MP4", ("pygame", "imageio_ffmpeg")),
     "benchmark": ("agents.benchmark", "every task's tuned law and shipped PPO, one table", ()),
@@ -56,10 +56,10 @@ SUBCOMMANDS: dict[str, tuple[str, str, tuple[str, ...]]] = {
         "IQM, intervals and profiles of a sweep across seeds",
         ("optuna", "matplotlib"),
     ),
-    "robustness": (
+    "robustness": (  # matplotlib for --plots: checked by robustness itself
         "agents.robustness",
         "every policy on a grid of cars it was not built for (mass, inertia, limits)",
-        ("matplotlib",),
+        (),
     ),
 }
 

@@ -5,8 +5,9 @@ The core install (``pip install simplecar``) is the env alone; the tools need ex
 cannot start without (:data:`agents.cli.SUBCOMMANDS`), and :func:`require` imports them before
 the work starts. A package that is absent, or installed but failing to import (a wheel built
 for another numpy, a dependency pinned against a newer pandas), becomes one
-:class:`MissingExtraError` naming the package, the extra and the command that fixes it,
-never a traceback. ``tests/test_packaging.py`` keeps :data:`EXTRAS` equal to ``pyproject.toml``.
+:class:`MissingExtraError` naming the package, its extra and what to run,
+never a traceback. ``tests/agents/test_extras.py`` holds :data:`EXTRAS` and ``pyproject.toml``'s
+extras to each other, both ways.
 """
 
 from __future__ import annotations
@@ -68,7 +69,7 @@ def require(modules: tuple[str, ...]) -> None:
         try:
             importlib.import_module(module)
         except ModuleNotFoundError as exc:
-            if exc.name and module.startswith(exc.name.split(".")[0]):
+            if exc.name and exc.name.split(".")[0] == module.split(".")[0]:  # it, not a dependency
                 raise MissingExtraError(_missing(module)) from None
             raise MissingExtraError(_broken(module, exc)) from None
         except Exception as exc:  # noqa: BLE001 - any failure inside a third-party import
@@ -76,10 +77,14 @@ def require(modules: tuple[str, ...]) -> None:
 
 
 def _broken(module: str, exc: BaseException) -> str:
+    # Reinstalling resolves the same versions, so it would not mend a conflict such as arch 7
+    # on pandas 3; pip check names the package whose pins the install breaks.
     found = extra_of(module)
-    fix = f": pip install --force-reinstall 'simplecar[{found[1]}]'" if found else ""
     what = f"{found[0]} (the '{found[1]}' extra)" if found else module.split(".")[0]
-    return f"{what} is installed but fails to import ({_first_line(exc)}){fix}"
+    return (
+        f"{what} is installed but fails to import ({_first_line(exc)}): `pip check` names "
+        "the conflicting versions; upgrade or pin the package it names"
+    )
 
 
 def _first_line(exc: BaseException) -> str:

@@ -40,6 +40,7 @@ from agents.compare.config import check_out_folder
 from agents.compare.report import json_safe
 from agents.controller import TUNED, analyze, critical_ratios
 from agents.evaluate import EvalResult, evaluate
+from agents.extras import require
 from agents.options import add_options, check_seed_range, given, option, probe_folder
 from agents.provenance import provenance_line, versions
 from agents.specs import (
@@ -280,6 +281,8 @@ def robustness(
 ) -> dict[str, Any]:
     """Evaluate every policy in every cell; write the JSON, the Markdown and the heatmaps."""
     say = echo_ or (lambda _: None)
+    if config.plots:  # the heatmaps' matplotlib, found before any work
+        require(("matplotlib",))
     out = Path(config.out)
     check_out_folder(out, "RobustnessConfig.out")
     nominal = config.env_config()

@@ -21,6 +21,7 @@ from agents.compare.config import (
 )
 from agents.compare.metrics import PolicyRun, pick_showcase
 from agents.evaluate import evaluate
+from agents.extras import require
 from agents.options import probe_folder
 from agents.specs import LABELS, PolicySpec, inference_threads, shared_config, unique_labels
 from simplecar_env.config import EnvConfig
@@ -55,7 +56,7 @@ def compare(
         echo: where notices and progress lines go (None: nowhere).
         show_table: print the results table (rich; the Markdown one without rich).
     """
-    from agents.compare import figures, report
+    from agents.compare import report
 
     say = echo or (lambda _: None)
     timings: dict[str, float] = {}
@@ -67,6 +68,9 @@ def compare(
         timings[stage] = now - clock
         clock = now
 
+    # The optional packages the outputs asked for, before any work: the figures draw with
+    # matplotlib, the GIF renders with pygame (and quantizes with matplotlib's Pillow).
+    require(("matplotlib",) * (config.plots or config.gif) + ("pygame",) * config.gif)
     env_config = config.env_config()
     out = Path(config.out)
     check_out_folder(out)  # again: the folder may have changed since the config was made
@@ -108,6 +112,8 @@ def compare(
         report.print_tables(summary)
 
     showcase = pick_showcase(first.starts, first.goals, config.trajectory_panels)
+    if config.plots or config.gif:
+        from agents.compare import figures
     if config.plots:
         figures.plot_trajectories(out / TRAJECTORIES_PNG, runs, showcase, env_config)
         figures.plot_time_to_goal(out / TIME_TO_GOAL_PNG, runs, config.episodes)

@@ -30,6 +30,12 @@ def test_each_package_is_in_the_extra_named_for_it(module):
     assert dist in _declared(extra), (module, dist, extra, _declared(extra))
 
 
+@pytest.mark.parametrize("extra", ["render", "train", "video", "experiments"])
+def test_each_package_an_extra_lists_is_known_to_the_messages(extra):
+    known = {dist for dist, named in EXTRAS.values() if named == extra}
+    assert _declared(extra) - {"simplecar"} == known, extra
+
+
 def test_every_command_need_has_an_extra():
     for name, (_, _, needs) in SUBCOMMANDS.items():
         for module in needs:
@@ -66,4 +72,14 @@ def test_a_broken_package_is_one_line_with_its_error(tmp_path):
     assert "optuna (the 'experiments' extra) is installed but fails to import (TypeError: " in (
         done.stderr
     )
-    assert "pip install --force-reinstall 'simplecar[experiments]'" in done.stderr
+    assert "`pip check` names the conflicting versions" in done.stderr
+
+
+def test_compare_needs_matplotlib_only_for_its_figures(monkeypatch, capsys, tmp_path):
+    monkeypatch.setitem(sys.modules, "matplotlib", None)  # the core install, without train
+    args = ["compare", "--episodes", "2", "--policy", "controller:tuned"]
+    assert main([*args, "--out", str(tmp_path / "a")]) == 2
+    assert "matplotlib (the 'train' extra) is not installed" in capsys.readouterr().err
+    assert not (tmp_path / "a").exists()  # refused before any work or folder
+    assert main([*args, "--no-plots", "--no-gif", "--out", str(tmp_path / "b")]) == 0
+    assert (tmp_path / "b" / "summary.json").is_file()
