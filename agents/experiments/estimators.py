@@ -33,8 +33,11 @@ __all__ = [
     "stratified_bootstrap",
 ]
 
-# Resamples drawn and reduced at once: bounds the index array to CHUNK × runs × tasks.
+# Resamples drawn and reduced at once: at most CHUNK, fewer where the tables are large, so a
+# chunk's index arrays (k × runs × tasks) stay within CELLS entries; P(X > Y) holds its pairs
+# to CELLS too (16M: 16 MB of bools), and past that counts through sorted runs instead.
 CHUNK = 4096
+CELLS = 2**24
 
 
 def _batch(scores: np.ndarray) -> np.ndarray:
@@ -67,8 +70,23 @@ def probability_of_improvement(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     bx, by = _batch(x), _batch(y)
     if bx.shape[0] != by.shape[0] or bx.shape[2] != by.shape[2]:
         raise ValueError(f"x and y need the same tasks, got {bx.shape[1:]} and {by.shape[1:]}")
-    a, b = bx[:, :, None, :], by[:, None, :, :]  # (k, n_x, n_y, tasks)
-    wins = (a > b).mean(axis=(1, 2)) + 0.5 * (a == b).mean(axis=(1, 2))
+    k, nx, tasks = bx.shape
+    ny = by.shape[1]
+    if nx * ny * tasks <= CELLS:  # every pair at once, in batches of at most CELLS pairs
+        wins = np.empty((k, tasks))
+        step = max(1, CELLS // (nx * ny * tasks))
+        for i in range(0, k, step):
+            a, b = bx[i : i + step, :, None, :], by[i : i + step, None, :, :]
+            wins[i : i + step] = (a > b).mean(axis=(1, 2)) + 0.5 * (a == b).mean(axis=(1, 2))
+        return wins.mean(axis=1)
+    # Many runs: count each x's wins and ties in the sorted y, in memory linear in the runs.
+    ys = np.sort(by, axis=1)
+    wins = np.empty((k, tasks))
+    for i in range(k):
+        for t in range(tasks):
+            below = np.searchsorted(ys[i, :, t], bx[i, :, t], side="left")
+            up_to = np.searchsorted(ys[i, :, t], bx[i, :, t], side="right")
+            wins[i, t] = (below.sum() + 0.5 * (up_to - below).sum()) / (nx * ny)
     return wins.mean(axis=1)
 
 
@@ -103,8 +121,10 @@ def stratified_bootstrap(
             raise ValueError(f"a table is (runs, tasks) with at least one of each, got {t.shape}")
     rng = np.random.default_rng(seed)
     values = np.empty(reps)
-    for start in range(0, reps, CHUNK):
-        k = min(CHUNK, reps - start)
+    cells = sum(t.shape[0] for t in arrays) * arrays[0].shape[1]
+    chunk = max(1, min(CHUNK, CELLS // cells))
+    for start in range(0, reps, chunk):
+        k = min(chunk, reps - start)
         values[start : start + k] = statistic(*(_resample(t, k, rng) for t in arrays))
     tail = 100.0 * (1.0 - confidence) / 2.0
     low, high = np.percentile(values, [tail, 100.0 - tail])

@@ -70,6 +70,22 @@ def test_chunked_resampling_equals_a_loop():
     assert got[1] == pytest.approx(lo, abs=1e-12) and got[2] == pytest.approx(hi, abs=1e-12)
 
 
+def test_probability_of_improvement_counts_the_same_through_pairs_or_sorted_runs(monkeypatch):
+    # Many runs take the sorted path (memory linear in the runs; all pairs of 10,000 seeds
+    # would be 10^8 per resample); it counts exactly what the pairs count, ties included.
+    from agents.experiments import estimators
+
+    rng = np.random.default_rng(1)
+    x = np.round(rng.normal(1.0, 0.1, (3, 400, 2)), 2)  # rounded: many ties
+    y = np.round(rng.normal(1.0, 0.1, (3, 300, 2)), 2)
+    pairs = probability_of_improvement(x, y)
+    monkeypatch.setattr(estimators, "CELLS", 1000)  # force the sorted path
+    assert probability_of_improvement(x, y) == pytest.approx(pairs, abs=1e-12)
+    x = np.array([[[1.0], [2.0], [3.0]]])
+    y = np.array([[[2.0], [2.0]]])
+    assert probability_of_improvement(x, y)[0] == pytest.approx((0 + 1 + 2) / 6)
+
+
 def test_refusals():
     with pytest.raises(ValueError, match="reps"):
         stratified_bootstrap(iqm, TABLE, reps=0, seed=0)
