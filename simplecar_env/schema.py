@@ -239,10 +239,14 @@ class OutputSchema:
         return self._reset_first(info)  # type: ignore[no-any-return]
 
     def per_env_infos(self, info: dict[str, Any], **extra: np.ndarray) -> list[dict[str, Any]]:
-        """One dict per car from a :meth:`batched_step` info (values, flags) and ``extra`` arrays.
+        """One dict per car from a :meth:`batched_step` info and ``extra`` ``(N,)`` arrays.
 
-        The shape SB3's ``VecEnv`` hands its callbacks: Python scalars, no ``reward_terms``.
-        Extra keys need not be identifiers (``TimeLimit.truncated``).
+        The shape SB3's ``VecEnv`` hands its callbacks, DummyVecEnv's key for key: what a
+        single env's step info holds (values, flags, counts, then ``reward_terms``, read from
+        ``info["reward_terms"]``), as Python scalars, then the ``extra`` keys in the order
+        given. Extra keys need not be identifiers (``TimeLimit.truncated``). Generated as one
+        comprehension over dict literals: for 64 cars ~51 µs, a loop of ``dict(zip(...))``
+        ~140 µs (measured).
         """
         keys = tuple(extra)
         build = self._per_env.get(keys)
@@ -334,15 +338,22 @@ class OutputSchema:
         return _compile(source, "reset_first")  # type: ignore[no-any-return]
 
     def _compile_per_env_infos(self, extra: tuple[str, ...]) -> Callable[..., list[dict[str, Any]]]:
-        keys = self.info_keys[:-1]
-        columns = ", ".join(f"info[{k!r}].tolist()" for k in keys)
-        columns += "".join(f", e{i}.tolist()" for i in range(len(extra)))
-        names = [f"x{i}" for i in range(len(keys) + len(extra))]
-        items = ", ".join(f"{k!r}: {x}" for k, x in zip((*keys, *extra), names, strict=True))
-        params = "".join(f", e{i}" for i in range(len(extra)))
+        keys, terms = self.info_keys[:-1], self.terms.names
+        xs = [f"x{i}" for i in range(len(keys))]
+        ts = [f"t{i}" for i in range(len(terms))]
+        es = [f"e{i}" for i in range(len(extra))]  # the arrays; ys: a car's entries of them
+        ys = [f"y{i}" for i in range(len(extra))]
+        items = [f"{k!r}: {x}" for k, x in zip(keys, xs, strict=True)]
+        inner = ", ".join(f"{k!r}: {t}" for k, t in zip(terms, ts, strict=True))
+        items.append(f"'reward_terms': {{{inner}}}")
+        items += [f"{k!r}: {y}" for k, y in zip(extra, ys, strict=True)]
+        columns = [f"info[{k!r}].tolist()" for k in keys]
+        columns += [f"rt[{k!r}].tolist()" for k in terms] + [f"{e}.tolist()" for e in es]
         source = (
-            f"def per_env_infos(info{params}):\n"
-            f"    return [{{{items}}} for {', '.join(names)}, in zip({columns})]\n"
+            f"def per_env_infos(info{''.join(f', {e}' for e in es)}):\n"
+            "    rt = info['reward_terms']\n"
+            f"    return [{{{', '.join(items)}}}\n"
+            f"            for {', '.join([*xs, *ts, *ys])}, in zip({', '.join(columns)})]\n"
         )
         return _compile(source, "per_env_infos")  # type: ignore[no-any-return]
 

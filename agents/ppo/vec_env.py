@@ -61,7 +61,6 @@ class SimpleCarVecEnv(VecEnv):
         self._outputs = outputs = self.venv.task.outputs
         self._step_keys = outputs.info_keys[:-1]  # what per_env_infos reads
         self._term_names = outputs.terms.names
-        self._per_env_infos = _compile_per_env_infos(self._step_keys, self._term_names)
         super().__init__(n_envs, self.venv.single_observation_space, self.venv.single_action_space)
         self.metadata = self.venv.metadata
         self._actions: np.ndarray | None = None
@@ -90,14 +89,14 @@ class SimpleCarVecEnv(VecEnv):
         timeouts = truncated & ~terminated
         final = info.get("final_info")
         if final is None:  # no episode ended
-            infos = self._per_env_infos(info, info["reward_terms"], timeouts)
+            infos = self._outputs.per_env_infos(info, **{"TimeLimit.truncated": timeouts})
             return obs, rewards.astype(np.float32), dones, infos
         # A finished env's info is its last step's, as DummyVecEnv reports it: the top level
         # holds the new episode's reset info there (and only that if every env finished).
         ended = np.flatnonzero(dones).tolist()
         every = len(ended) == self.num_envs
         source = final if every else info
-        infos = self._per_env_infos(source, source["reward_terms"], timeouts)
+        infos = self._outputs.per_env_infos(source, **{"TimeLimit.truncated": timeouts})
         for i in ended:
             if not every:  # assigned in place: the keys keep DummyVecEnv's order
                 infos[i].update(self._outputs.car_info(final, i, self._step_keys))
@@ -161,32 +160,6 @@ class SimpleCarVecEnv(VecEnv):
 
     def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
         return [False for _ in self._get_indices(indices)]
-
-
-def _compile_per_env_infos(keys: Sequence[str], terms: Sequence[str]) -> Any:
-    """``per_env_infos(info, reward_terms, timeouts)``: a dict per env of a batched step info.
-
-    Each holds what a single env's step info holds (its values, flags and counts, then
-    ``reward_terms``, as Python scalars) and then ``TimeLimit.truncated``, in DummyVecEnv's
-    key order. Generated as one comprehension over dict literals, as
-    :class:`~simplecar_env.schema.OutputSchema` builds its own: for 64 cars this takes
-    ~51 µs, a loop of ``dict(zip(...))`` ~140 µs, most of a ~105 µs step (measured). The
-    names are the task schema's identifiers, never input.
-    """
-    xs = [f"x{i}" for i in range(len(keys))]
-    ts = [f"t{i}" for i in range(len(terms))]
-    items = ", ".join(f"{k!r}: {x}" for k, x in zip(keys, xs, strict=True))
-    inner = ", ".join(f"{k!r}: {t}" for k, t in zip(terms, ts, strict=True))
-    columns = [f"info[{k!r}].tolist()" for k in keys] + [f"rt[{k!r}].tolist()" for k in terms]
-    source = (
-        "def per_env_infos(info, rt, timeouts):\n"
-        f"    return [{{{items}, 'reward_terms': {{{inner}}}, 'TimeLimit.truncated': tl}}\n"
-        f"            for {', '.join([*xs, *ts, 'tl'])}, in zip({', '.join(columns)}, "
-        "timeouts.tolist())]\n"
-    )
-    namespace: dict[str, Any] = {}
-    exec(compile(source, "<SimpleCarVecEnv.per_env_infos>", "exec"), namespace)  # noqa: S102
-    return namespace["per_env_infos"]
 
 
 def _same_options(a: dict[str, Any], b: dict[str, Any]) -> bool:

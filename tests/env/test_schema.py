@@ -65,9 +65,14 @@ def test_adding_a_reward_term_is_one_line():
     assert batched["reward_terms"]["heading"][0] == schema.term("heading")
     assert batched["reward_terms"]["_heading"] is mask
     assert ended.tolist() == [True] and ended is not batched["is_success"]
-    per_env = schema.per_env_infos(batched, **{"TimeLimit.truncated": np.array([True])})
-    assert per_env == [{**{k: info[k] for k in (*schema.values.names, *schema.flags.names)},
-                        "TimeLimit.truncated": True}]  # fmt: skip
+    # The SB3 shape: the single env's info, reward_terms included, then the extras, in order.
+    extra = {"TimeLimit.truncated": np.array([True]), "b": np.array([2]), "a": np.array([1])}
+    (per_env,) = schema.per_env_infos(batched, **extra)
+    assert per_env == {**info, "TimeLimit.truncated": True, "b": 2, "a": 1}
+    assert list(per_env) == [*info, *extra] and list(per_env["reward_terms"]) == [
+        *REWARD_TERMS, "heading"]  # fmt: skip
+    assert type(per_env["is_success"]) is bool and type(per_env["b"]) is int
+    assert schema.per_env_infos(batched) == [info]  # no extras: the single env's info
 
 
 def test_names_must_be_unique():
