@@ -27,7 +27,6 @@ plus a seed mixed from the run's seed and the timestep it (re)starts at.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import math
 import os
 import shlex
@@ -42,6 +41,7 @@ from typing import Any
 import numpy as np
 
 from agents.atomic import write_text
+from agents.extras import require
 from agents.options import add_options, given, parse_sets
 from agents.ppo.config import TrainConfig, policy_class_name
 from agents.ppo.model_io import new_vec_normalize, save_model, save_stats
@@ -212,13 +212,13 @@ def train(
     """
     cfg = config.resolved()
     run_dir = Path(run_dir)
-    _check_installed(cfg.algo)
     # Checked before the lock creates the folder (a refused call leaves no trace), and again
     # under it, where no other writer can change the answer.
     if resume:
         load_run_config(run_dir)
     else:
         check_fresh(run_dir)
+    _require_libraries(cfg.algo)
     with run_lock(run_dir):
         best_mean_reward = -np.inf
         history = EvalHistory.empty()
@@ -237,7 +237,7 @@ def train(
         previous_commands = _read_commands(run_dir)
         if announce is not None:
             announce()
-        # Imported only now: torch and SB3 take seconds, and a refusal above needs neither.
+        # Bound only now (_require_libraries imported them, before the lock created the folder).
         import torch
         from stable_baselines3.common.utils import set_random_seed
         from stable_baselines3.common.vec_env import VecNormalize
@@ -335,19 +335,13 @@ def train(
     )
 
 
-def _check_installed(algo: str) -> None:
-    """Refuse, before the lock creates the run folder, a run whose libraries are missing.
+def _require_libraries(algo: str) -> None:
+    """Refuse, before the lock creates the run folder, a run whose libraries cannot be imported.
 
-    They are imported under the lock (a refusal there comes without their seconds of
-    import), so a missing extra must be found here, where nothing has been written yet.
+    :func:`agents.extras.require`: one line naming the missing or broken package and its
+    extra (``simplecar train`` has already imported them; a caller of :func:`train` may not).
     """
-    needed = ["torch", "stable_baselines3", *(["sb3_contrib"] if algo == "tqc" else [])]
-    missing = [name for name in needed if importlib.util.find_spec(name) is None]
-    if missing:
-        raise ModuleNotFoundError(
-            f"simplecar train --algo {algo} needs {', '.join(missing)}: "
-            "pip install 'simplecar[train]'"
-        )
+    require(("torch", "stable_baselines3", *(("sb3_contrib",) if algo == "tqc" else ())))
 
 
 # ---------------------------------------------------------------------------------------

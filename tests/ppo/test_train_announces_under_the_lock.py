@@ -12,6 +12,7 @@ import pytest
 
 from agents import cli
 from agents.atomic import write_text
+from agents.extras import MissingExtraError
 from agents.ppo.config import TrainConfig
 from agents.ppo.run import CONFIG_FILE, RunLockedError, run_lock
 from agents.ppo.train import train
@@ -70,11 +71,42 @@ def test_the_announcement_comes_under_the_lock_and_before_anything_is_written(tm
         pass
 
 
+def _tqc_goal_config():
+    return TrainConfig(algo="tqc", task="SimpleCarGoal-v0", policy={"mirror": False})
+
+
 def test_a_missing_library_is_refused_before_the_folder_is_created(tmp_path, monkeypatch):
-    # The libraries are imported under the lock now: what is missing must be found first.
+    # The libraries are bound under the lock: what is missing must be found first.
     monkeypatch.setitem(sys.modules, "sb3_contrib", None)  # as if sb3-contrib were absent
-    cfg = TrainConfig(algo="tqc", task="SimpleCarGoal-v0", policy={"mirror": False})
     folder = tmp_path / "run"
-    with pytest.raises(ModuleNotFoundError, match=r"needs sb3_contrib: pip install"):
-        train(cfg, folder, announce=lambda: pytest.fail("announced a run it cannot train"))
+    with pytest.raises(MissingExtraError) as refused:
+        train(
+            _tqc_goal_config(),
+            folder,
+            announce=lambda: pytest.fail("announced a run it cannot train"),
+        )
+    assert str(refused.value) == (
+        "sb3-contrib (the 'train' extra) is not installed: pip install 'simplecar[train]'"
+    )
+    assert not folder.exists()
+
+
+def test_a_broken_library_is_refused_before_the_folder_is_created(tmp_path, monkeypatch):
+    # Installed but failing to import (a wheel built for another numpy): found as well.
+    site = tmp_path / "site"
+    (site / "sb3_contrib").mkdir(parents=True)
+    (site / "sb3_contrib" / "__init__.py").write_text(
+        'raise ImportError("numpy.core.multiarray failed to import")\n'
+    )
+    for name in [m for m in sys.modules if m.split(".")[0] == "sb3_contrib"]:
+        monkeypatch.delitem(sys.modules, name)  # restored after the test
+    monkeypatch.syspath_prepend(str(site))
+    folder = tmp_path / "run"
+    with pytest.raises(MissingExtraError, match=r"^sb3-contrib \(the 'train' extra\) is "
+                       r"installed but fails to import \(ImportError: numpy\.core"):  # fmt: skip
+        train(
+            _tqc_goal_config(),
+            folder,
+            announce=lambda: pytest.fail("announced a run it cannot train"),
+        )
     assert not folder.exists()
