@@ -5,7 +5,7 @@ skip can only mean a missing or broken install (rliable failing on pandas 3 once
 tests behind ``importorskip``, and the run was green). Outside CI a skip stays a skip, so a
 contributor without, say, PostgreSQL still gets a useful run.
 
-The one way to skip under CI is to say so: a reason starting with :data:`NOT_IN_CI` names
+The one way to skip under CI is to say so: a reason holding :data:`NOT_IN_CI` names
 something the test command deliberately does not install (the ``interop`` extra's sbx, a CleanRL
 script), and the README lists those recipes as not run by CI.
 

@@ -65,3 +65,15 @@ def test_skips_fail_under_ci_and_stay_skips_outside(pytester, monkeypatch, ci):
         assert outcomes.get("skipped") == 5 and outcomes.get("passed") == 1
         assert "failed" not in outcomes
     assert outcomes.get("xfailed") == 1  # an expected failure is no skip
+
+
+def test_the_suite_runs_with_the_hook(request):
+    """The conftest registers the hook for this very session (not only ``-p ci_skips``)."""
+    import ci_skips
+
+    hooks = {
+        name: {impl.function for impl in getattr(request.config.hook, name).get_hookimpls()}
+        for name in ("pytest_runtest_makereport", "pytest_make_collect_report")
+    }
+    assert ci_skips.pytest_runtest_makereport in hooks["pytest_runtest_makereport"]
+    assert ci_skips.pytest_make_collect_report in hooks["pytest_make_collect_report"]

@@ -325,6 +325,7 @@ def test_analyze_refuses_a_bad_dt():
 # -- the quality bar --------------------------------------------------------------------
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["critically_damped", "tuned"])
 def test_quality_bar_1000_seeded_episodes(name):
     result = evaluate(ProportionalDampingController.from_preset(name), 1000, seed=0)

@@ -85,6 +85,8 @@ def test_the_law_diverges_in_the_env_exactly_where_the_analysis_predicts(preset)
         predicted = analyze(load_gains(preset), 0.05, inertia_ratio=ratio, warn=False).stable
         # Stable: the error has decayed tenfold by step 20. Unstable: it has at least doubled
         # and stays so (the torque and turn-rate limits then bound it; the analysis is linear).
+        # Measured: at most 0.008 on the stable side, at least 2.9 on the unstable one, so
+        # both cuts sit an order of magnitude (or more) from what the scan sees.
         if predicted:
             assert growth < 0.1, (ratio, growth)
         else:
@@ -113,7 +115,8 @@ def test_the_grid_shows_the_boundary_as_chatter_and_writes_every_file(tmp_path):
     unstable = [c for c in cells if not c["predicted"]["stable"]]
     stable = [c for c in cells if c["predicted"]["stable"]]
     assert [c["inertia"] for c in unstable] == [0.4, 0.5]  # below 0.534
-    # Where the Euler heading loop diverges, the torque chatters at its limits.
+    # Where the Euler heading loop diverges, the torque chatters at its limits. Measured
+    # effort 1.35-1.39 below the boundary, 0.60-0.61 above: 2.2×, the guard asks for 1.5×.
     worst_stable = max(c["control_effort"]["mean"] for c in stable)
     assert min(c["control_effort"]["mean"] for c in unstable) > 1.5 * worst_stable
     assert data["policies"][0]["unstable_below"]["inertia"] == pytest.approx(0.534375)
@@ -215,6 +218,8 @@ def test_the_shipped_robust_ppo_reaches_99_percent_in_every_cell():
     assert policy.train_config.env_config().randomize.active
     for cell in config.cells():
         result = evaluate(policy, 100, 0, config.cell_config(cell), task="SimpleCarArrive-v0")
+        # Measured 100 % in every cell (and on 1,000 episodes per cell, the README's);
+        # 99 % lets one episode flip under torch drift.
         assert result.success_rate >= 0.99, (cell, result.success_rate)
 
 

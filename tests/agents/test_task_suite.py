@@ -40,6 +40,8 @@ def test_the_tuned_law_of_each_task_reaches_its_goals(task):
     law = make_controller("tuned", task)
     assert isinstance(law, PotentialFieldController) == (task == "SimpleCarObstacles-v0")
     result = evaluate(law, 200, seed=0, task=task)
+    # A regression guard: measured 100 % on Arrive and Tour, 99.5 % on Obstacles (1 of 200
+    # missed); 98 % allows three more misses, not a law that stopped working.
     assert result.success_rate >= 0.98, (task, result.success_rate)
 
 
@@ -51,6 +53,8 @@ def test_the_retuned_arrive_law_beats_simplecar_v0s_gains_on_arrive():
     fast = evaluate(arrive_tuned, 200, seed=0, task="SimpleCarArrive-v0")
     assert slow.success.all() and fast.success.all()
     # k_v1 = 1.125 gives the approach ζ = √k_v1 / 2 = 0.53: it overshoots and comes back.
+    # Measured 0.61 of the time (deterministic float64 law); 0.7 is the guard, with room for
+    # rounding drift but none for losing the retuned gains.
     assert fast.mean_time_to_goal < 0.7 * slow.mean_time_to_goal
 
 

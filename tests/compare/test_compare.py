@@ -73,7 +73,7 @@ def test_compare_writes_every_file_with_sane_values(full_run, tiny_ppo):
         f"ppo:{tiny_ppo}",
     ]
     law = summary["policies"]["controller:critically_damped"]
-    assert law["success"]["rate"] > 0.9
+    assert law["success"]["rate"] > 0.9  # the law reaches all of these (100 % of 1,000 too)
     for entry in summary["policies"].values():
         s, t = entry["success"], entry["time_to_goal_s"]
         assert entry["episodes"] == EPISODES
@@ -309,4 +309,5 @@ def test_python_dash_m_runs_a_comparison(tmp_path):
         law = evaluate(policies.parse_policy_spec(f"controller:{name}").load(), episodes=5)
         row = summary[f"controller:{name}"]
         assert row["episodes"] == 5 and row["success"]["count"] == int(law.success.sum())
+        # summary.json rounds times to 0.01 s: half of that is the most they can differ
         assert row["time_to_goal_s"]["mean"] == pytest.approx(law.mean_time_to_goal, abs=0.005)

@@ -95,9 +95,12 @@ def test_refusals():
         probability_of_improvement(np.ones((3, 2)), np.ones((3, 1)))
 
 
-# (name, resamples, tolerance of each bound): rliable's probability of improvement runs a
-# Mann-Whitney test per task and resample in Python (20 s per 10,000), and its values are
-# steps of 1/30 here, so it gets fewer resamples and a step's tolerance.
+# (name, resamples, tolerance of each bound). The tolerances come from a measurement: over 30
+# seeds our bounds' standard deviation is 0.004-0.005 at 8,000 resamples (IQM, mean) and 0.012
+# at 1,500 (P, whose values step by 1/30 here), so two independent bootstraps differ by about
+# 0.007 and 0.017: 0.03 and 0.05 are 4 and 3 of those. Both sides are seeded, so the check is
+# deterministic. rliable's P runs a Mann-Whitney test per task and resample in Python (20 s
+# per 10,000), hence its fewer resamples.
 @pytest.mark.slow
 @pytest.mark.parametrize(("name", "reps", "tol"), [("iqm", 8000, 0.03), ("mean", 8000, 0.03),
                                                    ("poi", 1500, 0.05)])  # fmt: skip

@@ -69,17 +69,19 @@ def requires_module(module: str, why: str, *, dev: bool) -> None:
 
 
 def test_the_extras_bring_what_the_recipes_import():
-    tomllib = pytest.importorskip("tomllib", reason="tomllib is Python 3.11+")
+    from importlib.metadata import requires
+
     from packaging.requirements import Requirement
     from packaging.utils import canonicalize_name
 
-    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
-    extras = project["optional-dependencies"]
+    # The installed package's metadata (any Python; pyproject.toml needs 3.11's tomllib).
+    lines = [Requirement(line) for line in requires("simplecar") or []]
 
     def expand(extra: str) -> set[str]:
         names: set[str] = set()
-        for line in extras[extra]:
-            req = Requirement(line)
+        for req in lines:
+            if req.marker is None or not req.marker.evaluate({"extra": extra}):
+                continue
             if req.name == "simplecar":
                 names |= set().union(*(expand(e) for e in req.extras))
             else:

@@ -152,6 +152,7 @@ def test_the_cli_flags_set_the_algorithm_and_her_and_resume_refuses_them(her_run
             prepare(args)
 
 
+@pytest.mark.slow
 def test_sac_her_trains_on_the_arrive_goal_task_with_its_speed_goal(tmp_path):
     cfg = tiny(task="SimpleCarArriveGoal-v0", total_timesteps=500, eval_freq=250,
                checkpoint_freq=250)  # fmt: skip
@@ -543,6 +544,7 @@ def test_rl_zoo_trains_the_her_entries(tmp_path, algo, module):
 # The shipped SAC + HER model
 
 
+@pytest.mark.slow
 def test_the_shipped_sac_her_model_reaches_95_percent_of_unseen_goals():
     assert (SHIPPED_GOAL / "model.zip").is_file() and (SHIPPED_GOAL / "config.yaml").is_file()
     policy = parse_policy_spec("sac", GOAL).load()

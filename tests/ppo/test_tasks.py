@@ -93,6 +93,7 @@ def test_a_tiny_run_on_each_task_trains_loads_and_drives_it(task, tmp_path):
     assert np.allclose(b, a * [-1.0, 1.0], atol=1e-6)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("task", NEW)
 def test_the_shipped_model_of_each_task_meets_its_targets(task):
     folder = SHIPPED_MODEL_DIRS[task]
@@ -108,6 +109,9 @@ def test_the_shipped_model_of_each_task_meets_its_targets(task):
     assert not selected_on & set(range(1000))
     policy = PPOPolicy.load(folder)
     result = evaluate(policy, 1000, seed=0, task=task)
+    # Regression guards from measurements on these 1,000 episodes: 100 % on Arrive and Tour;
+    # 95.4 % on Obstacles, whose guard at 95 % has 4 episodes of room (the README's number is
+    # this one; a retrained model must at least hold it).
     target = 0.95 if task == "SimpleCarObstacles-v0" else 0.99
     assert result.success_rate >= target, result.success_rate
 

@@ -371,6 +371,7 @@ def test_same_seed_same_parameters_other_seed_other_parameters(tmp_path):
     assert not all(np.array_equal(a[k], c[k]) for k in a)
 
 
+@pytest.mark.slow
 def test_resume_continues_the_timestep_count(smoke_run, tmp_path):
     run = tmp_path / "run"
     shutil.copytree(smoke_run, run)
@@ -473,6 +474,7 @@ def test_rl_zoo_trains_the_zoo_config(tmp_path):
 # The shipped model
 
 
+@pytest.mark.slow
 def test_pretrained_model_is_small_and_reaches_every_goal():
     files = sorted(p.name for p in PRETRAINED.iterdir() if p.is_file() and p.name[0] != ".")
     # MirrorPolicy scales observations itself: no VecNormalize statistics to ship.
