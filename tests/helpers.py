@@ -59,3 +59,72 @@ def require_installed(module):
 
     if importlib.util.find_spec(module) is None:
         pytest.skip(f"could not import {module!r}: it is not installed")
+
+
+# ---------------------------------------------------------------------------------------
+# Crafted zips and the memory they cost (tests/ppo/test_*_file_limits.py)
+
+
+def zeros_deflated(size: int) -> bytes:
+    """A raw deflate stream of ``size`` zero bytes (whole MiB), built in a few KB of work.
+
+    A full flush resets the compressor, so the block that one MiB of zeros compresses to may
+    be repeated; a final empty block ends the stream.
+    """
+    import zlib
+
+    mib = 1 << 20
+    c = zlib.compressobj(9, zlib.DEFLATED, -15)
+    block = c.compress(bytes(mib)) + c.flush(zlib.Z_FULL_FLUSH)
+    return block * (size // mib) + zlib.compressobj(9, zlib.DEFLATED, -15).flush()
+
+
+def raw_zip(entries, declared=None) -> bytes:
+    """A zip of ``(name, method, data as written, size given, crc given)``: the headers say
+    what they are told, whatever the data inflates to. ``declared``: the entry count its end
+    record gives (by default the true one; zipfile reads the directory, not this count)."""
+    import struct
+
+    local = struct.Struct("<4s5H3L2H")  # a local file header, before the name
+    central = struct.Struct("<4s6H3L5H2L")  # a central directory record, before the name
+    end = struct.Struct("<4s4H2LH")  # the end of the central directory
+    dos_date = 0x21  # 1980-01-01
+    out, directory = bytearray(), bytearray()
+    for name, method, data, size, crc in entries:
+        encoded, offset = name.encode(), len(out)
+        sizes = (crc, len(data), size, len(encoded))
+        out += local.pack(b"PK\x03\x04", 20, 0, method, 0, dos_date, *sizes, 0) + encoded + data
+        directory += central.pack(b"PK\x01\x02", 20, 20, 0, method, 0, dos_date, *sizes,
+                                  0, 0, 0, 0, 0, offset) + encoded  # fmt: skip
+    n = len(entries) if declared is None else declared
+    return bytes(out + directory + end.pack(b"PK\x05\x06", 0, 0, n, n, len(directory), len(out), 0))
+
+
+def peak_growth(action):
+    """How far the resident memory's peak rises while ``action()`` runs [bytes], and what it
+    returned or raised. Linux resets the peak (VmHWM) on request; elsewhere the process's
+    peak so far is the baseline, which only hides growth below it."""
+    import re
+    import resource
+    from pathlib import Path
+
+    def status(field):
+        try:
+            found = re.search(rf"{field}:\s+(\d+) kB", Path("/proc/self/status").read_text())
+        except OSError:
+            return None
+        return int(found[1]) * 1024 if found else None
+
+    def peak():
+        return status("VmHWM") or resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+    try:
+        Path("/proc/self/clear_refs").write_text("5")  # the peak is now what is resident
+    except OSError:
+        pass
+    before = status("VmRSS") or peak()
+    try:
+        result = action()
+    except Exception as exc:  # noqa: BLE001 - the caller asserts what it was
+        result = exc
+    return peak() - before, result
