@@ -322,15 +322,29 @@ class TrainConfig(ConfigFile):
         # steps) survives only if a car's rows hold both: with one row fewer, every car can
         # be left with no finished episode at once, and sampling raises mid-run
         # ("Unable to sample before the end of the first episode"; tests/ppo/
-        # test_her_buffer_bound.py trains at the bound and crashes a row below it).
+        # test_her_buffer_bound.py trains at the bound and crashes a row below it). A run
+        # that never wraps its buffer drops nothing, so that bound is only a wrapping run's
+        # (a resume to more timesteps constructs its config again: refused here too); every
+        # run's buffer holds a whole episode of each car, as before that bound came.
         rows = her_rows_per_car(limit)
-        if self.her.enabled and self.sac.buffer_size // self.n_envs < rows:
+        per_car = self.sac.buffer_size // self.n_envs
+        steps = -(-self.total_timesteps // self.n_envs)  # each car's, the last step included
+        if self.her.enabled and per_car < limit:
+            raise ValueError(
+                f"her.enabled: true needs sac.buffer_size >= n_envs · max_episode_steps "
+                f"({self.n_envs} · {limit} = {self.n_envs * limit}): the buffer must hold a "
+                f"whole episode of every car (and n_envs · (2 · max_episode_steps - 1) = "
+                f"{self.n_envs * rows} in a run that wraps it); got {self.sac.buffer_size}"
+            )
+        if self.her.enabled and per_car < rows and steps > per_car:
             raise ValueError(
                 f"her.enabled: true needs sac.buffer_size >= n_envs · (2 · max_episode_steps "
-                f"- 1) ({self.n_envs} · {rows} = {self.n_envs * rows}): HER samples only "
-                f"finished episodes and drops one once the buffer wraps onto it, so each car's "
-                f"share must hold a finished episode of up to {limit} steps beside the "
-                f"{limit - 1} of the one under way; got {self.sac.buffer_size}"
+                f"- 1) ({self.n_envs} · {rows} = {self.n_envs * rows}) in a run that wraps its "
+                f"buffer: HER samples only finished episodes and drops one once the buffer "
+                f"wraps onto it, so each car's share must hold a finished episode of up to "
+                f"{limit} steps beside the {limit - 1} of the one under way; this run wraps "
+                f"(total_timesteps {self.total_timesteps:,} is {steps:,} steps a car, over its "
+                f"{per_car:,} rows); got {self.sac.buffer_size}"
             )
         if self.policy.mirror and not self.normalize:
             try:
