@@ -206,9 +206,7 @@ def test_two_workers_on_one_journal_file_complete_the_study_without_duplicates(t
 def postgres() -> Iterator[str]:
     """A throwaway PostgreSQL server on 127.0.0.1 and a free port; its URL."""
     binaries = [shutil.which(b) for b in ("initdb", "pg_ctl", "postgres")]
-    if not all(binaries):
-        if os.environ.get("CI") == "true":
-            pytest.fail("PostgreSQL server binaries (initdb, pg_ctl, postgres) are not on PATH")
+    if not all(binaries):  # a failure under CI=true (tests/ci_skips.py), a skip elsewhere
         pytest.skip("PostgreSQL server binaries (initdb, pg_ctl, postgres) are not on PATH")
     root = os.geteuid() == 0
     folder = Path(tempfile.mkdtemp(prefix="simplecar-pg-"))
