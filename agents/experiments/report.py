@@ -27,24 +27,22 @@ beside it, with the same estimators.
 from __future__ import annotations
 
 import argparse
-import io
 import json
 import math
-import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from agents.atomic import atomic_open, write_text
+from agents.atomic import write_text
 from agents.experiments.estimators import (
     iqm,
     mean_of_means,
     probability_of_improvement,
     stratified_bootstrap,
 )
-from agents.experiments.storage import default_storage, is_url, open_storage, storage_label
+from agents.experiments.storage import default_storage, open_storage, storage_label
 from agents.options import add_options, check_output_path, given, option
 from simplecar_env.configfile import ConfigFile
 from simplecar_env.validate import check, integer
@@ -160,12 +158,12 @@ def load_table(cfg: ReportConfig) -> dict[str, dict[str, np.ndarray]]:
     table: dict[str, dict[str, np.ndarray]] = {}
     source: dict[str, str] = {}
     for name, url in zip(cfg.studies, cfg.storage_urls, strict=True):
-        # Reading must not create a journal; what is there but is no journal, open_storage
-        # refuses by name (a folder, /dev/null, a text file).
-        if not is_url(url) and not os.path.lexists(url):
-            raise ValueError(f"no journal file {url} (study {name!r}): is the path right?")
+        # Reading must not create a journal: a path with no file behind it (a typo, a
+        # dangling link) is refused; what is there but is no journal, by name (a folder,
+        # /dev/null, a text file).
+        storage = open_storage(url, create=False)
         try:
-            study = optuna.load_study(study_name=name, storage=open_storage(url))
+            study = optuna.load_study(study_name=name, storage=storage)
         except KeyError:
             raise ValueError(f"no study {name!r} in {storage_label(url)}") from None
         for task, runs in run_table(study).items():
@@ -278,12 +276,12 @@ def _markdown(data: dict[str, Any]) -> str:
 
 
 def _figure(data: dict[str, Any], table: dict[str, Any], path: Path) -> None:
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from agents.plotting import save_figure
 
-    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4), dpi=110)
+    fig = Figure(figsize=(11, 4), layout="tight")  # no pyplot: no backend, nothing to close
+    left, right = fig.subplots(1, 2)
     names = list(data["tasks"])
     for i, task in enumerate(names):
         iqm = data["tasks"][task]["score"]["iqm"]
@@ -302,16 +300,10 @@ def _figure(data: dict[str, Any], table: dict[str, Any], path: Path) -> None:
               title="performance profile, all tasks")  # fmt: skip
     right.grid(alpha=0.3)
     right.legend()
-    fig.tight_layout()
-    # Drawn to memory, then written by atomic_open: a fixed temporary name in a shared --out
-    # would be a file anyone could plant a link at, and savefig would write through it.
-    buffer = io.BytesIO()
-    try:
-        fig.savefig(buffer, format="png")
-    finally:
-        plt.close(fig)
-    with atomic_open(path) as fh:
-        fh.write(buffer.getvalue())
+    # Drawn to memory, then written atomically (agents.atomic): a fixed temporary name in a
+    # shared --out would be a file anyone could plant a link at, and savefig would write
+    # through it.
+    save_figure(fig, path, dpi=110)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -51,8 +51,10 @@ __all__ = [
     "GRACE_PERIOD",
     "HEARTBEAT_INTERVAL",
     "MAX_RETRY",
+    "StaleRetry",
     "check_heartbeat",
     "check_journal",
+    "failed_as_stale",
     "HeartbeatJournalStorage",
     "default_storage",
     "mask",
@@ -69,7 +71,9 @@ IDENTITY_KEY = "simplecar"  # the study's user attribute: the settings its worke
 OPEN_ATTEMPTS = 5  # tries to open an RDB storage that other workers are creating
 RDB_SCHEMES = ("postgresql", "sqlite", "mysql", "mariadb", "oracle", "mssql")
 JOURNAL_PEEK = 1 << 16  # [bytes] read of a journal's first line (a study's creation: ~150)
-_QUERY_SECRET = re.compile(r"(?i)\b(password|passwd|pwd)=([^&#\s]*)")  # libpq takes these too
+# libpq takes these in the query too; sslpassword= is the client key's. Not after a letter
+# (\b would miss "sslpassword="), so that "pwd" is no tail of another key.
+_QUERY_SECRET = re.compile(r"(?i)(?<![A-Za-z])((?:ssl)?password|passwd|pwd)=([^&#\s]*)")
 
 
 def check_heartbeat(config: Any) -> None:
@@ -97,16 +101,21 @@ def is_url(storage: str) -> bool:
 
 def _password(storage: str) -> str | None:
     """The password of an RDB URL's ``user:password@`` part, found by text alone: from the
-    first ``:`` after the user to the *last* ``@`` (SQLAlchemy stops at the first; a password
-    holding an unescaped ``@`` is refused in :func:`rdb_url`), so all of it is masked.
+    first ``:`` after the user to the last ``@`` before the first ``/`` or ``?`` that follows
+    the first ``@``. An ``@`` after that is the database's or the query's
+    (``?sslrootcert=/home/a@b/ca.pem``); one before it, after the first, is the password's own
+    unescaped ``@`` (SQLAlchemy would end the password at the first and take the rest for the
+    host; :func:`rdb_url` refuses it), and all of the password is masked.
 
     Without an ``@``, a "port" that is no number counts too: ``user:password/db`` (the
     ``@host`` forgotten) reads as host ``user``, and SQLAlchemy's refusal of the port
     ``int('password')`` would print it.
     """
     rest = storage.split("://", 1)[1]
-    at = rest.rfind("@")
-    if at >= 0:
+    first = rest.find("@")
+    if first >= 0:
+        host = re.split(r"[/?]", rest[first + 1 :], maxsplit=1)[0]  # "@" in it: the password's
+        at = first + 1 + host.rfind("@")  # the first "@" when the host has none
         _, colon, password = rest[:at].partition(":")
         return password if colon else None
     _, colon, port = re.split(r"[/?]", rest, maxsplit=1)[0].partition(":")
@@ -242,21 +251,54 @@ def open_storage(
     heartbeat_interval: int = HEARTBEAT_INTERVAL,
     grace_period: int = GRACE_PERIOD,
     max_retry: int = MAX_RETRY,
+    create: bool = True,
 ) -> Any:
-    """The Optuna storage ``storage`` names (an RDB URL or a journal path), heartbeats on."""
+    """The Optuna storage ``storage`` names (an RDB URL or a journal path), heartbeats on.
+
+    ``create=False`` for readers (``report``): a journal path with no file behind it (a
+    typo, a dangling link) is refused, not created (see :func:`check_journal`).
+    """
     import warnings
 
     from optuna.exceptions import ExperimentalWarning
 
     with warnings.catch_warnings():  # heartbeats: experimental since Optuna 2.8, relied on here
         warnings.simplefilter("ignore", ExperimentalWarning)
-        return _open(storage, heartbeat_interval, grace_period, max_retry)
+        return _open(storage, heartbeat_interval, grace_period, max_retry, create)
 
 
-def _open(storage: str, heartbeat_interval: int, grace_period: int, max_retry: int) -> Any:
-    from optuna.storages import RDBStorage, RetryHeartbeatStaleTrialCallback
+class StaleRetry:
+    """Optuna's ``RetryHeartbeatStaleTrialCallback`` (a dead worker's trial queued again, up
+    to ``max_retry`` times), remembering the trials it was called for: the ids this process
+    failed as stale, wherever ``fail_stale_trials`` ran (``optimize``, :func:`drain`).
 
-    retry = RetryHeartbeatStaleTrialCallback(max_retry=max_retry)
+    Optuna marks a stale trial no other way: its FAIL reads as that of a run that raised.
+    """
+
+    def __init__(self, max_retry: int) -> None:
+        from optuna.storages import RetryHeartbeatStaleTrialCallback
+
+        self._retry = RetryHeartbeatStaleTrialCallback(max_retry=max_retry)
+        self.failed: set[int] = set()
+
+    def __call__(self, study: Any, trial: Any) -> None:
+        self.failed.add(trial._trial_id)
+        self._retry(study, trial)
+
+
+def failed_as_stale(study: Any) -> set[int]:
+    """The ids of ``study``'s trials this process failed as stale (their workers dead), as
+    :class:`StaleRetry` recorded them; none for a storage :func:`open_storage` did not open."""
+    callback = study._storage.get_heartbeat_stale_trial_callback()
+    return set(callback.failed) if isinstance(callback, StaleRetry) else set()
+
+
+def _open(
+    storage: str, heartbeat_interval: int, grace_period: int, max_retry: int, create: bool
+) -> Any:
+    from optuna.storages import RDBStorage
+
+    retry = StaleRetry(max_retry)
     if is_url(storage):
         url = rdb_url(storage)
         for attempt in range(OPEN_ATTEMPTS):
@@ -288,7 +330,7 @@ def _open(storage: str, heartbeat_interval: int, grace_period: int, max_retry: i
                     f"{type(exc).__name__}: {echo(mask(first, storage))}"
                 ) from None
     path = Path(storage)
-    check_journal(path)
+    check_journal(path, create=create)
     try:
         return HeartbeatJournalStorage(path, heartbeat_interval, grace_period, retry)
     except OSError as exc:  # a parent that is a file, a folder we may not write to
@@ -304,15 +346,24 @@ def _open(storage: str, heartbeat_interval: int, grace_period: int, max_retry: i
         ) from None
 
 
-def check_journal(path: Path) -> None:
+def check_journal(path: Path, *, create: bool = True) -> None:
     """Refuse a ``--storage`` path that is not a journal file, or not a new one, before Optuna
     touches it: Optuna appends to whatever file it is given (a one-line text file reads as a
-    journal whose last entry is still being written), and /dev/null fails on the fsync."""
+    journal whose last entry is still being written), and /dev/null fails on the fsync.
+
+    ``create=False`` (a reader): a path with no file behind it is refused too, a dangling
+    link included, since Optuna's ``JournalFileBackend`` would create the link's target.
+    """
     name = shorten(path)
     try:
         info = path.stat()  # through a link: a journal on a shared disk may be linked to
-    except FileNotFoundError:
-        return  # a new journal, created on open
+    except (FileNotFoundError, NotADirectoryError) as exc:
+        if not create:
+            link = " (a link to no file)" if path.is_symlink() else ""
+            raise ValueError(f"no journal file {name}{link}: is the path right?") from None
+        if isinstance(exc, FileNotFoundError):
+            return  # a new journal, created on open
+        raise ValueError(f"--storage {name}: cannot use it: {exc.strerror or exc}") from None
     except OSError as exc:  # a loop of links, a name too long, a parent that is a file
         raise ValueError(f"--storage {name}: cannot use it: {exc.strerror or exc}") from None
     if stat.S_ISDIR(info.st_mode):

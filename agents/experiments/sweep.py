@@ -17,10 +17,12 @@ queue, each exactly once (a waiting trial's WAITING → RUNNING goes through for
 worker). Heartbeats and retries are ``tune``'s: a cell whose worker died is queued again and
 resumes its run folder from the last checkpoint (on the same ``--root``).
 
-**Reruns.** Every worker runs each cell that has no finished run, so running the same
-command again finishes the cells that failed (their run raised, or their workers died more
-often than a trial is retried), each resuming its folder. A worker that ends with cells
-left unfinished says which, and exits with status 1.
+**Reruns.** Every worker, as it starts, queues each cell that has no finished run, so
+running the same command again finishes the cells that failed (their run raised, or their
+workers died more often than a trial is retried), each resuming its folder. Within one
+launch a cell whose run raised is not run again (each of N workers would run it once more);
+one whose worker died is. A worker that ends with cells left unfinished says which, and
+exits with status 1.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ import argparse
 import math
 import re
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -41,6 +44,7 @@ from agents.experiments.storage import (
     claim_identity,
     default_storage,
     drain,
+    failed_as_stale,
     open_storage,
     storage_label,
 )
@@ -49,7 +53,7 @@ from simplecar_env.configfile import ConfigFile
 from simplecar_env.tasks import TASK_IDS, task_of
 from simplecar_env.validate import check, echo, integer
 
-__all__ = ["SweepConfig", "parse_seeds", "sweep", "unfinished"]
+__all__ = ["SweepConfig", "parse_seeds", "run_cells", "sweep", "unfinished"]
 
 MAX_CELLS = 10_000  # training seeds a sweep takes
 MAX_SEED = 2**32 - 1  # seeds are 32-bit (numpy's, SB3's)
@@ -240,7 +244,6 @@ def sweep(cfg: SweepConfig, say: Any = print) -> Any:
     """
     import optuna
     from optuna.exceptions import DuplicatedStudyError, ExperimentalWarning
-    from optuna.storages import fail_stale_trials
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     warnings.filterwarnings("ignore", category=ExperimentalWarning)
@@ -255,15 +258,7 @@ def sweep(cfg: SweepConfig, say: Any = print) -> Any:
     def objective(trial: Any) -> float:
         return cell_objective(cfg, trial)
 
-    # A dead worker's trial is failed first (and retried, if it has retries left), so that a
-    # cell it held and may not retry is queued now, not left for the next rerun.
-    fail_stale_trials(study)
-    queued = _queue_missing(study, cfg)
-    drain(study, objective, cfg.heartbeat_interval, math.inf)
-    # A cell that was running when this worker started (a worker killed within the grace
-    # period) may since have failed with its retries spent: queued now, once, like the others.
-    if _queue_missing(study, cfg, skip=queued):
-        drain(study, objective, cfg.heartbeat_interval, math.inf)
+    run_cells(study, cfg, objective)
     left = unfinished(study, cfg)
     done = len(cfg.cells) - len(left)
     if left:
@@ -274,6 +269,42 @@ def sweep(cfg: SweepConfig, say: Any = print) -> Any:
     else:
         say(f"study {cfg.study}: {done} of {len(cfg.cells)} runs done")
     return study
+
+
+def run_cells(study: Any, cfg: SweepConfig, objective: Callable[[Any], float]) -> None:
+    """What one worker runs: every cell without a finished run, each trial by ``objective``,
+    until no cell is waiting or running.
+
+    A cell whose run raised is run once per launch, by the worker that queued it: one that
+    raised in another worker is left for the next rerun, not run again by every worker that
+    saw it running (N workers would run a failing cell up to N + 1 times).
+    """
+    from optuna.storages import fail_stale_trials
+
+    # A dead worker's trial is failed first (and retried, if it has retries left), so that a
+    # cell it held and may not retry is queued now, not left for the next rerun.
+    fail_stale_trials(study)
+    queued = _queue_missing(study, cfg)
+    drain(study, objective, cfg.heartbeat_interval, math.inf)
+    # A cell that was running when this worker started (a worker killed within the grace
+    # period) may since have been failed as stale by this worker, its retries spent: queued
+    # now, once, like the others. Only such a cell: one whose run raised stays failed.
+    died = _died_last(study, failed_as_stale(study))
+    if _queue_missing(study, cfg, skip=queued, only=died):
+        drain(study, objective, cfg.heartbeat_interval, math.inf)
+
+
+def _died_last(study: Any, stale: set[int]) -> set[tuple[str, int] | None]:
+    """The cells whose latest failed trial is one of ``stale`` (failed as stale: its worker
+    died), not a run that raised since."""
+    from optuna.trial import TrialState
+
+    latest: dict[Any, Any] = {}
+    for t in study.get_trials(deepcopy=False, states=(TrialState.FAIL,)):
+        cell = _cell(t)
+        if cell not in latest or t.number > latest[cell].number:
+            latest[cell] = t
+    return {cell for cell, t in latest.items() if t._trial_id in stale}
 
 
 def _cell(trial: Any) -> tuple[str, int] | None:
@@ -304,10 +335,14 @@ def unfinished(study: Any, cfg: SweepConfig) -> list[tuple[str, int]]:
 
 
 def _queue_missing(
-    study: Any, cfg: SweepConfig, skip: frozenset[Any] | set[Any] = frozenset()
+    study: Any,
+    cfg: SweepConfig,
+    skip: frozenset[Any] | set[Any] = frozenset(),
+    only: frozenset[Any] | set[Any] | None = None,
 ) -> set[tuple[str, int]]:
-    """Queue every cell of the grid (but ``skip``) that no trial has finished or may yet
-    finish: none COMPLETE, none WAITING or RUNNING; returns the cells it queued.
+    """Queue every cell of the grid (but ``skip``; of ``only``, if given) that no trial has
+    finished or may yet finish: none COMPLETE, none WAITING or RUNNING; returns the cells it
+    queued.
 
     The first worker queues the whole grid; a later one queues what a creator that died
     half-way left out, and the cells whose trials all failed or were dropped: a run that
@@ -320,6 +355,8 @@ def _queue_missing(
     queued = set()
     for cell in cfg.cells:
         key = (cell["task"], cell["seed"])
+        if only is not None and key not in only:
+            continue
         if key not in done and key not in live and key not in skip:
             study.enqueue_trial(cell)
             queued.add(key)

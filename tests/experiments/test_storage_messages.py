@@ -12,7 +12,7 @@ import pytest
 optuna = pytest.importorskip("optuna")
 
 from agents.cli import main  # noqa: E402
-from agents.experiments.storage import mask, open_storage, storage_label  # noqa: E402
+from agents.experiments.storage import mask, open_storage, rdb_url, storage_label  # noqa: E402
 
 
 def commands(storage: str, tmp_path) -> dict[str, list[str]]:
@@ -99,3 +99,51 @@ def test_an_empty_file_and_a_journal_are_still_storages(tmp_path):
     study.optimize(lambda t: t.suggest_float("x", 0, 1), n_trials=1)
     again = optuna.load_study(study_name="s", storage=open_storage(str(empty)))
     assert len(again.trials) == 1
+
+
+def test_an_at_sign_after_the_host_is_no_part_of_the_password():
+    # sslrootcert's path holds an "@": the password ends at the first one, the host is shown
+    url = "postgresql://u:pw@host/db?sslrootcert=/home/a@b/ca.pem"
+    assert storage_label(url) == "postgresql://u:***@host/db?sslrootcert=/home/a@b/ca.pem"
+    assert rdb_url(url) == "postgresql+psycopg://u:pw@host/db?sslrootcert=/home/a@b/ca.pem"
+    assert mask("cannot connect to host as u (pw)", url) == "cannot connect to host as u (***)"
+    assert storage_label("postgresql://u:pw@h?sslcert=a@b.pem") == (
+        "postgresql://u:***@h?sslcert=a@b.pem"
+    )
+    # an "@" with no "/" or "?" after the first is the password's own: refused, all masked
+    with pytest.raises(ValueError, match="URL-escaped, as %40") as refused:
+        rdb_url("postgresql://u:PASS@WORD@host/db?sslrootcert=/a@b")
+    assert "PASS" not in str(refused.value) and "WORD" not in str(refused.value)
+
+
+def test_the_client_key_password_of_the_query_is_masked_too():
+    url = "postgresql://u@h/db?sslmode=require&sslpassword=KEYPASS&password=PLAIN"
+    assert storage_label(url) == (
+        "postgresql://u@h/db?sslmode=require&sslpassword=***&password=***"
+    )
+    assert mask("could not decrypt key with KEYPASS; PLAIN refused", url) == (
+        "could not decrypt key with ***; *** refused"
+    )
+    assert storage_label("postgresql://h/db?ssl_password=K") == "postgresql://h/db?ssl_password=***"
+
+
+def test_a_report_on_a_dangling_link_creates_nothing_at_its_target(tmp_path, capsys):
+    link = tmp_path / "study.journal"
+    target = tmp_path / "gone" / "s.journal"
+    target.parent.mkdir()
+    link.symlink_to(target)  # a journal on a shared disk, unmounted or deleted
+    argv = commands(str(link), tmp_path)["report"]
+    assert main(argv) == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line == (
+        f"simplecar report: error: no journal file {link} (a link to no file): is the path right?"
+    )
+    assert not os.path.lexists(target)  # Optuna's JournalFileBackend would have created it
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["gone", "study.journal"]
+    assert list(target.parent.iterdir()) == []
+    # a missing path as well: neither it nor its folder is made
+    missing = tmp_path / "nowhere" / "s.journal"
+    assert main(commands(str(missing), tmp_path)["report"]) == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line == f"simplecar report: error: no journal file {missing}: is the path right?"
+    assert not (tmp_path / "nowhere").exists()

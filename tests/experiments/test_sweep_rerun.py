@@ -9,6 +9,7 @@ import subprocess
 import sys
 import time
 import warnings
+from pathlib import Path
 
 import pytest
 
@@ -21,12 +22,37 @@ from agents.experiments.storage import (  # noqa: E402
     claim,
     open_storage,
 )
-from agents.experiments.sweep import SweepConfig, _queue_missing, sweep, unfinished  # noqa: E402
+from agents.experiments.sweep import (  # noqa: E402
+    SweepConfig,
+    _cell,
+    _queue_missing,
+    run_cells,
+    sweep,
+    unfinished,
+)
+
+ROOT = Path(__file__).resolve().parents[2]
 
 # Four rollouts of 8 × 64 steps, a checkpoint after each second one: a worker killed after
 # the first checkpoint leaves a run folder to resume from.
 TINY = ("total_timesteps=4096", "n_envs=8", "ppo.n_steps=64", "ppo.batch_size=256",
         "ppo.n_epochs=1", "eval_freq=4096", "checkpoint_freq=1024")  # fmt: skip
+
+# A sweep worker that SIGKILLs itself the moment its first checkpoint past the start is on
+# disk: killed mid-run whatever the machine's load, never after the run has finished. Only
+# the test's worker process is changed; what it runs is the command a user runs.
+KILLED_AFTER_FIRST_CHECKPOINT = """
+import os, signal, sys
+from agents.ppo.callbacks import RunCheckpointCallback
+save = RunCheckpointCallback._save
+def _save(self):
+    save(self)
+    if self.num_timesteps > 0:
+        os.kill(os.getpid(), signal.SIGKILL)
+RunCheckpointCallback._save = _save
+from agents.cli import main
+sys.exit(main(["sweep", *sys.argv[1:]]))
+"""
 
 
 def _die(study, trial_id):
@@ -94,6 +120,56 @@ def test_a_rerun_queues_every_cell_without_a_finished_run(tmp_path):
     assert _queue_missing(study, cfg) == set()
 
 
+@pytest.mark.filterwarnings("ignore::optuna.exceptions.ExperimentalWarning")
+def test_a_cell_whose_run_raised_in_another_worker_is_not_run_again_in_this_launch(tmp_path):
+    """Seed 0 runs in a live worker B and raises; seed 1 runs in worker C, which dies with
+    the cell's retries spent; seed 2 has no trial. This worker runs seed 2 (meanwhile B's
+    run raises and C dies), fails C's trial as stale, and then runs seed 1 once more; seed
+    0 is left for the next rerun: with N workers each running it again, a cell that always
+    raises ran N + 1 times per launch."""
+    from optuna.trial import TrialState
+
+    storage = str(tmp_path / "r.journal")
+    cfg = SweepConfig(study="r", tasks=("SimpleCar-v0",), seeds="0-2", episodes=5,
+                      storage=storage, root=str(tmp_path), overrides=TINY)  # fmt: skip
+    # No grace: a running trial whose last beat is not in the future counts as dead at once,
+    # so that C's death is seen without waiting; B's beats are in the future (alive).
+    study = optuna.create_study(study_name="r", storage=open_storage(storage, grace_period=0))
+    study.set_user_attr("simplecar", cfg.identity())
+    cells = [{"task": "SimpleCar-v0", "seed": s} for s in range(3)]
+    alive = time.time() + 3600
+    study.enqueue_trial(cells[0])
+    b = _claim_waiting(study, cells[0])
+    study._storage.set_trial_system_attr(b, HEARTBEAT_KEY, alive)
+    study.enqueue_trial(cells[1])
+    for _ in range(MAX_RETRY):  # C's cell: the last retry is C's
+        _die(study, _claim_waiting(study, cells[1]))
+    c = _claim_waiting(study, cells[1])
+    study._storage.set_trial_system_attr(c, HEARTBEAT_KEY, alive)
+
+    ran = []
+
+    def objective(trial):  # a cell's run, without training: its seed is its value
+        seed = trial.suggest_int("seed", 0, 2**32 - 1)
+        if not ran:  # while this worker runs its first cell, the others' runs end
+            study._storage.set_trial_state_values(b, state=TrialState.FAIL)  # B's raised
+            study._storage.set_trial_system_attr(c, HEARTBEAT_KEY, 0.0)  # C's last beat, long ago
+        ran.append(seed)
+        return float(seed)
+
+    run_cells(study, cfg, objective)
+    assert ran == [2, 1]  # seed 0 not run again; seed 1's dead worker's cell run once more
+    assert unfinished(study, cfg) == [("SimpleCar-v0", 0)]
+    states = {s: [t.state for t in study.get_trials() if _cell(t) == ("SimpleCar-v0", s)]
+              for s in range(3)}  # fmt: skip
+    assert states[0] == [TrialState.FAIL]
+    assert states[1] == [TrialState.FAIL] * (MAX_RETRY + 1) + [TrialState.COMPLETE]
+    assert states[2] == [TrialState.COMPLETE]
+    # The next launch runs seed 0 again, once.
+    run_cells(study, cfg, objective)
+    assert ran == [2, 1, 0] and unfinished(study, cfg) == []
+
+
 @pytest.mark.slow
 def test_a_cell_killed_past_its_retries_is_resumed_from_its_checkpoint_by_a_rerun(tmp_path):
     from optuna.trial import TrialState
@@ -115,17 +191,21 @@ def test_a_cell_killed_past_its_retries_is_resumed_from_its_checkpoint_by_a_reru
     args = ["--study", "rerun", "--task", "SimpleCar-v0", "--seeds", "0", "--episodes", "5",
             "--storage", storage, "--root", str(tmp_path), *flags,
             *[a for s in TINY for a in ("--set", s)]]  # fmt: skip
-    env = {**os.environ, "OMP_NUM_THREADS": "1", "SDL_VIDEODRIVER": "dummy"}
-    worker = subprocess.Popen([sys.executable, "-m", "agents.experiments.sweep", *args],
-                              cwd=tmp_path, env=env, stdout=subprocess.PIPE,
-                              stderr=subprocess.STDOUT, text=True)  # fmt: skip
+    path = os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "SDL_VIDEODRIVER": "dummy", "PYTHONPATH": path}
+    worker = subprocess.run(
+        [sys.executable, "-c", KILLED_AFTER_FIRST_CHECKPOINT, *args],
+        cwd=tmp_path,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        timeout=600,
+    )  # a hang guard
+    assert worker.returncode == -signal.SIGKILL, worker.stdout[-3000:]
     run_dir = tmp_path / "rerun" / "SimpleCar-v0-seed0"
-    deadline = time.monotonic() + 120
-    while not (run_dir / "checkpoints" / "rl_model_1024_steps.zip").is_file():
-        assert worker.poll() is None and time.monotonic() < deadline, worker.communicate()[0]
-        time.sleep(0.05)
-    worker.send_signal(signal.SIGKILL)
-    worker.wait()
+    checkpoints = sorted(p.name for p in (run_dir / "checkpoints").glob("rl_model_*.zip"))
+    assert checkpoints == ["rl_model_0_steps.zip", "rl_model_1024_steps.zip"]
     assert not (run_dir / "model.zip").exists()  # killed mid-run
 
     said = []
