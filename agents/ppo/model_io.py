@@ -16,7 +16,9 @@ its ``data`` entry, so ``PPO.load`` of a crafted file runs the crafter's code, a
 - what the file says of its own sizes is checked before anything is unpacked: the zip
   entries, the records of the torch archive each ``.pth`` entry is (torch inflates those
   itself, so a small file could otherwise unpack to gigabytes) against what the config's
-  network can hold (:func:`parameter_budget`), and the ``.npy`` headers of the statistics;
+  network can hold, in bytes (:func:`parameter_budget`) and in records
+  (:func:`record_budget`), and the ``.npy`` headers of the statistics, each through the one
+  bounded zip reader (:func:`agents.ppo.buffer_io.open_zip`);
 - normalisation statistics are an ``.npz`` of plain arrays, read with ``allow_pickle=False``.
 
 A file without a manifest (an SB3 or rl-zoo model, or one saved before simplecar 0.2) or a
@@ -32,6 +34,8 @@ import os
 import pickle
 import warnings
 import zipfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -39,7 +43,7 @@ from typing import Any
 import numpy as np
 
 from agents.atomic import atomic_open
-from agents.ppo.buffer_io import npz_headers, read_npz_array
+from agents.ppo.buffer_io import ENTRY_MARGIN, open_npz, open_zip, read_entry
 from agents.ppo.config import MAX_MODEL_BYTES, POLICY_CLASSES, TrainConfig, policy_class_name
 from simplecar_env.validate import echo
 
@@ -59,6 +63,7 @@ __all__ = [
     "new_vec_normalize",
     "parameter_budget",
     "read_pickled_vecnormalize",
+    "record_budget",
     "restore_stats",
     "save_model",
     "save_stats",
@@ -80,10 +85,10 @@ PARAMETER_ENTRIES = {
     "tqc": ("policy", "actor.optimizer", "critic.optimizer", "ent_coef_optimizer"),
 }
 VARIABLES_ENTRY = "pytorch_variables"
+# The records of one torch archive of a file without a manifest (an old one, under
+# trust_pickle): the largest network a config allows has a few hundred (record_budget).
+MAX_RECORDS = 4096
 MAX_STATS_BYTES = 1 << 24
-# Python's zipfile reads these in bounded steps; bzip2 and LZMA it inflates a whole read at
-# once, however far, and neither SB3 nor torch writes them.
-ZIP_METHODS = (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED)
 TRUST_FLAG = "--trust-pickle"
 
 
@@ -132,38 +137,31 @@ class Manifest:
     n_updates: int = 0  # gradient steps so far (0 in files written before it was recorded)
 
 
-def _open_archive(path: Path) -> zipfile.ZipFile:
+@contextmanager
+def _open_archive(path: Path) -> Iterator[zipfile.ZipFile]:
     """``path`` as a zip archive whose entries are few and small enough to read in full."""
     if not path.is_file():
         raise FileNotFoundError(f"PPO model not found: {path}")
     if not zipfile.is_zipfile(path):
         raise ValueError(f"PPO model file is corrupt (not a zip archive): {path}")
-    archive = zipfile.ZipFile(path)
-    entries = archive.infolist()
-    total = sum(info.file_size for info in entries)
-    if len(entries) > MAX_ENTRIES or total > MAX_ARCHIVE_BYTES:
-        archive.close()
-        raise ValueError(
-            f"{path}: {len(entries)} entries, {total:,} bytes unpacked: not a model of this "
-            f"project (at most {MAX_ENTRIES} entries and {MAX_ARCHIVE_BYTES:,} bytes)"
-        )
-    odd = [info.filename for info in entries if info.compress_type not in ZIP_METHODS]
-    if odd:
-        archive.close()
-        raise ValueError(f"{path}: entry {echo(odd[0])} is neither stored nor deflated")
-    return archive
+
+    def refuse(why: str) -> ValueError:
+        return ValueError(f"{path}: {why}")
+
+    with open_zip(path, MAX_ENTRIES, refuse, kind="a model of this project") as archive:
+        entries = archive.infolist()
+        total = sum(info.file_size for info in entries)
+        if total > MAX_ARCHIVE_BYTES:
+            raise ValueError(
+                f"{path}: {len(entries)} entries, {total:,} bytes unpacked: not a model of "
+                f"this project (at most {MAX_ENTRIES} entries and {MAX_ARCHIVE_BYTES:,} bytes)"
+            )
+        yield archive
 
 
 def _read_entry(archive: zipfile.ZipFile, name: str) -> bytes:
-    """Entry ``name``, inflating no more than the size its header gives.
-
-    ``archive.read`` inflates a read of the whole entry in one step, and only then cuts it to
-    that size: an entry whose header claims a few bytes could still unpack to gigabytes.
-    A bounded ``read(n)`` inflates at most about ``n`` bytes.
-    """
-    info = archive.getinfo(name)
-    with archive.open(info) as fh:
-        return fh.read(info.file_size)
+    """Entry ``name``, inflating no more than the size its header gives (:func:`read_entry`)."""
+    return read_entry(archive, archive.getinfo(name))
 
 
 def _corrupt(path: Path, exc: BaseException) -> ValueError:
@@ -244,12 +242,26 @@ def parameter_budget(policy: Any) -> int:
     return 2 * 3 * weights + 4096 * len(state) + (1 << 20)
 
 
+def record_budget(policy: Any) -> int:
+    """How many records each torch archive (``.pth`` entry) of a model of ``policy``'s
+    network holds at most.
+
+    One per tensor of ``policy.pth``, and of an optimiser's at most three per trained tensor
+    (Adam's step and two moments), plus torch's five or so fixed records (``data.pkl``,
+    ``version``, ``byteorder``...): four per tensor of the network and 16 leave room for any
+    file this project writes, and refuse a crafted archive of thousands of empty records
+    before one of them is read.
+    """
+    return 4 * len(policy.state_dict()) + 16
+
+
 def load_parameters(
     path: str | os.PathLike[str],
     device: str = "cpu",
     algo: str = "ppo",
     *,
     budget: int | None = None,
+    records: int | None = None,
 ) -> dict[str, Any]:
     """The state dicts of the archive (``policy`` and the optimisers'), as weights only.
 
@@ -257,17 +269,22 @@ def load_parameters(
     ``.pth`` entry goes through ``torch.load(weights_only=True)``, whose unpickler builds
     tensors and plain containers and refuses everything else; the pickled ``data`` entry is
     never read. ``budget``: what those entries may unpack to, together [bytes]
-    (:func:`parameter_budget` of the network they are for); by default that of the network its
-    manifest describes, or for a file without one the archive's cap.
+    (:func:`parameter_budget` of the network they are for); ``records``: how many records each
+    may hold (:func:`record_budget`). By default those of the network its manifest describes,
+    or for a file without one the archive's caps.
     """
     import torch
 
     path = Path(path)
-    if budget is None:
+    if budget is None or records is None:
         try:
-            budget = parameter_budget(build_policy(load_manifest(path).config))
+            network = build_policy(load_manifest(path).config)
         except UntrustedFileError:  # an old-format file, loaded under trust_pickle
-            budget = MAX_ARCHIVE_BYTES
+            budget = MAX_ARCHIVE_BYTES if budget is None else budget
+            records = MAX_RECORDS if records is None else records
+        else:
+            budget = parameter_budget(network) if budget is None else budget
+            records = record_budget(network) if records is None else records
     params: dict[str, Any] = {}
     wanted = PARAMETER_ENTRIES[algo] + ((VARIABLES_ENTRY,) if algo != "ppo" else ())
     left = budget
@@ -276,7 +293,7 @@ def load_parameters(
             stem, suffix = os.path.splitext(name)
             if suffix != ".pth" or stem not in wanted:
                 continue
-            blob = _torch_archive(path, archive, name, left)
+            blob = _torch_archive(path, archive, name, left, records)
             left -= blob.unpacked
             params[stem] = _load_weights(path, name, blob.data, device)
     if not isinstance(params.get("policy"), dict):
@@ -296,12 +313,15 @@ class _TorchArchive:
     unpacked: int  # their size [bytes]
 
 
-def _torch_archive(path: Path, archive: zipfile.ZipFile, name: str, budget: int) -> _TorchArchive:
+def _torch_archive(
+    path: Path, archive: zipfile.ZipFile, name: str, budget: int, records: int
+) -> _TorchArchive:
     """Entry ``name``, a torch archive, with every record checked and unpacked here.
 
     A ``.pth`` is itself a zip whose records torch inflates, each to the size its header gives,
-    so the outer archive's sizes say nothing of them. The headers' sizes are summed and held
-    to ``budget`` before a byte is inflated; then each record is inflated by a read bounded by
+    so the outer archive's sizes say nothing of them. Its records are held to ``records``
+    (:func:`open_zip`, before a header is read), and the headers' sizes are summed and held to
+    ``budget`` before a byte is inflated; then each record is inflated by a read bounded by
     its header (a stream longer than its header is cut there) and written into a new archive,
     stored: torch reads only what was checked here, never its own reading of the headers.
     """
@@ -315,34 +335,36 @@ def _torch_archive(path: Path, archive: zipfile.ZipFile, name: str, budget: int)
             "the parameters of the config's network can take"
         )
 
+    def broken(exc: Exception) -> ValueError:
+        if isinstance(exc, zipfile.BadZipFile):
+            return refuse("not a torch archive (torch.save writes a zip)")
+        return refuse(f"{type(exc).__name__}: {echo(exc)}")
+
     size = archive.getinfo(name).file_size
     if size > budget:
         raise over("the entry unpacks", size)
     try:
-        nested = zipfile.ZipFile(io.BytesIO(_read_entry(archive, name)))
-    except zipfile.BadZipFile:
-        raise refuse("not a torch archive (torch.save writes a zip)") from None
+        blob = _read_entry(archive, name)
     except Exception as exc:  # zlib, CRC, encryption, truncation of the outer entry
-        raise refuse(f"{type(exc).__name__}: {echo(exc)}") from None
-    with nested:
-        records = nested.infolist()
-        names = [info.filename for info in records]
+        raise broken(exc) from None
+    kind = "a torch archive of the config's network"
+    with open_zip(io.BytesIO(blob), records, refuse, entry="record", entries="records",
+                  kind=kind, broken=broken) as nested:  # fmt: skip
+        infos = nested.infolist()
+        names = [info.filename for info in infos]
         if len(set(names)) != len(names):  # torch would read one, this check maybe another
             raise refuse("a record name appears twice")
-        for info in records:
-            if info.compress_type not in ZIP_METHODS:
-                raise refuse(f"record {echo(info.filename)} is neither stored nor deflated")
+        for info in infos:
             if info.file_size > budget:
                 raise over(f"record {echo(info.filename)} unpacks", info.file_size)
-        unpacked = sum(info.file_size for info in records)
+        unpacked = sum(info.file_size for info in infos)
         if unpacked > budget:
-            raise over(f"its {len(records)} records unpack", unpacked)
+            raise over(f"its {len(infos)} records unpack", unpacked)
         out = io.BytesIO()
         try:
             with zipfile.ZipFile(out, "w", zipfile.ZIP_STORED) as clean:
-                for info in records:
-                    with nested.open(info) as fh:
-                        data = fh.read(info.file_size)
+                for info in infos:
+                    data = read_entry(nested, info)
                     if len(data) != info.file_size:
                         raise EOFError(f"record {info.filename} is cut short")
                     clean.writestr(info.filename, data)
@@ -420,7 +442,8 @@ def load_policy(path: str | os.PathLike[str], device: str = "cpu") -> tuple[Any,
     """The trained policy network of model file ``path`` and its manifest, as data only."""
     manifest = load_manifest(path)
     policy = build_policy(manifest.config, device)
-    params = load_parameters(path, device, manifest.config.algo, budget=parameter_budget(policy))
+    budget, records = parameter_budget(policy), record_budget(policy)
+    params = load_parameters(path, device, manifest.config.algo, budget=budget, records=records)
     fit_parameters(policy, params, Path(path))
     policy.set_training_mode(False)
     return policy, manifest
@@ -468,6 +491,7 @@ def save_stats(vec_normalize: Any, path: str | os.PathLike[str]) -> None:
 _STATS_SCALARS = ("obs_count", "ret_mean", "ret_var", "ret_count", "clip_obs", "clip_reward",
                   "epsilon", "gamma")  # fmt: skip
 _STATS_FLAGS = ("norm_obs", "norm_reward")
+_STATS_KEYS = ("format", "obs_mean", "obs_var", "returns", *_STATS_SCALARS, *_STATS_FLAGS)
 
 
 def load_stats(path: str | os.PathLike[str], obs_dim: int | None = None) -> dict[str, np.ndarray]:
@@ -488,23 +512,12 @@ def load_stats(path: str | os.PathLike[str], obs_dim: int | None = None) -> dict
     def bad(why: str) -> ValueError:
         return ValueError(f"normalisation statistics are corrupt: {path}: {why}")
 
-    try:
-        archive = zipfile.ZipFile(path)
-    except Exception as exc:  # not a zip, or a damaged one
-        raise bad(echo(exc)) from None
-    with archive:
-        # What the .npy headers declare, before any array is unpacked: a compressed file under
-        # the cap could otherwise unpack to a thousand times more.
-        headers = npz_headers(archive, bad)
-        unpacked = sum(info.file_size for info, _, _ in headers.values())
-        if unpacked > MAX_STATS_BYTES:
-            raise ValueError(
-                f"normalisation statistics file is too large: {path} ({unpacked:,} bytes unpacked)"
-            )
-        try:
-            stats = {key: read_npz_array(archive, info) for key, (info, _, _) in headers.items()}
-        except Exception as exc:  # zlib, CRC, truncation
-            raise bad(echo(exc)) from None
+    # What the .npy headers declare, before any array is unpacked: a compressed file under
+    # the cap could otherwise unpack to a thousand times more.
+    with open_npz(path, bad, max_entries=len(_STATS_KEYS) + ENTRY_MARGIN,
+                  max_bytes=MAX_STATS_BYTES, what="normalisation statistics file",
+                  kind=f"a {STATS_FORMAT} file") as npz:  # fmt: skip
+        stats = {key: npz.read(key) for key in npz.headers}
 
     if str(stats.get("format", "")) != STATS_FORMAT:
         raise bad(f"not a {STATS_FORMAT} file")

@@ -39,6 +39,7 @@ from agents.ppo.model_io import (
     new_vec_normalize,
     parameter_budget,
     read_pickled_vecnormalize,
+    record_budget,
     restore_stats,
     untrusted,
 )
@@ -139,7 +140,11 @@ def _read_checkpoint(checkpoint: Checkpoint, cfg: TrainConfig, trust_pickle: boo
         raise ValueError(f"{checkpoint.model}: it says {steps} timesteps, its name otherwise")
     policy = build_policy(cfg, cfg.device)  # what the file's parameters may unpack to
     params = load_parameters(
-        checkpoint.model, cfg.device, cfg.algo, budget=parameter_budget(policy)
+        checkpoint.model,
+        cfg.device,
+        cfg.algo,
+        budget=parameter_budget(policy),
+        records=record_budget(policy),
     )
     fit_parameters(policy, params, checkpoint.model)
     buffer = None

@@ -7,17 +7,23 @@ from __future__ import annotations
 
 import io
 import re
-import resource
 import shutil
-import struct
 import zipfile
 import zlib
 from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import peak_growth, raw_zip, zeros_deflated
 
-from agents.ppo.buffer_io import load_buffer, new_buffer, restore_buffer, save_buffer
+from agents.ppo.buffer_io import (
+    ENTRY_MARGIN,
+    MAX_BUFFER_ENTRIES,
+    load_buffer,
+    new_buffer,
+    restore_buffer,
+    save_buffer,
+)
 from agents.ppo.config import TrainConfig
 from agents.ppo.run import checkpoint_at, list_checkpoints
 
@@ -43,28 +49,6 @@ STEPS = 400  # the checkpoint's: 100 filled rows
 # Crafting
 
 
-def zeros_deflated(size: int) -> bytes:
-    """A raw deflate stream of ``size`` zero bytes (whole MiB), built in a few KB of work: a
-    full flush resets the compressor, so one MiB's block may be repeated."""
-    c = zlib.compressobj(9, zlib.DEFLATED, -15)
-    block = c.compress(bytes(MiB)) + c.flush(zlib.Z_FULL_FLUSH)
-    return block * (size // MiB) + zlib.compressobj(9, zlib.DEFLATED, -15).flush()
-
-
-def raw_zip(entries: list[tuple[str, int, bytes, int, int]]) -> bytes:
-    """A zip of ``(name, method, data as written, size given, crc given)``."""
-    local, central, end = (struct.Struct(f) for f in ("<4s5H3L2H", "<4s6H3L5H2L", "<4s4H2LH"))
-    out, directory = bytearray(), bytearray()
-    for name, method, data, size, crc in entries:
-        encoded, offset = name.encode(), len(out)
-        sizes = (crc, len(data), size, len(encoded))
-        out += local.pack(b"PK\x03\x04", 20, 0, method, 0, 0x21, *sizes, 0) + encoded + data
-        directory += central.pack(b"PK\x01\x02", 20, 20, 0, method, 0, 0x21, *sizes,
-                                  0, 0, 0, 0, 0, offset) + encoded  # fmt: skip
-    n = len(entries)
-    return bytes(out + directory + end.pack(b"PK\x05\x06", 0, 0, n, n, len(directory), len(out), 0))
-
-
 def npy_member(name: str, array: np.ndarray) -> tuple[str, int, bytes, int, int]:
     data = io.BytesIO()
     np.save(data, array)
@@ -83,33 +67,6 @@ def zeros_member(name: str, dtype: str, shape: tuple[int, ...]) -> tuple[str, in
     c = zlib.compressobj(9, zlib.DEFLATED, -15)
     stream = c.compress(head) + c.flush(zlib.Z_FULL_FLUSH) + zeros_deflated(size)
     return f"{name}.npy", zipfile.ZIP_DEFLATED, stream, len(head) + size, 0
-
-
-def peak_growth(action) -> tuple[int, object]:
-    """How far the resident memory's peak rises while ``action()`` runs [bytes], and what it
-    returned or raised. Linux resets the peak (VmHWM) on request; elsewhere the process's
-    peak so far is the baseline, which only hides growth below it."""
-
-    def status(field: str) -> int | None:
-        try:
-            found = re.search(rf"{field}:\s+(\d+) kB", Path("/proc/self/status").read_text())
-        except OSError:
-            return None
-        return int(found[1]) * 1024 if found else None
-
-    def peak() -> int:
-        return status("VmHWM") or resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-
-    try:
-        Path("/proc/self/clear_refs").write_text("5")  # the peak is now what is resident
-    except OSError:
-        pass
-    before = status("VmRSS") or peak()
-    try:
-        result: object = action()
-    except Exception as exc:  # noqa: BLE001 - the caller asserts what it was
-        result = exc
-    return peak() - before, result
 
 
 # ---------------------------------------------------------------------------------------
@@ -209,6 +166,63 @@ def test_load_buffer_checks_the_headers_against_the_buffer_before_reading(run):
     path.write_bytes(raw_zip(list(members.values())))
     with pytest.raises(ValueError, match=r"corrupt: .*'pos' holds 16 bytes of data, its header "):
         load_buffer(path)
+
+
+# ---------------------------------------------------------------------------------------
+# Entries: as many as the run's buffer has arrays, counted before a header is read
+
+
+def junk_members(n: int) -> list[tuple[str, int, bytes, int, int]]:
+    """``n`` entries named as arrays that are none: reading one header refuses the file."""
+    return [(f"junk{i}.npy", zipfile.ZIP_STORED, b"not an array", 12, 0) for i in range(n)]
+
+
+def test_a_buffer_of_more_entries_than_the_runs_buffer_has_is_refused_first(run):
+    folder, cfg, path = run
+    members = list(members_of(path).values())
+    cap = len(members) + ENTRY_MARGIN  # ReplayBuffer: 6 arrays, format, class, pos, full
+    assert len(members) == 10
+    corrupt = rf"replay buffer is corrupt: {re.escape(str(path))}: "
+    kind = rf"more than the {cap} a file of this run's ReplayBuffer may hold"
+    for extra, declared, refusal in [
+        (ENTRY_MARGIN + 1, None, rf"its central directory declares {cap + 1} entries in "
+                                 rf"[\d,]+ bytes, {kind}"),
+        (100, len(members), rf"{len(members) + 100} entries, {kind}"),  # an understated count
+    ]:  # fmt: skip
+        path.write_bytes(raw_zip(members + junk_members(extra), declared))
+        with pytest.raises(ValueError) as refused:
+            load_buffer(path, new_buffer(cfg))
+        assert re.fullmatch(corrupt + refusal, str(refused.value)), str(refused.value)
+        with pytest.raises(ValueError) as refused:
+            plan(folder, cfg)  # a damaged buffer: nothing to fall back on
+        assert "\n" not in str(refused.value)
+        assert re.search(corrupt + refusal, str(refused.value)), str(refused.value)
+    # Within the margin the extra keys are named, from their headers.
+    members.append(npy_member("junk", np.zeros(3)))
+    path.write_bytes(raw_zip(members))
+    with pytest.raises(ValueError, match=r"does not fit this run: it holds \['actions', 'dones'"):
+        load_buffer(path, new_buffer(cfg))
+    # Without the buffer it is for, the cap is that of any buffer a config makes.
+    path.write_bytes(raw_zip(members[:1] + junk_members(MAX_BUFFER_ENTRIES)))
+    with pytest.raises(ValueError, match=rf"more than the {MAX_BUFFER_ENTRIES} a simplecar-"):
+        load_buffer(path)
+
+
+def test_a_central_directory_larger_than_its_count_is_refused_before_zipfile_parses_it(run):
+    # 300,000 empty entries in a 29 MB file whose end record declares 10: zipfile would build
+    # some 125 MB of records from it before anything could count them.
+    folder, cfg, path = run
+    members = list(members_of(path).values())
+    path.write_bytes(raw_zip(members + junk_members(300_000), declared=len(members)))
+    growth, result = peak_growth(lambda: load_buffer(path, new_buffer(cfg)))
+    assert isinstance(result, ValueError), result
+    assert growth < MAX_GROWTH, f"{growth / MiB:.0f} MiB before the refusal"
+    assert re.fullmatch(
+        rf"replay buffer is corrupt: {re.escape(str(path))}: its central directory declares "
+        r"10 entries in [\d,]+ bytes, more than the 18 a file of this run's ReplayBuffer may "
+        r"hold",
+        str(result),
+    ), result
 
 
 # ---------------------------------------------------------------------------------------

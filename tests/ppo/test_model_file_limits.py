@@ -8,9 +8,7 @@ from __future__ import annotations
 import io
 import os
 import re
-import resource
 import shutil
-import struct
 import warnings
 import zipfile
 import zlib
@@ -18,10 +16,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import peak_growth, raw_zip, zeros_deflated
 
 from agents import cli
 from agents.ppo.inference import PPOPolicy
-from agents.ppo.model_io import build_policy, load_manifest, parameter_budget
+from agents.ppo.model_io import build_policy, load_manifest, parameter_budget, record_budget
 
 ROOT = Path(__file__).resolve().parents[2]
 PRETRAINED = ROOT / "agents" / "pretrained"
@@ -32,41 +31,10 @@ GiB = 1 << 30
 MAX_GROWTH = 64 * MiB
 
 
-def zeros_deflated(size: int) -> bytes:
-    """A raw deflate stream of ``size`` zero bytes (whole MiB), built in a few KB of work.
-
-    A full flush resets the compressor, so the block that one MiB of zeros compresses to may
-    be repeated; a final empty block ends the stream.
-    """
-    c = zlib.compressobj(9, zlib.DEFLATED, -15)
-    block = c.compress(bytes(MiB)) + c.flush(zlib.Z_FULL_FLUSH)
-    return block * (size // MiB) + zlib.compressobj(9, zlib.DEFLATED, -15).flush()
-
-
 def deflated(data: bytes) -> bytes:
     """``data`` as a raw deflate stream that has not ended yet (a full flush, no final block)."""
     c = zlib.compressobj(9, zlib.DEFLATED, -15)
     return c.compress(data) + c.flush(zlib.Z_FULL_FLUSH)
-
-
-LOCAL = struct.Struct("<4s5H3L2H")  # a local file header, before the name
-CENTRAL = struct.Struct("<4s6H3L5H2L")  # a central directory record, before the name
-END = struct.Struct("<4s4H2LH")  # the end of the central directory
-DOS_DATE = 0x21  # 1980-01-01
-
-
-def raw_zip(entries: list[tuple[str, int, bytes, int, int]]) -> bytes:
-    """A zip of ``(name, method, data as written, size given, crc given)``: the headers say
-    what they are told, whatever the data inflates to."""
-    out, central = bytearray(), bytearray()
-    for name, method, data, size, crc in entries:
-        encoded, offset = name.encode(), len(out)
-        sizes = (crc, len(data), size, len(encoded))
-        out += LOCAL.pack(b"PK\x03\x04", 20, 0, method, 0, DOS_DATE, *sizes, 0) + encoded + data
-        central += CENTRAL.pack(b"PK\x01\x02", 20, 20, 0, method, 0, DOS_DATE, *sizes,
-                                0, 0, 0, 0, 0, offset) + encoded  # fmt: skip
-    n = len(entries)
-    return bytes(out + central + END.pack(b"PK\x05\x06", 0, 0, n, n, len(central), len(out), 0))
 
 
 def stored(name: str, data: bytes) -> tuple[str, int, bytes, int, int]:
@@ -86,39 +54,6 @@ def model_folder(tmp_path: Path, model: bytes) -> Path:
         shutil.copy(PRETRAINED / name, folder / name)
     (folder / "model.zip").write_bytes(model)
     return folder
-
-
-def peak_growth(action) -> tuple[int, object]:
-    """How far the resident memory's peak rises while ``action()`` runs [bytes], and what it
-    returned or raised. Linux resets the peak (VmHWM) on request; elsewhere the process's
-    peak so far is the baseline, which only hides growth below it."""
-
-    def peak() -> int:
-        try:
-            status = Path("/proc/self/status").read_text()
-            return int(re.search(r"VmHWM:\s+(\d+) kB", status)[1]) * 1024
-        except (OSError, TypeError):
-            return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-
-    def current() -> int:
-        try:
-            return (
-                int(re.search(r"VmRSS:\s+(\d+) kB", Path("/proc/self/status").read_text())[1])
-                * 1024
-            )
-        except (OSError, TypeError):
-            return peak()
-
-    try:
-        Path("/proc/self/clear_refs").write_text("5")  # the peak is now what is resident
-    except OSError:
-        pass
-    before = current()
-    try:
-        result: object = action()
-    except Exception as exc:  # noqa: BLE001 - the caller asserts what it was
-        result = exc
-    return peak() - before, result
 
 
 @pytest.fixture(scope="module")
@@ -187,6 +122,50 @@ def test_records_that_together_exceed_the_network_are_refused(tmp_path, shipped)
         PPOPolicy.load(folder)
 
 
+# ---------------------------------------------------------------------------------------
+# A torch archive inside an entry: its record count, from the network the manifest describes
+
+
+def with_records(tmp_path: Path, shipped, extra: list, declared: int | None = None) -> Path:
+    """The shipped model's folder with ``extra`` records added to its ``policy.pth``, whose
+    end record declares ``declared`` records (by default the true count)."""
+    records = [stored(n, d) for n, d in nested_records(shipped["policy.pth"])] + extra
+    tmp_path.mkdir()
+    return model_folder(
+        tmp_path, outer_zip(shipped, stored("policy.pth", raw_zip(records, declared)))
+    )
+
+
+def test_a_torch_archive_holds_no_more_records_than_its_network_has_tensors_for(tmp_path, shipped):
+    cap = record_budget(build_policy(load_manifest(PRETRAINED / "model.zip").config))
+    base = len(nested_records(shipped["policy.pth"]))
+    assert cap == 4 * 18 + 16 and base < cap // 2  # 18 tensors; torch wrote 22 records
+    # At the cap it loads, the same weights: torch reads only the records its pickle names.
+    empty = [stored(f"archive/extra/{i}", b"") for i in range(cap - base)]
+    ours = PPOPolicy.load(with_records(tmp_path / "at-cap", shipped, empty)).policy.state_dict()
+    theirs = PPOPolicy.load(PRETRAINED).policy.state_dict()
+    assert all(np.array_equal(v.numpy(), theirs[k].numpy()) for k, v in ours.items())
+    # Past it, refused before a record is read: these would fail to inflate.
+    junk = [(f"archive/extra/{i}", zipfile.ZIP_DEFLATED, b"\xff", 1, 0) for i in range(5000)]
+    kind = rf"more than the {cap} a torch archive of the config's network may hold"
+    for name, extra, declared, refusal in [
+        ("one-over", junk[: cap - base + 1], None,
+         rf"its central directory declares {cap + 1} records in [\d,]+ bytes, {kind}"),
+        # zipfile reads the directory whatever its end record says: counted after parsing
+        ("understated", junk[:200], base, rf"{base + 200} records, {kind}"),
+        # and a directory too large for the count it declares is refused before parsing
+        ("thousands", junk, base,
+         rf"its central directory declares {base} records in 320,\d{{3}} bytes, {kind}"),
+    ]:  # fmt: skip
+        folder = with_records(tmp_path / name, shipped, extra, declared)
+        with pytest.raises(ValueError) as refused:
+            PPOPolicy.load(folder)
+        message = str(refused.value)
+        assert "\n" not in message, message
+        assert message.startswith(f"PPO model file could not be read: {folder / 'model.zip'}: ")
+        assert re.search(rf"model\.zip: policy\.pth: {refusal}$", message), (name, message)
+
+
 def test_an_entry_inflates_no_further_than_its_header_says(tmp_path, shipped):
     # policy.pth's header gives its true size and CRC, its stream goes on for a GiB of zeros:
     # what the header describes is the file, and reading it costs no more than that.
@@ -220,14 +199,16 @@ def test_honestly_deflated_records_still_load_the_same_weights(tmp_path, shipped
 
 def test_every_shipped_model_fits_well_inside_its_networks_budget():
     for path in sorted(PRETRAINED.rglob("model.zip")):
-        config = load_manifest(path).config
-        unpacked = 0
+        network = build_policy(load_manifest(path).config)
+        unpacked, records = 0, 0
         with zipfile.ZipFile(path) as archive:
             for name in archive.namelist():
                 if name.endswith(".pth"):
                     with zipfile.ZipFile(io.BytesIO(archive.read(name))) as nested:
                         unpacked += sum(info.file_size for info in nested.infolist())
-        assert 1.5 * unpacked < parameter_budget(build_policy(config)), path
+                        records = max(records, len(nested.infolist()))
+        assert 1.5 * unpacked < parameter_budget(network), path
+        assert 1.5 * records < record_budget(network), (path, records)
         PPOPolicy.load(path.parent)
 
 
@@ -301,3 +282,21 @@ def test_statistics_declaring_a_gigabyte_are_refused_from_their_headers(tmp_path
     assert growth < MAX_GROWTH, f"{growth / MiB:.0f} MiB before the refusal"
     too_large = rf"normalisation statistics file is too large: {re.escape(str(path))} "
     assert re.fullmatch(too_large + r"\(1,073,7\d\d,\d{3} bytes unpacked\)", str(result)), result
+
+
+def test_statistics_of_more_entries_than_their_format_has_are_refused_before_a_header(tmp_path):
+    from agents.ppo.model_io import STATS_FORMAT, load_stats
+
+    path = tmp_path / "vecnormalize.npz"
+    junk = [(f"junk{i}.npy", zipfile.ZIP_STORED, b"not an array", 12, 0) for i in range(30)]
+    members = [stored("format.npy", npy_bytes(np.array(STATS_FORMAT))), *junk]
+    corrupt = rf"normalisation statistics are corrupt: {re.escape(str(path))}: "
+    kind = rf"more than the 22 a {STATS_FORMAT} file may hold"
+    for declared, refusal in [
+        (None, rf"its central directory declares 31 entries in [\d,]+ bytes, {kind}"),
+        (14, rf"31 entries, {kind}"),  # the end record understates them: counted after parsing
+    ]:
+        path.write_bytes(raw_zip(members, declared))
+        with pytest.raises(ValueError) as refused:
+            load_stats(path)
+        assert re.fullmatch(corrupt + refusal, str(refused.value)), str(refused.value)
