@@ -40,7 +40,8 @@ def tiny_ppo(tmp_path_factory):
     from stable_baselines3.common.vec_env import VecNormalize
 
     from agents.ppo.config import TrainConfig
-    from agents.ppo.model_io import save_model, save_stats
+    from agents.ppo.model_io import save_model
+    from agents.ppo.stats_io import save_stats
     from agents.ppo.train import ppo_kwargs
     from agents.ppo.vec_env import SimpleCarVecEnv
 

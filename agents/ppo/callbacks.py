@@ -21,7 +21,7 @@ from stable_baselines3.common.vec_env import VecEnv, sync_envs_normalization
 from agents.evaluate import mean_time_to_goal
 from agents.ppo.buffer_io import save_buffer
 from agents.ppo.config import TrainConfig
-from agents.ppo.model_io import save_model, save_stats
+from agents.ppo.model_io import save_model
 from agents.ppo.run import (
     BEST_MODEL_FILE,
     BEST_VECNORMALIZE_FILE,
@@ -34,6 +34,7 @@ from agents.ppo.run import (
     checkpoint_at,
     list_checkpoints,
 )
+from agents.ppo.stats_io import save_stats
 
 
 class RunCheckpointCallback(CheckpointCallback):

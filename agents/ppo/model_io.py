@@ -17,9 +17,9 @@ its ``data`` entry, so ``PPO.load`` of a crafted file runs the crafter's code, a
   entries, the records of the torch archive each ``.pth`` entry is (torch inflates those
   itself, so a small file could otherwise unpack to gigabytes) against what the config's
   network can hold, in bytes (:func:`parameter_budget`) and in records
-  (:func:`record_budget`), and the ``.npy`` headers of the statistics, each through the one
-  bounded zip reader (:func:`agents.ppo.buffer_io.open_zip`);
-- normalisation statistics are an ``.npz`` of plain arrays, read with ``allow_pickle=False``.
+  (:func:`record_budget`), each through the one bounded zip reader
+  (:func:`agents.archives.open_zip`);
+- normalisation statistics are an ``.npz`` of plain arrays (:mod:`agents.ppo.stats_io`).
 
 A file without a manifest (an SB3 or rl-zoo model, or one saved before simplecar 0.2) or a
 pickled ``vecnormalize.pkl`` is refused with :class:`UntrustedFileError`, unless the caller
@@ -40,10 +40,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
+from agents.archives import open_zip, read_entry
 from agents.atomic import atomic_open
-from agents.ppo.buffer_io import ENTRY_MARGIN, open_npz, open_zip, read_entry
 from agents.ppo.config import MAX_MODEL_BYTES, POLICY_CLASSES, TrainConfig, policy_class_name
 from simplecar_env.validate import echo
 
@@ -51,7 +49,6 @@ __all__ = [
     "MANIFEST",
     "MODEL_FORMAT",
     "Manifest",
-    "ObsNormalizer",
     "UntrustedFileError",
     "archive_timesteps",
     "build_policy",
@@ -59,20 +56,14 @@ __all__ = [
     "load_manifest",
     "load_parameters",
     "load_policy",
-    "load_stats",
-    "new_vec_normalize",
     "parameter_budget",
-    "read_pickled_vecnormalize",
     "record_budget",
-    "restore_stats",
     "save_model",
-    "save_stats",
     "untrusted",
 ]
 
 MANIFEST = "simplecar.json"  # the archive entry that makes a model file data
 MODEL_FORMAT = "simplecar-model/1"
-STATS_FORMAT = "simplecar-vecnormalize/1"
 MAX_MANIFEST_BYTES = 1 << 20  # a manifest is a config, a few KB: refuse anything huge
 # Unpacked; a config whose model would be larger is refused (TrainConfig.model_bytes).
 MAX_ARCHIVE_BYTES = MAX_MODEL_BYTES
@@ -88,7 +79,6 @@ VARIABLES_ENTRY = "pytorch_variables"
 # The records of one torch archive of a file without a manifest (an old one, under
 # trust_pickle): the largest network a config allows has a few hundred (record_budget).
 MAX_RECORDS = 4096
-MAX_STATS_BYTES = 1 << 24
 TRUST_FLAG = "--trust-pickle"
 
 
@@ -447,164 +437,3 @@ def load_policy(path: str | os.PathLike[str], device: str = "cpu") -> tuple[Any,
     fit_parameters(policy, params, Path(path))
     policy.set_training_mode(False)
     return policy, manifest
-
-
-# ---------------------------------------------------------------------------------------
-# Normalisation statistics
-
-
-def new_vec_normalize(venv: Any, config: TrainConfig) -> Any:
-    """The training ``VecNormalize`` of ``config`` around ``venv``, with fresh statistics."""
-    from stable_baselines3.common.vec_env import VecNormalize
-
-    return VecNormalize(
-        venv,
-        norm_obs=True,
-        norm_reward=config.normalize_reward,
-        clip_obs=config.clip_obs,
-        gamma=config.ppo.gamma,
-    )
-
-
-def save_stats(vec_normalize: Any, path: str | os.PathLike[str]) -> None:
-    """A ``VecNormalize``'s statistics and settings as an ``.npz`` of plain arrays, atomically."""
-    arrays = {
-        "format": np.array(STATS_FORMAT),
-        "obs_mean": vec_normalize.obs_rms.mean,
-        "obs_var": vec_normalize.obs_rms.var,
-        "obs_count": np.array(vec_normalize.obs_rms.count, dtype=np.float64),
-        "ret_mean": np.asarray(vec_normalize.ret_rms.mean, dtype=np.float64),
-        "ret_var": np.asarray(vec_normalize.ret_rms.var, dtype=np.float64),
-        "ret_count": np.array(vec_normalize.ret_rms.count, dtype=np.float64),
-        "returns": np.asarray(vec_normalize.returns, dtype=np.float64),
-        "clip_obs": np.array(vec_normalize.clip_obs, dtype=np.float64),
-        "clip_reward": np.array(vec_normalize.clip_reward, dtype=np.float64),
-        "epsilon": np.array(vec_normalize.epsilon, dtype=np.float64),
-        "gamma": np.array(vec_normalize.gamma, dtype=np.float64),
-        "norm_obs": np.array(vec_normalize.norm_obs),
-        "norm_reward": np.array(vec_normalize.norm_reward),
-    }
-    with atomic_open(path) as fh:
-        np.savez(fh, **arrays)  # type: ignore[arg-type]
-
-
-_STATS_SCALARS = ("obs_count", "ret_mean", "ret_var", "ret_count", "clip_obs", "clip_reward",
-                  "epsilon", "gamma")  # fmt: skip
-_STATS_FLAGS = ("norm_obs", "norm_reward")
-_STATS_KEYS = ("format", "obs_mean", "obs_var", "returns", *_STATS_SCALARS, *_STATS_FLAGS)
-
-
-def load_stats(path: str | os.PathLike[str], obs_dim: int | None = None) -> dict[str, np.ndarray]:
-    """The arrays of a statistics file written by :func:`save_stats`, every one checked.
-
-    ``obs_dim``: the observation size they must have (default: SimpleCar-v0's).
-    """
-    from simplecar_env.reach import OBS_DIM
-
-    if obs_dim is None:
-        obs_dim = OBS_DIM
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"normalisation statistics not found: {path}")
-    if path.stat().st_size > MAX_STATS_BYTES:
-        raise ValueError(f"normalisation statistics file is too large: {path}")
-
-    def bad(why: str) -> ValueError:
-        return ValueError(f"normalisation statistics are corrupt: {path}: {why}")
-
-    # What the .npy headers declare, before any array is unpacked: a compressed file under
-    # the cap could otherwise unpack to a thousand times more.
-    with open_npz(path, bad, max_entries=len(_STATS_KEYS) + ENTRY_MARGIN,
-                  max_bytes=MAX_STATS_BYTES, what="normalisation statistics file",
-                  kind=f"a {STATS_FORMAT} file") as npz:  # fmt: skip
-        stats = {key: npz.read(key) for key in npz.headers}
-
-    if str(stats.get("format", "")) != STATS_FORMAT:
-        raise bad(f"not a {STATS_FORMAT} file")
-    missing = [k for k in ("obs_mean", "obs_var", "returns", *_STATS_SCALARS, *_STATS_FLAGS)
-               if k not in stats]  # fmt: skip
-    if missing:
-        raise bad(f"missing {missing}")
-    for key in ("obs_mean", "obs_var", "returns", *_STATS_SCALARS):
-        a = stats[key]
-        if a.dtype.kind != "f" or not np.all(np.isfinite(a)):
-            raise bad(f"{key} must hold finite floats, got {a.dtype} {echo(a)}")
-    for key, shape in (("obs_mean", (obs_dim,)), ("obs_var", (obs_dim,))):
-        if stats[key].shape != shape:
-            raise bad(f"{key} must have shape {shape}, got {stats[key].shape}")
-    if stats["returns"].ndim != 1:
-        raise bad("returns must be one-dimensional")
-    for key in _STATS_SCALARS:
-        if stats[key].shape != ():
-            raise bad(f"{key} must be a scalar, got shape {stats[key].shape}")
-    for key in _STATS_FLAGS:
-        if stats[key].dtype != np.bool_ or stats[key].shape != ():
-            raise bad(f"{key} must be a bool")
-    if np.any(stats["obs_var"] < 0) or stats["ret_var"] < 0 or not stats["epsilon"] > 0:
-        raise bad("a variance is negative or epsilon is not positive")
-    if not (stats["clip_obs"] > 0 and stats["clip_reward"] > 0):
-        raise bad("clip_obs and clip_reward must be positive")
-    return stats
-
-
-def restore_stats(vec_normalize: Any, stats: dict[str, np.ndarray]) -> None:
-    """Put :func:`load_stats`'s arrays back into a ``VecNormalize`` built with the same env."""
-    if stats["obs_mean"].shape != vec_normalize.obs_rms.mean.shape:
-        raise ValueError(
-            f"normalisation statistics are for observations of shape {stats['obs_mean'].shape}, "
-            f"not {vec_normalize.obs_rms.mean.shape}"
-        )
-    vec_normalize.obs_rms.mean = stats["obs_mean"].astype(np.float64)
-    vec_normalize.obs_rms.var = stats["obs_var"].astype(np.float64)
-    vec_normalize.obs_rms.count = float(stats["obs_count"])
-    vec_normalize.ret_rms.mean = float(stats["ret_mean"])
-    vec_normalize.ret_rms.var = float(stats["ret_var"])
-    vec_normalize.ret_rms.count = float(stats["ret_count"])
-    if stats["returns"].shape == vec_normalize.returns.shape:
-        vec_normalize.returns = stats["returns"].copy()
-
-
-def read_pickled_vecnormalize(path: Path) -> Any:
-    """Unpickle an old ``vecnormalize.pkl``. It runs any code in the file: callers check
-    ``trust_pickle`` right before calling this, never earlier."""
-    import pickle
-
-    try:
-        with path.open("rb") as fh:
-            old = pickle.load(fh)  # noqa: S301 - the caller holds trust_pickle
-    except Exception as exc:
-        raise ValueError(f"normalisation statistics are corrupt: {path}: {echo(exc)}") from None
-    if not all(hasattr(old, k) for k in ("obs_rms", "ret_rms", "clip_obs", "epsilon")):
-        raise ValueError(f"{path} does not hold VecNormalize statistics")
-    return old
-
-
-class ObsNormalizer:
-    """Frozen observation statistics, applied as SB3's ``VecNormalize`` does at evaluation.
-
-    ``clip((obs − mean) / √(var + ε), ±clip_obs)``, the same formula and dtypes, without an
-    env and without a pickle.
-    """
-
-    def __init__(
-        self, mean: np.ndarray, var: np.ndarray, clip_obs: float, epsilon: float, norm_obs: bool
-    ) -> None:
-        self.mean = np.asarray(mean, dtype=np.float64)
-        self.var = np.asarray(var, dtype=np.float64)
-        self.clip_obs = float(clip_obs)
-        self.epsilon = float(epsilon)
-        self.norm_obs = bool(norm_obs)
-
-    @classmethod
-    def load(cls, path: str | os.PathLike[str], obs_dim: int | None = None) -> ObsNormalizer:
-        s = load_stats(path, obs_dim)
-        return cls(
-            s["obs_mean"], s["obs_var"], float(s["clip_obs"]), float(s["epsilon"]),
-            bool(s["norm_obs"]),
-        )  # fmt: skip
-
-    def normalize_obs(self, obs: np.ndarray) -> np.ndarray:
-        if not self.norm_obs:
-            return obs
-        scaled = (obs - self.mean) / np.sqrt(self.var + self.epsilon)
-        return np.clip(scaled, -self.clip_obs, self.clip_obs).astype(np.float32)

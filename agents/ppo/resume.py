@@ -35,12 +35,8 @@ from agents.ppo.model_io import (
     fit_parameters,
     load_manifest,
     load_parameters,
-    load_stats,
-    new_vec_normalize,
     parameter_budget,
-    read_pickled_vecnormalize,
     record_budget,
-    restore_stats,
     untrusted,
 )
 from agents.ppo.run import (
@@ -56,6 +52,12 @@ from agents.ppo.run import (
     Checkpoint,
     list_checkpoints,
     vecnormalize_path,
+)
+from agents.ppo.stats_io import (
+    load_stats,
+    new_vec_normalize,
+    read_pickled_vecnormalize,
+    restore_stats,
 )
 
 __all__ = [

@@ -44,7 +44,7 @@ from agents.atomic import write_text
 from agents.extras import require
 from agents.options import add_options, given, parse_sets
 from agents.ppo.config import TrainConfig, policy_class_name
-from agents.ppo.model_io import new_vec_normalize, save_model, save_stats
+from agents.ppo.model_io import save_model
 from agents.ppo.resume import check_fresh, check_same_run, load_checkpoint, plan_resume
 from agents.ppo.run import (
     COMMAND_FILE,
@@ -61,6 +61,7 @@ from agents.ppo.run import (
     remove_stale_tmp,
     run_lock,
 )
+from agents.ppo.stats_io import new_vec_normalize, save_stats
 from agents.provenance import provenance_line
 
 EVAL_SEED = 1_000_000  # evaluation episode k during training uses seed EVAL_SEED + k

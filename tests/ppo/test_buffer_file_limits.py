@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 from helpers import peak_growth, raw_zip, zeros_deflated
 
+from agents.archives import ENTRY_MARGIN
 from agents.ppo.buffer_io import (
-    ENTRY_MARGIN,
     MAX_BUFFER_ENTRIES,
     load_buffer,
     new_buffer,

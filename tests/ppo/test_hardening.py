@@ -376,7 +376,7 @@ def test_refusals_leave_no_trace(run, tmp_path):
 
 
 def test_damaged_files_raise_a_clean_error_and_a_checkpoint_falls_back(run, tmp_path, capsys):
-    from agents.ppo.model_io import load_stats
+    from agents.ppo.stats_io import load_stats
 
     folder = tmp_path / "run"
     shutil.copytree(run, folder)

@@ -263,7 +263,7 @@ def npy_bytes(array: np.ndarray) -> bytes:
 
 
 def test_statistics_declaring_a_gigabyte_are_refused_from_their_headers(tmp_path, shipped):
-    from agents.ppo.model_io import STATS_FORMAT, load_stats
+    from agents.ppo.stats_io import STATS_FORMAT, load_stats
 
     header = io.BytesIO()
     np.lib.format.write_array_header_1_0(
@@ -285,7 +285,7 @@ def test_statistics_declaring_a_gigabyte_are_refused_from_their_headers(tmp_path
 
 
 def test_statistics_of_more_entries_than_their_format_has_are_refused_before_a_header(tmp_path):
-    from agents.ppo.model_io import STATS_FORMAT, load_stats
+    from agents.ppo.stats_io import STATS_FORMAT, load_stats
 
     path = tmp_path / "vecnormalize.npz"
     junk = [(f"junk{i}.npy", zipfile.ZIP_STORED, b"not an array", 12, 0) for i in range(30)]
