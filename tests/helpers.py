@@ -128,3 +128,27 @@ def peak_growth(action):
     except Exception as exc:  # noqa: BLE001 - the caller asserts what it was
         result = exc
     return peak() - before, result
+
+
+def extra_distributions(extra):
+    """The distributions (canonical names) that ``pip install simplecar[extra]`` brings by
+    name, through the nested ``simplecar[...]`` extras: read from the installed metadata."""
+    from importlib.metadata import requires
+
+    from packaging.requirements import Requirement
+    from packaging.utils import canonicalize_name
+
+    lines = [Requirement(line) for line in requires("simplecar") or []]
+
+    def expand(name):
+        names = set()
+        for req in lines:
+            if req.marker is None or not req.marker.evaluate({"extra": name}):
+                continue
+            if req.name == "simplecar":
+                names |= set().union(*(expand(e) for e in req.extras))
+            else:
+                names.add(canonicalize_name(req.name))
+        return names
+
+    return expand(extra)

@@ -19,6 +19,7 @@ import venv
 from pathlib import Path
 
 import pytest
+from helpers import extra_distributions
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -75,15 +76,27 @@ def _run(user_env, *args, timeout=600):
 def test_the_install_has_no_dev_packages_and_runs_outside_the_checkout(user_env):
     simplecar, env, work = user_env
     python = simplecar.parent / "python"
+    # What the test command's .[dev] adds to the main command's extras (rliable and the
+    # pandas 2 that tianshou pins among them): none of it may be in the user's install.
+    main = set().union(*(extra_distributions(e) for e in _main_command_extras().split(",")))
+    dev_only = sorted(extra_distributions("dev") - main)
+    assert {"pytest", "rliable", "tianshou"} <= set(dev_only)
+    # Installed and wanted by no installed package but the dev extra: a dev-only install.
     code = (
-        "import importlib.util as u, agents; print(agents.__file__); "
-        "print([m for m in ('pytest', 'tianshou', 'skrl', 'rl_zoo3') if u.find_spec(m)])"
+        "import re, sys, agents, importlib.metadata as m\n"
+        "print(agents.__file__)\n"
+        "norm = lambda n: re.sub(r'[-_.]+', '-', n).lower()\n"
+        "wanted = {norm(re.split(r'[ ;<>=!~\\[(]', r, maxsplit=1)[0])\n"
+        "          for d in m.distributions() if norm(d.metadata['Name']) != 'simplecar'\n"
+        "          for r in (d.requires or [])}\n"
+        "have = {norm(d.metadata['Name']) for d in m.distributions()}\n"
+        "print(' '.join(d for d in sys.argv[1:] if d in have and d not in wanted))"
     )
-    done = subprocess.run([str(python), "-c", code], cwd=work, env=env, capture_output=True,
-                          text=True, check=True)  # fmt: skip
-    where, dev = done.stdout.splitlines()
+    done = subprocess.run([str(python), "-c", code, *dev_only], cwd=work, env=env,
+                          capture_output=True, text=True, check=True)  # fmt: skip
+    where, *dev = done.stdout.splitlines()
     assert str(simplecar.parents[1]) in where  # the wheel in the venv, not this checkout
-    assert dev == "[]"  # nothing the test command's .[dev] adds
+    assert dev == [""], dev  # nothing the test command's .[dev] adds
     assert _run(user_env, "--help").stdout.count("simplecar") >= 1
 
 

@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 import yaml
 from ci_skips import NOT_IN_CI
-from helpers import require_installed
+from helpers import extra_distributions, require_installed
 
 ROOT = Path(__file__).resolve().parents[2]
 README = (ROOT / "README.md").read_text()
@@ -69,24 +69,7 @@ def requires_module(module: str, why: str, *, dev: bool) -> None:
 
 
 def test_the_extras_bring_what_the_recipes_import():
-    from importlib.metadata import requires
-
-    from packaging.requirements import Requirement
-    from packaging.utils import canonicalize_name
-
-    # The installed package's metadata (any Python; pyproject.toml needs 3.11's tomllib).
-    lines = [Requirement(line) for line in requires("simplecar") or []]
-
-    def expand(extra: str) -> set[str]:
-        names: set[str] = set()
-        for req in lines:
-            if req.marker is None or not req.marker.evaluate({"extra": extra}):
-                continue
-            if req.name == "simplecar":
-                names |= set().union(*(expand(e) for e in req.extras))
-            else:
-                names.add(canonicalize_name(req.name))
-        return names
+    expand = extra_distributions  # what each extra brings, read from the installed metadata
 
     # Gymnasium's RecordVideo, SB3's VecVideoRecorder and rl-zoo's record_video write with it.
     assert "moviepy" in expand("video") and "moviepy" in expand("all")
