@@ -2,11 +2,12 @@
 
 :func:`open_zip` and :func:`open_npz` serve the model archives of
 :mod:`agents.ppo.model_io`, the torch archives inside them, replay buffers
-(:mod:`agents.ppo.buffer_io`) and normalisation statistics (:mod:`agents.ppo.stats_io`). Before anything is unpacked: the central directory its end record
-declares and the entries zipfile then finds are held to what such a file holds, every entry
-must be stored or deflated, an ``.npz``'s ``.npy`` headers are read and what they declare is
-held to a cap; then every read is bounded by the size its header gives. Pure zipfile and
-numpy: nothing of torch or SB3, so any layer may use it.
+(:mod:`agents.ppo.buffer_io`) and normalisation statistics (:mod:`agents.ppo.stats_io`).
+Before anything is unpacked: the central directory its end record declares and the entries
+zipfile then finds are held to what such a file holds, every entry must be stored or
+deflated, an ``.npz``'s ``.npy`` headers are read and what they declare is held to a cap;
+then every read is bounded by the size its header gives. Pure zipfile and numpy: nothing of
+torch or SB3, so any layer may use it.
 """
 
 from __future__ import annotations
