@@ -101,11 +101,12 @@ def is_url(storage: str) -> bool:
 
 def _password(storage: str) -> str | None:
     """The password of an RDB URL's ``user:password@`` part, found by text alone: from the
-    first ``:`` after the user to the last ``@`` before the first ``/`` or ``?`` that follows
-    the first ``@``. An ``@`` after that is the database's or the query's
-    (``?sslrootcert=/home/a@b/ca.pem``); one before it, after the first, is the password's own
-    unescaped ``@`` (SQLAlchemy would end the password at the first and take the rest for the
-    host; :func:`rdb_url` refuses it), and all of the password is masked.
+    first ``:`` after the user to the last ``@`` before the first ``?`` that follows the first
+    ``@``. An ``@`` in the query is the query's (``?sslrootcert=/home/a@b/ca.pem``); one
+    before it, after the first, may be the password's own unescaped ``@`` (``u:p@ss/x@host``:
+    SQLAlchemy would end the password at the first and take ``ss`` for the host, printing
+    the rest), so all of it up to that ``@`` is masked and :func:`rdb_url` refuses the URL
+    as ambiguous, asking for ``%40``.
 
     Without an ``@``, a "port" that is no number counts too: ``user:password/db`` (the
     ``@host`` forgotten) reads as host ``user``, and SQLAlchemy's refusal of the port
@@ -114,7 +115,7 @@ def _password(storage: str) -> str | None:
     rest = storage.split("://", 1)[1]
     first = rest.find("@")
     if first >= 0:
-        host = re.split(r"[/?]", rest[first + 1 :], maxsplit=1)[0]  # "@" in it: the password's
+        host = rest[first + 1 :].split("?", 1)[0]  # an "@" in it: maybe the password's
         at = first + 1 + host.rfind("@")  # the first "@" when the host has none
         _, colon, password = rest[:at].partition(":")
         return password if colon else None
@@ -301,6 +302,8 @@ def _open(
     retry = StaleRetry(max_retry)
     if is_url(storage):
         url = rdb_url(storage)
+        if not create:
+            _check_sqlite_file(url, storage)
         for attempt in range(OPEN_ATTEMPTS):
             try:
                 return RDBStorage(
@@ -344,6 +347,24 @@ def _open(
             f"--storage {shorten(path)} is a damaged Optuna journal file: a line of it is no "
             f"journal entry ({what})"
         ) from None
+
+
+def _check_sqlite_file(url: str, storage: str) -> None:
+    """A reader's ``sqlite:///FILE`` must name a database that exists: SQLite creates a
+    missing file on connect (through a dangling link too), as Optuna's journal would.
+
+    Read from the text (``sqlite[+driver]:///FILE[?query]``), not by SQLAlchemy's parser,
+    whose errors on another URL could echo a password before the masked ones below."""
+    match = re.match(r"sqlite(\+\w+)?:///([^?]*)", url)
+    if match is None or match.group(2) in ("", ":memory:"):
+        return
+    path = Path(match.group(2))
+    if not path.exists():  # follows links: a dangling one is missing
+        link = " (a link to no file)" if path.is_symlink() else ""
+        raise ValueError(
+            f"no SQLite database {shorten(path)}{link} ({storage_label(storage)}): is the "
+            "path right?"
+        )
 
 
 def check_journal(path: Path, *, create: bool = True) -> None:

@@ -323,28 +323,18 @@ class TrainConfig(ConfigFile):
         # be left with no finished episode at once, and sampling raises mid-run
         # ("Unable to sample before the end of the first episode"; tests/ppo/
         # test_her_buffer_bound.py trains at the bound and crashes a row below it). A run
-        # that never wraps its buffer drops nothing, so that bound is only a wrapping run's
-        # (a resume to more timesteps constructs its config again: refused here too); every
-        # run's buffer holds a whole episode of each car, as before that bound came.
+        # that never wraps its buffer drops nothing, so that bound is only a wrapping run's,
+        # checked where a run starts (:meth:`check_trainable`: a model's manifest of a run
+        # that never wrapped stays valid data); every run's buffer holds a whole episode of
+        # each car, as before that bound came.
         rows = her_rows_per_car(limit)
         per_car = self.sac.buffer_size // self.n_envs
-        steps = -(-self.total_timesteps // self.n_envs)  # each car's, the last step included
         if self.her.enabled and per_car < limit:
             raise ValueError(
                 f"her.enabled: true needs sac.buffer_size >= n_envs · max_episode_steps "
                 f"({self.n_envs} · {limit} = {self.n_envs * limit}): the buffer must hold a "
                 f"whole episode of every car (and n_envs · (2 · max_episode_steps - 1) = "
                 f"{self.n_envs * rows} in a run that wraps it); got {self.sac.buffer_size}"
-            )
-        if self.her.enabled and per_car < rows and steps > per_car:
-            raise ValueError(
-                f"her.enabled: true needs sac.buffer_size >= n_envs · (2 · max_episode_steps "
-                f"- 1) ({self.n_envs} · {rows} = {self.n_envs * rows}) in a run that wraps its "
-                f"buffer: HER samples only finished episodes and drops one once the buffer "
-                f"wraps onto it, so each car's share must hold a finished episode of up to "
-                f"{limit} steps beside the {limit - 1} of the one under way; this run wraps "
-                f"(total_timesteps {self.total_timesteps:,} is {steps:,} steps a car, over its "
-                f"{per_car:,} rows); got {self.sac.buffer_size}"
             )
         if self.policy.mirror and not self.normalize:
             try:
@@ -437,6 +427,30 @@ class TrainConfig(ConfigFile):
     def env_config(self) -> EnvConfig:
         """The resolved config of the task (an :class:`~simplecar_env.config.EnvConfig`)."""
         return resolve_config(self.env, self.task_spec.config_class)
+
+    def check_trainable(self) -> TrainConfig:
+        """``self``, if a run of it can train to ``total_timesteps``; else ``ValueError``.
+
+        What a valid config may still not train: HER with a buffer that the run wraps,
+        below ``n_envs · (2 · max_episode_steps - 1)`` (see ``__post_init__``). A model
+        whose run never wrapped its buffer holds such a config and loads; its resume to more
+        timesteps, a sweep or a tune over it, and a fresh run are refused before they start.
+        """
+        limit = self.env_config().max_episode_steps
+        rows = her_rows_per_car(limit)
+        per_car = self.sac.buffer_size // self.n_envs
+        steps = -(-self.total_timesteps // self.n_envs)  # each car's, the last step included
+        if self.her.enabled and per_car < rows and steps > per_car:
+            raise ValueError(
+                f"her.enabled: true needs sac.buffer_size >= n_envs · (2 · max_episode_steps "
+                f"- 1) ({self.n_envs} · {rows} = {self.n_envs * rows}) in a run that wraps its "
+                f"buffer: HER samples only finished episodes and drops one once the buffer "
+                f"wraps onto it, so each car's share must hold a finished episode of up to "
+                f"{limit} steps beside the {limit - 1} of the one under way; this run wraps "
+                f"(total_timesteps {self.total_timesteps:,} is {steps:,} steps a car, over its "
+                f"{per_car:,} rows); got {self.sac.buffer_size}"
+            )
+        return self
 
     def resolved(self) -> TrainConfig:
         """A copy with ``env`` spelled out in full, so a run folder needs no other file."""

@@ -211,7 +211,7 @@ def train(
     held and every check has passed, before the slow part: what says training starts must
     not come before a refusal.
     """
-    cfg = config.resolved()
+    cfg = config.resolved().check_trainable()
     run_dir = Path(run_dir)
     # Checked before the lock creates the folder (a refused call leaves no trace), and again
     # under it, where no other writer can change the answer.

@@ -147,3 +147,34 @@ def test_a_report_on_a_dangling_link_creates_nothing_at_its_target(tmp_path, cap
     (line,) = capsys.readouterr().err.splitlines()
     assert line == f"simplecar report: error: no journal file {missing}: is the path right?"
     assert not (tmp_path / "nowhere").exists()
+
+
+def test_a_report_on_a_missing_sqlite_database_creates_nothing(tmp_path, capsys):
+    """SQLite creates the file it is pointed at on connect; a reader must not."""
+    typo = tmp_path / "typo.db"
+    link = tmp_path / "link.db"
+    link.symlink_to(tmp_path / "gone" / "s.db")
+    for path, shown in ((typo, ""), (link, " (a link to no file)")):
+        url = f"sqlite:///{path}"
+        assert main(commands(url, tmp_path)["report"]) == 2
+        (line,) = capsys.readouterr().err.splitlines()
+        assert line == (
+            f"simplecar report: error: no SQLite database {path}{shown} ({url}): is the path right?"
+        )
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link.db"]  # no typo.db, no gone/
+    # a database that exists is read as before (an empty study list: no such study)
+    real = tmp_path / "real.db"
+    open_storage(f"sqlite:///{real}")  # a writer creates it
+    assert main(commands(f"sqlite:///{real}", tmp_path)["report"]) == 2
+    assert "no study" in capsys.readouterr().err
+
+
+def test_an_at_sign_that_may_be_the_passwords_is_refused_and_all_of_it_masked(tmp_path, capsys):
+    # u:p@ss/x@host/db: SQLAlchemy would take "p" for the password and "ss" for the host,
+    # and print "ss/x" in its lookup error. Ambiguous: refused, masked up to the last "@".
+    url = "postgresql://u:p@ss/x@host/db"
+    assert storage_label(url) == "postgresql://u:***@host/db"
+    with pytest.raises(ValueError, match="%40"):
+        rdb_url(url)
+    for command, (out, err) in run_all(url, tmp_path, capsys).items():
+        assert "ss/x" not in out + err and "p@" not in out + err, command

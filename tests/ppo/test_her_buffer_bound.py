@@ -48,15 +48,19 @@ def wraps(cfg: TrainConfig) -> bool:
 
 
 @pytest.mark.parametrize("n_envs", [1, 3])
-def test_a_buffer_one_row_per_car_short_of_the_bound_is_refused_at_construction(n_envs):
+def test_a_buffer_one_row_per_car_short_of_the_bound_is_refused_before_a_run_starts(n_envs):
     rows = her_rows_per_car(LIMIT)
     assert rows == 2 * LIMIT - 1
     bound = n_envs * rows
     assert wraps(tiny(n_envs, bound))  # the run this refusal is about
     assert tiny(n_envs, bound).sac.buffer_size == bound  # the bound itself is accepted
     # One transition short leaves a car rows - 1 rows: SB3 divides buffer_size by n_envs.
+    # As data the config is valid (a model trained by it loads: its manifest reads back);
+    # a run of it is refused before it starts (train() checks it first).
+    short = tiny(n_envs, bound - 1)
+    assert TrainConfig.from_dict(short.to_dict()) == short
     with pytest.raises(ValueError) as refused:
-        tiny(n_envs, bound - 1)
+        short.check_trainable()
     message = str(refused.value)
     assert message.startswith("her.enabled: true needs sac.buffer_size >= n_envs · (2 · ")
     assert f"({n_envs} · {rows} = {bound})" in message and "max_episode_steps" in message
@@ -109,11 +113,12 @@ def test_a_run_that_never_wraps_its_buffer_needs_only_an_episode_a_car(n_envs):
         cfg = tiny(n_envs, buffer, total_timesteps=filled)
         assert not wraps(cfg)
         assert TrainConfig.from_dict(cfg.to_dict()) == cfg  # as a model's manifest reads it
-        # One more step a car wraps the buffer: refused, at construction as a resume
-        # to more timesteps builds its config (its saved one, overridden).
+        assert cfg.check_trainable() is cfg
+        # One more step a car wraps the buffer: a run (a resume to more timesteps too,
+        # which overrides its saved config) is refused before it starts.
         with pytest.raises(ValueError, match=r"needs sac\.buffer_size >= n_envs · \(2 · .* "
                            r"in a run that wraps its buffer"):  # fmt: skip
-            cfg.override({"total_timesteps": filled + 1})
+            cfg.override({"total_timesteps": filled + 1}).check_trainable()
     # Below an episode a car, refused even if the buffer never wraps (as before the bound).
     with pytest.raises(ValueError) as refused:
         tiny(n_envs, n_envs * LIMIT - 1, total_timesteps=n_envs * LIMIT - n_envs)
@@ -126,9 +131,10 @@ def test_a_run_that_never_wraps_its_buffer_needs_only_an_episode_a_car(n_envs):
 def test_a_run_wraps_once_a_cars_steps_pass_its_rows_not_once_timesteps_pass_the_buffer():
     # SB3 gives each of 3 cars 50 // 3 = 16 rows, and 50 timesteps are 17 steps a car.
     assert not wraps(tiny(3, 50, total_timesteps=48))
+    tiny(3, 50, total_timesteps=48).check_trainable()
     with pytest.raises(ValueError, match=r"this run wraps \(total_timesteps 50 is 17 steps a "
                        r"car, over its 16 rows\); got 50$"):  # fmt: skip
-        tiny(3, 50, total_timesteps=50)
+        tiny(3, 50, total_timesteps=50).check_trainable()
 
 
 @pytest.mark.slow
