@@ -2,6 +2,8 @@
 :data:`SLOW_S` seconds without it, so ``pytest -m "not slow"`` stays the fast loop.
 
 A note, not a failure: a duration is a measurement on a shared machine, never an assertion.
+On a fresh clone the first test of a worker to drive a task also pays numba's compile of
+its kernels (cached on disk after that), so a fast test may be named once.
 """
 
 from __future__ import annotations

@@ -81,14 +81,15 @@ def test_the_install_has_no_dev_packages_and_runs_outside_the_checkout(user_env)
     main = set().union(*(extra_distributions(e) for e in _main_command_extras().split(",")))
     dev_only = sorted(extra_distributions("dev") - main)
     assert {"pytest", "rliable", "tianshou"} <= set(dev_only)
-    # Installed and wanted by no installed package but the dev extra: a dev-only install.
+    # Installed, and required by no installed package (its own extras' requirements, such
+    # as gymnasium's pytest for "testing", do not count): only .[dev] would have put it there.
     code = (
         "import re, sys, agents, importlib.metadata as m\n"
         "print(agents.__file__)\n"
         "norm = lambda n: re.sub(r'[-_.]+', '-', n).lower()\n"
         "wanted = {norm(re.split(r'[ ;<>=!~\\[(]', r, maxsplit=1)[0])\n"
         "          for d in m.distributions() if norm(d.metadata['Name']) != 'simplecar'\n"
-        "          for r in (d.requires or [])}\n"
+        "          for r in (d.requires or []) if 'extra' not in r.partition(';')[2]}\n"
         "have = {norm(d.metadata['Name']) for d in m.distributions()}\n"
         "print(' '.join(d for d in sys.argv[1:] if d in have and d not in wanted))"
     )

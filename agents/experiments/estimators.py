@@ -35,7 +35,7 @@ __all__ = [
 
 # Resamples drawn and reduced at once: at most CHUNK, fewer where the tables are large, so a
 # chunk's index arrays (k × runs × tasks) stay within CELLS entries; P(X > Y) holds its pairs
-# to CELLS too (16M: 16 MB of bools), and past that counts through sorted runs instead.
+# to CELLS too (16M pairs: twice 16 MB of bools), and past that counts through sorted runs.
 CHUNK = 4096
 CELLS = 2**24
 

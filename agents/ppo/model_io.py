@@ -1,4 +1,4 @@
-"""Model and statistics files as data: nothing read from a file ever runs.
+"""Model files as data: nothing read from a file ever runs.
 
 An SB3 model archive pickles (cloudpickle) its spaces, policy class, schedules and kwargs into
 its ``data`` entry, so ``PPO.load`` of a crafted file runs the crafter's code, and
@@ -335,8 +335,8 @@ def _torch_archive(
         raise over("the entry unpacks", size)
     try:
         blob = _read_entry(archive, name)
-    except Exception as exc:  # zlib, CRC, encryption, truncation of the outer entry
-        raise broken(exc) from None
+    except Exception as exc:  # zlib, CRC, encryption, truncation of the outer entry: it, as
+        raise refuse(f"{type(exc).__name__}: {echo(exc)}") from None  # zipfile words it
     kind = "a torch archive of the config's network"
     with open_zip(io.BytesIO(blob), records, refuse, entry="record", entries="records",
                   kind=kind, broken=broken) as nested:  # fmt: skip

@@ -14,7 +14,8 @@ A run killed at any moment must continue (the README promises SIGKILL-safe resum
 
 The plan holds what it read (parameters and statistics), so what was checked is what is
 used. The model is rebuilt from the run's validated config and the parameters are loaded as
-data (:mod:`agents.ppo.model_io`); old pickled statistics only with ``trust_pickle``.
+data (:mod:`agents.ppo.model_io`), the statistics too (:mod:`agents.ppo.stats_io`); old pickled
+statistics only with ``trust_pickle``.
 """
 
 from __future__ import annotations

@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.archives import ENTRY_MARGIN, open_npz
 from agents.atomic import TMP_SUFFIX, atomic_open
 from agents.evaluate import mean_time_to_goal
 from agents.ppo.config import HerConfig, PolicyConfig, PPOConfig, SACConfig, TrainConfig
@@ -297,6 +298,10 @@ def load_run_config(run_dir: str | os.PathLike[str]) -> TrainConfig:
 # evaluations.npz
 
 
+EVAL_KEYS = ("timesteps", "results", "ep_lengths", "successes")  # successes: not in early runs
+MAX_EVALUATIONS_BYTES = 1 << 30
+
+
 @dataclass
 class EvalHistory:
     """EvalCallback's record: one row per evaluation, one column per episode."""
@@ -315,16 +320,30 @@ class EvalHistory:
         path = Path(path)
         if not path.is_file():
             raise FileNotFoundError(f"evaluations not found: {path}")
+
+        def corrupt(why: str) -> ValueError:
+            return ValueError(f"evaluations file is corrupt: {path}: {why}")
+
+        # Through the bounded reader, as every zip read as data: a small file could declare
+        # gigabytes. The cap is far above any run's (10,000 evaluations of 1,000 episodes).
         try:
-            with np.load(path, allow_pickle=False) as data:
-                history = cls(
-                    [int(t) for t in data["timesteps"]],
-                    [list(map(float, r)) for r in data["results"]],
-                    [list(map(int, r)) for r in data["ep_lengths"]],
-                    [list(map(bool, r)) for r in data["successes"]] if "successes" in data else [],
-                )
-        except Exception as exc:  # zipfile, pickle and key errors alike
-            raise ValueError(f"evaluations file is corrupt: {path}: {exc}") from exc
+            with open_npz(path, corrupt, max_entries=len(EVAL_KEYS) + ENTRY_MARGIN,
+                          max_bytes=MAX_EVALUATIONS_BYTES, what="evaluations file",
+                          kind="an evaluations file") as npz:  # fmt: skip
+                missing = [k for k in EVAL_KEYS[:3] if k not in npz.headers]
+                if missing:
+                    raise corrupt(f"no {missing}")
+                data = {k: npz.read(k) for k in EVAL_KEYS if k in npz.headers}
+            history = cls(
+                [int(t) for t in data["timesteps"]],
+                [list(map(float, r)) for r in data["results"]],
+                [list(map(int, r)) for r in data["ep_lengths"]],
+                [list(map(bool, r)) for r in data["successes"]] if "successes" in data else [],
+            )
+        except ValueError:
+            raise
+        except Exception as exc:  # shapes and types that are no evaluations
+            raise corrupt(f"{type(exc).__name__}: {exc}") from None
         return history
 
     def save(self, path: str | os.PathLike[str]) -> None:

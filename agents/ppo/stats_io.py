@@ -3,8 +3,9 @@
 SB3 saves ``VecNormalize`` as a plain pickle, so loading one runs what the file holds. A run
 of ``simplecar train`` keeps its statistics as ``vecnormalize.npz`` (:func:`save_stats`),
 read back with ``allow_pickle=False`` through the bounded zip reader of
-:mod:`agents.archives`: every key, dtype and shape checked from the ``.npy`` headers before
-anything is unpacked, then finite values of the run's observation size. An old pickled
+:mod:`agents.archives` (its entries counted and what their ``.npy`` headers declare capped
+before anything is unpacked), then every key, dtype and shape checked, and the values finite
+and of the run's observation size. An old pickled
 ``vecnormalize.pkl`` is read only by :func:`read_pickled_vecnormalize`, under
 ``trust_pickle``. :class:`ObsNormalizer` applies the statistics at inference, as
 ``VecNormalize(training=False)`` does.

@@ -2,7 +2,7 @@
 are refused at once, with one short line that names the file."""
 
 import os
-import time
+import tracemalloc
 from pathlib import Path
 
 import pytest
@@ -68,9 +68,12 @@ def test_merge_keys_may_still_override_and_aliases_still_share():
 def test_an_alias_bomb_fails_fast_and_names_the_file():
     text = bomb()
     assert len(text) < 400
-    start = time.perf_counter()
+    # Memory, not time (the machines are shared): expanded, this bomb is billions of nodes.
+    tracemalloc.start()
     message = refused(text, "bomb.yaml")
-    assert time.perf_counter() - start < 1.0
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 20_000_000, peak
     assert "alias" in message and len(message) < 300
 
 

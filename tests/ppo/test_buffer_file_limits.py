@@ -276,3 +276,22 @@ def test_a_dict_buffers_goals_outside_the_space_are_refused_naming_the_key(tmp_p
     message = str(refused.value)
     assert message.startswith(f"replay buffer {path} does not fit this run: ")
     assert "observations/desired_goal holds 1e+30 (row 4, entry [0]), outside" in message
+
+
+def test_an_evaluations_file_declaring_gigabytes_is_refused_from_its_headers(tmp_path):
+    """evaluations.npz goes through the bounded reader too (a resume reads it)."""
+    from agents.ppo.run import EvalHistory
+
+    path = tmp_path / "evaluations.npz"
+    history = EvalHistory([1024, 2048], [[1.0, 2.0], [3.0, 4.0]], [[5, 6], [7, 8]],
+                          [[True, False], [True, True]])  # fmt: skip
+    history.save(path)
+    assert EvalHistory.load(path) == history  # its own file reads back
+    members = members_of(path)
+    members["results"] = zeros_member("results", "<f8", (GiB // 8, 1))  # 1 GiB declared
+    path.write_bytes(raw_zip(list(members.values())))
+    assert path.stat().st_size < 2 * MiB
+    growth, result = peak_growth(lambda: EvalHistory.load(path))
+    assert isinstance(result, ValueError), result
+    assert growth < MAX_GROWTH, f"{growth / MiB:.0f} MiB before the refusal"
+    assert str(result).startswith(f"evaluations file is too large: {path} ("), str(result)

@@ -300,3 +300,33 @@ def test_statistics_of_more_entries_than_their_format_has_are_refused_before_a_h
         with pytest.raises(ValueError) as refused:
             load_stats(path)
         assert re.fullmatch(corrupt + refusal, str(refused.value)), str(refused.value)
+
+
+def test_a_damaged_policy_entry_is_named_as_zipfile_words_it(tmp_path):
+    """A flipped byte in the outer entry is that entry's damage (a CRC or zlib error), not
+    a claim about the torch archive inside it."""
+    import zipfile
+
+    from agents.ppo.inference import PPOPolicy
+
+    folder = tmp_path / "m"
+    folder.mkdir()
+    source = Path(__file__).resolve().parents[2] / "agents" / "pretrained" / "arrive"
+    for item in source.iterdir():
+        if item.is_file():
+            (folder / item.name).write_bytes(item.read_bytes())
+    path = folder / "model.zip"
+    with zipfile.ZipFile(path) as archive:
+        info = archive.getinfo("policy.pth")
+    data = bytearray(path.read_bytes())
+    # the local header: 30 bytes, then the name and the extra field, then the data
+    name_len = int.from_bytes(data[info.header_offset + 26 : info.header_offset + 28], "little")
+    extra_len = int.from_bytes(data[info.header_offset + 28 : info.header_offset + 30], "little")
+    start = info.header_offset + 30 + name_len + extra_len
+    data[start + info.compress_size // 2] ^= 0xFF
+    path.write_bytes(bytes(data))
+    with pytest.raises(ValueError) as refused:
+        PPOPolicy.load(folder)
+    message = str(refused.value)
+    assert "policy.pth" in message and "not a torch archive" not in message, message
+    assert "CRC" in message or "decompress" in message, message
