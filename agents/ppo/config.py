@@ -433,8 +433,9 @@ class TrainConfig(ConfigFile):
 
         What a valid config may still not train: HER with a buffer that the run wraps,
         below ``n_envs · (2 · max_episode_steps - 1)`` (see ``__post_init__``). A model
-        whose run never wrapped its buffer holds such a config and loads; its resume to more
-        timesteps, a sweep or a tune over it, and a fresh run are refused before they start.
+        trained with such a config loads (its run may have finished: one that never wrapped
+        its buffer, or one whose early-ending episodes left a finished episode to sample);
+        a fresh run of it, or a resume to more timesteps, is refused before it starts.
         """
         limit = self.env_config().max_episode_steps
         rows = her_rows_per_car(limit)
