@@ -54,11 +54,9 @@ def preset_label(name: str) -> str:
 
 def policy_colors(specs: Sequence[Any]) -> list[str]:
     """A fixed colour per :class:`~agents.specs.PolicySpec`: presets keep theirs, PPO is red."""
-    from agents.specs import CONTROLLER
-
     colors, n_ppo, n_other = [], 0, 0
     for spec in specs:
-        if spec.kind == CONTROLLER and spec.target in PRESET_COLORS:
+        if not spec.learned and spec.target in PRESET_COLORS:  # a law preset
             colors.append(PRESET_COLORS[spec.target])
         elif spec.learned:
             colors.append(PPO_COLORS[n_ppo % len(PPO_COLORS)])

@@ -39,7 +39,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.controller import DEFAULT_PRESET, load_presets
-from agents.ppo.run import MODEL_FILE
+from agents.layouts import MODEL_FILE
 from simplecar_env.config import EnvConfig
 from simplecar_env.tasks import ENV_ID, GOAL_BASE, base_task, task_of
 from simplecar_env.validate import echo

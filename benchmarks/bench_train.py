@@ -31,8 +31,9 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
 
 import simplecar_env  # noqa: F401  (registers SimpleCar-v0)
+from agents.ppo.algorithms import ppo_kwargs
 from agents.ppo.config import TrainConfig
-from agents.ppo.train import ppo_kwargs, train
+from agents.ppo.train import train
 from agents.ppo.vec_env import SimpleCarVecEnv
 
 ROOT = Path(__file__).resolve().parents[1]

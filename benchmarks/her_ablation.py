@@ -28,8 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from agents.atomic import write_text
+from agents.layouts import EVALUATIONS_FILE, MODEL_FILE
 from agents.ppo.config import TrainConfig, sac_her_config
-from agents.ppo.run import EVALUATIONS_FILE, MODEL_FILE
 from agents.ppo.train import train
 
 STEPS = 100_000

@@ -39,10 +39,10 @@ def tiny_ppo(tmp_path_factory):
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
 
+    from agents.ppo.algorithms import ppo_kwargs
     from agents.ppo.config import TrainConfig
     from agents.ppo.model_io import save_model
     from agents.ppo.stats_io import save_stats
-    from agents.ppo.train import ppo_kwargs
     from agents.ppo.vec_env import SimpleCarVecEnv
 
     folder = tmp_path_factory.mktemp("tiny-ppo")

@@ -13,8 +13,18 @@ from typing import Any
 
 from agents.compare import stats
 from agents.controller import DEFAULT_PRESET, TUNED, load_presets
+from agents.layouts import (  # a results folder's names: the layout module owns them
+    COMMAND_TXT,
+    COMPARE_GIF,
+    CONFIG_YAML,
+    EPISODES_NPZ,
+    SUMMARY_JSON,
+    SUMMARY_MD,
+    TIME_TO_GOAL_PNG,
+    TRAJECTORIES_PNG,
+    is_run_folder,
+)
 from agents.options import check_output_path, check_seed_range, option
-from agents.ppo.run import is_run_folder
 from agents.specs import CONTROLLER, LEARNED, PolicySpec, parse_policy_spec, shipped_dir
 from simplecar_env.config import EnvConfig, env_reference, resolve_config
 from simplecar_env.configfile import ConfigFile, shorten
@@ -34,23 +44,6 @@ __all__ = [
 DEFAULT_BASELINE = f"{CONTROLLER}:{DEFAULT_PRESET}"
 TUNED_SPEC = f"{CONTROLLER}:{TUNED}"  # the project's claim is PPO vs the best-tuned law
 MAX_PANELS = 9
-
-# The files a run writes into its folder.
-SUMMARY_JSON = "summary.json"
-SUMMARY_MD = "summary.md"
-EPISODES_NPZ = "episodes.npz"
-TRAJECTORIES_PNG = "trajectories.png"
-TIME_TO_GOAL_PNG = "time_to_goal.png"
-COMPARE_GIF = "compare.gif"
-CONFIG_YAML = "config.yaml"
-COMMAND_TXT = "command.txt"
-
-
-def is_compare_folder(path: str | os.PathLike[str]) -> bool:
-    """Whether ``path`` holds the results of a ``simplecar compare`` run (its summary.json)."""
-    from pathlib import Path
-
-    return (Path(path) / SUMMARY_JSON).is_file()
 
 
 def check_out_folder(out: str | os.PathLike[str], label: str = "CompareConfig.out") -> None:

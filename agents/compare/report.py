@@ -21,16 +21,9 @@ import numpy as np
 
 from agents.atomic import atomic_open, write_text
 from agents.compare import stats
-from agents.compare.config import (
-    COMMAND_TXT,
-    CONFIG_YAML,
-    EPISODES_NPZ,
-    SUMMARY_JSON,
-    SUMMARY_MD,
-    CompareConfig,
-    output_files,
-)
+from agents.compare.config import CompareConfig, output_files
 from agents.compare.metrics import BEARING_BINS, PolicyRun, paired_metrics, policy_metrics
+from agents.layouts import COMMAND_TXT, CONFIG_YAML, EPISODES_NPZ, SUMMARY_JSON, SUMMARY_MD
 from agents.provenance import versions
 from simplecar_env.config import EnvConfig
 

@@ -11,17 +11,11 @@ from typing import Any
 
 import numpy as np
 
-from agents.compare.config import (
-    COMPARE_GIF,
-    TIME_TO_GOAL_PNG,
-    TRAJECTORIES_PNG,
-    CompareConfig,
-    check_out_folder,
-    output_files,
-)
+from agents.compare.config import CompareConfig, check_out_folder, output_files
 from agents.compare.metrics import PolicyRun, pick_showcase
 from agents.evaluate import evaluate
 from agents.extras import require
+from agents.layouts import COMPARE_GIF, TIME_TO_GOAL_PNG, TRAJECTORIES_PNG
 from agents.options import probe_folder
 from agents.specs import LABELS, PolicySpec, inference_threads, shared_config, unique_labels
 from simplecar_env.config import EnvConfig

@@ -192,9 +192,9 @@ def cell_objective(cfg: SweepConfig, trial: Any) -> float:
 
     from agents.evaluate import evaluate
     from agents.experiments.tune import penalised_time
+    from agents.layouts import CONFIG_FILE, MODEL_FILE
     from agents.ppo.inference import PPOPolicy
     from agents.ppo.resume import plan_resume
-    from agents.ppo.run import CONFIG_FILE, MODEL_FILE
     from agents.ppo.train import train
 
     task = trial.suggest_categorical("task", list(cfg.tasks))

@@ -263,9 +263,9 @@ def ppo_objective(cfg: TuneConfig, trial: Any) -> float:
     from stable_baselines3.common.callbacks import BaseCallback
 
     from agents.evaluate import evaluate
+    from agents.layouts import CONFIG_FILE, MODEL_FILE
     from agents.ppo.inference import PPOPolicy
     from agents.ppo.resume import plan_resume
-    from agents.ppo.run import CONFIG_FILE, MODEL_FILE
     from agents.ppo.train import train
 
     frozen = trial.study._storage.get_trial(trial._trial_id)  # a Trial has no system attrs

@@ -268,7 +268,7 @@ def new_buffer(config: Any) -> Any:
     from stable_baselines3.common.buffers import DictReplayBuffer, ReplayBuffer
     from stable_baselines3.common.utils import get_device
 
-    from agents.ppo.train import algorithm_kwargs
+    from agents.ppo.algorithms import algorithm_kwargs
 
     kwargs = algorithm_kwargs(config)
     observation_space, action_space = config.task_spec.spaces(config.env_config())

@@ -19,10 +19,7 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.vec_env import VecEnv, sync_envs_normalization
 
 from agents.evaluate import mean_time_to_goal
-from agents.ppo.buffer_io import save_buffer
-from agents.ppo.config import TrainConfig
-from agents.ppo.model_io import save_model
-from agents.ppo.run import (
+from agents.layouts import (
     BEST_MODEL_FILE,
     BEST_VECNORMALIZE_FILE,
     BUFFER_GLOB,
@@ -30,10 +27,11 @@ from agents.ppo.run import (
     CHECKPOINT_PREFIX,
     EVALUATIONS_FILE,
     KEEP_BUFFERS,
-    EvalHistory,
-    checkpoint_at,
-    list_checkpoints,
 )
+from agents.ppo.buffer_io import save_buffer
+from agents.ppo.config import TrainConfig
+from agents.ppo.model_io import save_model
+from agents.ppo.run import EvalHistory, checkpoint_at, list_checkpoints
 from agents.ppo.stats_io import save_stats
 
 

@@ -16,8 +16,9 @@ from typing import Any
 import numpy as np
 
 from agents.evaluate import Policy
+from agents.layouts import CONFIG_FILE, LEGACY_STATS_SUFFIX, MODEL_FILE
 from agents.ppo.model_io import UntrustedFileError, load_policy, untrusted
-from agents.ppo.run import CONFIG_FILE, LEGACY_STATS_SUFFIX, MODEL_FILE, vecnormalize_path
+from agents.ppo.run import vecnormalize_path
 from agents.ppo.stats_io import ObsNormalizer, read_pickled_vecnormalize
 from simplecar_env.configfile import read_yaml
 

@@ -399,8 +399,8 @@ def build_policy(config: TrainConfig, device: str = "cpu") -> Any:
 
     PPO's actor-critic, or SAC's/TQC's actor and critics (with their target critic).
     """
+    from agents.ppo.algorithms import algorithm_kwargs
     from agents.ppo.networks import policy_class
-    from agents.ppo.train import algorithm_kwargs
 
     observation_space, action_space = config.task_spec.spaces(config.env_config())
     kwargs = algorithm_kwargs(config)

@@ -25,7 +25,18 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from agents.compare.config import is_compare_folder
+from agents.layouts import (
+    BEST_MODEL_FILE,
+    CHECKPOINT_DIR,
+    COMMAND_FILE,
+    CONFIG_FILE,
+    EVALUATIONS_FILE,
+    KEEP_BUFFERS,
+    LEGACY_STATS_SUFFIX,
+    MODEL_FILE,
+    RUN_FILES,
+    is_compare_folder,
+)
 from agents.ppo.buffer_io import load_buffer, new_buffer, restore_buffer
 from agents.ppo.config import OFF_POLICY, TrainConfig
 from agents.ppo.model_io import (
@@ -40,20 +51,7 @@ from agents.ppo.model_io import (
     record_budget,
     untrusted,
 )
-from agents.ppo.run import (
-    BEST_MODEL_FILE,
-    CHECKPOINT_DIR,
-    COMMAND_FILE,
-    CONFIG_FILE,
-    EVALUATIONS_FILE,
-    KEEP_BUFFERS,
-    LEGACY_STATS_SUFFIX,
-    MODEL_FILE,
-    RUN_FILES,
-    Checkpoint,
-    list_checkpoints,
-    vecnormalize_path,
-)
+from agents.ppo.run import Checkpoint, list_checkpoints, vecnormalize_path
 from agents.ppo.stats_io import (
     load_stats,
     new_vec_normalize,

@@ -36,6 +36,16 @@ import numpy as np
 from agents.archives import ENTRY_MARGIN, open_npz
 from agents.atomic import TMP_SUFFIX, atomic_open
 from agents.evaluate import mean_time_to_goal
+from agents.layouts import (  # the run folder's names: the layout module owns them
+    BEST_MODEL_FILE,
+    BUFFER_SUFFIX,
+    CHECKPOINT_DIR,
+    CHECKPOINT_PREFIX,
+    CONFIG_FILE,
+    MODEL_FILE,
+    RUN_MARKER,
+    STATS_SUFFIX,
+)
 from agents.ppo.config import HerConfig, PolicyConfig, PPOConfig, SACConfig, TrainConfig
 from simplecar_env.config import EnvConfig
 from simplecar_env.configfile import read_yaml
@@ -48,41 +58,8 @@ try:  # POSIX; elsewhere a run folder is not locked (see run_lock)
 except ImportError:  # pragma: no cover - Windows
     fcntl = None  # type: ignore[assignment]
 
-CONFIG_FILE = "config.yaml"
-COMMAND_FILE = "command.txt"
-MODEL_FILE = "model.zip"
-BEST_MODEL_FILE = "best_model.zip"
-STATS_SUFFIX = ".npz"  # normalisation statistics; ".pkl" is the old, pickled format
-BUFFER_SUFFIX = ".npz"  # an off-policy checkpoint's replay buffer
-KEEP_BUFFERS = 2  # replay buffers kept: the newest checkpoint's and one to fall back to
-LEGACY_STATS_SUFFIX = ".pkl"
-VECNORMALIZE_FILE = "vecnormalize" + STATS_SUFFIX
-BEST_VECNORMALIZE_FILE = "best_vecnormalize" + STATS_SUFFIX
-EVALUATIONS_FILE = "evaluations.npz"
-CHECKPOINT_DIR = "checkpoints"
-CHECKPOINT_PREFIX = "rl_model"  # SB3 CheckpointCallback's default, so its tools apply
-BUFFER_GLOB = f"{CHECKPOINT_PREFIX}_replay_buffer_*_steps{BUFFER_SUFFIX}"
-TENSORBOARD_DIR = "tb"
-LEARNING_CURVE_FILE = "learning_curve.png"
-RUN_FILES = (MODEL_FILE, BEST_MODEL_FILE, VECNORMALIZE_FILE, BEST_VECNORMALIZE_FILE)
-
 # SB3 CheckpointCallback's names: <prefix>_<N>_steps.zip, <prefix>_vecnormalize_<N>_steps.*.
 _CHECKPOINT_RE = re.compile(r"(.+)_(\d+)_steps")
-
-
-RUN_MARKER = ".simplecar-run"  # written first into every run folder; names what it is
-
-
-def is_run_folder(path: str | os.PathLike[str]) -> bool:
-    """Whether ``path`` is (or was begun as) a ``simplecar train`` run folder.
-
-    A folder holding the marker, a checkpoints folder or a model counts, so that no other
-    tool (``compare --out``, say) writes over a run, not even one killed before it saved.
-    """
-    path = Path(path)
-    if not path.is_dir():
-        return False
-    return any((path / name).exists() for name in (RUN_MARKER, CHECKPOINT_DIR, *RUN_FILES))
 
 
 class RunLockedError(ValueError):

@@ -8,8 +8,8 @@ import pytest
 
 from agents import cli
 from agents.compare import CompareConfig
+from agents.layouts import RUN_MARKER
 from agents.options import MAX_SEED
-from agents.ppo.run import RUN_MARKER
 from agents.record import RecordConfig
 
 FAST = ["--policy", "controller", "--no-plots", "--no-gif"]

@@ -177,7 +177,7 @@ def test_the_potential_field_law_takes_its_config_in_any_form_and_its_own_preset
 
 def test_benchmark_checks_every_folder_first_and_notes_a_missing_model(tmp_path, monkeypatch):
     from agents import specs
-    from agents.ppo.run import RUN_MARKER
+    from agents.layouts import RUN_MARKER
 
     out = tmp_path / "bench"
     (out / "SimpleCarObstacles-v0").mkdir(parents=True)

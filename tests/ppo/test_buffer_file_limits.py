@@ -76,8 +76,8 @@ def zeros_member(name: str, dtype: str, shape: tuple[int, ...]) -> tuple[str, in
 @pytest.fixture(scope="module")
 def sac_run(tmp_path_factory) -> tuple[Path, TrainConfig]:
     """A run folder whose one checkpoint (400 steps) has its model and replay buffer."""
+    from agents.ppo.algorithms import algorithm_class, algorithm_kwargs
     from agents.ppo.model_io import save_model
-    from agents.ppo.train import algorithm_class, algorithm_kwargs
     from agents.ppo.vec_env import SimpleCarVecEnv
 
     cfg = TrainConfig().override(SAC)

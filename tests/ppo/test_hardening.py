@@ -17,17 +17,11 @@ import yaml
 
 from agents import cli
 from agents.atomic import atomic_open, write_text
+from agents.layouts import CONFIG_FILE, RUN_MARKER, is_run_folder
 from agents.ppo.config import TrainConfig
 from agents.ppo.inference import PPOPolicy
 from agents.ppo.model_io import MANIFEST, UntrustedFileError, load_manifest
-from agents.ppo.run import (
-    CONFIG_FILE,
-    RUN_MARKER,
-    checkpoint_at,
-    is_run_folder,
-    list_checkpoints,
-    run_lock,
-)
+from agents.ppo.run import checkpoint_at, list_checkpoints, run_lock
 from agents.ppo.train import train
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from agents import cli
+from agents.layouts import MODEL_FILE
 from agents.ppo.config import TrainConfig, her_rows_per_car, sac_her_config
-from agents.ppo.run import MODEL_FILE
 from agents.ppo.train import train
 
 LIMIT = 10  # max_episode_steps: too short to reach a goal, so every episode lasts LIMIT
@@ -87,7 +87,7 @@ def test_one_row_per_car_below_the_bound_crashes_in_sb3():
     """
     from stable_baselines3 import SAC
 
-    from agents.ppo.train import off_policy_kwargs
+    from agents.ppo.algorithms import off_policy_kwargs
     from agents.ppo.vec_env import SimpleCarVecEnv
 
     n_envs = 2
@@ -142,7 +142,7 @@ def test_a_cars_rows_not_the_whole_buffer_decide_the_wrap_in_sb3():
     """What counting a car's rows saves: 50 timesteps on 3 cars, buffer 50, crash in SB3."""
     from stable_baselines3 import SAC
 
-    from agents.ppo.train import off_policy_kwargs
+    from agents.ppo.algorithms import off_policy_kwargs
     from agents.ppo.vec_env import SimpleCarVecEnv
 
     cfg = tiny(3, 3 * her_rows_per_car(LIMIT))

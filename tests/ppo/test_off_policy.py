@@ -362,9 +362,10 @@ def test_resume_goes_on_with_the_buffer_and_entropy_and_falls_back_without_one(h
     ids=["sac-her", "tqc-her", "fixed-entropy"],
 )
 def test_resume_restores_the_entropy_buffer_and_gradient_steps(tmp_path, changes):
+    from agents.ppo.algorithms import algorithm_class, algorithm_kwargs
     from agents.ppo.model_io import load_manifest, load_parameters
     from agents.ppo.resume import load_checkpoint, plan_resume
-    from agents.ppo.train import _make_env, algorithm_class, algorithm_kwargs
+    from agents.ppo.train import _make_env
 
     cfg = tiny(total_timesteps=800, eval_freq=10**6, checkpoint_freq=200, **changes)
     train(cfg, tmp_path / "whole")

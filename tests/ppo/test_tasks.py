@@ -134,8 +134,8 @@ def test_a_task_mirror_policy_saves_and_loads_through_sb3(tmp_path):
     import gymnasium as gym
     import torch as th
 
+    from agents.ppo.algorithms import ppo_kwargs
     from agents.ppo.networks import MirrorPolicy
-    from agents.ppo.train import ppo_kwargs
 
     cfg = TrainConfig.from_yaml(ROOT / "configs" / "ppo_obstacles.yaml")
     env = gym.make("SimpleCarObstacles-v0")

@@ -13,8 +13,9 @@ import pytest
 from agents import cli
 from agents.atomic import write_text
 from agents.extras import MissingExtraError
+from agents.layouts import CONFIG_FILE
 from agents.ppo.config import TrainConfig
-from agents.ppo.run import CONFIG_FILE, RunLockedError, run_lock
+from agents.ppo.run import RunLockedError, run_lock
 from agents.ppo.train import train
 
 
