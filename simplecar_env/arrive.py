@@ -13,38 +13,11 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from simplecar_env import reach
+from simplecar_env import kernel
 from simplecar_env.config import MAX_REWARD_WEIGHT, EnvConfig
 from simplecar_env.dynamics import CAR_LIMITS, V
-from simplecar_env.reach import (
-    CAR_DIM,
-    CONTROL,
-    LEAVING,
-    OBS_DIM,
-    OBSERVATION,
-    OUT_OF_BOUNDS,
-    PROGRESS,
-    SUCCESS,
-    T_ARENA,
-    T_CONTROL_W,
-    T_GOAL_RADIUS,
-    T_OUT_PENALTY,
-    T_PROGRESS_W,
-    T_SUCCESS_BONUS,
-    T_TIME_PENALTY,
-    TIME,
-    VALUES,
-    advance,
-    first_non_finite,
-    mirror_signs,
-    observation_bounds,
-    observe_base,
-    observe_rows,
-    target_distance,
-)
 from simplecar_env.schema import Field, OutputSchema
-from simplecar_env.starts import parse_reset_options, sample_car
-from simplecar_env.task import GX, GY, Task
+from simplecar_env.task import GX, GY
 from simplecar_env.validate import check, number
 
 __all__ = ["OUTPUTS", "SPEC", "TASK", "ArriveConfig"]
@@ -67,36 +40,33 @@ class ArriveConfig(EnvConfig):
 
 OUTPUTS = OutputSchema(
     terms=(
-        PROGRESS,
+        kernel.PROGRESS,
         Field("stop", "reward", "stop_weight · (h_prev − h), h = |v| · max(0, 1 − d/slow_radius)"),
-        TIME,
-        CONTROL,
-        SUCCESS,
-        LEAVING,
+        kernel.TIME,
+        kernel.CONTROL,
+        kernel.SUCCESS,
+        kernel.LEAVING,
     ),
-    values=VALUES,
+    values=kernel.VALUES,
     flags=(
         Field("is_success", "", "inside the goal circle with |v| <= stop_speed on this step"),
-        OUT_OF_BOUNDS,
+        kernel.OUT_OF_BOUNDS,
     ),
     terminal=("is_success", "out_of_bounds"),
     reset=("distance", "is_success"),
 )
-O_PROGRESS, O_STOP, O_TIME, O_CONTROL, O_SUCCESS_BONUS, O_OUT_PENALTY = map(
-    OUTPUTS.term, ("progress", "stop", "time", "control", "success", "out_of_bounds")
-)
-O_DISTANCE, O_FORCE, O_TORQUE = map(OUTPUTS.value, ("distance", "force", "torque"))
-O_IS_SUCCESS, O_OUT_OF_BOUNDS = map(OUTPUTS.flag, ("is_success", "out_of_bounds"))
-O_REWARD = OUTPUTS.reward
+COLUMNS = kernel.base_columns(OUTPUTS)
+FINISH = COLUMNS[5:]
+O_STOP = OUTPUTS.term("stop")
 OUT_DIM = OUTPUTS.width
 
-# SimpleCar-v0's parameters (reach.T_*), then these.
-ARRIVE_PARAMS = (*reach.TASK_PARAMS, "stop_speed", "stop_weight", "slow_radius")
-T_STOP_SPEED, T_STOP_W, T_SLOW_RADIUS = range(reach.TASK_PARAM_DIM, reach.TASK_PARAM_DIM + 3)
+# SimpleCar-v0's parameters (kernel.T_*), then these.
+ARRIVE_PARAMS = (*kernel.BASE_PARAMS, "stop_speed", "stop_weight", "slow_radius")
+T_STOP_SPEED, T_STOP_W, T_SLOW_RADIUS = range(kernel.BASE_PARAM_DIM, kernel.BASE_PARAM_DIM + 3)
 
 
 def pack_params(config: ArriveConfig) -> np.ndarray:
-    return reach.pack_fields(config, ARRIVE_PARAMS)
+    return kernel.pack_fields(config, ARRIVE_PARAMS)
 
 
 @numba.njit(cache=True, inline="always")
@@ -107,46 +77,31 @@ def _slowness(v, d, p):
 
 @numba.njit(cache=True, inline="always")
 def _transition_row(cars, act, p, obs, out, i):
-    d_prev = target_distance(cars, i)
+    d_prev = kernel.target_distance(cars, i)
     h_prev = _slowness(cars[i, V], d_prev, p)
-    a_f, a_t, force, torque, x, y, v, w, c, s = advance(cars, act, p, i)
+    a_f, a_t, force, torque, x, y, v, w, c, s = kernel.advance(cars, act, p, i)
     gx = cars[i, GX]
     gy = cars[i, GY]
-    observe_base(x, y, c, s, v, w, gx, gy, obs, i * OBS_DIM)
+    kernel.observe_base(x, y, c, s, v, w, gx, gy, obs, i * kernel.OBS_DIM)
     dx = gx - x
     dy = gy - y
     d = math.sqrt(dx * dx + dy * dy)
-    arena = p[T_ARENA]
-    success = d <= p[T_GOAL_RADIUS] and abs(v) <= p[T_STOP_SPEED]
+    arena = p[kernel.T_ARENA]
+    success = d <= p[kernel.T_GOAL_RADIUS] and abs(v) <= p[T_STOP_SPEED]
     out_of_bounds = (not success) and (abs(x) > arena or abs(y) > arena)
-    # Both shaping terms are potential-based (Φ = −w·d − w_s·h), so they leave the optimal
-    # policies as they are (Ng, Harada & Russell 1999).
-    progress = p[T_PROGRESS_W] * (d_prev - d)
-    stop = p[T_STOP_W] * (h_prev - _slowness(v, d, p))
-    time_cost = -p[T_TIME_PENALTY]
-    control = -p[T_CONTROL_W] * (a_f * a_f + a_t * a_t)
-    bonus = p[T_SUCCESS_BONUS] if success else 0.0
-    penalty = -p[T_OUT_PENALTY] if out_of_bounds else 0.0
     k = i * OUT_DIM
-    out[k + O_PROGRESS] = progress
-    out[k + O_STOP] = stop
-    out[k + O_TIME] = time_cost
-    out[k + O_CONTROL] = control
-    out[k + O_SUCCESS_BONUS] = bonus
-    out[k + O_OUT_PENALTY] = penalty
-    out[k + O_REWARD] = progress + stop + time_cost + control + bonus + penalty
-    out[k + O_DISTANCE] = d
-    out[k + O_FORCE] = force
-    out[k + O_TORQUE] = torque
-    out[k + O_IS_SUCCESS] = 1.0 if success else 0.0
-    out[k + O_OUT_OF_BOUNDS] = 1.0 if out_of_bounds else 0.0
+    kernel.base_terms(out, k, COLUMNS, d_prev, d, a_f, a_t, success, out_of_bounds, p)
+    # Like progress, potential-based (Φ = −w·d − w_s·h): the optimal policies stay as they are.
+    out[k + O_STOP] = p[T_STOP_W] * (h_prev - _slowness(v, d, p))
+    kernel.finish_row(out, k, FINISH, d, force, torque, success, out_of_bounds)
 
 
+# The two drivers every task repeats: see simplecar_env.kernel's docstring for why.
 @numba.njit(cache=True)
 def transition(cars, action, p, obs, out):
     """Step every car (see :class:`~simplecar_env.task.Task`); -1 or the first bad car."""
     act = action.ravel()
-    bad = first_non_finite(act)
+    bad = kernel.first_non_finite(act)
     if bad >= 0:
         return bad
     for i in range(cars.shape[0]):
@@ -158,30 +113,13 @@ def transition(cars, action, p, obs, out):
 def transition_parallel(cars, action, p, obs, out):
     """:func:`transition` over threads; the same results, bit for bit."""
     act = action.ravel()
-    bad = first_non_finite(act)
+    bad = kernel.first_non_finite(act)
     if bad >= 0:
         return bad
     for i in numba.prange(cars.shape[0]):
         _transition_row(cars, act, p[i], obs, out, i)
     return -1
 
-
-TASK = Task(
-    env_id="SimpleCarArrive-v0",
-    config_class=ArriveConfig,
-    outputs=OUTPUTS,
-    observation=lambda config: OBSERVATION,
-    observation_bounds=observation_bounds,
-    row_dim=lambda config: CAR_DIM,
-    pack_params=pack_params,
-    transition=transition,
-    transition_parallel=transition_parallel,
-    observe_rows=observe_rows,
-    parse_options=parse_reset_options,
-    sample=lambda rng, config, parsed: sample_car(rng, config, *parsed),
-    reset_outputs=reach.distance_reset(O_DISTANCE),
-    mirror=lambda config: (np.arange(OBS_DIM), mirror_signs(OBS_DIM)),
-)
 
 SPEC = r"""Drive the simple car to a goal point and stop there: SimpleCarArrive-v0.
 
@@ -235,3 +173,13 @@ SPEC = r"""Drive the simple car to a goal point and stop there: SimpleCarArrive-
     ## Version history
     - v0: initial release.
     """
+
+TASK = kernel.car_task(
+    env_id="SimpleCarArrive-v0",
+    config_class=ArriveConfig,
+    outputs=OUTPUTS,
+    pack_params=pack_params,
+    transition=transition,
+    transition_parallel=transition_parallel,
+    spec=SPEC,
+)

@@ -12,11 +12,11 @@ from typing import Any, ClassVar
 import gymnasium as gym
 import numpy as np
 
-from simplecar_env import arrive, goal, obstacles, reach, tour
+from simplecar_env import arrive, goal, kernel, obstacles, reach, tour
 from simplecar_env.config import EnvConfigLike, resolve_config
 from simplecar_env.dynamics import ACTION_DIM, STATE_DIM
+from simplecar_env.kernel import KERNEL_DTYPES
 from simplecar_env.randomize import Mismatch
-from simplecar_env.reach import KERNEL_DTYPES
 from simplecar_env.task import GX, Task
 from simplecar_env.validate import echo
 
@@ -138,13 +138,13 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
         if not self._has_reset:
             raise RuntimeError(f"{type(self).__name__}.step() called before reset()")
         # The fast path is a float32/float64 ndarray; every other input takes the slow one.
-        a = action if type(action) is np.ndarray else reach.kernel_actions(action)
+        a = action if type(action) is np.ndarray else kernel.kernel_actions(action)
         if a.shape != _ACTION_SHAPE:
             raise ValueError(f"action must have shape {_ACTION_SHAPE}, got {a.shape}")
         if a.dtype not in KERNEL_DTYPES:
-            a = reach.kernel_actions(a)
+            a = kernel.kernel_actions(a)
         if self._delayed is not None:  # the kernel checks the applied action: check this one
-            if reach.first_non_finite(a) >= 0:
+            if kernel.first_non_finite(a) >= 0:
                 raise ValueError(f"action must be finite, got {echo(action)}")
             a = self._delayed(a)
         if self._transition(self._cars, a, self._params, self._obs, self._out) >= 0:
@@ -211,124 +211,7 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
 # Each registered class names gym.Env among its direct bases again (the MRO is unchanged): tools
 # such as skrl's wrap_env recognise an env by its class's direct bases only.
 class SimpleCarEnv(TaskEnv, gym.Env):
-    r"""Drive a rigid disk that always moves along its own heading to a goal point.
-
-    ## Description
-    The "simple car" of the 2D steering note (``shared/seed/2d-steering-model.md``): a disk
-    of mass ``m`` and inertia ``I`` in the XY plane, pushed by a force ``f`` along its
-    heading and turned by a torque ``τ`` about z, integrated with the note's explicit Euler
-    scheme (see :mod:`simplecar_env.dynamics`). The task is to reach a goal point.
-
-    ## Action space
-    ``Box(-1, 1, (2,), float32)``, the normalised control u = [f, τ]:
-
-    | idx | action | physical value                 | unit        |
-    |-----|--------|--------------------------------|-------------|
-    | 0   | force  | ``u[0] · car.max_force`` (200)  | kg·cm/s²    |
-    | 1   | torque | ``u[1] · car.max_torque`` (40)  | kg·cm²/s²   |
-
-    Out-of-range actions are clipped to [-1, 1]; NaN/inf or a shape other than (2,) raise
-    ``ValueError``. The physical (f, τ) applied are in ``info["force"]``, ``info["torque"]``.
-    Lists, ints and floats of any precision or byte order are converted (a float32/float64
-    ndarray is the fast path); bools, complex numbers, strings (numeric ones too), datetimes,
-    timedeltas and objects raise ``ValueError`` naming the dtype, instead of being coerced.
-
-    ## Observation space
-    ``Box(-high, high, (8,), float32)``; every bound holds on every step:
-
-    | idx | observation    | bound (defaults)                      | unit  |
-    |-----|----------------|---------------------------------------|-------|
-    | 0   | x              | L + v_max·dt (510)                    | cm    |
-    | 1   | y              | L + v_max·dt (510)                    | cm    |
-    | 2   | cos θ          | 1                                     |       |
-    | 3   | sin θ          | 1                                     |       |
-    | 4   | v              | car.max_speed (200)                   | cm/s  |
-    | 5   | ω              | car.max_turn_rate (4)                 | rad/s |
-    | 6   | goal dx (body) | √2·(2L + v_max·dt) (1428)             | cm    |
-    | 7   | goal dy (body) | √2·(2L + v_max·dt) (1428)             | cm    |
-
-    (dx, dy) is the goal relative to the car in the car's own frame: +dx ahead, +dy left.
-
-    ## Rewards
-    ``reward = progress + time + control + success + out_of_bounds``, each term in
-    ``info["reward_terms"]``:
-
-    - progress = ``progress_weight · (d_{t-1} − d_t)``, potential-based shaping on the
-      distance d to the goal (0.01 per cm);
-    - time = ``−time_penalty`` every step (−0.01);
-    - control = ``−control_weight · ‖u‖²`` of the clipped normalised action (≤ 0.002);
-    - success = ``+success_bonus`` on the step that reaches the goal (+10);
-    - out_of_bounds = ``−out_of_bounds_penalty`` on the step that leaves the arena (−10).
-
-    ## Starting state
-    At rest (v = ω = 0) at a uniform position in the spawn square
-    ``[-(L − spawn_margin), L − spawn_margin]²`` (±400 cm) with a uniform heading in
-    [-π, π); the goal is uniform over the points of the same square at least
-    ``min_goal_distance`` (100 cm) away: drawn by rejection at most 64 times, then
-    constructed directly, so every reset takes bounded time.
-    ``reset(options={"start": [x, y, θ, v, ω], "goal": [gx, gy]})`` sets either or both
-    exactly (start inside the arena, |v| ≤ max_speed, |ω| ≤ max_turn_rate; a heading outside
-    [-π, π) is wrapped into it; a start with no such goal is refused). A refused ``reset``
-    raises ``ValueError`` and changes nothing, not even the RNG that ``seed`` would have
-    reseeded.
-
-    ## Episode end
-    - terminated, success: distance ≤ ``goal_radius`` (20 cm); ``info["is_success"]`` is
-      True on that step and False on every other;
-    - terminated, failure: |x| or |y| > L (500 cm), with the out-of-bounds penalty;
-    - truncated: by the registered ``max_episode_steps`` (400 steps = 20 s); this class
-      itself never truncates. ``gym.make("SimpleCar-v0", max_episode_steps=N)`` changes it.
-
-    ## Arguments
-    ``gym.make("SimpleCar-v0", render_mode=None, config=None, **overrides)``: ``config`` is
-    an :class:`~simplecar_env.config.EnvConfig`, a mapping or a YAML path (e.g.
-    ``configs/env.yaml``); ``overrides`` are EnvConfig fields (``car`` may be a partial
-    mapping), e.g. ``gym.make("SimpleCar-v0", goal_radius=30, car={"mass": 2.0})``.
-    Unknown keys and bad values raise ``ValueError``. ``render_mode`` is ``"human"`` or
-    ``"rgb_array"`` (uint8 H×W×3, H = W = ``screen_size``).
-
-    Limits, beyond which a value is refused naming the field and the limit: they keep every
-    observation bound finite and resolved to 1/8 cm or better in float32, and a frame small.
-
-    | field                                       | limit                                |
-    |---------------------------------------------|--------------------------------------|
-    | ``arena_half_size`` L                       | (0, 1e5] cm                          |
-    | ``spawn_margin``                            | [0, L)                               |
-    | ``min_goal_distance``                       | (goal_radius, √2·(L − spawn_margin)) |
-    | ``goal_radius``                             | (0, min_goal_distance)               |
-    | ``max_episode_steps``                       | [1, 1e9]                             |
-    | reward weights, bonus, penalty              | [0, 1e6]                             |
-    | ``screen_size``                             | [16, 4096] px, a multiple of 16      |
-    | ``car.mass``, ``car.inertia``               | (0, 1e6] kg, kg·cm²                  |
-    | ``car.dt``                                  | [1e-4, 1] s                          |
-    | ``car.max_force``, ``car.max_torque``       | (0, 1e6]                             |
-    | ``car.max_speed``, ``car.max_turn_rate``    | (0, 1e6] cm/s, rad/s                 |
-
-    ``min_goal_distance`` must stay below √2·(L − spawn_margin) (566 cm by default): from a
-    start at the centre of the spawn square, no point of it is farther than a corner.
-
-    ## Model mismatch (every task; all off by default, see :mod:`simplecar_env.randomize`)
-    - ``randomize={"mass": [lo, hi], "inertia": …, "max_force": …, "max_torque": …}``:
-      factors of the nominal ``car``'s fields in [0.01, 100], drawn log-uniformly per
-      episode at reset from the env's generator, after the start (so the starts and goals
-      are the nominal ones); ``[f, f]`` fixes a factor and draws nothing. The drawn car is
-      ``info["car"]`` at reset (its CarParams fields); the observation does not show it.
-    - ``observation_noise={"x": 2.0, "v": 5.0, …}``: Gaussian noise of that standard
-      deviation on those observation entries, in their units, clipped to the observation
-      space; reward and termination see the true state.
-    - ``action_delay=k`` (≤ 1000): each action acts k steps after it is given; the first k
-      steps of an episode apply none. ``info["force"]``, ``info["torque"]`` and the control
-      cost are those of the applied action.
-
-    ## Info
-    ``distance`` [cm], ``force``, ``torque`` (physical), ``is_success``, ``out_of_bounds``,
-    ``reward_terms``. ``reset`` returns ``distance`` and ``is_success`` (False), and with
-    ``randomize`` the episode's ``car``.
-
-    ## Version history
-    - v0: initial release.
-    """
-
+    __doc__ = reach.SPEC
     task = reach.TASK
 
 

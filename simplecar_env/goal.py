@@ -19,7 +19,7 @@ on the float32 goals it puts in the observation, in float64 arithmetic, and
 are given: so they reproduce every step's reward and termination bit for bit, and a
 relabelled goal is judged as the env would have judged it.
 
-The kernels run SimpleCar-v0's (and Arrive's) car: the same :func:`~simplecar_env.reach.advance`,
+The kernels run SimpleCar-v0's (and Arrive's) car: the same :func:`~simplecar_env.kernel.advance`,
 starts, reset options and base observation. What differs: the reward, the appended goals, and
 that leaving the arena is judged on the observed float32 position (a car within half a float32
 step past the wall drives one step more; the position bounds allow for it).
@@ -34,30 +34,11 @@ from typing import Any, ClassVar
 import numba
 import numpy as np
 
-from simplecar_env import reach
+from simplecar_env import kernel
 from simplecar_env.arrive import ArriveConfig
 from simplecar_env.config import EnvConfig
 from simplecar_env.dynamics import V, X, Y
-from simplecar_env.reach import (
-    CAR_DIM,
-    IS_SUCCESS,
-    OBS_DIM,
-    OBS_X,
-    OBS_Y,
-    OBSERVATION,
-    OUT_OF_BOUNDS,
-    T_ARENA,
-    T_GOAL_RADIUS,
-    T_OUT_PENALTY,
-    VALUES,
-    advance,
-    base_bounds,
-    first_non_finite,
-    mirror_signs,
-    observe_base,
-)
 from simplecar_env.schema import Field, FieldList, OutputSchema
-from simplecar_env.starts import parse_reset_options, sample_car
 from simplecar_env.task import GX, GY, Task
 from simplecar_env.validate import check, choice
 
@@ -126,25 +107,23 @@ OUTPUTS = OutputSchema(
             "more on leaving",
         ),
     ),
-    values=VALUES,
-    flags=(IS_SUCCESS, OUT_OF_BOUNDS),
+    values=kernel.VALUES,
+    flags=(kernel.IS_SUCCESS, kernel.OUT_OF_BOUNDS),
     terminal=("is_success", "out_of_bounds"),
     reset=("distance", "is_success"),
 )
 O_GOAL = OUTPUTS.term("goal")
-O_DISTANCE, O_FORCE, O_TORQUE = map(OUTPUTS.value, ("distance", "force", "torque"))
-O_IS_SUCCESS, O_OUT_OF_BOUNDS = map(OUTPUTS.flag, ("is_success", "out_of_bounds"))
-O_REWARD = OUTPUTS.reward
+FINISH = kernel.finish_columns(OUTPUTS)
 OUT_DIM = OUTPUTS.width
 
-# SimpleCar-v0's parameters (reach.T_*: T_OUT_PENALTY among them), then the reward's kind and
+# SimpleCar-v0's parameters (kernel.T_*: T_OUT_PENALTY among them), then the reward's kind and
 # the stop speed (+inf for the reach task: its goals have no speed).
-GOAL_PARAMS = (*reach.TASK_PARAMS, "dense")
-T_DENSE, T_STOP_SPEED = reach.TASK_PARAM_DIM, reach.TASK_PARAM_DIM + 1
+GOAL_PARAMS = (*kernel.BASE_PARAMS, "dense")
+T_DENSE, T_STOP_SPEED = kernel.BASE_PARAM_DIM, kernel.BASE_PARAM_DIM + 1
 
 
 def _pack(config: GoalConfig) -> np.ndarray:
-    p = reach.pack_fields(config, GOAL_PARAMS, 1)
+    p = kernel.pack_fields(config, GOAL_PARAMS, 1)
     p[T_STOP_SPEED] = getattr(config, "stop_speed", math.inf)
     return p
 
@@ -158,15 +137,17 @@ def _judge(ax, ay, av, gx, gy, gv, p):
     dx = np.float64(ax) - np.float64(gx)
     dy = np.float64(ay) - np.float64(gy)
     d = math.sqrt(dx * dx + dy * dy)
-    success = d <= p[T_GOAL_RADIUS] and abs(np.float64(av) - np.float64(gv)) <= p[T_STOP_SPEED]
-    arena = p[T_ARENA]
+    success = (
+        d <= p[kernel.T_GOAL_RADIUS] and abs(np.float64(av) - np.float64(gv)) <= p[T_STOP_SPEED]
+    )
+    arena = p[kernel.T_ARENA]
     out = (not success) and (abs(np.float64(ax)) > arena or abs(np.float64(ay)) > arena)
     if p[T_DENSE] > 0.0:
         reward = -DENSE_SCALE * d
     else:
         reward = 0.0 if success else -1.0
     if out:
-        reward -= p[T_OUT_PENALTY]
+        reward -= p[kernel.T_OUT_PENALTY]
     return d, success, out, reward
 
 
@@ -248,7 +229,7 @@ class GoalConditioned:
 @numba.njit(cache=True, inline="always")
 def _observe_goals(x, y, v, gx, gy, obs, j, size):
     """The achieved goal then the desired goal, float32, from obs[j + OBS_DIM] on."""
-    k = j + OBS_DIM
+    k = j + kernel.OBS_DIM
     obs[k] = x
     obs[k + 1] = y
     if size == 3:
@@ -263,39 +244,33 @@ def _observe_goals(x, y, v, gx, gy, obs, j, size):
 
 @numba.njit(cache=True, inline="always")
 def _transition_row(cars, act, p, obs, out, obs_dim, size, i):
-    a_f, a_t, force, torque, x, y, v, w, c, s = advance(cars, act, p, i)
+    a_f, a_t, force, torque, x, y, v, w, c, s = kernel.advance(cars, act, p, i)
     gx = cars[i, GX]
     gy = cars[i, GY]
     j = i * obs_dim
-    observe_base(x, y, c, s, v, w, gx, gy, obs, j)
+    kernel.observe_base(x, y, c, s, v, w, gx, gy, obs, j)
     _observe_goals(x, y, v, gx, gy, obs, j, size)
-    k = j + OBS_DIM
+    k = j + kernel.OBS_DIM
     av = obs[k + 2] if size == 3 else np.float32(0.0)
     gk = k + size
     gv = obs[gk + 2] if size == 3 else np.float32(0.0)
     d, success, out_of_bounds, reward = _judge(obs[k], obs[k + 1], av, obs[gk], obs[gk + 1], gv, p)
     m = i * OUT_DIM
     out[m + O_GOAL] = reward
-    out[m + O_REWARD] = reward
-    out[m + O_DISTANCE] = d
-    out[m + O_FORCE] = force
-    out[m + O_TORQUE] = torque
-    out[m + O_IS_SUCCESS] = 1.0 if success else 0.0
-    out[m + O_OUT_OF_BOUNDS] = 1.0 if out_of_bounds else 0.0
+    kernel.finish_row(out, m, FINISH, d, force, torque, success, out_of_bounds)
 
 
-# The two drivers repeat every task's on purpose: numba caches module-level functions only
-# (reach.py says why a factory would not do).
+# The two drivers every task repeats: see simplecar_env.kernel's docstring for why.
 @numba.njit(cache=True)
 def transition(cars, action, p, obs, out):
     """Step every car (see :class:`~simplecar_env.task.Task`); -1 or the first bad car."""
     act = action.ravel()
-    bad = first_non_finite(act)
+    bad = kernel.first_non_finite(act)
     if bad >= 0:
         return bad
     n = cars.shape[0]
     obs_dim = obs.shape[0] // n
-    size = (obs_dim - OBS_DIM) // 2
+    size = (obs_dim - kernel.OBS_DIM) // 2
     for i in range(n):
         _transition_row(cars, act, p[i], obs, out, obs_dim, size, i)
     return -1
@@ -305,12 +280,12 @@ def transition(cars, action, p, obs, out):
 def transition_parallel(cars, action, p, obs, out):
     """:func:`transition` over threads; the same results, bit for bit."""
     act = action.ravel()
-    bad = first_non_finite(act)
+    bad = kernel.first_non_finite(act)
     if bad >= 0:
         return bad
     n = cars.shape[0]
     obs_dim = obs.shape[0] // n
-    size = (obs_dim - OBS_DIM) // 2
+    size = (obs_dim - kernel.OBS_DIM) // 2
     for i in numba.prange(n):
         _transition_row(cars, act, p[i], obs, out, obs_dim, size, i)
     return -1
@@ -321,12 +296,12 @@ def observe_rows(cars, rows, obs, p):
     """The observations of cars ``rows`` into ``obs`` (N, 8 + 2·size)."""
     flat = obs.reshape(-1)
     obs_dim = obs.shape[1]
-    size = (obs_dim - OBS_DIM) // 2
+    size = (obs_dim - kernel.OBS_DIM) // 2
     for i in rows:
         th = cars[i, 2]
         x, y, v, gx, gy = cars[i, X], cars[i, Y], cars[i, V], cars[i, GX], cars[i, GY]
         j = i * obs_dim
-        observe_base(x, y, math.cos(th), math.sin(th), v, cars[i, 4], gx, gy, flat, j)
+        kernel.observe_base(x, y, math.cos(th), math.sin(th), v, cars[i, 4], gx, gy, flat, j)
         _observe_goals(x, y, v, gx, gy, flat, j, size)
 
 
@@ -356,39 +331,14 @@ def position_bound(config: EnvConfig) -> float:
 def _bounds(size: int) -> Any:
     def observation_bounds(config: EnvConfig) -> tuple[np.ndarray, np.ndarray]:
         p = position_bound(config)
-        base = base_bounds(config)
-        base[OBS_X] = base[OBS_Y] = p
+        base = kernel.base_bounds(config)
+        base[kernel.OBS_X] = base[kernel.OBS_Y] = p
         goal = [p, p] + [config.car.max_speed] * (size - 2)
         high = np.array(base + goal + goal, dtype=np.float32)
         return -high, high
 
     return observation_bounds
 
-
-def _task(env_id: str, config_class: type[GoalConfig], size: int) -> Task:
-    observation = FieldList((*OBSERVATION, *_fields(size)))
-    keys = (("observation", OBS_DIM), ("achieved_goal", size), ("desired_goal", size))
-    return Task(
-        env_id=env_id,
-        config_class=config_class,
-        outputs=OUTPUTS,
-        observation=lambda config: observation,
-        observation_bounds=_bounds(size),
-        row_dim=lambda config: CAR_DIM,
-        pack_params=_pack,
-        transition=transition,
-        transition_parallel=transition_parallel,
-        observe_rows=observe_rows,
-        parse_options=parse_reset_options,
-        sample=lambda rng, config, parsed: sample_car(rng, config, *parsed),
-        reset_outputs=reach.distance_reset(O_DISTANCE),
-        mirror=lambda config: (np.arange(OBS_DIM), mirror_signs(OBS_DIM)),
-        dict_observation=keys,
-    )
-
-
-TASK = _task("SimpleCarGoal-v0", GoalConfig, 2)
-ARRIVE_TASK = _task("SimpleCarArriveGoal-v0", ArriveGoalConfig, 3)
 
 SPEC = r"""Drive the simple car to a goal, goal-conditioned for HER: SimpleCarGoal-v0.
 
@@ -453,3 +403,32 @@ SPEC = r"""Drive the simple car to a goal, goal-conditioned for HER: SimpleCarGo
     ## Version history
     - v0: initial release.
     """
+
+
+def _task(env_id: str, config_class: type[GoalConfig], size: int, base: str, spec: str) -> Task:
+    observation = FieldList((*kernel.OBSERVATION, *_fields(size)))
+    keys = (("observation", kernel.OBS_DIM), ("achieved_goal", size), ("desired_goal", size))
+    return kernel.car_task(
+        env_id=env_id,
+        config_class=config_class,
+        outputs=OUTPUTS,
+        observation=lambda config: observation,
+        observation_bounds=_bounds(size),
+        pack_params=_pack,
+        transition=transition,
+        transition_parallel=transition_parallel,
+        observe_rows=observe_rows,
+        dict_observation=keys,
+        spec=spec,
+        base_env_id=base,
+    )
+
+
+TASK = _task("SimpleCarGoal-v0", GoalConfig, 2, "SimpleCar-v0", SPEC)
+ARRIVE_TASK = _task(
+    "SimpleCarArriveGoal-v0",
+    ArriveGoalConfig,
+    3,
+    "SimpleCarArrive-v0",
+    SPEC.replace("SimpleCarGoal-v0.", "SimpleCarArriveGoal-v0.", 1),
+)

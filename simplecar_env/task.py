@@ -50,7 +50,9 @@ def straight_route(cars: np.ndarray) -> np.ndarray:
 class Task:
     """One task of the suite, as the generic env and vector env consume it.
 
-    The kernels are numba functions with these signatures (``p`` is ``pack_params(config)``):
+    The kernels are numba functions with these signatures (``p`` is the ``(N, P)`` parameter
+    array, a row per car, each ``pack_params(config)`` or its randomized car's; a kernel reads
+    ``p[i]``):
 
     - ``transition(cars, action, p, obs, out) -> int``: step every row of ``cars`` in place
       under the normalised ``action`` (N·2 values), writing the observations into ``obs``
@@ -105,6 +107,10 @@ class Task:
     # A goal-conditioned task's observation is a Dict: (key, size) of each consecutive part of
     # the kernel's flat observation, in order. Empty: a Box, the flat observation itself.
     dict_observation: tuple[tuple[str, int], ...] = ()
+    # The task's spec, in Gymnasium's section layout: its env class's docstring.
+    spec: str = ""
+    # A goal-conditioned task: the env id of the Box task it is the goal form of.
+    base_env_id: str = ""
 
     def starts(
         self, rngs: Sequence[np.random.Generator], config: EnvConfig, parsed: Any

@@ -19,32 +19,9 @@ from typing import Any
 import numba
 import numpy as np
 
-from simplecar_env import reach
+from simplecar_env import kernel
 from simplecar_env.config import MAX_REWARD_WEIGHT, EnvConfig
 from simplecar_env.dynamics import STATE_DIM, X, Y
-from simplecar_env.reach import (
-    CONTROL,
-    LEAVING,
-    MIRRORED_OBS,
-    OBS_DIM,
-    OBSERVATION,
-    OUT_OF_BOUNDS,
-    T_ARENA,
-    T_CONTROL_W,
-    T_GOAL_RADIUS,
-    T_OUT_PENALTY,
-    T_PROGRESS_W,
-    T_SUCCESS_BONUS,
-    T_TIME_PENALTY,
-    TIME,
-    VALUES,
-    advance,
-    base_bounds,
-    first_non_finite,
-    mirror_signs,
-    observe_base,
-    target_distance,
-)
 from simplecar_env.schema import Field, FieldList, OutputSchema
 from simplecar_env.starts import (
     check_option_keys,
@@ -54,7 +31,7 @@ from simplecar_env.starts import (
     parse_start,
     sample_car,
 )
-from simplecar_env.task import GX, GY, Task
+from simplecar_env.task import GX, GY
 from simplecar_env.validate import check, integer, number
 
 __all__ = ["OUTPUTS", "SPEC", "TASK", "TourConfig", "waypoints"]
@@ -80,10 +57,10 @@ class TourConfig(EnvConfig):
         check(self, "waypoint_bonus", number, ge=0.0, le=MAX_REWARD_WEIGHT)
 
 
-OBS_NEXT_DX, OBS_NEXT_DY, OBS_LEFT = OBS_DIM, OBS_DIM + 1, OBS_DIM + 2
+OBS_NEXT_DX, OBS_NEXT_DY, OBS_LEFT = range(kernel.OBS_DIM, kernel.OBS_DIM + 3)
 OBSERVATION_TOUR = FieldList(
     (
-        *OBSERVATION,
+        *kernel.OBSERVATION,
         Field(
             "next_dx_body", "cm", "the waypoint after the current one, + ahead (the last: itself)"
         ),
@@ -96,43 +73,39 @@ TOUR_OBS_DIM = len(OBSERVATION_TOUR)
 OUTPUTS = OutputSchema(
     terms=(
         Field("progress", "reward", "progress_weight · (d_prev − d) to the step's target"),
-        TIME,
-        CONTROL,
+        kernel.TIME,
+        kernel.CONTROL,
         Field("waypoint", "reward", "+waypoint_bonus on reaching a waypoint but the last"),
         Field("success", "reward", "+success_bonus on reaching the last waypoint"),
-        LEAVING,
+        kernel.LEAVING,
     ),
     values=(
         Field("distance", "cm", "distance to the current waypoint after the step"),
-        *VALUES[1:],
+        *kernel.VALUES[1:],
     ),
     flags=(
         Field("is_success", "", "reached the last waypoint on this step"),
-        OUT_OF_BOUNDS,
+        kernel.OUT_OF_BOUNDS,
         Field("reached_waypoint", "", "reached a waypoint (the last included) on this step"),
     ),
     counts=(Field("waypoint", "", "index of the current waypoint, 0 … K − 1"),),
     terminal=("is_success", "out_of_bounds"),
     reset=("distance", "is_success", "waypoint"),
 )
-O_PROGRESS, O_TIME, O_CONTROL, O_WAYPOINT_BONUS, O_SUCCESS_BONUS, O_OUT_PENALTY = map(
-    OUTPUTS.term, ("progress", "time", "control", "waypoint", "success", "out_of_bounds")
-)
-O_DISTANCE, O_FORCE, O_TORQUE = map(OUTPUTS.value, ("distance", "force", "torque"))
-O_IS_SUCCESS, O_OUT_OF_BOUNDS, O_REACHED = map(
-    OUTPUTS.flag, ("is_success", "out_of_bounds", "reached_waypoint")
-)
+COLUMNS = kernel.base_columns(OUTPUTS)
+FINISH = COLUMNS[5:]
+O_WAYPOINT_BONUS = OUTPUTS.term("waypoint")
+O_REACHED = OUTPUTS.flag("reached_waypoint")
 O_WAYPOINT = OUTPUTS.count("waypoint")
-O_REWARD = OUTPUTS.reward
 OUT_DIM = OUTPUTS.width
 
-# SimpleCar-v0's parameters (reach.T_*), then these.
-TOUR_PARAMS = (*reach.TASK_PARAMS, "waypoint_bonus", "num_waypoints")
-T_WAYPOINT_BONUS, T_K = range(reach.TASK_PARAM_DIM, reach.TASK_PARAM_DIM + 2)
+# SimpleCar-v0's parameters (kernel.T_*), then these.
+TOUR_PARAMS = (*kernel.BASE_PARAMS, "waypoint_bonus", "num_waypoints")
+T_WAYPOINT_BONUS, T_K = range(kernel.BASE_PARAM_DIM, kernel.BASE_PARAM_DIM + 2)
 
 
 def pack_params(config: TourConfig) -> np.ndarray:
-    return reach.pack_fields(config, TOUR_PARAMS)
+    return kernel.pack_fields(config, TOUR_PARAMS)
 
 
 def row_dim(config: TourConfig) -> int:
@@ -146,7 +119,7 @@ def waypoints(cars: np.ndarray) -> np.ndarray:
 
 
 def observation_bounds(config: TourConfig) -> tuple[np.ndarray, np.ndarray]:
-    high = base_bounds(config) + [config.goal_offset_bound] * 2 + [config.num_waypoints]
+    high = kernel.base_bounds(config) + [config.goal_offset_bound] * 2 + [config.num_waypoints]
     # waypoints_left is in [1, K]; the low bound 0 keeps the Box non-degenerate at K = 1.
     low = [-b for b in high[:-1]] + [0.0]
     return np.array(low, dtype=np.float32), np.array(high, dtype=np.float32)
@@ -157,7 +130,7 @@ def _observe_tour(cars, i, x, y, c, s, v, w, p, obs):
     k = int(cars[i, TK])
     last = int(p[T_K]) - 1
     j = i * TOUR_OBS_DIM
-    observe_base(x, y, c, s, v, w, cars[i, GX], cars[i, GY], obs, j)
+    kernel.observe_base(x, y, c, s, v, w, cars[i, GX], cars[i, GY], obs, j)
     nk = min(k + 1, last)
     dx = cars[i, W0 + 2 * nk] - x
     dy = cars[i, W0 + 2 * nk + 1] - y
@@ -180,18 +153,19 @@ def observe_rows(cars, rows, obs, p):
 
 @numba.njit(cache=True, inline="always")
 def _transition_row(cars, act, p, obs, out, i):
-    d_prev = target_distance(cars, i)
-    a_f, a_t, force, torque, x, y, v, w, c, s = advance(cars, act, p, i)
-    d = target_distance(cars, i)
+    d_prev = kernel.target_distance(cars, i)
+    a_f, a_t, force, torque, x, y, v, w, c, s = kernel.advance(cars, act, p, i)
+    d = kernel.target_distance(cars, i)
     k = int(cars[i, TK])
     last = int(p[T_K]) - 1
-    reached = d <= p[T_GOAL_RADIUS]
+    reached = d <= p[kernel.T_GOAL_RADIUS]
     success = reached and k == last
-    arena = p[T_ARENA]
+    arena = p[kernel.T_ARENA]
     out_of_bounds = (not success) and (abs(x) > arena or abs(y) > arena)
+    j = i * OUT_DIM
     # Progress is measured to the target the step began with; a reached waypoint's bonus
     # stands in for the jump in distance when the next one becomes the target.
-    progress = p[T_PROGRESS_W] * (d_prev - d)
+    kernel.base_terms(out, j, COLUMNS, d_prev, d, a_f, a_t, success, out_of_bounds, p)
     waypoint = 0.0
     if reached and k < last:
         waypoint = p[T_WAYPOINT_BONUS]
@@ -199,34 +173,20 @@ def _transition_row(cars, act, p, obs, out, i):
         cars[i, TK] = k
         cars[i, GX] = cars[i, W0 + 2 * k]
         cars[i, GY] = cars[i, W0 + 2 * k + 1]
-        d = target_distance(cars, i)
+        d = kernel.target_distance(cars, i)
     _observe_tour(cars, i, x, y, c, s, v, w, p, obs)
-    time_cost = -p[T_TIME_PENALTY]
-    control = -p[T_CONTROL_W] * (a_f * a_f + a_t * a_t)
-    bonus = p[T_SUCCESS_BONUS] if success else 0.0
-    penalty = -p[T_OUT_PENALTY] if out_of_bounds else 0.0
-    j = i * OUT_DIM
-    out[j + O_PROGRESS] = progress
-    out[j + O_TIME] = time_cost
-    out[j + O_CONTROL] = control
     out[j + O_WAYPOINT_BONUS] = waypoint
-    out[j + O_SUCCESS_BONUS] = bonus
-    out[j + O_OUT_PENALTY] = penalty
-    out[j + O_REWARD] = progress + time_cost + control + waypoint + bonus + penalty
-    out[j + O_DISTANCE] = d
-    out[j + O_FORCE] = force
-    out[j + O_TORQUE] = torque
-    out[j + O_IS_SUCCESS] = 1.0 if success else 0.0
-    out[j + O_OUT_OF_BOUNDS] = 1.0 if out_of_bounds else 0.0
+    kernel.finish_row(out, j, FINISH, d, force, torque, success, out_of_bounds)
     out[j + O_REACHED] = 1.0 if reached else 0.0
     out[j + O_WAYPOINT] = k
 
 
+# The two drivers every task repeats: see simplecar_env.kernel's docstring for why.
 @numba.njit(cache=True)
 def transition(cars, action, p, obs, out):
     """Step every car (see :class:`~simplecar_env.task.Task`); -1 or the first bad car."""
     act = action.ravel()
-    bad = first_non_finite(act)
+    bad = kernel.first_non_finite(act)
     if bad >= 0:
         return bad
     for i in range(cars.shape[0]):
@@ -238,7 +198,7 @@ def transition(cars, action, p, obs, out):
 def transition_parallel(cars, action, p, obs, out):
     """:func:`transition` over threads; the same results, bit for bit."""
     act = action.ravel()
-    bad = first_non_finite(act)
+    bad = kernel.first_non_finite(act)
     if bad >= 0:
         return bad
     for i in numba.prange(cars.shape[0]):
@@ -282,9 +242,8 @@ def sample(rng: np.random.Generator, config: TourConfig, parsed: Any) -> np.ndar
 
 
 def mirror(config: TourConfig) -> tuple[np.ndarray, np.ndarray]:
-    return np.arange(TOUR_OBS_DIM), mirror_signs(
-        TOUR_OBS_DIM, (*MIRRORED_OBS, OBS_NEXT_DX, OBS_NEXT_DY)
-    )
+    negated = (*kernel.MIRRORED_OBS, OBS_NEXT_DX, OBS_NEXT_DY)
+    return np.arange(TOUR_OBS_DIM), kernel.mirror_signs(TOUR_OBS_DIM, negated)
 
 
 def route(cars: np.ndarray) -> np.ndarray:
@@ -296,25 +255,6 @@ def route(cars: np.ndarray) -> np.ndarray:
 def scene(row: np.ndarray, config: TourConfig) -> dict[str, Any]:
     return {"waypoints": waypoints(row), "current": int(row[TK])}
 
-
-TASK = Task(
-    env_id="SimpleCarTour-v0",
-    config_class=TourConfig,
-    outputs=OUTPUTS,
-    observation=lambda config: OBSERVATION_TOUR,
-    observation_bounds=observation_bounds,
-    row_dim=row_dim,
-    pack_params=pack_params,
-    transition=transition,
-    transition_parallel=transition_parallel,
-    observe_rows=observe_rows,
-    parse_options=parse_options,
-    sample=sample,
-    reset_outputs=reach.distance_reset(O_DISTANCE),
-    mirror=mirror,
-    scene=scene,
-    route=route,
-)
 
 assert STATE_DIM + 2 == TK  # the row layout above
 
@@ -385,3 +325,22 @@ SPEC = r"""Drive the simple car through K goal points in order: SimpleCarTour-v0
     ## Version history
     - v0: initial release.
     """
+
+TASK = kernel.car_task(
+    env_id="SimpleCarTour-v0",
+    config_class=TourConfig,
+    outputs=OUTPUTS,
+    observation=lambda config: OBSERVATION_TOUR,
+    observation_bounds=observation_bounds,
+    row_dim=row_dim,
+    pack_params=pack_params,
+    transition=transition,
+    transition_parallel=transition_parallel,
+    observe_rows=observe_rows,
+    parse_options=parse_options,
+    sample=sample,
+    mirror=mirror,
+    scene=scene,
+    route=route,
+    spec=SPEC,
+)

@@ -18,11 +18,11 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from simplecar_env import arrive, goal, obstacles, reach, tour
+from simplecar_env import arrive, goal, kernel, obstacles, reach, tour
 from simplecar_env.config import MAX_EPISODE_STEPS, EnvConfigLike, resolve_config
 from simplecar_env.dynamics import ACTION_DIM, PARALLEL_MIN_CARS, STATE_DIM
+from simplecar_env.kernel import KERNEL_DTYPES
 from simplecar_env.randomize import CAR_FIELDS, Mismatch
-from simplecar_env.reach import KERNEL_DTYPES
 from simplecar_env.task import GX, Task
 from simplecar_env.validate import echo, integer
 
@@ -338,11 +338,11 @@ class TaskVectorEnv(VectorEnv):
             raise RuntimeError(f"{type(self).__name__}.step() called before reset()")
         n = self.num_envs
         # The fast path is a float32/float64 ndarray; every other input takes the slow one.
-        a = actions if type(actions) is np.ndarray else reach.kernel_actions(actions, "actions")
+        a = actions if type(actions) is np.ndarray else kernel.kernel_actions(actions, "actions")
         if a.shape != (n, ACTION_DIM):
             raise ValueError(f"actions must have shape ({n}, {ACTION_DIM}), got {a.shape}")
         if a.dtype not in KERNEL_DTYPES:
-            a = reach.kernel_actions(a, "actions")
+            a = kernel.kernel_actions(a, "actions")
         mode = self.autoreset_mode
         next_step = mode is _NEXT_STEP
         if next_step:
@@ -361,7 +361,7 @@ class TaskVectorEnv(VectorEnv):
         if not a.flags.c_contiguous:
             a = np.ascontiguousarray(a)
         if self._delayed is not None:  # the kernel checks the applied actions: check these
-            bad = reach.first_non_finite(a.ravel())
+            bad = kernel.first_non_finite(a.ravel())
             if bad >= 0:
                 raise ValueError(f"actions must be finite, got {echo(a[bad])} for env {bad}")
             a = self._delayed(a)
