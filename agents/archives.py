@@ -1,8 +1,8 @@
 """The one place that says how a zip this project reads as data is opened.
 
 :func:`open_zip` and :func:`open_npz` serve the model archives of
-:mod:`agents.ppo.model_io`, the torch archives inside them, replay buffers
-(:mod:`agents.ppo.buffer_io`) and normalisation statistics (:mod:`agents.ppo.stats_io`).
+:mod:`agents.sb3.model_io`, the torch archives inside them, replay buffers
+(:mod:`agents.sb3.buffer_io`) and normalisation statistics (:mod:`agents.sb3.stats_io`).
 Before anything is unpacked: the central directory its end record declares and the entries
 zipfile then finds are held to what such a file holds, every entry must be stored or
 deflated, an ``.npz``'s ``.npy`` headers are read and what they declare is held to a cap;

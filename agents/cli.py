@@ -25,22 +25,30 @@ from agents.extras import missing_extra, require
 # one line naming it; a policy's own needs (torch for ppo:) are checked where it is loaded.
 SUBCOMMANDS: dict[str, tuple[str, str, tuple[str, ...]]] = {
     "response": (
-        "agents.response",
+        "agents.evaluation.response",
         "plot the control law's heading step response per preset",
         ("matplotlib",),
     ),
     "train": (
-        "agents.ppo.train",
+        "agents.sb3.train",
         "train PPO, SAC or TQC (+ HER) with stable-baselines3",
         ("torch", "stable_baselines3", "sb3_contrib", "matplotlib", "tqdm", "rich"),
     ),
     "compare": (  # its figures' needs depend on --plots/--gif: checked by compare itself
-        "agents.compare.cli",
+        "agents.evaluation.compare.cli",
         "compare the control law and PPO agents on the same episodes",
         (),
     ),
-    "record": ("agents.record", "render policy rollouts to MP4", ("pygame", "imageio_ffmpeg")),
-    "benchmark": ("agents.benchmark", "every task's tuned law and shipped PPO, one table", ()),
+    "record": (
+        "agents.evaluation.record",
+        "render policy rollouts to MP4",
+        ("pygame", "imageio_ffmpeg"),
+    ),
+    "benchmark": (
+        "agents.evaluation.benchmark",
+        "every task's tuned law and shipped PPO, one table",
+        (),
+    ),
     "tune": (
         "agents.experiments.tune",
         "tune the law or PPO with Optuna on a shared storage",
@@ -57,7 +65,7 @@ SUBCOMMANDS: dict[str, tuple[str, str, tuple[str, ...]]] = {
         ("optuna", "matplotlib"),
     ),
     "robustness": (  # matplotlib for --plots: checked by robustness itself
-        "agents.robustness",
+        "agents.evaluation.robustness",
         "every policy on a grid of cars it was not built for (mass, inertia, limits)",
         (),
     ),

@@ -1,8 +1,8 @@
 """Folder layouts: the file names of a ``simplecar train`` run folder and of a
 ``simplecar compare`` results folder, and the tests that tell the two apart.
 
-The writers (:mod:`agents.ppo.run`, :mod:`agents.compare`) name their files from here, and a
-tool that must not write over the other's folder (``compare --out`` a run, ``train
+The writers (:mod:`agents.sb3.run`, :mod:`agents.evaluation.compare`) name their files from
+here, and a tool that must not write over the other's folder (``compare --out`` a run, ``train
 --run-dir`` a comparison) asks :func:`is_run_folder` or :func:`is_compare_folder`. One module
 low in the house, importing nothing of the project, so that neither side imports the other.
 """

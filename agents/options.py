@@ -1,8 +1,10 @@
-"""Each command-line option written once: as a field of its command's config dataclass.
+"""Each command-line option written once: as a setting of its command's config dataclass.
 
-A config field made with :func:`option` carries its one-line help; :func:`add_options` builds
-the argparse flags from the fields (name, type, help and default all come from the field),
-and :func:`given` reads back the flags the user actually passed, ready for
+A config field made with :func:`option` (a :func:`simplecar_env.settings.setting` with the
+command line's defaults) carries its one-line help; :func:`add_options` builds the argparse
+flags from the declared fields (name, type, help, unit, bounds and default all come from the
+declaration; ``prefix="ppo."`` for a nested section's ``--ppo.learning-rate``), and
+:func:`given` reads back the flags the user actually passed, ready for
 ``dataclasses.replace(config, **given(args, Config))``. So a setting is declared in one
 place and the YAML key, the flag and its help cannot drift apart (CleanRL's ``Args`` idea,
 without the dependency).
@@ -23,11 +25,12 @@ import tempfile
 import types
 import typing
 from collections.abc import Iterable
-from dataclasses import MISSING, Field, dataclass, fields
+from dataclasses import MISSING, Field
 from pathlib import Path
 from typing import Any
 
 from simplecar_env.configfile import shorten
+from simplecar_env.settings import INFER, Setting, declared, setting
 from simplecar_env.validate import echo
 
 __all__ = [
@@ -47,15 +50,7 @@ __all__ = [
 MAX_SEED = 2**63 - 1
 
 
-@dataclass(frozen=True)
-class OptionSpec:
-    """How a config field appears on the command line."""
-
-    help: str
-    flag: str | None = None  # default: --field-name
-    metavar: str | None = None
-    cli: bool = True  # False: a YAML-only setting
-    many: bool = False  # a tuple field taken as one flag with several values (nargs="+")
+OptionSpec = Setting  # 0.3.0's name: an option is a setting (simplecar_env.settings)
 
 
 def option(
@@ -66,33 +61,38 @@ def option(
     metavar: str | None = None,
     cli: bool = True,
     many: bool = False,
+    kind: Any = None,
+    **declared_as: Any,
 ) -> Any:
-    """A dataclass field with its command-line help (``default`` omitted: a required flag).
+    """A command config field: a :func:`~simplecar_env.settings.setting` with its flag's help.
 
-    A tuple field is a repeatable flag (``--policy A --policy B``), or with ``many`` one flag
-    taking several values (``--presets A B``).
+    ``default`` omitted: a required flag. A tuple field is a repeatable flag (``--policy A
+    --policy B``), or with ``many`` one flag taking several values (``--presets A B``).
+    Without ``kind`` or bounds the class checks the field itself; ``unit``, ``gt``/``ge``/
+    ``lt``/``le``, ``choices`` (and the rest of ``setting``'s keywords) declare it fully.
     """
-    from dataclasses import field
-
-    spec = OptionSpec(help, flag, metavar, cli, many)
-    return field(default=default, metadata={"option": spec})
-
-
-def _spec(f: Field[Any]) -> OptionSpec | None:
-    spec = f.metadata.get("option")
-    return spec if isinstance(spec, OptionSpec) and spec.cli else None
+    if kind is None and any(k != "unit" and k != "note" for k in declared_as):
+        kind = INFER
+    return setting(default, help, kind=kind, flag=flag, metavar=metavar, cli=cli, many=many,
+                   **declared_as)  # fmt: skip
 
 
-def _flag(f: Field[Any], spec: OptionSpec) -> str:
-    return spec.flag or "--" + f.name.replace("_", "-")
+def _flag(f: Field[Any], spec: Setting, prefix: str) -> str:
+    return "--" + prefix + (spec.flag[2:] if spec.flag else f.name.replace("_", "-"))
 
 
-def _base_type(hint: Any) -> tuple[type, bool]:
-    """(element type, repeatable) of a field's annotation; ``X | None`` counts as ``X``."""
+def _base_type(hint: Any) -> tuple[Any, bool]:
+    """(element type, repeatable) of a field's annotation; ``X | None`` counts as ``X``.
+
+    Of several types the first is the flag's when it is ``str`` (an ``env`` path); otherwise
+    (``float | str``: a number or "auto") the value is read as YAML, as ``--set`` reads it.
+    """
     origin = typing.get_origin(hint)
     if origin in (typing.Union, types.UnionType):
         args = [a for a in typing.get_args(hint) if a is not type(None)]
-        return _base_type(args[0])  # the first member is the flag's type (str for env)
+        if len(args) > 1 and args[0] is not str:
+            return _yaml_value, False
+        return _base_type(args[0])
     if origin in (tuple, list):
         return _base_type(typing.get_args(hint)[0])[0], True
     if origin is not None:
@@ -100,26 +100,42 @@ def _base_type(hint: Any) -> tuple[type, bool]:
     return (hint if isinstance(hint, type) else str), False
 
 
-def _options(cls: type, only: Iterable[str] | None) -> list[tuple[Field[Any], OptionSpec, Any]]:
+def _yaml_value(text: str) -> Any:
+    from simplecar_env.configfile import parse_yaml
+
+    return parse_yaml(text, "value")
+
+
+def _options(cls: type, only: Iterable[str] | None) -> list[tuple[Field[Any], Setting, Any]]:
     hints = typing.get_type_hints(cls)
     wanted = None if only is None else set(only)
-    chosen = []
-    for f in fields(cls):
-        spec = _spec(f)
-        if spec is not None and (wanted is None or f.name in wanted):
-            chosen.append((f, spec, hints[f.name]))
-    return chosen
+    return [
+        (f, spec, hints[f.name])
+        for f, spec in declared(cls)
+        if spec.cli and (wanted is None or f.name in wanted)
+    ]
 
 
 def add_options(
-    parser: argparse.ArgumentParser, cls: type, *, only: Iterable[str] | None = None
+    parser: argparse.ArgumentParser | argparse._ArgumentGroup,
+    cls: type,
+    *,
+    only: Iterable[str] | None = None,
+    prefix: str = "",
 ) -> None:
-    """Add a flag for every :func:`option` field of dataclass ``cls`` (or those in ``only``)."""
+    """Add a flag for every setting of dataclass ``cls`` (or those in ``only``).
+
+    ``prefix`` names a nested section's flags and keys: ``"ppo."`` gives
+    ``--ppo.learning-rate``, read back by :func:`given` as ``"ppo.learning_rate"``.
+    """
     for f, spec, hint in _options(cls, only):
         kind, repeatable = _base_type(hint)
         required = f.default is MISSING and f.default_factory is MISSING
-        shown = "" if required or f.default is None else f" (default {_show_default(f.default)})"
-        kwargs: dict[str, Any] = {"dest": f.name, "help": spec.help + shown}
+        about = [] if required or f.default is None else [f"default {_show_default(f.default)}"]
+        about += [f"[{spec.unit}]"] if spec.unit else []
+        about += [spec.describe()] if spec.kind is not None and spec.describe() else []
+        shown = f" ({', '.join(about)})" if about else ""
+        kwargs: dict[str, Any] = {"dest": prefix + f.name, "help": spec.help + shown}
         if kind is bool:
             kwargs["action"] = argparse.BooleanOptionalAction
         else:
@@ -129,7 +145,7 @@ def add_options(
                 kwargs["nargs"] = "+"
             elif repeatable:
                 kwargs["action"] = "append"
-        parser.add_argument(_flag(f, spec), required=required, default=None, **kwargs)
+        parser.add_argument(_flag(f, spec, prefix), required=required, default=None, **kwargs)
 
 
 def _show_default(value: Any) -> str:
@@ -143,14 +159,14 @@ def _show_default(value: Any) -> str:
 
 
 def given(
-    args: argparse.Namespace, cls: type, *, only: Iterable[str] | None = None
+    args: argparse.Namespace, cls: type, *, only: Iterable[str] | None = None, prefix: str = ""
 ) -> dict[str, Any]:
-    """The :func:`option` fields of ``cls`` that ``args`` sets, repeated flags as tuples."""
+    """The settings of ``cls`` that ``args`` sets (keys ``prefix + name``), lists as tuples."""
     values = {}
     for f, _, _ in _options(cls, only):
-        value = getattr(args, f.name, None)
+        value = getattr(args, prefix + f.name, None)
         if value is not None:
-            values[f.name] = tuple(value) if isinstance(value, list) else value
+            values[prefix + f.name] = tuple(value) if isinstance(value, list) else value
     return values
 
 

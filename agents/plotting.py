@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.atomic import atomic_open
-from agents.controller import CRITICALLY_DAMPED, OSCILLATING, TUNED, UNDERDAMPED
+from agents.policies.gains import CRITICALLY_DAMPED, OSCILLATING, TUNED, UNDERDAMPED
 
 __all__ = [
     "PPO_COLORS",
@@ -53,7 +53,8 @@ def preset_label(name: str) -> str:
 
 
 def policy_colors(specs: Sequence[Any]) -> list[str]:
-    """A fixed colour per :class:`~agents.specs.PolicySpec`: presets keep theirs, PPO is red."""
+    """A fixed colour per :class:`~agents.evaluation.specs.PolicySpec`: presets keep theirs,
+    PPO is red."""
     colors, n_ppo, n_other = [], 0, 0
     for spec in specs:
         if not spec.learned and spec.target in PRESET_COLORS:  # a law preset

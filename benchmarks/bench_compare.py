@@ -36,7 +36,7 @@ def main() -> int:
     # the "imports" line holds them, not the "load" stage.
     import stable_baselines3  # noqa: F401
 
-    from agents.compare import CompareConfig, compare
+    from agents.evaluation.compare import CompareConfig, compare
 
     imported = time.perf_counter() - T0
     with tempfile.TemporaryDirectory() as tmp:

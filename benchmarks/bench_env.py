@@ -115,7 +115,7 @@ def render_fps(env_id: str, frames: int) -> Callable[[], int]:
 def sb3_vec_envs(n: int, steps: int) -> list[Callable[[], int]]:
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    from agents.ppo.vec_env import SimpleCarVecEnv
+    from agents.sb3.vec_env import SimpleCarVecEnv
 
     rng = np.random.default_rng(0)
     actions = rng.uniform(-1, 1, (64, n, 2)).astype(np.float32)

@@ -7,7 +7,7 @@
    ``--eval-freq`` timesteps; reports the env steps and the wall time (evaluations included).
 2. Throughput: PPO training frames/s (rollouts and updates, no evaluation), acting
    frames/s (the policy's predict + env step, as in a rollout) with the config's
-   hyperparameters and policy on :class:`~agents.ppo.vec_env.SimpleCarVecEnv` (the native
+   hyperparameters and policy on :class:`~agents.sb3.vec_env.SimpleCarVecEnv` (the native
    vector env) and on SB3's ``DummyVecEnv`` of single ``SimpleCar-v0`` envs, both wrapped as
    training wraps them; plus bare env steps/s of each with random actions.
 
@@ -31,10 +31,10 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
 
 import simplecar_env  # noqa: F401  (registers SimpleCar-v0)
-from agents.ppo.algorithms import ppo_kwargs
-from agents.ppo.config import TrainConfig
-from agents.ppo.train import train
-from agents.ppo.vec_env import SimpleCarVecEnv
+from agents.sb3.algorithms import ppo_kwargs
+from agents.sb3.config import TrainConfig
+from agents.sb3.train import train
+from agents.sb3.vec_env import SimpleCarVecEnv
 
 ROOT = Path(__file__).resolve().parents[1]
 

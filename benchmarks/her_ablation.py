@@ -11,7 +11,7 @@ the test seeds 0-999). The three configs:
 - SAC + HER: ``configs/sac_her.yaml`` (the shipped model's);
 - SAC: the same with ``her.enabled: false``;
 - PPO: ``configs/ppo.yaml`` on SimpleCarGoal-v0 (``policy.mirror: false``, the goal features
-  of :class:`~agents.ppo.networks.GoalFeatures`), 100k steps and an evaluation every 5k.
+  of :class:`~agents.sb3.networks.GoalFeatures`), 100k steps and an evaluation every 5k.
 
 On this 2-core machine the SAC runs take about 38 minutes each, two at once (run them with
 ``--only``), PPO about two. One training seed each: ``simplecar sweep`` (issue 13) is the
@@ -29,8 +29,8 @@ import numpy as np
 
 from agents.atomic import write_text
 from agents.layouts import EVALUATIONS_FILE, MODEL_FILE
-from agents.ppo.config import TrainConfig, sac_her_config
-from agents.ppo.train import train
+from agents.sb3.config import TrainConfig, sac_her_config
+from agents.sb3.train import train
 
 STEPS = 100_000
 EVAL_FREQ = 5_000

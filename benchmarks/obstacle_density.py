@@ -17,9 +17,9 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 
-from agents.controller import make_controller  # noqa: E402
 from agents.evaluate import evaluate  # noqa: E402
-from agents.specs import inference_threads, parse_policy_spec  # noqa: E402
+from agents.evaluation.specs import inference_threads, parse_policy_spec  # noqa: E402
+from agents.suite import make_controller  # noqa: E402
 from simplecar_env.obstacles import ObstaclesConfig  # noqa: E402
 
 TASK = "SimpleCarObstacles-v0"

@@ -152,3 +152,14 @@ def extra_distributions(extra):
         return names
 
     return expand(extra)
+
+
+def ship(monkeypatch, task, folder, kind="ppo"):
+    """Point ``task``'s shipped ``kind`` model at ``folder`` (its agents.suite entry), for one
+    test."""
+    from dataclasses import replace
+
+    from agents import suite
+
+    entry = suite.suite_entry(task)
+    monkeypatch.setitem(suite.SUITE, task, replace(entry, models={**entry.models, kind: folder}))

@@ -69,5 +69,5 @@ def test_the_finder_sees_a_circle_through_a_function_local_import():
 
 def test_no_module_imports_one_that_imports_it_back():
     graph = import_graph()
-    assert "agents.ppo.train" in graph and "agents.ppo.algorithms" in graph["agents.ppo.train"]
+    assert "agents.sb3.train" in graph and "agents.sb3.algorithms" in graph["agents.sb3.train"]
     assert circles(graph) == []

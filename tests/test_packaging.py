@@ -6,9 +6,10 @@ from pathlib import Path
 
 import pytest
 
-from agents.compare.config import CompareConfig
-from agents.controller import CRITICALLY_DAMPED, OSCILLATING, TUNED, UNDERDAMPED, load_presets
-from agents.ppo.config import TrainConfig
+from agents.evaluation.compare.config import CompareConfig
+from agents.policies.gains import CRITICALLY_DAMPED, OSCILLATING, TUNED, UNDERDAMPED
+from agents.sb3.config import TrainConfig
+from agents.suite import load_presets
 from simplecar_env import EnvConfig
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -26,7 +27,14 @@ def test_the_user_facing_configs_equal_what_the_code_uses():
 
 @pytest.mark.parametrize(
     "module",
-    ["agents.controller", "agents.evaluate", "agents.specs", "agents.response", "agents.compare"],
+    [
+        "agents.policies.law",
+        "agents.suite",
+        "agents.evaluate",
+        "agents.evaluation.specs",
+        "agents.evaluation.response",
+        "agents.evaluation.compare",
+    ],
 )
 def test_the_controller_and_the_evaluator_import_no_torch(module):
     code = (

@@ -10,16 +10,9 @@ trajectories.png, …). Then, the way rl-baselines3-zoo's ``benchmark.md`` colle
 - ``benchmark.md``: one table, a row per task and policy, with the time lower bound beside
   them where one is computable.
 
-**Lower bounds on the time to goal** (:func:`lower_bounds`), per episode, in the env's own
-Euler steps (:func:`least_steps`), turning ignored (the car is taken to face its target from the
-start): no policy can do better.
-
-- SimpleCar-v0 and Obstacles: full force from rest, capped at ``max_speed``, along the
-  straight line to the goal circle (obstacles ignored too);
-- Arrive: the same, ending at no more than ``stop_speed``: full force, cruise at
-  ``max_speed`` if reached, full brake on arrival at the goal circle;
-- Tour: full force along the waypoints' polyline, less the goal radius at each end of a leg
-  (the first leg's end only), without slowing for the turns.
+**Lower bounds on the time to goal** (:func:`lower_bounds`): no policy can do better. Each
+task's comes from its :mod:`agents.suite` entry (Tour, for one, sums the legs of its
+polyline); :mod:`agents.bounds` computes and explains them.
 """
 
 from __future__ import annotations
@@ -38,19 +31,20 @@ from typing import Any
 import numpy as np
 
 from agents.atomic import write_text
-from agents.compare.config import CompareConfig, check_out_folder
-from agents.compare.report import json_safe
-from agents.controller import TUNED
 from agents.evaluate import EvalResult
+from agents.evaluation.compare.config import CompareConfig, check_out_folder
+from agents.evaluation.compare.report import json_safe
+from agents.evaluation.specs import CONTROLLER, PPO, parse_policy_spec
 from agents.options import add_options, check_seed_range, given, option, probe_folder
+from agents.policies.gains import TUNED
 from agents.provenance import versions
-from agents.specs import CONTROLLER, PPO, parse_policy_spec
+from agents.suite import suite_entry
 from simplecar_env.config import EnvConfig
 from simplecar_env.configfile import shorten
 from simplecar_env.tasks import TASK_IDS, task_of
 from simplecar_env.validate import check, echo, flag, integer
 
-__all__ = ["BenchmarkConfig", "benchmark", "least_steps", "lower_bounds"]
+__all__ = ["BenchmarkConfig", "benchmark", "lower_bounds"]
 
 BENCHMARK_JSON = "benchmark.json"
 BENCHMARK_MD = "benchmark.md"
@@ -125,81 +119,17 @@ class BenchmarkConfig:
 # -- lower bounds --------------------------------------------------------------------------
 
 
-def least_steps(
-    distance: np.ndarray,
-    accel: float,
-    v_max: float,
-    dt: float,
-    v_end: float | None = None,
-    limit: int = 100_000,
-) -> np.ndarray:
-    """Fewest env steps to cover ``distance`` [cm] from rest, in the env's own Euler steps.
-
-    A step moves the car by its speed *before* the step's update (x_B = v·dt) and changes
-    the speed by at most ``accel·dt``, capped at ``v_max``, so after n steps it has gone at
-    most dt·Σ_{k<n} min(k·accel·dt, v_max) — and, to end at a speed of at most ``v_end``,
-    also min(…, v_end + (n − k)·accel·dt). No policy covers the distance in fewer steps, in
-    any direction (turning only costs). Returns the step counts; ``limit`` where even that
-    many do not suffice.
-    """
-    s = np.asarray(distance, dtype=np.float64)
-    longest = float(np.max(s, initial=0.0))
-    n = 1
-    while n < limit and _reach(n, accel, v_max, dt, v_end) < longest:
-        n *= 2
-    counts = np.arange(1, min(n, limit) + 1)
-    reach = np.maximum.accumulate([_reach(int(k), accel, v_max, dt, v_end) for k in counts])
-    # np.searchsorted: the first n whose reach is >= the distance (a hair of slack, so that
-    # a distance reached exactly in floats is not pushed to the next step).
-    first = np.searchsorted(reach, s - 1e-9 * np.maximum(s, 1.0), side="left")
-    return np.where(first < len(counts), counts[np.minimum(first, len(counts) - 1)], limit)
-
-
-def _reach(n: int, accel: float, v_max: float, dt: float, v_end: float | None) -> float:
-    """The farthest n steps go from rest (see :func:`least_steps`) [cm]."""
-    k = np.arange(n)
-    speed = np.minimum(k * accel * dt, v_max)
-    if v_end is not None:
-        speed = np.minimum(speed, v_end + (n - k) * accel * dt)
-    return float(dt * np.sum(speed))
-
-
 def lower_bounds(task: str, config: EnvConfig, result: EvalResult) -> dict[str, Any] | None:
     """The per-episode lower bound on the time to goal of ``result``'s episodes, summarised.
 
-    None for a task without one. See the module docstring for each task's bound.
+    None for a task without one (its :mod:`agents.suite` entry names none). See
+    :mod:`agents.bounds` for each task's bound.
     """
-    car = config.car
-    accel, dt, v_max = car.max_force / car.mass, car.dt, car.max_speed
-    r = config.goal_radius
-    if task in ("SimpleCar-v0", "SimpleCarObstacles-v0"):
-        steps = least_steps(result.straight_line - r, accel, v_max, dt)
-        how = "full force along the straight line to the goal circle, turning ignored"
-    elif task == "SimpleCarArrive-v0":
-        stop = config.stop_speed  # type: ignore[attr-defined]
-        steps = least_steps(result.straight_line - r, accel, v_max, dt, stop)
-        how = (
-            "full force, then full brake to stop_speed, along the straight line to the goal "
-            "circle; turning ignored"
-        )
-    elif task == "SimpleCarTour-v0":
-        layouts = result.layouts
-        assert layouts is not None
-        points = np.concatenate(
-            [result.starts[:, None, :2], layouts[:, 1:].reshape(len(layouts), -1, 2)], axis=1
-        )
-        legs = np.linalg.norm(np.diff(points, axis=1), axis=2)
-        shortened = legs - 2.0 * r
-        shortened[:, 0] += r  # the first leg begins at the start, not in a goal circle
-        path = np.sum(np.maximum(shortened, 0.0), axis=1)
-        steps = least_steps(path, accel, v_max, dt)
-        how = (
-            "full force along the waypoints' polyline, each leg shortened by the goal radius "
-            "at its ends in goal circles, turns ignored"
-        )
-    else:
+    lower_bound = suite_entry(task).lower_bound
+    if lower_bound is None:
         return None
-    bound = steps * dt
+    steps, how = lower_bound(config, result)
+    bound = steps * config.car.dt
     return {
         "how": how,
         "time_to_goal_s": {"mean": float(np.mean(bound)), "median": float(np.median(bound))},
@@ -214,7 +144,7 @@ def benchmark(
     config: BenchmarkConfig, *, command: str | None = None, echo_: Any = print
 ) -> dict[str, Any]:
     """Run every task's comparison and write ``benchmark.json`` and ``benchmark.md``."""
-    from agents.compare.runner import compare
+    from agents.evaluation.compare.runner import compare
 
     say = echo_ or (lambda _: None)
     out = Path(config.out)

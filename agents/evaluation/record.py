@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from agents.atomic import atomic_open, atomic_path
+from agents.evaluation.specs import PolicySpec, inference_threads, parse_policy_spec, unique_labels
 from agents.options import (
     add_options,
     check_output_path,
@@ -38,7 +39,6 @@ from agents.options import (
     option,
     probe_folder,
 )
-from agents.specs import PolicySpec, inference_threads, parse_policy_spec, unique_labels
 from simplecar_env.config import EnvConfig, env_reference, resolve_config
 from simplecar_env.tasks import ENV_ID, TASK_IDS, task_of
 from simplecar_env.validate import check, echo, flag, integer

@@ -8,7 +8,7 @@ is held at 0 so v stays 0 and only the heading loop acts:
 
 Each response is simulated by :class:`~simplecar_env.env.SimpleCarEnv` itself (its step is
 :func:`simplecar_env.dynamics.integrate`, the one copy of the physics), the torque coming from
-the controller's own :meth:`~agents.controller.ProportionalDampingController.predict`. The
+the controller's own :meth:`~agents.policies.law.ProportionalDampingController.predict`. The
 figure has two panels:
 
 - **linear**: a fine dt (default 0.5 ms) with torque and turn-rate limits far out of reach
@@ -22,7 +22,7 @@ Overshoot is in percent of θ_d; the settling time is the 2 % one (the first tim
 |θ − θ_d| stays within 2 % of |θ_d|; ``inf`` if it never does within the duration).
 
 Usage: ``simplecar response [--out results/step_response.png] [--theta-d 1.0] [--duration 3]
-[--config MY_PRESETS.yaml] [--presets NAME ...]``, or ``python -m agents.response ...``.
+[--config MY_PRESETS.yaml] [--presets NAME ...]``, or ``python -m agents.evaluation.response ...``.
 """
 
 from __future__ import annotations
@@ -38,15 +38,12 @@ from typing import Any
 
 import numpy as np
 
-from agents.controller import (
-    REGIMES,
-    Gains,
-    ProportionalDampingController,
-    analyze,
-    load_gains,
-)
 from agents.options import add_options, check_output_path, given, option, probe_folder
 from agents.plotting import preset_color, preset_label, save_figure
+from agents.policies.analysis import analyze
+from agents.policies.gains import REGIMES, Gains
+from agents.policies.law import ProportionalDampingController
+from agents.suite import load_gains
 from simplecar_env.config import EnvConfig
 from simplecar_env.dynamics import THETA, CarParams
 from simplecar_env.env import SimpleCarEnv

@@ -5,7 +5,7 @@ car) is the task's env with those factors fixed (``randomize: {mass: [f, f], …
 :mod:`simplecar_env.randomize`): episode k of every cell and every policy is
 ``reset(seed=SEED + k)``, the same start and goal, only the car differs. The law keeps the
 nominal m and I of its own config, so a cell measures the mismatch; for each law preset
-:func:`agents.controller.analyze` predicts the cell's effective damping and whether its Euler
+:func:`agents.policies.analysis.analyze` predicts the cell's effective damping and whether its Euler
 loops diverge, and the report sets the prediction beside the measurement (the law's torque
 chatters at its limits where the heading loop is unstable: its control effort shows it).
 
@@ -35,23 +35,24 @@ from pathlib import Path
 from typing import Any
 
 from agents.atomic import write_text
-from agents.compare import stats
-from agents.compare.config import check_out_folder
-from agents.compare.report import json_safe
-from agents.controller import TUNED, analyze, critical_ratios
 from agents.evaluate import EvalResult, evaluate
-from agents.extras import require
-from agents.options import add_options, check_seed_range, given, option, probe_folder
-from agents.provenance import provenance_line, versions
-from agents.specs import (
+from agents.evaluation.compare import stats
+from agents.evaluation.compare.config import check_out_folder
+from agents.evaluation.compare.report import json_safe
+from agents.evaluation.specs import (
     CONTROLLER,
     PPO,
     PolicySpec,
     inference_threads,
-    named_models,
     parse_policy_spec,
     unique_labels,
 )
+from agents.extras import require
+from agents.options import add_options, check_seed_range, given, option, probe_folder
+from agents.policies.analysis import analyze, critical_ratios
+from agents.policies.gains import TUNED
+from agents.provenance import provenance_line, versions
+from agents.suite import named_models
 from simplecar_env.config import EnvConfig, env_reference, resolve_config
 from simplecar_env.configfile import ConfigFile, shorten
 from simplecar_env.randomize import FACTOR_FIELDS, MAX_FACTOR, MIN_FACTOR
@@ -247,7 +248,7 @@ def felt_ratios(config: EnvConfig) -> tuple[float, float]:
     The law scales its commands by the nominal force and torque limits, so a limit f times the
     nominal one acts as a car 1/f times as heavy: the ratio is the mass (inertia) factor over
     the force (torque) factor. Of a range, the lightest car it can draw: the analysis predicts
-    divergence on light cars only (:func:`~agents.controller.critical_ratios`).
+    divergence on light cars only (:func:`~agents.policies.analysis.critical_ratios`).
     """
     r = config.randomize
     return r.mass[0] / r.max_force[1], r.inertia[0] / r.max_torque[1]
@@ -351,7 +352,7 @@ def robustness(
     write_text(out / CONFIG_YAML, resolved.to_yaml())
     write_text(out / COMMAND_TXT, f"{provenance_line()}\n{command or ''}\n")
     if config.plots:
-        from agents.robustness_plots import heatmap
+        from agents.evaluation.robustness_plots import heatmap
 
         for entry in described:
             heatmap(data, entry["label"], out / entry["heatmap"])

@@ -7,7 +7,7 @@
 | ``controller:FILE`` | a preset of a presets YAML file (``FILE.yaml:NAME``, or the     |
 |                    | file's only preset), e.g. ``simplecar tune``'s ``best.yaml``      |
 | ``ppo:PATH``       | a PPO model: a ``.zip``, or a folder with ``model.zip`` (and its  |
-|                    | statistics), loaded by :class:`~agents.ppo.inference.PPOPolicy`   |
+|                    | statistics), loaded by :class:`~agents.sb3.inference.PPOPolicy`   |
 | ``ppo``            | the task's shipped model, ``agents/pretrained/``                 |
 | ``sac:PATH``,      | a SAC or TQC model (``simplecar train --algo sac|tqc``), loaded   |
 | ``tqc:PATH``       | the same way, as data                                            |
@@ -34,14 +34,16 @@ import zipfile
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from agents.controller import DEFAULT_PRESET, load_presets
+from agents import suite
+from agents.evaluate import OnGoalTask
 from agents.layouts import MODEL_FILE
+from agents.policies.gains import DEFAULT_PRESET
+from agents.suite import load_presets, make_controller, shipped_dir
 from simplecar_env.config import EnvConfig
-from simplecar_env.tasks import ENV_ID, GOAL_BASE, base_task, task_of
+from simplecar_env.tasks import ENV_ID, GOAL_BASE, task_of
 from simplecar_env.validate import echo
 
 __all__ = [
@@ -52,14 +54,11 @@ __all__ = [
     "PPO",
     "SAC",
     "TQC",
-    "SHIPPED_MODEL_DIR",
-    "SHIPPED_MODEL_DIRS",
     "PolicySpec",
     "inference_threads",
     "named_models",
     "parse_policy_spec",
     "shared_config",
-    "shipped_dir",
     "unique_labels",
 ]
 
@@ -70,36 +69,12 @@ TQC = "tqc"
 LEARNED = (PPO, SAC, TQC)  # the kinds that load a model file (TrainConfig.algo)
 KINDS = (CONTROLLER, *LEARNED)
 LABELS = {PPO: "PPO", SAC: "SAC", TQC: "TQC"}
-# Inside the package, so `ppo` means the same model from any working directory and install:
-# SimpleCar-v0's at the top, each other task's in a folder of its own.
-SHIPPED_MODEL_DIR = Path(str(resources.files("agents").joinpath("pretrained")))
-SHIPPED_MODEL_DIRS = {
-    "SimpleCar-v0": SHIPPED_MODEL_DIR,
-    "SimpleCarArrive-v0": SHIPPED_MODEL_DIR / "arrive",
-    "SimpleCarTour-v0": SHIPPED_MODEL_DIR / "tour",
-    "SimpleCarObstacles-v0": SHIPPED_MODEL_DIR / "obstacles",
-}
-# The shipped off-policy models, by (kind, task), and the name each goes by.
-SHIPPED_OFF_POLICY = {(SAC, "SimpleCarGoal-v0"): SHIPPED_MODEL_DIR / "goal"}
-SHIPPED_LABELS = {(SAC, "SimpleCarGoal-v0"): "SAC + HER"}
-# Shipped models beside the tasks' own, by (kind, name): the spec ``kind:name``, the task the
-# model drives, its folder and its label. A folder of that name in the working directory is
-# reached as ``kind:./name``.
-NAMED_MODELS = {
-    (PPO, "robust"): ("SimpleCarArrive-v0", SHIPPED_MODEL_DIR / "robust", "PPO (robust)"),
-}
+# The shipped models, their folders and labels, are each task's agents.suite entry's.
 
 
 def named_models(task: str) -> list[tuple[str, str]]:
     """(kind, name) of the named shipped models of ``task``, for specs ``kind:name``."""
-    return [key for key, (own, _, _) in NAMED_MODELS.items() if own == task]
-
-
-def shipped_dir(kind: str, task: str) -> Path | None:
-    """The shipped model folder of ``kind`` for ``task`` (a goal task's PPO: its Box task's)."""
-    if kind == PPO:
-        return SHIPPED_MODEL_DIRS.get(base_task(task))
-    return SHIPPED_OFF_POLICY.get((kind, task))
+    return list(suite.named_models(task))
 
 
 @dataclass(frozen=True)
@@ -117,7 +92,7 @@ class PolicySpec:
         ``ppo:robust`` for a named one)."""
         if self.shipped:
             return self.kind
-        for (kind, name), (_, folder, _) in NAMED_MODELS.items():
+        for (kind, name), (_, folder, _) in suite.named_models().items():
             if kind == self.kind and self.target == str(folder):
                 return f"{kind}:{name}"
         return f"{self.kind}:{self.target}"
@@ -165,7 +140,7 @@ class PolicySpec:
         """
         if not self.learned:
             return
-        from agents.ppo.model_io import UntrustedFileError, load_manifest
+        from agents.sb3.model_io import UntrustedFileError, load_manifest
 
         model = self.model_file
         assert model is not None
@@ -199,15 +174,12 @@ class PolicySpec:
         Everything :meth:`check` refuses is refused before torch is imported.
         """
         if self.kind == CONTROLLER:
-            from agents.controller import make_controller
-
             file, name = _preset_file(self.target)
             if file is not None:
                 return make_controller(str(name), self.task, config, path=file)
             return make_controller(self.target, self.task, config)
         self.check(config, trust_pickle=trust_pickle)
-        from agents.evaluate import OnGoalTask
-        from agents.ppo.inference import PPOPolicy
+        from agents.sb3.inference import PPOPolicy
 
         try:
             policy = PPOPolicy.load(self.target, trust_pickle=trust_pickle)
@@ -335,9 +307,11 @@ def parse_policy_spec(text: str, task: str = ENV_ID) -> PolicySpec:
             "`simplecar train`)"
         )
     if not target or (shipped is not None and Path(target).resolve() == shipped):
-        return PolicySpec(kind, str(shipped), SHIPPED_LABELS.get((kind, task), LABELS[kind]), task)
-    named = NAMED_MODELS.get((kind, target)) or next(
-        (v for (k, _), v in NAMED_MODELS.items() if k == kind and Path(target).resolve() == v[1]),
+        label = suite.shipped_label(kind, task) or LABELS[kind]
+        return PolicySpec(kind, str(shipped), label, task)
+    named_shipped = suite.named_models()
+    named = named_shipped.get((kind, target)) or next(
+        (v for (k, _), v in named_shipped.items() if k == kind and Path(target).resolve() == v[1]),
         None,
     )  # by its name, or by its folder's path: one model, one spec
     if named is not None:

@@ -159,10 +159,13 @@ class SweepConfig(ConfigFile):
 
     def train_config(self, task: str, seed: int) -> Any:
         """The run of cell (task, seed): the task's shipped config, the --set values."""
-        from agents.ppo.config import TrainConfig
-        from agents.specs import SHIPPED_MODEL_DIRS
+        from agents.sb3.config import TrainConfig
+        from agents.suite import shipped_dir
 
-        base = TrainConfig.from_yaml(SHIPPED_MODEL_DIRS[task] / "config.yaml")
+        folder = shipped_dir("ppo", task)
+        if folder is None:
+            raise ValueError(f"no PPO model ships for {task}: its config is what a cell trains")
+        base = TrainConfig.from_yaml(folder / "config.yaml")
         return base.override({**self.fixed, "seed": seed, "progress_bar": False})
 
     def identity(self) -> dict[str, Any]:
@@ -174,9 +177,9 @@ class SweepConfig(ConfigFile):
 def law_scores(task: str, episodes: int, config: Any) -> dict[str, float]:
     """The tuned law's scores on the test episodes of env ``config`` (the run's own), the
     same episodes PPO is scored on; deterministic, so one value per task and config."""
-    from agents.controller import make_controller
     from agents.evaluate import evaluate
     from agents.experiments.tune import penalised_time
+    from agents.suite import make_controller
 
     law = make_controller("tuned", task, config)
     result = evaluate(law, episodes, seed=0, config=config, task=task)
@@ -193,9 +196,9 @@ def cell_objective(cfg: SweepConfig, trial: Any) -> float:
     from agents.evaluate import evaluate
     from agents.experiments.tune import penalised_time
     from agents.layouts import CONFIG_FILE, MODEL_FILE
-    from agents.ppo.inference import PPOPolicy
-    from agents.ppo.resume import plan_resume
-    from agents.ppo.train import train
+    from agents.sb3.inference import PPOPolicy
+    from agents.sb3.resume import plan_resume
+    from agents.sb3.train import train
 
     task = trial.suggest_categorical("task", list(cfg.tasks))
     seed = trial.suggest_int("seed", 0, 2**32 - 1)

@@ -39,7 +39,7 @@ within ``--grace-period``; an RDB storage uses the database server's clock.
 
 **The result.** Each worker writes the best trial so far to
 ``runs/studies/<study>/best.yaml``: for PPO a whole ``TrainConfig`` (``simplecar train
---config``), for the law a presets file (``agents.controller.load_presets(path)``). PPO
+--config``), for the law a presets file (``agents.suite.load_presets(path)``). PPO
 trials' run folders are ``runs/studies/<study>/trial-<N>/``.
 """
 
@@ -162,7 +162,7 @@ class TuneConfig(ConfigFile):
 
     def base_train_config(self) -> Any:
         """PPO: the TrainConfig every trial starts from (the task's, the --set values)."""
-        from agents.ppo.config import TrainConfig
+        from agents.sb3.config import TrainConfig
 
         base = TrainConfig.from_yaml(self.config) if self.config else TrainConfig()
         settings = {"task": self.task, "total_timesteps": 200_000, "eval_freq": 50_000,
@@ -182,7 +182,7 @@ class TuneConfig(ConfigFile):
 
 def suggest_gains(trial: Any) -> Any:
     """The law's gains: speed loop k_v1, heading stiffness k_p, damping ratio ζ."""
-    from agents.controller import Gains
+    from agents.policies.gains import Gains
 
     k_v1 = trial.suggest_float("k_v1", 0.2, 12.0, log=True)
     k_p = trial.suggest_float("k_p", 10.0, 600.0, log=True)
@@ -193,7 +193,7 @@ def suggest_gains(trial: Any) -> Any:
 def suggest_ppo(trial: Any, base: Any, fixed: Any = frozenset()) -> dict[str, Any]:
     """PPO's hyperparameters as ``--set`` overrides (rl-zoo's ranges, cut to this env).
 
-    ``base`` is the trials' :class:`~agents.ppo.config.TrainConfig`; a setting in ``fixed``
+    ``base`` is the trials' :class:`~agents.sb3.config.TrainConfig`; a setting in ``fixed``
     (the command's ``--set`` keys) is not tuned. The minibatch size is a fraction of the
     rollout, so that it always divides it.
     """
@@ -230,13 +230,12 @@ def controller_objective(cfg: TuneConfig, trial: Any) -> float:
     """A law trial: its gains on the tuning episodes, reported quarter by quarter."""
     import optuna
 
-    from agents.controller import PotentialFieldController, ProportionalDampingController
     from agents.evaluate import evaluate
+    from agents.suite import law_entry
 
     gains = suggest_gains(trial)
     env_config = task_of(cfg.task).config_class()
-    law_class = (PotentialFieldController if cfg.task == "SimpleCarObstacles-v0"
-                 else ProportionalDampingController)  # fmt: skip
+    law_class = law_entry(cfg.task).law  # the potential field on Obstacles
     law = law_class(gains, env_config)
     limit = _limit_s(env_config)
     success, times = [], []
@@ -264,9 +263,9 @@ def ppo_objective(cfg: TuneConfig, trial: Any) -> float:
 
     from agents.evaluate import evaluate
     from agents.layouts import CONFIG_FILE, MODEL_FILE
-    from agents.ppo.inference import PPOPolicy
-    from agents.ppo.resume import plan_resume
-    from agents.ppo.train import train
+    from agents.sb3.inference import PPOPolicy
+    from agents.sb3.resume import plan_resume
+    from agents.sb3.train import train
 
     frozen = trial.study._storage.get_trial(trial._trial_id)  # a Trial has no system attrs
     with warnings.catch_warnings():
@@ -362,7 +361,7 @@ def export_best(study: Any, cfg: TuneConfig) -> Path | None:
         import yaml
 
         gains = best.user_attrs["gains"]
-        text = head + "# agents.controller.load_presets(path); a preset of the law's gains\n"
+        text = head + "# agents.suite.load_presets(path); a preset of the law's gains\n"
         text += yaml.safe_dump({cfg.study: gains}, sort_keys=False)
     else:
 

@@ -1,6 +1,6 @@
 """The grid search behind each task's ``tuned`` controller preset, on training seeds only.
 
-    python -m agents.tune_law --task SimpleCarArrive-v0 [--episodes 1000]
+    python -m agents.experiments.tune_law --task SimpleCarArrive-v0 [--episodes 1000]
 
 Every grid point is evaluated on the same episodes, seeds 10000 … 10000 + episodes − 1, which
 no published number uses (those are seeds 0 …). Points are ranked by success rate, then by mean
@@ -16,13 +16,10 @@ import itertools
 import math
 from typing import Any
 
-from agents.controller import (
-    Avoidance,
-    Gains,
-    PotentialFieldController,
-    ProportionalDampingController,
-)
 from agents.evaluate import evaluate
+from agents.policies.gains import Gains
+from agents.policies.potential import Avoidance, PotentialFieldController
+from agents.suite import law_entry
 from simplecar_env.tasks import TASK_IDS, task_of
 
 TRAIN_SEED = 10_000
@@ -46,15 +43,12 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     task = task_of(args.task)
     config = task.config_class()
-    obstacles = args.task == "SimpleCarObstacles-v0"
+    law_class = law_entry(args.task).law
+    obstacles = issubclass(law_class, PotentialFieldController)  # its field is tuned too
     rows: list[tuple[float, float, Gains, Avoidance | None]] = []
     for k_v1, k_p, zeta in itertools.product(K_V1, K_P, ZETA):
         gains = Gains.from_damping_ratio(k_v1, k_p, zeta)
-        law = (
-            PotentialFieldController(gains, config)
-            if obstacles
-            else ProportionalDampingController(gains, config)
-        )
+        law = law_class(gains, config)
         rows.append((*score(law, args.task, args.episodes), gains, None))
     rows.sort(key=lambda r: (-r[0], r[1] if math.isfinite(r[1]) else math.inf))
     if obstacles:

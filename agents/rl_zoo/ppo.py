@@ -1,22 +1,23 @@
-"""rl-baselines3-zoo hyperparameters, as a module rl-zoo imports from anywhere: PPO on
-SimpleCar-v0 and SAC + HER on SimpleCarGoal-v0 (TQC + HER: :mod:`agents.ppo.rl_zoo_tqc`).
+"""rl-baselines3-zoo's PPO entry for SimpleCar-v0, as a module rl-zoo imports from anywhere
+(SAC + HER and TQC + HER on SimpleCarGoal-v0: :mod:`agents.rl_zoo.sac`, :mod:`agents.rl_zoo.tqc`).
 
 rl_zoo3's ``ExperimentManager`` reads a ``--conf-file`` that ends in neither ``.yml`` nor
 ``.py`` with ``importlib.import_module(name).hyperparams``, so
 
     python -m rl_zoo3.train --algo ppo --env SimpleCar-v0 --gym-packages simplecar_env \\
-        --conf-file agents.ppo.rl_zoo
+        --conf-file agents.rl_zoo.ppo
 
 works from any folder and from a wheel, where a relative ``configs/rl_zoo/ppo.yml`` does not;
-``--algo sac --env SimpleCarGoal-v0`` takes the SAC + HER entry the same way (rl-zoo picks the
-entry by env id, so TQC's, for the same env, lives in its own module).
+``--algo sac --env SimpleCarGoal-v0 --conf-file agents.rl_zoo.sac`` takes the SAC + HER entry
+the same way (rl-zoo picks a module's entry by env id, so each algorithm has a module).
 rl-zoo's ``record_video`` has no ``--gym-packages`` (and looks its ``--env`` up in the registry
 before any ``gym.make``, so ``simplecar_env:SimpleCar-v0`` fails there too):
-``python -m agents.ppo.rl_zoo record_video ARGS`` runs ``rl_zoo3.record_video`` with the env
-registered, and the same for any other rl-zoo script.
-The entry is computed from the shipped :class:`~agents.ppo.config.TrainConfig`, so it cannot
-drift from ``configs/ppo.yaml``; ``configs/rl_zoo/ppo.yml`` is the same entry as YAML, to copy
-and edit (a test keeps the two equal).
+``python -m agents.rl_zoo record_video ARGS`` runs ``rl_zoo3.record_video`` with the env
+registered, and the same for any other rl-zoo script (:mod:`agents.rl_zoo.scripts`).
+The entry is computed from the shipped :class:`~agents.sb3.config.TrainConfig`
+(:mod:`agents.rl_zoo.export`), so it cannot drift from ``configs/ppo.yaml``;
+``configs/rl_zoo/ppo.yml`` is the same entry as YAML, to copy and edit (a test keeps the two
+equal).
 
 One thing differs from ``simplecar train``: the rollout's shape. rl-zoo's ``-optimize``
 samples ``n_steps`` per env (up to 4096) and keeps ``n_envs`` from this entry, and PPO always
@@ -34,17 +35,10 @@ Importing this module imports neither torch nor SB3.
 
 from __future__ import annotations
 
-import runpy
-import sys
-from collections.abc import Sequence
 from typing import Any
 
-from agents.ppo.config import (
-    TrainConfig,
-    rl_zoo_hyperparams,
-    rl_zoo_off_policy_hyperparams,
-    sac_her_config,
-)
+from agents.rl_zoo.export import rl_zoo_hyperparams
+from agents.sb3.config import TrainConfig
 from simplecar_env import ENV_ID
 
 N_ENVS = 8  # rl-zoo's envs per rollout; see the module docstring for why not TrainConfig's 64
@@ -61,31 +55,10 @@ def zoo_train_config(config: TrainConfig | None = None, n_envs: int = N_ENVS) ->
 
 def zoo_hyperparams(config: TrainConfig | None = None) -> dict[str, dict[str, Any]]:
     """rl-zoo's ``{env id: entry}`` mapping: ``config``'s (default: the shipped PPO one) on
-    SimpleCar-v0, and configs/sac_her.yaml's on SimpleCarGoal-v0."""
-    goal = sac_her_config()
-    return {
-        ENV_ID: rl_zoo_hyperparams(zoo_train_config(config)),
-        goal.task: rl_zoo_off_policy_hyperparams(goal),
-    }
+    SimpleCar-v0."""
+    return {ENV_ID: rl_zoo_hyperparams(zoo_train_config(config))}
 
 
 # What rl-zoo reads. It edits the entry in place as it preprocesses it, harmless in its
 # one-run-per-process CLI; call zoo_hyperparams() for a fresh copy.
 hyperparams = zoo_hyperparams()
-
-
-def main(argv: Sequence[str] | None = None) -> None:
-    """``python -m agents.ppo.rl_zoo SCRIPT ARGS``: ``rl_zoo3.SCRIPT ARGS``, the env registered."""
-    args = list(sys.argv[1:] if argv is None else argv)
-    if not args or args[0].startswith("-"):
-        raise SystemExit(
-            "usage: python -m agents.ppo.rl_zoo SCRIPT [ARGS...]  (SCRIPT: an rl_zoo3 module, "
-            "e.g. record_video, enjoy, train)"
-        )
-    script, *rest = args
-    sys.argv = [f"rl_zoo3.{script}", *rest]  # what the script's argparse reads
-    runpy.run_module(f"rl_zoo3.{script}", run_name="__main__", alter_sys=True)
-
-
-if __name__ == "__main__":
-    main()

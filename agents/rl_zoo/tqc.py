@@ -1,7 +1,7 @@
-"""rl-baselines3-zoo's TQC + HER entry for SimpleCarGoal-v0 (see :mod:`agents.ppo.rl_zoo`)::
+"""rl-baselines3-zoo's TQC + HER entry for SimpleCarGoal-v0 (see :mod:`agents.rl_zoo.ppo`)::
 
     python -m rl_zoo3.train --algo tqc --env SimpleCarGoal-v0 --gym-packages simplecar_env \\
-        --conf-file agents.ppo.rl_zoo_tqc
+        --conf-file agents.rl_zoo.tqc
 
 It is ``configs/tqc_her.yaml``: ``configs/sac_her.yaml`` with ``algo: tqc``. Importing this
 module imports neither torch nor SB3.
@@ -11,7 +11,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from agents.ppo.config import rl_zoo_off_policy_hyperparams, sac_her_config
+from agents.rl_zoo.export import rl_zoo_off_policy_hyperparams
+from agents.sb3.config import sac_her_config
 
 
 def zoo_hyperparams() -> dict[str, dict[str, Any]]:

@@ -262,13 +262,13 @@ def restore_buffer(buffer: Any, arrays: dict[str, np.ndarray], path: Path) -> No
 
 def new_buffer(config: Any) -> Any:
     """An empty replay buffer of the run ``config`` (a SAC/TQC
-    :class:`~agents.ppo.config.TrainConfig`), built as SB3 builds the model's; a HER buffer
+    :class:`~agents.sb3.config.TrainConfig`), built as SB3 builds the model's; a HER buffer
     without its env, which :meth:`set_env` gives it."""
     from stable_baselines3 import HerReplayBuffer
     from stable_baselines3.common.buffers import DictReplayBuffer, ReplayBuffer
     from stable_baselines3.common.utils import get_device
 
-    from agents.ppo.algorithms import algorithm_kwargs
+    from agents.sb3.algorithms import algorithm_kwargs
 
     kwargs = algorithm_kwargs(config)
     observation_space, action_space = config.task_spec.spaces(config.env_config())

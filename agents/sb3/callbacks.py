@@ -5,7 +5,7 @@ is killed and resumed needs it:
 
 - they schedule on the model's timestep count, not on calls since the callback started, so a
   resumed run keeps the same grid of checkpoints and evaluations;
-- every file is written atomically and as data (:mod:`agents.ppo.model_io`);
+- every file is written atomically and as data (:mod:`agents.sb3.model_io`);
 - the best model is saved with the normalisation statistics it was evaluated with.
 """
 
@@ -28,11 +28,11 @@ from agents.layouts import (
     EVALUATIONS_FILE,
     KEEP_BUFFERS,
 )
-from agents.ppo.buffer_io import save_buffer
-from agents.ppo.config import TrainConfig
-from agents.ppo.model_io import save_model
-from agents.ppo.run import EvalHistory, checkpoint_at, list_checkpoints
-from agents.ppo.stats_io import save_stats
+from agents.sb3.buffer_io import save_buffer
+from agents.sb3.config import TrainConfig
+from agents.sb3.model_io import save_model
+from agents.sb3.run import EvalHistory, checkpoint_at, list_checkpoints
+from agents.sb3.stats_io import save_stats
 
 
 class RunCheckpointCallback(CheckpointCallback):

@@ -3,7 +3,7 @@ normalisation.
 
 Evaluation must see observations scaled exactly as in training, with the statistics frozen
 (SB3's ``VecNormalize`` with ``training=False``): refitting them at evaluation time changes
-the policy being measured. Loading never unpickles anything (:mod:`agents.ppo.model_io`);
+the policy being measured. Loading never unpickles anything (:mod:`agents.sb3.model_io`);
 ``trust_pickle=True`` also accepts the old pickled files, for files the user made.
 """
 
@@ -17,9 +17,9 @@ import numpy as np
 
 from agents.evaluate import Policy
 from agents.layouts import CONFIG_FILE, LEGACY_STATS_SUFFIX, MODEL_FILE
-from agents.ppo.model_io import UntrustedFileError, load_policy, untrusted
-from agents.ppo.run import vecnormalize_path
-from agents.ppo.stats_io import ObsNormalizer, read_pickled_vecnormalize
+from agents.sb3.model_io import UntrustedFileError, load_policy, untrusted
+from agents.sb3.run import vecnormalize_path
+from agents.sb3.stats_io import ObsNormalizer, read_pickled_vecnormalize
 from simplecar_env.configfile import read_yaml
 
 __all__ = ["PPOPolicy"]
@@ -35,7 +35,7 @@ class PPOPolicy(Policy):
         normalizer: the frozen observation statistics, or None.
         num_timesteps: how long the model was trained [timesteps].
         path: the model file.
-        train_config: the :class:`~agents.ppo.config.TrainConfig` it was trained with, or None.
+        train_config: the :class:`~agents.sb3.config.TrainConfig` it was trained with, or None.
     """
 
     def __init__(
@@ -58,7 +58,7 @@ class PPOPolicy(Policy):
     ) -> PPOPolicy:
         """Load ``path``: a model ``.zip``, or a run folder / folder holding ``model.zip``.
 
-        The normalisation statistics are the file :func:`~agents.ppo.run.vecnormalize_path`
+        The normalisation statistics are the file :func:`~agents.sb3.run.vecnormalize_path`
         names beside the model (``vecnormalize.npz`` for ``model.zip``, and so on), required
         when the model's config says it was trained with them. Missing, damaged or pickled
         files raise ``FileNotFoundError`` / ``ValueError`` naming them.

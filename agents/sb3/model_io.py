@@ -6,7 +6,7 @@ its ``data`` entry, so ``PPO.load`` of a crafted file runs the crafter's code, a
 
 - a model we save is SB3's own archive (so SB3 and rl-zoo tools still read it) plus a
   ``simplecar.json`` manifest: the format, the policy class by name and the run's whole
-  :class:`~agents.ppo.config.TrainConfig`;
+  :class:`~agents.sb3.config.TrainConfig`;
 - loading reads that manifest as JSON, validates the config, takes the policy class from an
   allowlist of the project's own classes (:data:`POLICY_CLASSES`), rebuilds the spaces from
   the env config and the network from the config, and reads the parameters with
@@ -19,7 +19,7 @@ its ``data`` entry, so ``PPO.load`` of a crafted file runs the crafter's code, a
   network can hold, in bytes (:func:`parameter_budget`) and in records
   (:func:`record_budget`), each through the one bounded zip reader
   (:func:`agents.archives.open_zip`);
-- normalisation statistics are an ``.npz`` of plain arrays (:mod:`agents.ppo.stats_io`).
+- normalisation statistics are an ``.npz`` of plain arrays (:mod:`agents.sb3.stats_io`).
 
 A file without a manifest (an SB3 or rl-zoo model, or one saved before simplecar 0.2) or a
 pickled ``vecnormalize.pkl`` is refused with :class:`UntrustedFileError`, unless the caller
@@ -42,7 +42,9 @@ from typing import Any
 
 from agents.archives import open_zip, read_entry
 from agents.atomic import atomic_open
-from agents.ppo.config import MAX_MODEL_BYTES, POLICY_CLASSES, TrainConfig, policy_class_name
+from agents.compat import current_path
+from agents.sb3.algorithms import POLICY_CLASSES, policy_class_name
+from agents.sb3.config import MAX_MODEL_BYTES, TrainConfig
 from simplecar_env.validate import echo
 
 __all__ = [
@@ -165,7 +167,7 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
     model archive or its manifest is damaged or incomplete, :class:`UntrustedFileError` if it
     has none.
     """
-    from agents.ppo.run import missing_keys
+    from agents.sb3.run import missing_keys
 
     path = Path(path)
     with _open_archive(path) as archive:
@@ -180,6 +182,8 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
     if not isinstance(data, dict) or data.get("format") != MODEL_FORMAT:
         raise ValueError(f"{path}: {MANIFEST} is not a {MODEL_FORMAT} manifest")
     policy, steps, algo = data.get("policy"), data.get("num_timesteps"), data.get("algo", "PPO")
+    if isinstance(policy, str):  # a file of 0.3 names agents.ppo.networks.*: the same classes
+        policy = current_path(policy)
     if policy not in POLICY_CLASSES:
         raise ValueError(f"{path}: policy {echo(policy)} is not one of {list(POLICY_CLASSES)}")
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
@@ -399,8 +403,8 @@ def build_policy(config: TrainConfig, device: str = "cpu") -> Any:
 
     PPO's actor-critic, or SAC's/TQC's actor and critics (with their target critic).
     """
-    from agents.ppo.algorithms import algorithm_kwargs
-    from agents.ppo.networks import policy_class
+    from agents.sb3.algorithms import algorithm_kwargs
+    from agents.sb3.networks import policy_class
 
     observation_space, action_space = config.task_spec.spaces(config.env_config())
     kwargs = algorithm_kwargs(config)

@@ -289,16 +289,16 @@ class GoalTQCPolicy(TQCPolicy):
 
 
 def policy_class(name: str) -> type[BasePolicy]:
-    """The class of a :data:`~agents.ppo.config.POLICY_CLASSES` name: the one allowlist."""
+    """The class of a :data:`~agents.sb3.algorithms.POLICY_CLASSES` name: the one allowlist."""
     classes: dict[str, type[BasePolicy]] = {
         "MlpPolicy": ActorCriticPolicy,
-        "agents.ppo.networks.MirrorPolicy": MirrorPolicy,
-        "agents.ppo.networks.ScaledMlpPolicy": ScaledMlpPolicy,
-        "agents.ppo.networks.GoalPolicy": GoalPolicy,
-        "agents.ppo.networks.ScaledSACPolicy": ScaledSACPolicy,
-        "agents.ppo.networks.GoalSACPolicy": GoalSACPolicy,
-        "agents.ppo.networks.ScaledTQCPolicy": ScaledTQCPolicy,
-        "agents.ppo.networks.GoalTQCPolicy": GoalTQCPolicy,
+        "agents.sb3.networks.MirrorPolicy": MirrorPolicy,
+        "agents.sb3.networks.ScaledMlpPolicy": ScaledMlpPolicy,
+        "agents.sb3.networks.GoalPolicy": GoalPolicy,
+        "agents.sb3.networks.ScaledSACPolicy": ScaledSACPolicy,
+        "agents.sb3.networks.GoalSACPolicy": GoalSACPolicy,
+        "agents.sb3.networks.ScaledTQCPolicy": ScaledTQCPolicy,
+        "agents.sb3.networks.GoalTQCPolicy": GoalTQCPolicy,
     }
     if name not in classes:
         raise ValueError(f"policy {name!r} is not one of {sorted(classes)}")

@@ -14,7 +14,7 @@ A run killed at any moment must continue (the README promises SIGKILL-safe resum
 
 The plan holds what it read (parameters and statistics), so what was checked is what is
 used. The model is rebuilt from the run's validated config and the parameters are loaded as
-data (:mod:`agents.ppo.model_io`), the statistics too (:mod:`agents.ppo.stats_io`); old pickled
+data (:mod:`agents.sb3.model_io`), the statistics too (:mod:`agents.sb3.stats_io`); old pickled
 statistics only with ``trust_pickle``.
 """
 
@@ -37,9 +37,9 @@ from agents.layouts import (
     RUN_FILES,
     is_compare_folder,
 )
-from agents.ppo.buffer_io import load_buffer, new_buffer, restore_buffer
-from agents.ppo.config import OFF_POLICY, TrainConfig
-from agents.ppo.model_io import (
+from agents.sb3.buffer_io import load_buffer, new_buffer, restore_buffer
+from agents.sb3.config import OFF_POLICY, TrainConfig
+from agents.sb3.model_io import (
     VARIABLES_ENTRY,
     UntrustedFileError,
     archive_timesteps,
@@ -51,8 +51,8 @@ from agents.ppo.model_io import (
     record_budget,
     untrusted,
 )
-from agents.ppo.run import Checkpoint, list_checkpoints, vecnormalize_path
-from agents.ppo.stats_io import (
+from agents.sb3.run import Checkpoint, list_checkpoints, vecnormalize_path
+from agents.sb3.stats_io import (
     load_stats,
     new_vec_normalize,
     read_pickled_vecnormalize,

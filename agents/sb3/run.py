@@ -15,7 +15,7 @@ A run folder holds::
     tb/                    TensorBoard logs (one PPO_1, SAC_1 or TQC_1, continued on resume)
     learning_curve.png     eval success rate, return and time to goal vs timesteps
 
-Models and statistics are data, never pickles (:mod:`agents.ppo.model_io`). Every file is
+Models and statistics are data, never pickles (:mod:`agents.sb3.model_io`). Every file is
 written to a temporary name beside it and moved into place with ``os.replace``, so a run
 killed at any moment (SIGKILL included) leaves each file either old or new, never torn.
 """
@@ -46,7 +46,7 @@ from agents.layouts import (  # the run folder's names: the layout module owns t
     RUN_MARKER,
     STATS_SUFFIX,
 )
-from agents.ppo.config import HerConfig, PolicyConfig, PPOConfig, SACConfig, TrainConfig
+from agents.sb3.config import HerConfig, PolicyConfig, PPOConfig, SACConfig, TrainConfig
 from simplecar_env.config import EnvConfig
 from simplecar_env.configfile import read_yaml
 from simplecar_env.dynamics import CarParams
@@ -150,7 +150,7 @@ def vecnormalize_path(model_path: str | os.PathLike[str], suffix: str = STATS_SU
 @dataclass(frozen=True)
 class Checkpoint:
     """A saved training state: the model and, if normalised, its VecNormalize statistics;
-    for SAC/TQC also its replay buffer (:mod:`agents.ppo.buffer_io`)."""
+    for SAC/TQC also its replay buffer (:mod:`agents.sb3.buffer_io`)."""
 
     timesteps: int
     model: Path

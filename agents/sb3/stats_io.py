@@ -21,7 +21,7 @@ import numpy as np
 
 from agents.archives import ENTRY_MARGIN, open_npz
 from agents.atomic import atomic_open
-from agents.ppo.config import TrainConfig
+from agents.sb3.config import TrainConfig
 from simplecar_env.validate import echo
 
 __all__ = [

@@ -5,16 +5,16 @@
                     [--run-dir DIR] [--set KEY=VALUE ...] [--no-progress-bar]
     simplecar train --config configs/sac_her.yaml      (SAC + HER on SimpleCarGoal-v0)
     simplecar train --resume RUN_DIR [--total-timesteps N]
-    python -m agents.ppo.train ...                  (the same)
+    python -m agents.sb3.train ...                  (the same)
 
-The config is a :class:`~agents.ppo.config.TrainConfig` from YAML; flags override it
+The config is a :class:`~agents.sb3.config.TrainConfig` from YAML; flags override it
 (``--her`` is ``--set her.enabled=true``). SAC and TQC checkpoints carry their replay buffer
-as data (:mod:`agents.ppo.buffer_io`), so a resumed off-policy run goes on with what it had
-collected. The training env is :class:`~agents.ppo.vec_env.SimpleCarVecEnv` in ``VecMonitor``, then
+as data (:mod:`agents.sb3.buffer_io`), so a resumed off-policy run goes on with what it had
+collected. The training env is :class:`~agents.sb3.vec_env.SimpleCarVecEnv` in ``VecMonitor``, then
 ``VecNormalize`` if ``normalize`` (the shipped config instead trains
-:class:`~agents.ppo.networks.MirrorPolicy`, which scales raw observations itself).
+:class:`~agents.sb3.networks.MirrorPolicy`, which scales raw observations itself).
 Evaluation runs on its own env of the same kind, with the training's observation statistics
-frozen. The run folder's layout is in :mod:`agents.ppo.run`.
+frozen. The run folder's layout is in :mod:`agents.sb3.run`.
 
 Seeds. The same config and seed give the same parameters, bit for bit, on the same machine
 and library versions (CPU, fixed torch threads). Three seed blocks are kept disjoint so that
@@ -52,11 +52,12 @@ from agents.layouts import (
     VECNORMALIZE_FILE,
 )
 from agents.options import add_options, given, parse_sets
-from agents.ppo.algorithms import algorithm_class, algorithm_kwargs
-from agents.ppo.config import TrainConfig
-from agents.ppo.model_io import save_model
-from agents.ppo.resume import check_fresh, check_same_run, load_checkpoint, plan_resume
-from agents.ppo.run import (
+from agents.provenance import provenance_line
+from agents.sb3.algorithms import algorithm_class, algorithm_kwargs
+from agents.sb3.config import TrainConfig
+from agents.sb3.model_io import save_model
+from agents.sb3.resume import check_fresh, check_same_run, load_checkpoint, plan_resume
+from agents.sb3.run import (
     EvalHistory,
     default_run_dir,
     load_run_config,
@@ -64,8 +65,7 @@ from agents.ppo.run import (
     remove_stale_tmp,
     run_lock,
 )
-from agents.ppo.stats_io import new_vec_normalize, save_stats
-from agents.provenance import provenance_line
+from agents.sb3.stats_io import new_vec_normalize, save_stats
 
 EVAL_SEED = 1_000_000  # evaluation episode k during training uses seed EVAL_SEED + k
 TRAIN_SEED_OFFSET = 2_000_000  # training seeds are this plus a 32-bit mix (see _seeds)
@@ -103,7 +103,7 @@ def _seeds(seed: int, timesteps: int) -> tuple[int, int]:
 def _make_env(cfg: TrainConfig, n_envs: int, seed: int) -> Any:
     from stable_baselines3.common.vec_env import VecMonitor
 
-    from agents.ppo.vec_env import SimpleCarVecEnv
+    from agents.sb3.vec_env import SimpleCarVecEnv
 
     env = VecMonitor(SimpleCarVecEnv(n_envs, task=cfg.task, config=cfg.env_config()))
     env.seed(seed)
@@ -125,7 +125,7 @@ def train(
 
     Holds the folder's lock throughout (a second writer is refused at once) and checks
     everything before writing anything: a fresh run refuses a folder that holds a run;
-    ``resume`` goes on as :func:`agents.ppo.resume.plan_resume` decides (from the newest
+    ``resume`` goes on as :func:`agents.sb3.resume.plan_resume` decides (from the newest
     usable checkpoint, over from 0, or only finishing), with the timestep count carried on
     up to ``config.total_timesteps``; ``config`` must then be the run's own ``config.yaml``,
     of which only ``total_timesteps``, ``progress_bar`` and ``verbose`` may differ.
@@ -167,7 +167,7 @@ def train(
         from stable_baselines3.common.utils import set_random_seed
         from stable_baselines3.common.vec_env import VecNormalize
 
-        from agents.ppo.callbacks import RunCheckpointCallback, RunEvalCallback
+        from agents.sb3.callbacks import RunCheckpointCallback, RunEvalCallback
 
         torch.set_num_threads(cfg.torch_threads)
         lib_seed, env_seed = _seeds(cfg.seed, start)

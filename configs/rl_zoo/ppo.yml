@@ -1,8 +1,8 @@
 # rl-baselines3-zoo hyperparameters for SimpleCar-v0: configs/ppo.yaml in rl-zoo's terms, with
-# one change. The same entry ships as the module agents.ppo.rl_zoo (computed from TrainConfig; a
+# one change. The same entry ships as the module agents.rl_zoo.ppo (computed from TrainConfig; a
 # test keeps this file equal to it), which works from any folder; this file is the copy to edit:
 #   python -m rl_zoo3.train --algo ppo --env SimpleCar-v0 --gym-packages simplecar_env \
-#       --conf-file agents.ppo.rl_zoo          # or --conf-file path/to/this/ppo.yml
+#       --conf-file agents.rl_zoo.ppo          # or --conf-file path/to/this/ppo.yml
 # The change: 8 envs × 512 steps instead of 64 × 64. rl-zoo's -optimize samples n_steps per env
 # (32 to 4096) and keeps n_envs, and a trial always collects a full rollout, so with 64 envs a
 # trial ran 65k steps on average (up to 262k) whatever --n-timesteps said; with 8, at most 32k.
@@ -16,7 +16,7 @@
 SimpleCar-v0:
   n_envs: 8
   n_timesteps: 2000000.0
-  policy: agents.ppo.networks.MirrorPolicy
+  policy: agents.sb3.networks.MirrorPolicy
   learning_rate: lin_0.0003
   n_steps: 512
   batch_size: 512

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from agents import cli
-from agents.compare import CompareConfig
+from agents.evaluation.compare import CompareConfig
+from agents.evaluation.record import RecordConfig
 from agents.layouts import RUN_MARKER
 from agents.options import MAX_SEED
-from agents.record import RecordConfig
 
 FAST = ["--policy", "controller", "--no-plots", "--no-gif"]
 
@@ -22,13 +22,13 @@ def no_work(monkeypatch):
     def work(*args, **kwargs):
         raise AssertionError("the command started its work before refusing its input")
 
-    import agents.compare.runner
-    import agents.record
-    import agents.response
+    import agents.evaluation.compare.runner
+    import agents.evaluation.record
+    import agents.evaluation.response
 
-    monkeypatch.setattr(agents.compare.runner, "evaluate", work)
-    monkeypatch.setattr(agents.record, "Recorder", work)
-    monkeypatch.setattr(agents.response, "compute_responses", work)
+    monkeypatch.setattr(agents.evaluation.compare.runner, "evaluate", work)
+    monkeypatch.setattr(agents.evaluation.record, "Recorder", work)
+    monkeypatch.setattr(agents.evaluation.response, "compute_responses", work)
 
 
 def run_error(capsys, *argv):

@@ -7,17 +7,11 @@ import numpy as np
 import pytest
 
 import simplecar_env  # noqa: F401  (registers SimpleCar-v0)
-from agents.controller import (
-    EulerStabilityWarning,
-    Gains,
-    ProportionalDampingController,
-    analyze,
-    heading_error,
-    load_gains,
-    load_presets,
-    wrap_angle,
-)
 from agents.evaluate import evaluate
+from agents.policies.analysis import EulerStabilityWarning, analyze
+from agents.policies.gains import Gains
+from agents.policies.law import ProportionalDampingController, heading_error, wrap_angle
+from agents.suite import load_gains, load_presets
 from simplecar_env import CarParams, EnvConfig
 from simplecar_env.dynamics import THETA, X, Y
 

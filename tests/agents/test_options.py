@@ -1,21 +1,21 @@
 """Each CLI option is written once, as a config field; the parsers are derived from them."""
 
 import argparse
-from dataclasses import fields
 
 import pytest
 
 from agents import cli
-from agents.compare.config import CompareConfig
+from agents.evaluation.compare.config import CompareConfig
+from agents.evaluation.record import RecordConfig
+from agents.evaluation.response import ResponseArgs
+from agents.evaluation.specs import parse_policy_spec, unique_labels
 from agents.options import OptionSpec, add_options, given
 from agents.plotting import PRESET_COLORS, policy_colors, preset_color
-from agents.record import RecordConfig
-from agents.response import ResponseArgs
-from agents.specs import parse_policy_spec, unique_labels
+from simplecar_env.settings import declared
 
 
 def option_fields(cls):
-    return [f for f in fields(cls) if isinstance(f.metadata.get("option"), OptionSpec)]
+    return [f for f, spec in declared(cls) if isinstance(spec, OptionSpec) and spec.cli]
 
 
 @pytest.mark.parametrize("cls", [CompareConfig, RecordConfig, ResponseArgs])
@@ -25,7 +25,7 @@ def test_every_option_field_is_a_flag_with_its_help(cls):
     by_dest = {a.dest: a for a in parser._actions}
     for f in option_fields(cls):
         action = by_dest[f.name]
-        assert f.metadata["option"].help in action.help
+        assert f.metadata["setting"].help in action.help
         assert action.default is None  # an omitted flag never overrides a YAML value
 
 
@@ -67,7 +67,7 @@ def test_labels_and_colours_have_one_home():
 def test_trust_pickle_is_a_flag_that_reaches_the_model_loader(
     tmp_path, monkeypatch, capsys, command, trusted
 ):
-    from agents.specs import PolicySpec
+    from agents.evaluation.specs import PolicySpec
 
     model = tmp_path / "model.zip"
     model.write_bytes(b"")

@@ -2,9 +2,9 @@ import numpy as np
 import pytest
 
 from agents import cli
-from agents.controller import ProportionalDampingController
 from agents.evaluate import evaluate
-from agents.record import BAND_HEIGHT, RecordConfig, Recorder, record
+from agents.evaluation.record import BAND_HEIGHT, RecordConfig, Recorder, record
+from agents.policies.law import ProportionalDampingController
 from simplecar_env import make_env
 from simplecar_env.config import EnvConfig
 
@@ -141,7 +141,7 @@ def test_writers_never_follow_a_link_planted_in_the_output_folder(tmp_path, suff
     .<name>.* pattern the temp files have now, is neither written through nor moved."""
     import os
 
-    from agents.record import write_gif, write_mp4
+    from agents.evaluation.record import write_gif, write_mp4
 
     victim = tmp_path / "victim.txt"
     victim.write_text("precious")

@@ -1,6 +1,6 @@
 """A refused command writes nothing and names the model kind the user gave.
 
-compare, record, robustness and benchmark load policies through :mod:`agents.specs`. Each
+compare, record, robustness and benchmark load policies through :mod:`agents.evaluation.specs`. Each
 checks every policy (from the model's manifest, without torch) before it creates its output
 folder or loads any model, and a file that is no model of the spec's kind is named as such:
 ``tqc:/etc/passwd`` is "not a TQC model file", not "a corrupt PPO file".
@@ -16,10 +16,12 @@ from pathlib import Path
 
 import pytest
 
+from helpers import ship
+
 from agents import cli
 from agents import specs as policies
-from agents.ppo.model_io import MANIFEST
-from agents.specs import parse_policy_spec
+from agents.evaluation.specs import parse_policy_spec
+from agents.sb3.model_io import MANIFEST
 
 ROOT = Path(__file__).resolve().parents[2]
 SHIPPED = ROOT / "agents" / "pretrained"  # SimpleCar-v0's PPO model
@@ -98,7 +100,7 @@ def test_benchmark_refuses_a_damaged_shipped_model_before_any_task_runs(
     tour = tmp_path / "tour"
     tour.mkdir()
     (tour / "model.zip").write_bytes(b"PK\x03\x04 cut short")
-    monkeypatch.setitem(policies.SHIPPED_MODEL_DIRS, "SimpleCarTour-v0", tour)
+    ship(monkeypatch, "SimpleCarTour-v0", tour)
     out = tmp_path / "bench"
     argv = ["benchmark", "--task", "SimpleCar-v0", "--task", "SimpleCarTour-v0"]
     err = _refused([*argv, "--episodes", "2", "--no-plots", "--out", str(out)], capsys)

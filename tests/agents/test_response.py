@@ -8,14 +8,17 @@ import numpy as np
 import pytest
 
 from agents import cli
-from agents.controller import Gains, ProportionalDampingController, analyze, load_gains
-from agents.response import (
+from agents.evaluation.response import (
     ResponseArgs,
     heading_step_response,
     linear_config,
     overshoot_percent,
     settling_time,
 )
+from agents.policies.analysis import analyze
+from agents.policies.gains import Gains
+from agents.policies.law import ProportionalDampingController
+from agents.suite import load_gains
 from simplecar_env import EnvConfig
 
 REPO = Path(__file__).resolve().parents[2]
@@ -154,7 +157,7 @@ def test_cli_reports_bad_input(tmp_path, capsys, extra, message):
 def test_python_dash_m_runs_from_another_cwd(tmp_path):
     out = tmp_path / "resp.png"
     proc = subprocess.run(
-        [sys.executable, "-m", "agents.response", "--out", str(out), "--duration", "0.5"]
+        [sys.executable, "-m", "agents.evaluation.response", "--out", str(out), "--duration", "0.5"]
         + ["--dt", "0.005", "--presets", "critically_damped", "tuned"],
         cwd=tmp_path,
         capture_output=True,

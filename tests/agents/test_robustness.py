@@ -9,17 +9,12 @@ import pytest
 
 import simplecar_env  # noqa: F401
 from agents.cli import main
-from agents.controller import (
-    Gains,
-    analyze,
-    critical_ratios,
-    effective_gains,
-    load_gains,
-    make_controller,
-)
 from agents.evaluate import evaluate
-from agents.robustness import RobustnessConfig, heatmap_file, parse_grid, robustness
-from agents.specs import parse_policy_spec
+from agents.evaluation.robustness import RobustnessConfig, heatmap_file, parse_grid, robustness
+from agents.evaluation.specs import parse_policy_spec
+from agents.policies.analysis import analyze, critical_ratios, effective_gains
+from agents.policies.gains import Gains
+from agents.suite import load_gains, make_controller
 from simplecar_env.config import EnvConfig
 from simplecar_env.dynamics import OMEGA, THETA
 
@@ -205,7 +200,7 @@ def test_the_shipped_robust_ppo_reaches_99_percent_in_every_cell():
     import dataclasses
     from pathlib import Path
 
-    from agents.ppo.config import TrainConfig
+    from agents.sb3.config import TrainConfig
 
     spec = parse_policy_spec("ppo:robust", "SimpleCarArrive-v0")
     # Trained from configs/ppo_robust.yaml as it stands (the progress bar only changes the display).

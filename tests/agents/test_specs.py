@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 
 from agents import specs as policies
-from agents.controller import ProportionalDampingController, load_presets
-from agents.specs import SHIPPED_MODEL_DIR, inference_threads, parse_policy_spec
+from agents.evaluation.specs import inference_threads, parse_policy_spec
+from agents.policies.law import ProportionalDampingController
+from agents.suite import SHIPPED_MODEL_DIR, load_presets
 
 
 def test_controller_specs():

@@ -7,18 +7,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agents.benchmark import BenchmarkConfig, benchmark, least_steps, lower_bounds
-from agents.controller import (
-    PRESETS_FILES,
-    Avoidance,
-    Gains,
-    PotentialFieldController,
-    ProportionalDampingController,
-    load_presets,
-    make_controller,
-)
+from helpers import ship
+
 from agents.evaluate import evaluate
-from agents.specs import SHIPPED_MODEL_DIRS, parse_policy_spec
+from agents.bounds import least_steps
+from agents.evaluation.benchmark import BenchmarkConfig, benchmark, lower_bounds
+from agents.evaluation.specs import parse_policy_spec
+from agents.policies.gains import Gains
+from agents.policies.law import ProportionalDampingController
+from agents.policies.potential import Avoidance, PotentialFieldController
+from agents.suite import law_entry, load_presets, make_controller, shipped_dir
 from simplecar_env.arrive import ArriveConfig
 from simplecar_env.obstacles import ObstaclesConfig
 from simplecar_env.tasks import TASK_IDS, task_of
@@ -31,7 +29,7 @@ NEW = TASK_IDS[1:]
 def test_every_task_ships_the_four_presets_and_its_user_copy(task):
     presets = load_presets(task=task)
     assert list(presets) == ["critically_damped", "underdamped", "oscillating", "tuned"]
-    packaged = ROOT / PRESETS_FILES[task]
+    packaged = ROOT / law_entry(task).presets_file
     assert (ROOT / "configs" / packaged.name).read_text() == packaged.read_text()
 
 
@@ -108,7 +106,7 @@ def test_lower_bounds_lie_below_what_the_law_drives(task):
 def test_specs_and_models_belong_to_their_task(tiny_ppo):
     for task in TASK_IDS:
         spec = parse_policy_spec("ppo", task)
-        assert spec.shipped and Path(spec.target) == SHIPPED_MODEL_DIRS[task]
+        assert spec.shipped and Path(spec.target) == shipped_dir("ppo", task)
         assert parse_policy_spec("controller", task).task == task
     # A model trained on SimpleCar-v0 is refused where another task is compared.
     spec = parse_policy_spec(f"ppo:{tiny_ppo}", "SimpleCarTour-v0")
@@ -187,7 +185,7 @@ def test_benchmark_checks_every_folder_first_and_notes_a_missing_model(tmp_path,
     with pytest.raises(ValueError, match="run folder"):
         benchmark(config, echo_=None)
     assert not (out / "SimpleCar-v0").exists()  # refused before any task ran
-    monkeypatch.setitem(specs.SHIPPED_MODEL_DIRS, "SimpleCarTour-v0", tmp_path / "none")
+    ship(monkeypatch, "SimpleCarTour-v0", tmp_path / "none")
     data = benchmark(BenchmarkConfig(episodes=5, out=str(tmp_path / "b2"), plots=False,
                                      tasks=("SimpleCarTour-v0",)), echo_=None)  # fmt: skip
     assert list(data["tasks"]["SimpleCarTour-v0"]["policies"]) == ["controller:tuned"]
@@ -202,8 +200,8 @@ def test_a_model_is_refused_on_an_env_config_of_another_observation_size(tmp_pat
 
 
 def test_episode_files_keep_collisions_and_layouts_and_tours_have_sane_path_ratios(tmp_path):
-    from agents.compare.config import CompareConfig
-    from agents.compare.runner import compare
+    from agents.evaluation.compare.config import CompareConfig
+    from agents.evaluation.compare.runner import compare
 
     run = compare(CompareConfig(task="SimpleCarObstacles-v0", episodes=20, out=str(tmp_path / "o"),
                                 policies=("controller:tuned",), plots=False, gif=False),

@@ -10,13 +10,16 @@ import numpy as np
 import pytest
 import yaml
 
+from helpers import ship
+
 from agents import cli
 from agents import specs as policies
-from agents.compare import CompareConfig, compare
-from agents.compare.cli import add_arguments, config_from_args
-from agents.compare.config import default_policies, output_files
-from agents.compare.figures import GIF_SCREEN_SIZE
-from agents.compare.metrics import (
+from agents.evaluate import EvalResult, evaluate
+from agents.evaluation.compare import CompareConfig, compare
+from agents.evaluation.compare.cli import add_arguments, config_from_args
+from agents.evaluation.compare.config import default_policies, output_files
+from agents.evaluation.compare.figures import GIF_SCREEN_SIZE
+from agents.evaluation.compare.metrics import (
     SHOWCASE,
     gif_picks,
     goal_bearings,
@@ -24,8 +27,7 @@ from agents.compare.metrics import (
     pick_showcase,
     policy_metrics,
 )
-from agents.controller import ProportionalDampingController
-from agents.evaluate import EvalResult, evaluate
+from agents.policies.law import ProportionalDampingController
 from simplecar_env.config import EnvConfig
 
 EPISODES = 20
@@ -146,7 +148,7 @@ def test_compare_drives_the_evaluators_episodes(full_run):
 
 def test_default_set_without_the_shipped_model_runs_the_presets(tmp_path, monkeypatch, capsys):
     missing = tmp_path / "pretrained"
-    monkeypatch.setitem(policies.SHIPPED_MODEL_DIRS, "SimpleCar-v0", missing)
+    ship(monkeypatch, "SimpleCar-v0", missing)
     out = tmp_path / "out"
     code = cli.main(["compare", "--episodes", "5", "--out", str(out), "--no-plots", "--no-gif"])
     assert code == 0
@@ -161,7 +163,7 @@ def test_default_set_without_the_shipped_model_runs_the_presets(tmp_path, monkey
 
 @pytest.mark.parametrize("spec", ["ppo:{tmp}/no-such-run", "ppo"])
 def test_explicit_missing_model_is_an_error(tmp_path, monkeypatch, capsys, spec):
-    monkeypatch.setitem(policies.SHIPPED_MODEL_DIRS, "SimpleCar-v0", tmp_path / "pretrained")
+    ship(monkeypatch, "SimpleCar-v0", tmp_path / "pretrained")
     spec = spec.format(tmp=tmp_path)
     out = tmp_path / "out"
     code = cli.main(["compare", "--policy", "controller", "--policy", spec, "--out", str(out)])

@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from agents.compare import stats
+from agents.evaluation.compare import stats
 
 # Wilson score intervals at z = 1.96, worked by hand:
 #   0/10:  upper = z²/(n + z²) = 3.8416/13.8416;  10/10: lower = n/(n + z²) = 10/13.8416;

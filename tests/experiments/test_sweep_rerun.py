@@ -43,7 +43,7 @@ TINY = ("total_timesteps=4096", "n_envs=8", "ppo.n_steps=64", "ppo.batch_size=25
 # the test's worker process is changed; what it runs is the command a user runs.
 KILLED_AFTER_FIRST_CHECKPOINT = """
 import os, signal, sys
-from agents.ppo.callbacks import RunCheckpointCallback
+from agents.sb3.callbacks import RunCheckpointCallback
 save = RunCheckpointCallback._save
 def _save(self):
     save(self)
@@ -174,7 +174,7 @@ def test_a_cell_whose_run_raised_in_another_worker_is_not_run_again_in_this_laun
 def test_a_cell_killed_past_its_retries_is_resumed_from_its_checkpoint_by_a_rerun(tmp_path):
     from optuna.trial import TrialState
 
-    from agents.ppo.model_io import load_manifest
+    from agents.sb3.model_io import load_manifest
 
     storage = str(tmp_path / "rerun.journal")
     flags = ["--heartbeat-interval", "1", "--grace-period", "2"]

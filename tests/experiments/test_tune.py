@@ -19,7 +19,6 @@ import pytest
 
 optuna = pytest.importorskip("optuna")
 
-from agents.controller import load_presets  # noqa: E402
 from agents.experiments.storage import open_storage, rdb_url, storage_label  # noqa: E402
 from agents.experiments.tune import (  # noqa: E402
     FAILURE_FACTOR,
@@ -27,7 +26,8 @@ from agents.experiments.tune import (  # noqa: E402
     penalised_time,
     tune,
 )
-from agents.ppo.config import TrainConfig  # noqa: E402
+from agents.sb3.config import TrainConfig  # noqa: E402
+from agents.suite import load_presets  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 # A PPO trial of seconds: 4 rollouts of 8 × 64, an evaluation and a checkpoint every 1,024.

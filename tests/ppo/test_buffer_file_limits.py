@@ -17,15 +17,15 @@ import pytest
 from helpers import peak_growth, raw_zip, zeros_deflated
 
 from agents.archives import ENTRY_MARGIN
-from agents.ppo.buffer_io import (
+from agents.sb3.buffer_io import (
     MAX_BUFFER_ENTRIES,
     load_buffer,
     new_buffer,
     restore_buffer,
     save_buffer,
 )
-from agents.ppo.config import TrainConfig
-from agents.ppo.run import checkpoint_at, list_checkpoints
+from agents.sb3.config import TrainConfig
+from agents.sb3.run import checkpoint_at, list_checkpoints
 
 MiB = 1 << 20
 GiB = 1 << 30
@@ -76,9 +76,9 @@ def zeros_member(name: str, dtype: str, shape: tuple[int, ...]) -> tuple[str, in
 @pytest.fixture(scope="module")
 def sac_run(tmp_path_factory) -> tuple[Path, TrainConfig]:
     """A run folder whose one checkpoint (400 steps) has its model and replay buffer."""
-    from agents.ppo.algorithms import algorithm_class, algorithm_kwargs
-    from agents.ppo.model_io import save_model
-    from agents.ppo.vec_env import SimpleCarVecEnv
+    from agents.sb3.algorithms import algorithm_class, algorithm_kwargs
+    from agents.sb3.model_io import save_model
+    from agents.sb3.vec_env import SimpleCarVecEnv
 
     cfg = TrainConfig().override(SAC)
     env = SimpleCarVecEnv(cfg.n_envs, task=cfg.task, config=cfg.env_config())
@@ -107,7 +107,7 @@ def members_of(path: Path) -> dict[str, tuple[str, int, bytes, int, int]]:
 
 
 def plan(folder: Path, cfg: TrainConfig):
-    from agents.ppo.resume import plan_resume
+    from agents.sb3.resume import plan_resume
 
     return plan_resume(folder, cfg)
 
@@ -280,7 +280,7 @@ def test_a_dict_buffers_goals_outside_the_space_are_refused_naming_the_key(tmp_p
 
 def test_an_evaluations_file_declaring_gigabytes_is_refused_from_its_headers(tmp_path):
     """evaluations.npz goes through the bounded reader too (a resume reads it)."""
-    from agents.ppo.run import EvalHistory
+    from agents.sb3.run import EvalHistory
 
     path = tmp_path / "evaluations.npz"
     history = EvalHistory([1024, 2048], [[1.0, 2.0], [3.0, 4.0]], [[5, 6], [7, 8]],

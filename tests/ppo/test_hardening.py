@@ -18,11 +18,11 @@ import yaml
 from agents import cli
 from agents.atomic import atomic_open, write_text
 from agents.layouts import CONFIG_FILE, RUN_MARKER, is_run_folder
-from agents.ppo.config import TrainConfig
-from agents.ppo.inference import PPOPolicy
-from agents.ppo.model_io import MANIFEST, UntrustedFileError, load_manifest
-from agents.ppo.run import checkpoint_at, list_checkpoints, run_lock
-from agents.ppo.train import train
+from agents.sb3.config import TrainConfig
+from agents.sb3.inference import PPOPolicy
+from agents.sb3.model_io import MANIFEST, UntrustedFileError, load_manifest
+from agents.sb3.run import checkpoint_at, list_checkpoints, run_lock
+from agents.sb3.train import train
 
 ROOT = Path(__file__).resolve().parents[2]
 PRETRAINED = ROOT / "agents" / "pretrained"
@@ -141,7 +141,7 @@ def test_compare_record_and_resume_refuse_the_payload(run, tmp_path, capsys):
 def test_trust_pickle_loads_an_old_format_model(tmp_path):
     from stable_baselines3 import PPO
 
-    from agents.ppo.vec_env import SimpleCarVecEnv
+    from agents.sb3.vec_env import SimpleCarVecEnv
 
     model = PPO("MlpPolicy", SimpleCarVecEnv(2), n_steps=8, batch_size=16, seed=0)
     model.save(tmp_path / "model.zip")
@@ -156,7 +156,7 @@ def test_trust_pickle_loads_an_old_format_model(tmp_path):
 
 def test_the_shipped_model_is_data():
     manifest = load_manifest(PRETRAINED / "model.zip")
-    assert manifest.policy == "agents.ppo.networks.MirrorPolicy"
+    assert manifest.policy == "agents.sb3.networks.MirrorPolicy"
     assert manifest.config == TrainConfig.from_yaml(PRETRAINED / "config.yaml")
 
 
@@ -191,7 +191,7 @@ def test_a_second_writer_is_refused_at_once(tmp_path):
     folder = tmp_path / "run"
     with run_lock(folder):
         done = subprocess.run(
-            [sys.executable, "-m", "agents.ppo.train", "--run-dir", str(folder),
+            [sys.executable, "-m", "agents.sb3.train", "--run-dir", str(folder),
              "--total-timesteps", "512", "--no-progress-bar"],
             cwd=ROOT, capture_output=True, text=True, timeout=120,
         )  # fmt: skip
@@ -316,7 +316,7 @@ def test_pickled_statistics_never_load_on_resume_without_trust(run, tmp_path):
         legacy = checkpoint.vecnormalize.with_suffix(".pkl")
         legacy.write_bytes(pickle.dumps(Payload(marker)))
     assert cli.main(["train", "--resume", str(folder), "--total-timesteps", "4096"]) == 2
-    from agents.ppo.resume import plan_resume
+    from agents.sb3.resume import plan_resume
 
     with pytest.raises(UntrustedFileError):
         cfg = TrainConfig.from_yaml(folder / CONFIG_FILE).override({"total_timesteps": 4096})
@@ -370,7 +370,7 @@ def test_refusals_leave_no_trace(run, tmp_path):
 
 
 def test_damaged_files_raise_a_clean_error_and_a_checkpoint_falls_back(run, tmp_path, capsys):
-    from agents.ppo.stats_io import load_stats
+    from agents.sb3.stats_io import load_stats
 
     folder = tmp_path / "run"
     shutil.copytree(run, folder)
@@ -408,7 +408,7 @@ def test_damaged_files_raise_a_clean_error_and_a_checkpoint_falls_back(run, tmp_
 def test_a_crafted_manifest_is_refused_before_anything_is_built(
     run, tmp_path, monkeypatch, manifest_change, message
 ):
-    from agents.ppo import model_io
+    from agents.sb3 import model_io
 
     def built(*args, **kwargs):
         raise AssertionError("a network was built or its weights read before the refusal")

@@ -16,8 +16,8 @@ import pytest
 
 from agents import cli
 from agents.layouts import MODEL_FILE
-from agents.ppo.config import TrainConfig, her_rows_per_car, sac_her_config
-from agents.ppo.train import train
+from agents.sb3.config import TrainConfig, her_rows_per_car, sac_her_config
+from agents.sb3.train import train
 
 LIMIT = 10  # max_episode_steps: too short to reach a goal, so every episode lasts LIMIT
 
@@ -87,8 +87,8 @@ def test_one_row_per_car_below_the_bound_crashes_in_sb3():
     """
     from stable_baselines3 import SAC
 
-    from agents.ppo.algorithms import off_policy_kwargs
-    from agents.ppo.vec_env import SimpleCarVecEnv
+    from agents.sb3.algorithms import off_policy_kwargs
+    from agents.sb3.vec_env import SimpleCarVecEnv
 
     n_envs = 2
     cfg = tiny(n_envs, n_envs * her_rows_per_car(LIMIT))
@@ -142,8 +142,8 @@ def test_a_cars_rows_not_the_whole_buffer_decide_the_wrap_in_sb3():
     """What counting a car's rows saves: 50 timesteps on 3 cars, buffer 50, crash in SB3."""
     from stable_baselines3 import SAC
 
-    from agents.ppo.algorithms import off_policy_kwargs
-    from agents.ppo.vec_env import SimpleCarVecEnv
+    from agents.sb3.algorithms import off_policy_kwargs
+    from agents.sb3.vec_env import SimpleCarVecEnv
 
     cfg = tiny(3, 3 * her_rows_per_car(LIMIT))
     kwargs = off_policy_kwargs(cfg)
@@ -161,7 +161,7 @@ def test_a_model_that_never_wrapped_its_buffer_loads_and_cannot_resume_into_a_wr
     tmp_path, capsys
 ):
     """A model of the band trained fine; compare, record and robustness load it again."""
-    from agents.specs import parse_policy_spec
+    from agents.evaluation.specs import parse_policy_spec
 
     n_envs, buffer = 2, 2 * (her_rows_per_car(LIMIT) - 1)  # 18 rows a car: one short
     cfg = tiny(n_envs, buffer, total_timesteps=buffer)

@@ -122,7 +122,8 @@ def zoo_command(kind: str) -> list[str]:
     """The README's rl-zoo line for ``kind``: train, enjoy, record_video or optimize."""
     for line in recipe("rl-baselines3-zoo", "bash").splitlines():
         words = shlex.split(line)
-        script = words[3] if words[2] == "agents.ppo.rl_zoo" else words[2].split(".")[-1]
+        old_or_new = ("agents.ppo.rl_zoo", "agents.rl_zoo")  # python -m agents.rl_zoo SCRIPT
+        script = words[3] if words[2] in old_or_new else words[2].split(".")[-1]
         if ("optimize" if "-optimize" in words else script) == kind:
             return python(line)
     raise AssertionError(f"the README gives no rl-zoo {kind} command")
@@ -131,9 +132,9 @@ def zoo_command(kind: str) -> list[str]:
 def test_the_zoo_module_is_light_and_a_trial_collects_at_most_32k_steps():
     optuna = pytest.importorskip("optuna")
     hyperparams_opt = pytest.importorskip("rl_zoo3.hyperparams_opt")
-    from agents.ppo.rl_zoo import hyperparams
+    from agents.rl_zoo.ppo import hyperparams
 
-    code = "import sys, agents.ppo.rl_zoo; print('torch' in sys.modules)"
+    code = "import sys, agents.rl_zoo.ppo; print('torch' in sys.modules)"
     assert run([sys.executable, "-c", code], ROOT).stdout.split() == ["False"]
     # rl-zoo's sampler draws n_steps per env and keeps the entry's n_envs; a trial runs at least
     # one rollout of n_envs · n_steps, whatever --n-timesteps says.
@@ -156,7 +157,7 @@ def test_rl_zoo_train_enjoy_and_record_video_run_from_any_folder(tmp_path):
     assert dict(saved)["n_envs"] == 8 and dict(saved)["policy"].endswith("MirrorPolicy")
     from stable_baselines3 import PPO
 
-    from agents.ppo.networks import MirrorPolicy
+    from agents.sb3.networks import MirrorPolicy
 
     assert isinstance(PPO.load(run_dir / f"{ENV_ID}.zip", device="cpu").policy, MirrorPolicy)
 

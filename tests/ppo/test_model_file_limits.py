@@ -19,8 +19,8 @@ import pytest
 from helpers import peak_growth, raw_zip, zeros_deflated
 
 from agents import cli
-from agents.ppo.inference import PPOPolicy
-from agents.ppo.model_io import build_policy, load_manifest, parameter_budget, record_budget
+from agents.sb3.inference import PPOPolicy
+from agents.sb3.model_io import build_policy, load_manifest, parameter_budget, record_budget
 
 ROOT = Path(__file__).resolve().parents[2]
 PRETRAINED = ROOT / "agents" / "pretrained"
@@ -263,7 +263,7 @@ def npy_bytes(array: np.ndarray) -> bytes:
 
 
 def test_statistics_declaring_a_gigabyte_are_refused_from_their_headers(tmp_path, shipped):
-    from agents.ppo.stats_io import STATS_FORMAT, load_stats
+    from agents.sb3.stats_io import STATS_FORMAT, load_stats
 
     header = io.BytesIO()
     np.lib.format.write_array_header_1_0(
@@ -285,7 +285,7 @@ def test_statistics_declaring_a_gigabyte_are_refused_from_their_headers(tmp_path
 
 
 def test_statistics_of_more_entries_than_their_format_has_are_refused_before_a_header(tmp_path):
-    from agents.ppo.stats_io import STATS_FORMAT, load_stats
+    from agents.sb3.stats_io import STATS_FORMAT, load_stats
 
     path = tmp_path / "vecnormalize.npz"
     junk = [(f"junk{i}.npy", zipfile.ZIP_STORED, b"not an array", 12, 0) for i in range(30)]
@@ -307,7 +307,7 @@ def test_a_damaged_policy_entry_is_named_as_zipfile_words_it(tmp_path):
     a claim about the torch archive inside it."""
     import zipfile
 
-    from agents.ppo.inference import PPOPolicy
+    from agents.sb3.inference import PPOPolicy
 
     folder = tmp_path / "m"
     folder.mkdir()

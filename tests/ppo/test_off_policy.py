@@ -24,15 +24,16 @@ from helpers import assert_seeded_episodes, require_installed
 import simplecar_env  # noqa: F401  (registers the envs)
 from agents import cli
 from agents.evaluate import OnGoalTask, evaluate
-from agents.ppo.buffer_io import load_buffer, restore_buffer, save_buffer
-from agents.ppo.config import TrainConfig, rl_zoo_off_policy_hyperparams, sac_her_config
-from agents.ppo.inference import PPOPolicy
-from agents.ppo.model_io import MANIFEST, UntrustedFileError
-from agents.ppo.networks import GoalFeatures
-from agents.ppo.run import list_checkpoints
-from agents.ppo.train import train
-from agents.ppo.vec_env import SimpleCarVecEnv
-from agents.specs import parse_policy_spec
+from agents.evaluation.specs import parse_policy_spec
+from agents.sb3.buffer_io import load_buffer, restore_buffer, save_buffer
+from agents.rl_zoo.export import rl_zoo_off_policy_hyperparams
+from agents.sb3.config import TrainConfig, sac_her_config
+from agents.sb3.inference import PPOPolicy
+from agents.sb3.model_io import MANIFEST, UntrustedFileError
+from agents.sb3.networks import GoalFeatures
+from agents.sb3.run import list_checkpoints
+from agents.sb3.train import train
+from agents.sb3.vec_env import SimpleCarVecEnv
 
 ROOT = Path(__file__).resolve().parents[2]
 SAC_HER_YAML = ROOT / "configs" / "sac_her.yaml"
@@ -114,7 +115,7 @@ def test_bad_settings_are_refused_naming_the_field(changes, message):
 
 
 def test_a_run_config_missing_a_sac_or_her_key_is_refused(her_run, tmp_path):
-    from agents.ppo.run import load_run_config
+    from agents.sb3.run import load_run_config
 
     for section, key in (("sac", "tau"), ("her", "n_sampled_goal")):
         run = tmp_path / section
@@ -135,7 +136,7 @@ def test_ppo_on_a_goal_task_refuses_the_mirror_and_normalisation():
 
 
 def test_the_cli_flags_set_the_algorithm_and_her_and_resume_refuses_them(her_run):
-    from agents.ppo.train import add_arguments, prepare
+    from agents.sb3.train import add_arguments, prepare
 
     parser = argparse.ArgumentParser()
     add_arguments(parser)
@@ -362,10 +363,10 @@ def test_resume_goes_on_with_the_buffer_and_entropy_and_falls_back_without_one(h
     ids=["sac-her", "tqc-her", "fixed-entropy"],
 )
 def test_resume_restores_the_entropy_buffer_and_gradient_steps(tmp_path, changes):
-    from agents.ppo.algorithms import algorithm_class, algorithm_kwargs
-    from agents.ppo.model_io import load_manifest, load_parameters
-    from agents.ppo.resume import load_checkpoint, plan_resume
-    from agents.ppo.train import _make_env
+    from agents.sb3.algorithms import algorithm_class, algorithm_kwargs
+    from agents.sb3.model_io import load_manifest, load_parameters
+    from agents.sb3.resume import load_checkpoint, plan_resume
+    from agents.sb3.train import _make_env
 
     cfg = tiny(total_timesteps=800, eval_freq=10**6, checkpoint_freq=200, **changes)
     train(cfg, tmp_path / "whole")
@@ -512,24 +513,24 @@ def test_benchmark_refuses_a_goal_task_naming_compare():
 # rl-zoo
 
 
-@pytest.mark.parametrize(("algo", "module"), [("sac", "rl_zoo"), ("tqc", "rl_zoo_tqc")])
-def test_rl_zoo_files_are_the_modules_and_the_configs(algo, module):
+@pytest.mark.parametrize("algo", ["sac", "tqc"])
+def test_rl_zoo_files_are_the_modules_and_the_configs(algo):
     import importlib
 
-    hyperparams = importlib.import_module(f"agents.ppo.{module}").hyperparams
+    hyperparams = importlib.import_module(f"agents.rl_zoo.{algo}").hyperparams
     entry = yaml.safe_load((ROOT / "configs" / "rl_zoo" / f"{algo}.yml").read_text())
-    assert entry == {GOAL: hyperparams[GOAL]}
+    assert entry == hyperparams == {GOAL: hyperparams[GOAL]}
     config = sac_her_config().override({"algo": algo})
     assert entry[GOAL] == rl_zoo_off_policy_hyperparams(config)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("algo", "module"), [("sac", "rl_zoo"), ("tqc", "rl_zoo_tqc")])
-def test_rl_zoo_trains_the_her_entries(tmp_path, algo, module):
+@pytest.mark.parametrize("algo", ["sac", "tqc"])
+def test_rl_zoo_trains_the_her_entries(tmp_path, algo):
     require_installed("rl_zoo3")  # not imported here: it patches Gymnasium's TimeLimit
     command = [
         sys.executable, "-m", "rl_zoo3.train", "--algo", algo, "--env", GOAL,
-        "--gym-packages", "simplecar_env", "--conf-file", f"agents.ppo.{module}",
+        "--gym-packages", "simplecar_env", "--conf-file", f"agents.rl_zoo.{algo}",
         "-n", "1200", "--seed", "0", "--eval-freq", "-1",
         "--hyperparams", "learning_starts:400", "batch_size:32",
     ]  # fmt: skip

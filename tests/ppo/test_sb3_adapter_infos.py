@@ -1,7 +1,7 @@
 """The SB3 adapter's infos hold what DummyVecEnv's hold, ``reward_terms`` included.
 
 Callbacks and wrappers read a VecEnv's infos (a reward-term logger reads ``reward_terms``):
-training on :class:`~agents.ppo.vec_env.SimpleCarVecEnv` must hand them what DummyVecEnv over
+training on :class:`~agents.sb3.vec_env.SimpleCarVecEnv` must hand them what DummyVecEnv over
 ``gymnasium.make`` envs hands them, key for key, value for value (bits, types, key order),
 on ordinary steps, on steps where some envs finish and on steps where every env finishes.
 """
@@ -15,7 +15,7 @@ from helpers import assert_identical
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 import simplecar_env  # noqa: F401  (registers the envs)
-from agents.ppo.vec_env import SimpleCarVecEnv
+from agents.sb3.vec_env import SimpleCarVecEnv
 from simplecar_env.tasks import ALL_TASKS
 
 # A small arena and a big goal, driven mostly ahead: episodes end on different steps, by

@@ -10,10 +10,10 @@ import pytest
 from helpers import assert_seeded_episodes
 
 from agents.evaluate import evaluate
-from agents.ppo.config import TrainConfig
-from agents.ppo.inference import PPOPolicy
-from agents.ppo.train import EVAL_SEED, train
-from agents.specs import SHIPPED_MODEL_DIRS
+from agents.sb3.config import TrainConfig
+from agents.sb3.inference import PPOPolicy
+from agents.sb3.train import EVAL_SEED, train
+from agents.suite import shipped_dir
 from simplecar_env.tasks import TASK_IDS, task_of
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -96,7 +96,7 @@ def test_a_tiny_run_on_each_task_trains_loads_and_drives_it(task, tmp_path):
 @pytest.mark.slow
 @pytest.mark.parametrize("task", NEW)
 def test_the_shipped_model_of_each_task_meets_its_targets(task):
-    folder = SHIPPED_MODEL_DIRS[task]
+    folder = shipped_dir("ppo", task)
     if not (folder / "model.zip").is_file():
         pytest.skip(f"no shipped model for {task} yet ({folder})")
     files = {p.name for p in folder.iterdir()}
@@ -118,7 +118,7 @@ def test_the_shipped_model_of_each_task_meets_its_targets(task):
 
 def test_an_odd_ray_count_needs_mirror_off_and_resume_refuses_another_task(tmp_path):
     from agents import cli
-    from agents.ppo.config import rl_zoo_hyperparams
+    from agents.rl_zoo.export import rl_zoo_hyperparams
 
     base = TrainConfig.from_yaml(ROOT / "configs" / "ppo_obstacles.yaml")
     with pytest.raises(ValueError, match=r"even num_rays.*policy.mirror: false"):
@@ -134,8 +134,8 @@ def test_a_task_mirror_policy_saves_and_loads_through_sb3(tmp_path):
     import gymnasium as gym
     import torch as th
 
-    from agents.ppo.algorithms import ppo_kwargs
-    from agents.ppo.networks import MirrorPolicy
+    from agents.sb3.algorithms import ppo_kwargs
+    from agents.sb3.networks import MirrorPolicy
 
     cfg = TrainConfig.from_yaml(ROOT / "configs" / "ppo_obstacles.yaml")
     env = gym.make("SimpleCarObstacles-v0")

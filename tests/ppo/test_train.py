@@ -23,16 +23,17 @@ from helpers import assert_seeded_episodes, require_installed
 from agents import cli
 from agents.atomic import atomic_open
 from agents.evaluate import evaluate
-from agents.ppo.config import PPOConfig, TrainConfig, rl_zoo_hyperparams
-from agents.ppo.inference import PPOPolicy
-from agents.ppo.run import (
+from agents.rl_zoo.export import rl_zoo_hyperparams
+from agents.sb3.config import PPOConfig, TrainConfig
+from agents.sb3.inference import PPOPolicy
+from agents.sb3.run import (
     EvalHistory,
     checkpoint_at,
     latest_checkpoint,
     list_checkpoints,
     vecnormalize_path,
 )
-from agents.ppo.train import EVAL_SEED, train
+from agents.sb3.train import EVAL_SEED, train
 from simplecar_env.config import EnvConfig
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -164,7 +165,7 @@ def test_yaml_round_trip_and_resolved_env():
 
 
 def test_flags_override_the_config_file(tmp_path):
-    from agents.ppo.train import add_arguments, prepare
+    from agents.sb3.train import add_arguments, prepare
 
     parser = cli.build_parser("train")
     args = parser.parse_args(
@@ -188,12 +189,12 @@ def test_flags_override_the_config_file(tmp_path):
 
 
 def test_rl_zoo_config_matches_configs_ppo_yaml():
-    from agents.ppo.rl_zoo import hyperparams
+    from agents.rl_zoo.ppo import hyperparams
 
     entry = yaml.safe_load(RL_ZOO_YML.read_text())
-    # the file to edit is the module rl-zoo imports (which also holds SAC's SimpleCarGoal-v0)
+    # the file to edit is the module rl-zoo imports
     assert entry == {"SimpleCar-v0": hyperparams["SimpleCar-v0"]}
-    assert list(hyperparams) == ["SimpleCar-v0", "SimpleCarGoal-v0"]
+    assert list(hyperparams) == ["SimpleCar-v0"]  # SAC's and TQC's: agents.rl_zoo.sac, .tqc
     zoo, config = entry["SimpleCar-v0"], TrainConfig.from_yaml(PPO_YAML)
     ours = rl_zoo_hyperparams(config)
     # Only how the rollout is cut differs (fewer envs, for -optimize; see the file's comments):
@@ -209,7 +210,7 @@ def test_rl_zoo_config_matches_configs_ppo_yaml():
 
 def test_mirror_is_a_symmetry_of_the_env():
     """What MirrorPolicy relies on: S, A map trajectories onto trajectories, same rewards."""
-    from agents.ppo.networks import mirror_action, mirror_observation
+    from agents.sb3.networks import mirror_action, mirror_observation
     from simplecar_env import SimpleCarEnv
 
     rng = np.random.default_rng(1)
@@ -321,7 +322,7 @@ def test_trained_model_loads_and_predicts(smoke_run):
 
 
 def test_shipped_config_trains_a_mirror_policy_without_statistics(mirror_run):
-    from agents.ppo.networks import MirrorPolicy, mirror_action, mirror_observation
+    from agents.sb3.networks import MirrorPolicy, mirror_action, mirror_observation
 
     for name in ("config.yaml", "model.zip", "best_model.zip", "evaluations.npz"):
         assert (mirror_run / name).is_file(), name
@@ -410,7 +411,7 @@ def test_sigkill_loses_at_most_one_checkpoint_interval(tmp_path):
     interval = 1024
     flags = set_flags({**NORMALIZED, "verbose": 1, "eval_freq": 10**6, "checkpoint_freq": interval})
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    base = [sys.executable, "-m", "agents.ppo.train"]
+    base = [sys.executable, "-m", "agents.sb3.train"]
     log = tmp_path / "first.log"
     with log.open("w") as out:
         proc = subprocess.Popen(
@@ -465,7 +466,7 @@ def test_rl_zoo_trains_the_zoo_config(tmp_path):
     assert zipfile.is_zipfile(model)
     from stable_baselines3 import PPO
 
-    from agents.ppo.networks import MirrorPolicy
+    from agents.sb3.networks import MirrorPolicy
 
     assert isinstance(PPO.load(model, device="cpu").policy, MirrorPolicy)
 

@@ -14,9 +14,9 @@ from agents import cli
 from agents.atomic import write_text
 from agents.extras import MissingExtraError
 from agents.layouts import CONFIG_FILE
-from agents.ppo.config import TrainConfig
-from agents.ppo.run import RunLockedError, run_lock
-from agents.ppo.train import train
+from agents.sb3.config import TrainConfig
+from agents.sb3.run import RunLockedError, run_lock
+from agents.sb3.train import train
 
 
 def _begun_run(folder):

@@ -4,7 +4,7 @@ import pytest
 from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
 
 import simplecar_env  # noqa: F401
-from agents.ppo.vec_env import SimpleCarVecEnv
+from agents.sb3.vec_env import SimpleCarVecEnv
 
 # A small arena and a big goal, driven mostly ahead: episodes end on different steps.
 MIXED = {"arena_half_size": 200.0, "spawn_margin": 50.0, "goal_radius": 50.0,

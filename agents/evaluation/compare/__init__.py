@@ -2,13 +2,13 @@
 
     simplecar compare                       # the four law presets and the shipped PPO model
     simplecar compare --policy controller:tuned --policy ppo:runs/my-run --episodes 200
-    python -m agents.compare --no-gif       # the same, without the simplecar script
+    python -m agents.evaluation.compare --no-gif       # the same, without the simplecar script
 
 Every policy drives the identical episodes: episode k is what ``SimpleCar-v0`` produces after
 ``reset(seed=seed + k)`` (``seed`` 0 by default; PPO training evaluates on other seeds), all
 of them at once on the native vector env, deterministically (:func:`agents.evaluate.evaluate`).
 
-Per policy (:mod:`agents.compare.stats`; 95 % intervals):
+Per policy (:mod:`agents.evaluation.compare.stats`; 95 % intervals):
 
 - success rate, Wilson interval;
 - time to goal over successes [s]: mean and median, percentile bootstrap intervals;
@@ -47,7 +47,7 @@ flags override it.
 | `cli`     | ``simplecar compare``'s flags                                            |
 """
 
-from agents.compare.config import CompareConfig
-from agents.compare.runner import CompareRun, compare
+from agents.evaluation.compare.config import CompareConfig
+from agents.evaluation.compare.runner import CompareRun, compare
 
 __all__ = ["CompareConfig", "CompareRun", "compare"]

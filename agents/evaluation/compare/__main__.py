@@ -1,4 +1,4 @@
-"""``python -m agents.compare …``, the same as ``simplecar compare …``."""
+"""``python -m agents.evaluation.compare …``, the same as ``simplecar compare …``."""
 
 import sys
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 from dataclasses import replace
 
-from agents.compare.config import CompareConfig
-from agents.compare.runner import compare
+from agents.evaluation.compare.config import CompareConfig
+from agents.evaluation.compare.runner import compare
 from agents.options import add_options, given
 
 __all__ = ["add_arguments", "config_from_args", "run"]

@@ -11,8 +11,8 @@ import os
 from dataclasses import dataclass, replace
 from typing import Any
 
-from agents.compare import stats
-from agents.controller import DEFAULT_PRESET, TUNED, load_presets
+from agents.evaluation.compare import stats
+from agents.evaluation.specs import CONTROLLER, LEARNED, PolicySpec, parse_policy_spec
 from agents.layouts import (  # a results folder's names: the layout module owns them
     COMMAND_TXT,
     COMPARE_GIF,
@@ -25,7 +25,8 @@ from agents.layouts import (  # a results folder's names: the layout module owns
     is_run_folder,
 )
 from agents.options import check_output_path, check_seed_range, option
-from agents.specs import CONTROLLER, LEARNED, PolicySpec, parse_policy_spec, shipped_dir
+from agents.policies.gains import DEFAULT_PRESET, TUNED
+from agents.suite import load_presets, shipped_dir
 from simplecar_env.config import EnvConfig, env_reference, resolve_config
 from simplecar_env.configfile import ConfigFile, shorten
 from simplecar_env.tasks import ENV_ID, TRAIN_TASK_IDS, task_of

@@ -12,10 +12,10 @@ from typing import Any
 
 import numpy as np
 
-from agents.compare.config import CompareConfig
-from agents.compare.metrics import PolicyRun, gif_picks, goal_bearings
+from agents.evaluation.compare.config import CompareConfig
+from agents.evaluation.compare.metrics import PolicyRun, gif_picks, goal_bearings
+from agents.evaluation.specs import inference_threads
 from agents.plotting import policy_colors, save_figure
-from agents.specs import inference_threads
 from simplecar_env.config import EnvConfig
 from simplecar_env.dynamics import THETA, X, Y
 
@@ -231,7 +231,7 @@ def write_compare_gif(
     showcase: Sequence[tuple[str, int]],
 ) -> Path:
     """The baseline beside PPO (else beside the first other policy) on a couple of episodes."""
-    from agents.record import Recorder, write_gif
+    from agents.evaluation.record import Recorder, write_gif
 
     baseline = config.spec(config.baseline).spec
     base = next(pr for pr in runs if pr.spec.spec == baseline)

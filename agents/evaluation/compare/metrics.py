@@ -1,8 +1,9 @@
 """Per-policy and paired metrics of a comparison, and the episodes its figures show.
 
-Pure functions over :class:`~agents.evaluate.EvalResult` arrays (:mod:`agents.compare.stats`
-for the intervals). Definitions are in :mod:`agents.compare`'s docstring and in every
-``summary.json`` under ``parameters.definitions``.
+Pure functions over :class:`~agents.evaluate.EvalResult` arrays
+(:mod:`agents.evaluation.compare.stats` for the intervals). Definitions are in
+:mod:`agents.evaluation.compare`'s docstring and in every ``summary.json`` under
+``parameters.definitions``.
 """
 
 from __future__ import annotations
@@ -14,10 +15,10 @@ from typing import Any
 
 import numpy as np
 
-from agents.compare import stats
-from agents.compare.config import MAX_PANELS
 from agents.evaluate import EvalResult
-from agents.specs import PolicySpec
+from agents.evaluation.compare import stats
+from agents.evaluation.compare.config import MAX_PANELS
+from agents.evaluation.specs import PolicySpec
 from simplecar_env.config import EnvConfig
 from simplecar_env.dynamics import THETA, X, Y
 

@@ -20,9 +20,14 @@ from typing import Any
 import numpy as np
 
 from agents.atomic import atomic_open, write_text
-from agents.compare import stats
-from agents.compare.config import CompareConfig, output_files
-from agents.compare.metrics import BEARING_BINS, PolicyRun, paired_metrics, policy_metrics
+from agents.evaluation.compare import stats
+from agents.evaluation.compare.config import CompareConfig, output_files
+from agents.evaluation.compare.metrics import (
+    BEARING_BINS,
+    PolicyRun,
+    paired_metrics,
+    policy_metrics,
+)
 from agents.layouts import COMMAND_TXT, CONFIG_YAML, EPISODES_NPZ, SUMMARY_JSON, SUMMARY_MD
 from agents.provenance import versions
 from simplecar_env.config import EnvConfig

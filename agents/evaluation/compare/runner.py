@@ -11,13 +11,19 @@ from typing import Any
 
 import numpy as np
 
-from agents.compare.config import CompareConfig, check_out_folder, output_files
-from agents.compare.metrics import PolicyRun, pick_showcase
 from agents.evaluate import evaluate
+from agents.evaluation.compare.config import CompareConfig, check_out_folder, output_files
+from agents.evaluation.compare.metrics import PolicyRun, pick_showcase
+from agents.evaluation.specs import (
+    LABELS,
+    PolicySpec,
+    inference_threads,
+    shared_config,
+    unique_labels,
+)
 from agents.extras import require
 from agents.layouts import COMPARE_GIF, TIME_TO_GOAL_PNG, TRAJECTORIES_PNG
 from agents.options import probe_folder
-from agents.specs import LABELS, PolicySpec, inference_threads, shared_config, unique_labels
 from simplecar_env.config import EnvConfig
 
 __all__ = ["CompareRun", "compare"]
@@ -42,7 +48,8 @@ def compare(
     echo: Callable[[str], None] | None = print,
     show_table: bool = True,
 ) -> CompareRun:
-    """Run the comparison ``config`` describes and write its files (see :mod:`agents.compare`).
+    """Run the comparison ``config`` describes and write its files (see
+    :mod:`agents.evaluation.compare`).
 
     Args:
         config: what to compare and where to write.
@@ -50,7 +57,7 @@ def compare(
         echo: where notices and progress lines go (None: nowhere).
         show_table: print the results table (rich; the Markdown one without rich).
     """
-    from agents.compare import report
+    from agents.evaluation.compare import report
 
     say = echo or (lambda _: None)
     timings: dict[str, float] = {}
@@ -107,7 +114,7 @@ def compare(
 
     showcase = pick_showcase(first.starts, first.goals, config.trajectory_panels)
     if config.plots or config.gif:
-        from agents.compare import figures
+        from agents.evaluation.compare import figures
     if config.plots:
         figures.plot_trajectories(out / TRAJECTORIES_PNG, runs, showcase, env_config)
         figures.plot_time_to_goal(out / TIME_TO_GOAL_PNG, runs, config.episodes)
