@@ -10,15 +10,24 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from simplecar_env.configfile import ConfigFile
 from simplecar_env.dynamics import CarParams
 from simplecar_env.randomize import MAX_ACTION_DELAY, FrozenMapping, Randomization, check_noise
-from simplecar_env.validate import check, echo, integer, number
+from simplecar_env.settings import section, setting, write_configs, yaml_text
+from simplecar_env.validate import echo
 
-__all__ = ["EnvConfig", "EnvConfigLike", "env_reference", "resolve_config"]
+__all__ = [
+    "EnvConfig",
+    "EnvConfigLike",
+    "env_reference",
+    "resolve_config",
+    "shipped_configs",
+    "write_shipped_configs",
+]
 
 # Upper limits. The arena's keeps every observation bound finite and resolved to 1/8 cm or
 # better in float32 (with dynamics.CAR_LIMITS); the frame's keeps a frame within 48 MiB.
@@ -28,32 +37,63 @@ MAX_EPISODE_STEPS = 10**9  # [steps]
 MAX_SCREEN_SIZE = 4096  # [px]
 
 
+def _weight(default: float, help: str, unit: str) -> Any:
+    return setting(default, help, unit=unit, ge=0.0, le=MAX_REWARD_WEIGHT)
+
+
+def _noise(label: str, value: Any) -> FrozenMapping:
+    return check_noise(value)  # its messages say EnvConfig.observation_noise in every task
+
+
 @dataclass(frozen=True)
 class EnvConfig(ConfigFile):
-    """Every constant of SimpleCar-v0, within the limits in the field comments.
+    """Every constant of SimpleCar-v0, within the limits its settings declare.
 
     Refuses bad values, values beyond those limits and unknown keys at construction.
     """
 
-    car: CarParams = field(default_factory=CarParams)
-    arena_half_size: float = 500.0  # the arena is [-L, L]², L <= 1e5; leaving it terminates [cm]
-    spawn_margin: float = 100.0  # starts and goals keep this far inside the walls, < L [cm]
-    goal_radius: float = 20.0  # reached when distance <= this, < min_goal_distance [cm]
-    # Sampled goals are at least this far from the start; < √2·(L − spawn_margin) [cm].
-    min_goal_distance: float = 100.0
-    max_episode_steps: int = 400  # truncation (TimeLimit / vector env's counter), <= 1e9 [steps]
-    progress_weight: float = 0.01  # reward per cm of distance closed, <= 1e6 [1/cm]
-    time_penalty: float = 0.01  # paid every step, <= 1e6 [reward/step]
-    control_weight: float = 0.001  # times ‖u‖² of the normalised action, <= 1e6 [reward/step]
-    success_bonus: float = 10.0  # paid on the step that reaches the goal, <= 1e6 [reward]
-    out_of_bounds_penalty: float = 10.0  # paid on the step that leaves the arena, <= 1e6 [reward]
-    screen_size: int = 512  # rgb_array frames are screen_size², a multiple of 16 <= 4096 [px]
-    # Model mismatch (simplecar_env.randomize), all off by default: the episode's car drawn
-    # per reset as factors [lo, hi] of the nominal one, Gaussian noise per observation entry
-    # (its name: std, in its unit), and the steps between giving an action and its effect.
-    randomize: Randomization = field(default_factory=Randomization)
-    observation_noise: Mapping[str, float] = field(default_factory=FrozenMapping)
-    action_delay: int = 0  # the action of step t acts at step t + k, k <= 1000 [steps]
+    car: CarParams = section(CarParams, "the car's physics (simplecar_env.dynamics)")
+    arena_half_size: float = setting(
+        500.0, "the arena is [-L, L]²; leaving it terminates", unit="cm", gt=0.0,
+        le=MAX_ARENA_HALF_SIZE,
+    )  # fmt: skip
+    spawn_margin: float = setting(
+        100.0, "starts and goals keep this far inside the walls", unit="cm", ge=0.0,
+        lt="arena_half_size",
+    )  # fmt: skip
+    goal_radius: float = setting(
+        20.0, "reached when distance <= this", unit="cm", gt=0.0, lt="min_goal_distance"
+    )
+    min_goal_distance: float = setting(
+        100.0, "sampled goals are at least this far from the start", unit="cm", gt=0.0,
+        lt="√2·(arena_half_size − spawn_margin)",
+    )  # fmt: skip
+    max_episode_steps: int = setting(
+        400, "truncation (TimeLimit / vector env's counter)", unit="steps", ge=1,
+        le=MAX_EPISODE_STEPS,
+    )  # fmt: skip
+    progress_weight: float = _weight(0.01, "reward per cm of distance closed", "1/cm")
+    time_penalty: float = _weight(0.01, "paid every step", "reward/step")
+    control_weight: float = _weight(0.001, "times ‖u‖² of the normalised action", "reward/step")
+    success_bonus: float = _weight(10.0, "paid on the step that reaches the goal", "reward")
+    out_of_bounds_penalty: float = _weight(10.0, "paid on the step that leaves the arena", "reward")
+    screen_size: int = setting(
+        512, "rgb_array frames are screen_size²", unit="px", ge=16, le=MAX_SCREEN_SIZE,
+        note="a multiple of 16",
+    )  # fmt: skip
+    randomize: Randomization = section(
+        Randomization,
+        "model mismatch (simplecar_env.randomize), off by default: the episode's car drawn per "
+        "reset as factors [lo, hi] of the nominal one, log-uniformly ([f, f] fixes one)",
+    )
+    observation_noise: Mapping[str, float] = setting(
+        help="Gaussian noise per observation entry: {entry: std in its unit}, e.g. {x: 2.0}",
+        kind=_noise,
+        default_factory=FrozenMapping,
+    )
+    action_delay: int = setting(
+        0, "the action of step t acts at step t + k", unit="steps", ge=0, le=MAX_ACTION_DELAY
+    )
 
     _file_kind = "env config file"
 
@@ -70,22 +110,7 @@ class EnvConfig(ConfigFile):
                 f"{echo(self.randomize)}"
             )
         self.randomize.check_car(self.car)
-        object.__setattr__(self, "observation_noise", check_noise(self.observation_noise))
-        check(self, "action_delay", integer, ge=0, le=MAX_ACTION_DELAY)
-        check(self, "arena_half_size", number, gt=0.0, le=MAX_ARENA_HALF_SIZE)
-        for name in ("goal_radius", "min_goal_distance"):
-            check(self, name, number, gt=0.0)
-        check(self, "spawn_margin", number, ge=0.0)
-        for name in (
-            "progress_weight",
-            "time_penalty",
-            "control_weight",
-            "success_bonus",
-            "out_of_bounds_penalty",
-        ):
-            check(self, name, number, ge=0.0, le=MAX_REWARD_WEIGHT)
-        check(self, "max_episode_steps", integer, ge=1, le=MAX_EPISODE_STEPS)
-        check(self, "screen_size", integer, ge=16, le=MAX_SCREEN_SIZE)
+        super().__post_init__()  # every setting, in declaration order
         if self.screen_size % 16:
             raise ValueError(
                 f"EnvConfig.screen_size must be a multiple of 16 (video codecs), "
@@ -194,3 +219,20 @@ def env_reference(
     except (ValueError, FileNotFoundError) as exc:
         raise ValueError(f"{label}: {exc}") from None
     return dict(value) if isinstance(value, Mapping) else value
+
+
+ENV_YAML_HEADER = """\
+SimpleCar-v0 constants; every key is an EnvConfig / CarParams field (unknown keys are refused).
+Load with gym.make("SimpleCar-v0", config="configs/env.yaml") or EnvConfig.from_yaml(path).
+Written by simplecar_env.config.write_shipped_configs from the settings' declarations: edit
+those, not this file (a test holds the two equal)."""
+
+
+def shipped_configs() -> dict[str, str]:
+    """``{name under configs/: text}`` of the config files generated from these declarations."""
+    return {"env.yaml": yaml_text(EnvConfig(), header=ENV_YAML_HEADER)}
+
+
+def write_shipped_configs(folder: str | os.PathLike[str] = "configs") -> list[Path]:
+    """Regenerate :func:`shipped_configs` in ``folder`` (the repository's ``configs/``)."""
+    return write_configs(folder, shipped_configs())

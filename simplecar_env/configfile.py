@@ -3,15 +3,23 @@
 Every config dataclass of the project (EnvConfig, CarParams, the controller's Gains, the
 train and compare configs) derives from :class:`ConfigFile`, so a typo is an error that names
 the key and the file everywhere, instead of a value silently left at its default, and every
-config writes the same plain YAML.
+config writes the same plain YAML. Its ``__post_init__`` checks every field declared with
+:func:`~simplecar_env.settings.setting` (a subclass's own ``__post_init__`` calls it first).
 
-Every YAML file is read strictly, so that a config cannot mean something its author did not see
-and a wrong file fails at once with one line naming it: a key given twice is an error (PyYAML
-keeps the last silently); aliases may add at most :data:`MAX_ALIAS_NODES` nodes (a 340-byte
-"billion laughs" file expands to half a billion, and its error message alone filled 3 GB);
-nesting stops at :data:`MAX_DEPTH` levels (the parser recurses: 10,000 levels overflowed the
-stack); files over :data:`MAX_FILE_BYTES`, folders, devices and non-UTF-8 files are refused
-before parsing. Paths and parser messages in errors are cut like :func:`echo`'s values.
+A YAML file is ``yaml.SafeLoader`` with the refusals that a config's author would want:
+
+- a key given twice is an error naming both lines (PyYAML keeps the last silently);
+- aliases may add at most :data:`MAX_ALIAS_NODES` nodes to the document, and may not contain
+  themselves (a 340-byte "billion laughs" file expands to half a billion nodes, and its error
+  message alone filled 3 GB);
+- a file over :data:`MAX_FILE_BYTES` is refused unread, and one that is not UTF-8 is one line;
+- a syntax error, or nesting deeper than the parser can follow, is one line naming the file.
+
+Dropped in 0.4 (the hardened reader of 0.3.0 was 327 lines; config files are the user's own):
+the explicit nesting-depth limit (the parser's own RecursionError is caught and reported
+instead, and the alias limit bounds how deep aliases can stack), and the special-file checks
+(a folder is refused by ``open`` itself, a device such as /dev/zero by the size cap; a FIFO
+blocks as ``cat`` would).
 """
 
 from __future__ import annotations
@@ -19,21 +27,19 @@ from __future__ import annotations
 import functools
 import os
 import re
-import stat
 from collections.abc import Mapping
 from dataclasses import asdict, fields
 from pathlib import Path
 from typing import Any, ClassVar, TypeVar
 
+from simplecar_env.settings import check_settings
 from simplecar_env.validate import MAX_ECHO, echo
 
 T = TypeVar("T", bound="ConfigFile")
 
-# A config file is a few hundred bytes and nests three levels deep; the limits sit far above
-# any real config and far below what hurts (memory, the parser's recursion, error messages).
-# 64 KiB: a config is a few hundred bytes, and a 1 MiB file of 100k keys took ~40 s to parse.
+# A config file is a few hundred bytes: 64 KiB is far above any real one, and far below what
+# hurts (a 1 MiB file of 100k keys took ~40 s to parse).
 MAX_FILE_BYTES = 1 << 16
-MAX_DEPTH = 100  # nesting levels, aliases expanded
 MAX_ALIAS_NODES = 10_000  # nodes that expanding the aliases may add to a document
 
 
@@ -61,17 +67,13 @@ def check_keys(
 
 
 class _Refused(ValueError):
-    """A YAML document the strict loader will not build (duplicate key, bomb, too deep)."""
+    """A YAML document the strict loader will not build (a duplicate key, an alias bomb)."""
 
 
 def shorten(text: Any) -> str:
     """``str(text)`` on one line, cut to :data:`MAX_ECHO` characters (``echo`` without quotes)."""
     text = re.sub(r"\s*\n\s*", " ", str(text).strip())  # YAML's messages span lines
     return text if len(text) <= MAX_ECHO else f"{text[:MAX_ECHO]}… ({len(text):,} characters)"
-
-
-def _line(node: Any) -> int:
-    return int(node.start_mark.line) + 1
 
 
 def _where(node: Any, other: Any) -> str:
@@ -83,23 +85,10 @@ def _where(node: Any, other: Any) -> str:
 
 @functools.cache
 def _strict_loader() -> type:
-    """``yaml.SafeLoader`` that refuses duplicate keys, deep nesting and alias bombs."""
+    """``yaml.SafeLoader`` that refuses duplicate keys and alias bombs."""
     import yaml
 
     class StrictLoader(yaml.SafeLoader):
-        _depth = 0
-
-        def compose_node(self, parent: Any, index: Any) -> Any:
-            # The composer recurses once per level: stop long before Python's stack does.
-            if self._depth >= MAX_DEPTH:
-                line = int(self.peek_event().start_mark.line) + 1
-                raise _Refused(f"nested more than {MAX_DEPTH} levels deep (line {line})")
-            self._depth += 1
-            try:
-                return super().compose_node(parent, index)
-            finally:
-                self._depth -= 1
-
         def compose_mapping_node(self, anchor: Any) -> Any:
             node = super().compose_mapping_node(anchor)
             # Checked on the composed node, before merge keys (<<) are flattened into it:
@@ -124,78 +113,62 @@ def _strict_loader() -> type:
             node = self.get_single_node()
             if node is None:
                 return None
-            _check_expansion(node)  # before anything is built from the node graph
+            _check_aliases(node)  # before anything is built from the node graph
             return self.construct_document(node)
 
     return StrictLoader
 
 
-def _check_expansion(root: Any) -> None:
-    """Refuse a node graph whose aliases expand past the limits, or that contains itself.
+def _check_aliases(root: Any) -> None:
+    """Refuse a node graph whose aliases expand past :data:`MAX_ALIAS_NODES`, or loop.
 
     Aliases share nodes, so the graph stays small while its expansion (what ``repr``, YAML
-    dumps and every recursive walk see) can be exponential. The expanded size and depth are
-    counted once per distinct node, so this costs time linear in the file.
+    dumps and every recursive walk see) can be exponential. Each distinct node's expanded
+    size is counted once, so this costs time linear in the file.
     """
-    size: dict[int, int] = {}
-    depth: dict[int, int] = {}
-    ancestors: set[int] = set()
-    stack: list[tuple[Any, bool]] = [(root, False)]
-    while stack:  # iterative post-order: the expanded depth may exceed Python's stack
-        node, leaving = stack.pop()
-        key = id(node)
-        children = _children(node)
-        if leaving:
-            ancestors.discard(key)
-            size[key] = 1 + sum(size[id(c)] for c in children)
-            depth[key] = 1 + max((depth[id(c)] for c in children), default=0)
-            continue
-        if key in size:
-            continue
-        if key in ancestors:
-            raise _Refused(f"the node at line {_line(node)} contains itself (a recursive alias)")
-        ancestors.add(key)
-        stack.append((node, True))
-        stack.extend((c, False) for c in children if id(c) not in size)
-    added = size[id(root)] - len(size)
+    sizes: dict[int, int] = {}
+    added = _expanded(root, sizes, set()) - len(sizes)
     if added > MAX_ALIAS_NODES:
         raise _Refused(
             f"its aliases expand to {added:,} more nodes (at most {MAX_ALIAS_NODES:,}); "
             "a YAML alias bomb?"
         )
-    if depth[id(root)] > MAX_DEPTH:
-        raise _Refused(f"nested more than {MAX_DEPTH} levels deep once its aliases are expanded")
 
 
-def _children(node: Any) -> list[Any]:
-    if node.id == "mapping":  # (key, value) pairs
-        return [n for pair in node.value for n in pair]
-    return list(node.value) if node.id == "sequence" else []
+def _expanded(node: Any, sizes: dict[int, int], path: set[int]) -> int:
+    key = id(node)
+    if key not in sizes:
+        if key in path:
+            line = node.start_mark.line + 1
+            raise _Refused(f"the node at line {line} contains itself (a recursive alias)")
+        path.add(key)
+        if node.id == "mapping":  # (key, value) pairs
+            children = [n for pair in node.value for n in pair]
+        else:
+            children = node.value if node.id == "sequence" else []
+        sizes[key] = 1 + sum(_expanded(c, sizes, path) for c in children)
+        path.discard(key)
+    return sizes[key]
 
 
 def _yaml_error(exc: Exception) -> str:
-    """One line for a PyYAML error: what, where (line, column), and while doing what."""
+    """One line for a PyYAML error: what and where (line, column), each part cut."""
     from yaml import MarkedYAMLError
-    from yaml.reader import ReaderError
 
-    def at(mark: Any) -> str:
-        return f" (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else ""
-
-    if isinstance(exc, MarkedYAMLError):
-        # A problem may quote a tag or an escape from the file: each part is cut.
-        parts = [shorten(exc.problem) + at(exc.problem_mark)] if exc.problem else []
-        if exc.context:
-            parts.append(shorten(exc.context) + at(exc.context_mark))
-        return "; ".join(parts) or shorten(exc)
-    if isinstance(exc, ReaderError):  # its own text names "<unicode string>", not the file
-        return f"{exc.reason} (character #x{exc.character:04x} at offset {exc.position:,})"
-    return shorten(exc)
+    if not isinstance(exc, MarkedYAMLError):
+        return shorten(exc)
+    parts = []
+    for text, mark in ((exc.problem, exc.problem_mark), (exc.context, exc.context_mark)):
+        if text:  # a problem may quote a tag or an escape from the file: cut it
+            where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
+            parts.append(shorten(text) + where)
+    return "; ".join(parts) or shorten(exc)
 
 
 def parse_yaml(text: str, source: str) -> Any:
     """The parsed YAML ``text`` (None if empty); ``ValueError`` naming ``source`` if invalid.
 
-    Strict (see the module doc): duplicate keys, alias bombs and deep nesting are refused too.
+    Strict (see the module doc): duplicate keys and alias bombs are refused too.
     """
     import yaml
 
@@ -207,13 +180,13 @@ def parse_yaml(text: str, source: str) -> Any:
         return loader.get_single_data()
     except _Refused as exc:
         raise ValueError(f"{source}: refused YAML: {exc}") from None
-    except yaml.YAMLError as exc:
+    except (yaml.YAMLError, ValueError, ArithmeticError) as exc:  # a constructor's own too:
+        # `2001-02-30`, an int of 5,000 digits, a sexagesimal float of 175 groups
         raise ValueError(f"{source}: not valid YAML: {_yaml_error(exc)}") from None
-    except (ValueError, ArithmeticError) as exc:  # a constructor's own: `2001-02-30`, an
-        # int of 5,000 digits, a sexagesimal float of 175 groups (OverflowError)
-        raise ValueError(f"{source}: not valid YAML: {_yaml_error(exc)}") from None
-    except RecursionError:  # the depth limit should prevent it; never a traceback though
-        raise ValueError(f"{source}: refused YAML: nested too deeply") from None
+    except RecursionError:  # the composer recurses once per level: `[` × 10,000
+        raise ValueError(
+            f"{source}: refused YAML: nested more levels deep than the parser can follow"
+        ) from None
     finally:
         if loader is not None:
             loader.dispose()
@@ -223,25 +196,16 @@ def read_yaml(path: str | os.PathLike[str], what: str) -> Any:
     """The parsed YAML of ``path`` (None for an empty file).
 
     Raises ``FileNotFoundError`` naming ``what`` and the path if it is missing, and
-    ``ValueError`` naming the path if it is not a readable UTF-8 file of at most
-    :data:`MAX_FILE_BYTES`, or not valid YAML.
+    ``ValueError`` naming the path if it cannot be read, is over :data:`MAX_FILE_BYTES`, is
+    not UTF-8, or is not valid YAML.
     """
-    path = Path(path)
     name = shorten(path)  # a path read from a config may be any string, a whole file's worth
     try:
-        mode = path.stat().st_mode
+        with Path(path).open("rb") as fh:
+            data = fh.read(MAX_FILE_BYTES + 1)
     except (FileNotFoundError, NotADirectoryError):
         raise FileNotFoundError(f"{what} not found: {name}") from None
-    except OSError as exc:  # a name too long for the file system, a loop of links
-        raise ValueError(f"{name}: cannot read {what}: {exc.strerror or exc}") from None
-    if stat.S_ISDIR(mode):
-        raise ValueError(f"{name}: {what} is a folder, not a file")
-    if not stat.S_ISREG(mode):  # a FIFO or a device (/dev/zero) would block or never end
-        raise ValueError(f"{name}: {what} is not a regular file")
-    try:
-        with path.open("rb") as fh:
-            data = fh.read(MAX_FILE_BYTES + 1)
-    except OSError as exc:
+    except OSError as exc:  # a folder, a name too long for the file system, a loop of links
         raise ValueError(f"{name}: cannot read {what}: {exc.strerror or exc}") from None
     if len(data) > MAX_FILE_BYTES:
         raise ValueError(
@@ -282,7 +246,8 @@ class ConfigFile:
     ``_key_prefix`` (a nested section's dotted prefix, e.g. ``"ppo."``), ``_required_keys``
     (refuse missing keys too), ``_file_kind`` (what a missing file is called) and
     ``_cli_only`` (fields a file may never set, nor is written with: a config someone sent
-    must not be able to switch on ``trust_pickle``).
+    must not be able to switch on ``trust_pickle``) and ``_field_label`` (how messages name
+    a field: default ``<config name>.<field>``).
     """
 
     _config_name: ClassVar[str] = ""
@@ -290,6 +255,10 @@ class ConfigFile:
     _required_keys: ClassVar[bool] = False
     _file_kind: ClassVar[str] = "config file"
     _cli_only: ClassVar[tuple[str, ...]] = ()
+    _field_label: ClassVar[str | None] = None  # how messages prefix a field (settings.field_label)
+
+    def __post_init__(self) -> None:
+        check_settings(self)
 
     def to_dict(self) -> dict[str, Any]:
         """Every field but the command-line-only ones, as plain data (lists, dicts, numbers)."""

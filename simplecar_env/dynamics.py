@@ -22,13 +22,13 @@ same :func:`integrate`, so single env, vector env and this module can never drif
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numba
 import numpy as np
 
 from simplecar_env.configfile import ConfigFile
-from simplecar_env.validate import check, number
+from simplecar_env.settings import setting
 
 # Named state: state[..., X] etc. Units: cm, cm, rad, cm/s, rad/s.
 X, Y, THETA, V, OMEGA = range(5)
@@ -59,23 +59,33 @@ CAR_PARAM_DIM = 7
 
 @dataclass(frozen=True)
 class CarParams(ConfigFile):
-    """Physical parameters of the car: finite, > 0 and at most :data:`CAR_LIMITS` (dt ≥ 1e-4)."""
+    """Physical parameters of the car: finite, > 0 and at most :data:`CAR_LIMITS` (dt ≥ 1e-4).
 
-    mass: float = 1.0  # m, ≤ 1e6 [kg]
-    inertia: float = 1.0  # I about z, ≤ 1e6 [kg·cm²]
-    dt: float = 0.05  # integration step Δt, in [1e-4, 1] [s]
-    max_force: float = 200.0  # |f| limit, scales the env's action; ≤ 1e6 [kg·cm/s²]
-    max_torque: float = 40.0  # |τ| limit, scales the env's action; ≤ 1e6 [kg·cm²/s²]
-    max_speed: float = 200.0  # |v| saturates here after each update; ≤ 1e6 [cm/s]
-    max_turn_rate: float = 4.0  # |ω| saturates here after each update; ≤ 1e6 [rad/s]
+    m and I are divided by: a subnormal one would make 1/m infinite (``invertible``). The
+    env's render_fps is round(1 / dt): dt >= MIN_DT keeps it <= 10,000, never an overflow.
+    """
 
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            # m and I are divided by: a subnormal one would make 1/m infinite. The env's
-            # render_fps is round(1 / dt): dt >= MIN_DT keeps it <= 10,000, never an overflow.
-            gt, ge = (None, MIN_DT) if f.name == "dt" else (0.0, None)
-            invertible = f.name in ("mass", "inertia")
-            check(self, f.name, number, gt=gt, ge=ge, le=CAR_LIMITS[f.name], invertible=invertible)
+    mass: float = setting(1.0, "m", unit="kg", gt=0.0, le=CAR_LIMITS["mass"], invertible=True)
+    inertia: float = setting(
+        1.0, "I about z", unit="kg·cm²", gt=0.0, le=CAR_LIMITS["inertia"], invertible=True
+    )
+    dt: float = setting(0.05, "integration step Δt", unit="s", ge=MIN_DT, le=CAR_LIMITS["dt"])
+    max_force: float = setting(
+        200.0, "|f| limit, scales the env's action", unit="kg·cm/s²", gt=0.0,
+        le=CAR_LIMITS["max_force"],
+    )  # fmt: skip
+    max_torque: float = setting(
+        40.0, "|τ| limit, scales the env's action", unit="kg·cm²/s²", gt=0.0,
+        le=CAR_LIMITS["max_torque"],
+    )  # fmt: skip
+    max_speed: float = setting(
+        200.0, "|v| saturates here after each update", unit="cm/s", gt=0.0,
+        le=CAR_LIMITS["max_speed"],
+    )  # fmt: skip
+    max_turn_rate: float = setting(
+        4.0, "|ω| saturates here after each update", unit="rad/s", gt=0.0,
+        le=CAR_LIMITS["max_turn_rate"],
+    )  # fmt: skip
 
     @property
     def max_acceleration(self) -> float:

@@ -38,6 +38,7 @@ import numpy as np
 from simplecar_env.configfile import ConfigFile
 from simplecar_env.dynamics import CAR_LIMITS, CAR_PARAM_DIM, CarParams
 from simplecar_env.schema import FieldList
+from simplecar_env.settings import setting
 from simplecar_env.splitmix import GOLDEN, splitmix_uniform
 from simplecar_env.validate import echo, number
 
@@ -49,6 +50,7 @@ __all__ = [
     "Randomization",
     "add_noise",
     "check_noise",
+    "factor_range",
     "noise_std",
 ]
 
@@ -57,14 +59,22 @@ MIN_FACTOR, MAX_FACTOR = 0.01, 100.0  # every factor's bounds [×]
 MAX_ACTION_DELAY = 1000  # [steps]
 
 
-def _factor_range(label: str, value: Any) -> tuple[float, float]:
+def factor_range(label: str, value: Any, *, ge: float, le: float) -> tuple[float, float]:
+    """A :func:`~simplecar_env.settings.setting` kind: a pair ``[lo, hi]`` in ``[ge, le]``."""
     if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) or len(value) != 2:
         raise ValueError(f"{label} must be a pair [lo, hi] of factors, got {echo(value)}")
-    lo = number(f"{label}[0]", value[0], ge=MIN_FACTOR, le=MAX_FACTOR)
-    hi = number(f"{label}[1]", value[1], ge=MIN_FACTOR, le=MAX_FACTOR)
+    lo = number(f"{label}[0]", value[0], ge=ge, le=le)
+    hi = number(f"{label}[1]", value[1], ge=ge, le=le)
     if lo > hi:
         raise ValueError(f"{label} must have lo <= hi, got [{lo:g}, {hi:g}]")
     return lo, hi
+
+
+def _factor(help: str) -> Any:
+    return setting(
+        (1.0, 1.0), help, unit="×", kind=factor_range, ge=MIN_FACTOR, le=MAX_FACTOR,
+        note="lo <= hi",
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -74,18 +84,13 @@ class Randomization(ConfigFile):
     Each factor is in [0.01, 100]; [1, 1] (the default) keeps the nominal value.
     """
 
-    mass: tuple[float, float] = (1.0, 1.0)  # m = nominal m × factor [×]
-    inertia: tuple[float, float] = (1.0, 1.0)  # I = nominal I × factor [×]
-    max_force: tuple[float, float] = (1.0, 1.0)  # |f| limit = nominal × factor [×]
-    max_torque: tuple[float, float] = (1.0, 1.0)  # |τ| limit = nominal × factor [×]
+    mass: tuple[float, float] = _factor("m = nominal m × factor")
+    inertia: tuple[float, float] = _factor("I = nominal I × factor")
+    max_force: tuple[float, float] = _factor("|f| limit = nominal × factor")
+    max_torque: tuple[float, float] = _factor("|τ| limit = nominal × factor")
 
     _config_name = "EnvConfig.randomize"
     _key_prefix = "randomize."
-
-    def __post_init__(self) -> None:
-        for name in FACTOR_FIELDS:
-            label = f"EnvConfig.randomize.{name}"
-            object.__setattr__(self, name, _factor_range(label, getattr(self, name)))
 
     @property
     def ranges(self) -> tuple[tuple[float, float], ...]:

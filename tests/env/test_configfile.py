@@ -1,7 +1,6 @@
-"""Every config file is read strictly: duplicate keys, alias bombs, deep nesting and wrong files
-are refused at once, with one short line that names the file."""
+"""Every config file is read strictly: duplicate keys, alias bombs and wrong files are refused
+at once, with one short line that names the file."""
 
-import os
 import tracemalloc
 from pathlib import Path
 
@@ -11,7 +10,6 @@ import yaml
 from simplecar_env.config import EnvConfig
 from simplecar_env.configfile import (
     MAX_ALIAS_NODES,
-    MAX_DEPTH,
     MAX_FILE_BYTES,
     parse_yaml,
     read_yaml,
@@ -100,18 +98,27 @@ def test_a_recursive_alias_is_refused():
     [
         "[" * 10_000 + "]" * 10_000,
         "- " * 10_000 + "x\n",
-        "".join(" " * k + f"k{k}:\n" for k in range(2 * MAX_DEPTH)) + " " * 200 + "x: 1\n",
+        "{a: " * 5_000 + "1" + "}" * 5_000,
     ],
-    ids=["flow", "block-list", "block-mapping"],
+    ids=["flow-list", "block-list", "flow-mapping"],
 )
-def test_deep_nesting_is_a_clean_error(text):
+def test_nesting_deeper_than_the_parser_follows_is_one_line(text):
     assert "levels deep" in refused(text, "deep.yaml")
 
 
-def test_deep_nesting_by_aliases_is_refused():
-    half = MAX_DEPTH * 2 // 3  # each part is shallow enough; the alias stacks them
-    text = f"a: &a {'[' * half}1{']' * half}\nb: {'[' * half}*a{']' * half}\n"
-    assert "levels deep once its aliases are expanded" in refused(text)
+def test_nesting_a_config_never_needs_is_read_as_written():
+    # No depth limit of its own (0.3.0 had one, at 100): what the parser can follow is data.
+    nested = 1
+    for _ in range(150):
+        nested = [nested]
+    assert parse_yaml("[" * 150 + "1" + "]" * 150, "deep.yaml") == nested
+
+
+def test_aliases_stacked_deep_cost_nodes_and_meet_the_alias_limit():
+    chain = "a0: &a0 [1]\n" + "".join(f"a{k}: &a{k} [*a{k - 1}]\n" for k in range(1, 200))
+    assert "alias" in refused(chain)  # 200 levels stacked expand to ~20,000 nodes
+    short = "a0: &a0 [1]\n" + "".join(f"a{k}: &a{k} [*a{k - 1}]\n" for k in range(1, 20))
+    assert parse_yaml(short, "ok.yaml")["a3"] == [[[[1]]]]
 
 
 def test_a_non_utf8_file_is_a_clean_error(tmp_path):
@@ -121,13 +128,13 @@ def test_a_non_utf8_file_is_a_clean_error(tmp_path):
         EnvConfig.from_yaml(path)
 
 
-def test_a_folder_a_fifo_and_a_huge_file_are_refused(tmp_path):
-    with pytest.raises(ValueError, match="is a folder, not a file"):
+def test_a_folder_a_device_and_a_huge_file_are_refused(tmp_path):
+    # What open() and the size cap give: no special-file checks of its own since 0.4.
+    with pytest.raises(ValueError, match="cannot read env config: Is a directory"):
         read_yaml(tmp_path, "env config")
-    fifo = tmp_path / "fifo.yaml"
-    os.mkfifo(fifo)  # reading it would block forever
-    with pytest.raises(ValueError, match="fifo.yaml: env config is not a regular file"):
-        read_yaml(fifo, "env config")
+    if Path("/dev/zero").exists():  # endless: the size cap stops the read
+        with pytest.raises(ValueError, match="env config is larger than 64 KiB"):
+            read_yaml("/dev/zero", "env config")
     big = tmp_path / "big.txt"
     big.write_text(("x" * 999 + "\n") * (MAX_FILE_BYTES // 1000 + 1))
     with pytest.raises(ValueError, match=r"big\.txt: env config is larger than 64 KiB"):
