@@ -5,17 +5,18 @@
 ``SimpleCarObstacles-v0`` (reach it past disk obstacles, with range sensing), and the
 goal-conditioned ``SimpleCarGoal-v0`` and ``SimpleCarArriveGoal-v0`` (Dict observations and
 ``compute_reward``, for HER);
-``gym.make("simplecar_env:SimpleCar-v0")`` imports and registers them in one go.
+``gym.make("simplecar_env:SimpleCar-v0")`` imports and registers them in one go. A task of
+one's own registers the same way (:func:`~simplecar_env.tasks.register_task`).
 """
 
 from __future__ import annotations
 
-from gymnasium.envs.registration import register, registry
-
+from simplecar_env import env
 from simplecar_env.config import EnvConfig, resolve_config
 from simplecar_env.dynamics import CarParams, step
-from simplecar_env.env import SimpleCarEnv
-from simplecar_env.tasks import ENV_ID, GOAL_TASKS, TASK_IDS, task_of
+from simplecar_env.tasks import ENV_ID, TASK_IDS, register_task, task_of
+
+SimpleCarEnv = env.SimpleCarEnv  # generated when simplecar_env.tasks registered SimpleCar-v0
 
 __all__ = [
     "ENV_ID",
@@ -24,30 +25,12 @@ __all__ = [
     "EnvConfig",
     "SimpleCarEnv",
     "make_env",
+    "register_task",
     "resolve_config",
     "step",
     "task_of",
 ]
 __version__ = "0.3.0"
-
-# The class names of each task's env and vector env, in simplecar_env.env / .vector.
-_CLASSES = {
-    "SimpleCar-v0": "SimpleCar",
-    "SimpleCarArrive-v0": "SimpleCarArrive",
-    "SimpleCarTour-v0": "SimpleCarTour",
-    "SimpleCarObstacles-v0": "SimpleCarObstacles",
-    "SimpleCarGoal-v0": "SimpleCarGoal",
-    "SimpleCarArriveGoal-v0": "SimpleCarArriveGoal",
-}
-for _env_id in (*TASK_IDS, *GOAL_TASKS):
-    if _env_id not in registry:
-        _task = GOAL_TASKS.get(_env_id) or task_of(_env_id)
-        register(
-            id=_env_id,
-            entry_point=f"simplecar_env.env:{_CLASSES[_env_id]}Env",
-            vector_entry_point=f"simplecar_env.vector:{_CLASSES[_env_id]}VectorEnv",
-            max_episode_steps=_task.config_class().max_episode_steps,
-        )
 
 
 def make_env(  # noqa: ANN201
@@ -64,8 +47,7 @@ def make_env(  # noqa: ANN201
     """
     import gymnasium as gym
 
-    spec = GOAL_TASKS[task] if task in GOAL_TASKS else task_of(task)
-    cfg = resolve_config(config, spec.config_class, **overrides)
+    cfg = resolve_config(config, task_of(task).config_class, **overrides)
     return gym.make(
         task, render_mode=render_mode, max_episode_steps=cfg.max_episode_steps, config=cfg
     )

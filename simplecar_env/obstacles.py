@@ -23,6 +23,7 @@ from simplecar_env.dynamics import X, Y
 from simplecar_env.layouts import parse_options, sample, sample_rows, straight_line_blocked
 from simplecar_env.schema import Field, FieldList, OutputSchema
 from simplecar_env.sensing import observe_rows, obstacle_rows, pack_params, row_dim
+from simplecar_env.task import View
 from simplecar_env.validate import check, flag, integer, number
 
 __all__ = [
@@ -311,4 +312,12 @@ TASK = kernel.car_task(
     mirror=mirror,
     scene=scene,
     spec=SPEC,
+    views=(
+        View(
+            "obstacles",
+            obstacle_rows,
+            "The obstacles (M, 3): x, y, radius [cm], a copy; a radius-0 row is no obstacle.",
+            vector_doc="Every car's obstacles (N, M, 3): x, y, radius [cm], a copy.",
+        ),
+    ),
 )

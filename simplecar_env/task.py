@@ -32,9 +32,34 @@ from simplecar_env.config import EnvConfig
 from simplecar_env.dynamics import ACTION_DIM, STATE_DIM
 from simplecar_env.schema import FieldList, OutputSchema
 
-__all__ = ["GX", "GY", "Task"]
+__all__ = ["GX", "GY", "Task", "View"]
 
 GX, GY = STATE_DIM, STATE_DIM + 1  # the current target's columns in every task's car row
+
+
+@dataclass(frozen=True)
+class View:
+    """A read-only property of a task's env and vector env: a named view of the car rows.
+
+    ``of(rows)`` maps a car row ``(row_dim,)``, or the rows ``(N, row_dim)``, to the quantity;
+    the single env's property ``name`` returns ``of`` of its car's row, the vector env's
+    ``vector_name`` (default: ``name``) ``of`` all rows, each a copy.
+    """
+
+    name: str
+    of: Callable[[np.ndarray], np.ndarray]
+    doc: str
+    vector_name: str = ""
+    vector_doc: str = ""
+
+    def as_property(self, batched: bool) -> tuple[str, property]:
+        """``(name, property)`` of the single env (``batched`` False) or the vector env."""
+        of = self.of
+        if batched:
+            return self.vector_name or self.name, property(
+                lambda env: of(env._cars).copy(), doc=self.vector_doc or self.doc
+            )
+        return self.name, property(lambda env: of(env._cars[0]).copy(), doc=self.doc)
 
 
 def _no_scene(row: np.ndarray, config: Any) -> dict[str, Any]:
@@ -111,6 +136,18 @@ class Task:
     spec: str = ""
     # A goal-conditioned task: the env id of the Box task it is the goal form of.
     base_env_id: str = ""
+    # Properties its env and vector env add (a tour's waypoints, the obstacles).
+    views: tuple[View, ...] = ()
+
+    @property
+    def class_name(self) -> str:
+        """The stem of its classes' names: ``SimpleCarTour`` for ``SimpleCarTour-v0``
+        (``SimpleCarTourEnv``, ``SimpleCarTourVectorEnv``); ``ns/Name-v2`` gives ``NameV2``."""
+        stem, _, version = self.env_id.rpartition("/")[2].partition("-v")
+        name = stem + (f"V{version}" if version not in ("", "0") else "")
+        if not name.isidentifier():
+            raise ValueError(f"env id {self.env_id!r} gives no class name (got {name!r})")
+        return name
 
     def starts(
         self, rngs: Sequence[np.random.Generator], config: EnvConfig, parsed: Any

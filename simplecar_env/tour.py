@@ -31,7 +31,7 @@ from simplecar_env.starts import (
     parse_start,
     sample_car,
 )
-from simplecar_env.task import GX, GY
+from simplecar_env.task import GX, GY, View
 from simplecar_env.validate import check, integer, number
 
 __all__ = ["OUTPUTS", "SPEC", "TASK", "TourConfig", "waypoints"]
@@ -343,4 +343,13 @@ TASK = kernel.car_task(
     scene=scene,
     route=route,
     spec=SPEC,
+    views=(
+        View(
+            "goals",
+            waypoints,
+            "The tour's waypoints (K, 2) [cm], in order, a copy.",
+            "waypoints",
+            "Every car's waypoints (N, K, 2) [cm], a copy (``goals`` is the current ones).",
+        ),
+    ),
 )
