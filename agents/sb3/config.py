@@ -16,12 +16,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 from agents.options import option
 from simplecar_env.config import EnvConfig, env_reference, resolve_config
 from simplecar_env.configfile import ConfigFile
+from simplecar_env.settings import section, setting
 from simplecar_env.tasks import ENV_ID, GOAL_TASKS, TRAIN_TASK_IDS, task_of
 from simplecar_env.validate import check, choice, echo, flag, integer, number
 
@@ -41,6 +42,43 @@ MAX_ENVS = 1 << 16  # cars per vector env [cars]
 MAX_TORCH_THREADS = 256
 
 
+def _widths(label: str, value: Any, *, ge: int, le: int) -> tuple[int, ...]:
+    """A setting kind: a non-empty list of at most MAX_LAYERS ints in [ge, le]."""
+    if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple)) or not value:
+        raise ValueError(f"{label} must be a non-empty list of ints, got {echo(value)}")
+    if len(value) > MAX_LAYERS:
+        raise ValueError(f"{label} has {len(value)} layers, at most {MAX_LAYERS}")
+    return tuple(integer(f"{label}[]", width, ge=ge, le=le) for width in value)
+
+
+def _divisors(label: str, value: Any, *, gt: float) -> tuple[float, ...]:
+    """A setting kind: a non-empty list of numbers > gt."""
+    if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple)) or not value:
+        raise ValueError(f"{label} must be a list of numbers or null, got {echo(value)}")
+    return tuple(number(f"{label}[]", v, gt=gt) for v in value)
+
+
+def _ent_coef(label: str, value: Any, *, gt: float) -> float | str:
+    """A setting kind: a number > gt, or "auto" / "auto_<initial>" as SB3 reads it."""
+    if not isinstance(value, str):
+        return number(label, value, gt=gt)
+    # "auto", or "auto_<initial>" with a finite initial value > 0.
+    head, sep, initial = value.partition("_")
+    ok = head == "auto" and (not sep or "_" not in initial)
+    if ok and sep:
+        try:
+            ok = math.isfinite(float(initial)) and float(initial) > 0
+            ok = ok and initial.strip() == initial
+        except ValueError:
+            ok = False
+    if not ok:
+        raise ValueError(
+            f"{label} must be a positive number, 'auto' or 'auto_<initial>' "
+            f"(e.g. auto_0.1), got {echo(value)}"
+        )
+    return value
+
+
 @dataclass(frozen=True)
 class PolicyConfig(ConfigFile):
     """The actor-critic: separate actor and critic MLPs.
@@ -50,79 +88,51 @@ class PolicyConfig(ConfigFile):
     scale the raw observations themselves by ``obs_scale``.
     """
 
-    net_arch: tuple[int, ...] = (64, 64)  # hidden layer widths, the same for actor and critic
-    activation: str = "tanh"  # hidden activation: "tanh" or "relu"
-    log_std_init: float = 0.0  # initial log standard deviation of the Gaussian policy
-    ortho_init: bool = True  # orthogonal initialisation of the weights (SB3's default)
-    mirror: bool = True  # front/back-equivariant MirrorPolicy (needs normalize: false)
-    # Without VecNormalize the policy divides the first observation entries by these, the rest
-    # by their bounds (null: every entry by its bound).
-    obs_scale: tuple[float, ...] | None = (250.0, 250.0, 1.0, 1.0, 200.0, 4.0, 250.0, 250.0)
+    net_arch: tuple[int, ...] = setting(
+        (64, 64), "hidden layer widths, the same for actor and critic", kind=_widths,
+        ge=1, le=MAX_LAYER_WIDTH, note=f"at most {MAX_LAYERS} layers", many=True,
+    )  # fmt: skip
+    activation: str = setting("tanh", "hidden activation", choices=ACTIVATIONS)
+    log_std_init: float = setting(0.0, "initial log standard deviation of the Gaussian policy")
+    ortho_init: bool = setting(True, "orthogonal initialisation of the weights (SB3's default)")
+    mirror: bool = setting(True, "front/back-equivariant MirrorPolicy (needs normalize: false)")
+    obs_scale: tuple[float, ...] | None = setting(
+        (250.0, 250.0, 1.0, 1.0, 200.0, 4.0, 250.0, 250.0),
+        "without VecNormalize the policy divides the first observation entries by these, the "
+        "rest by their bounds (null: every entry by its bound)",
+        kind=_divisors, gt=0.0, optional=True, many=True,
+    )  # fmt: skip
 
     _config_name = "TrainConfig.policy"
-    _key_prefix = "policy."
-
-    def __post_init__(self) -> None:
-        arch = self.net_arch
-        if isinstance(arch, (str, bytes)) or not isinstance(arch, (list, tuple)) or not arch:
-            raise ValueError(f"policy.net_arch must be a non-empty list of ints, got {echo(arch)}")
-        if len(arch) > MAX_LAYERS:
-            raise ValueError(f"policy.net_arch has {len(arch)} layers, at most {MAX_LAYERS}")
-        net_arch = tuple(
-            integer("policy.net_arch[]", width, ge=1, le=MAX_LAYER_WIDTH) for width in arch
-        )
-        object.__setattr__(self, "net_arch", net_arch)
-        check(self, "activation", choice, label="policy.activation", choices=ACTIVATIONS)
-        check(self, "log_std_init", number, label="policy.log_std_init")
-        check(self, "ortho_init", flag, label="policy.ortho_init")
-        check(self, "mirror", flag, label="policy.mirror")
-        if self.obs_scale is not None:
-            scale = self.obs_scale
-            if isinstance(scale, (str, bytes)) or not isinstance(scale, (list, tuple)) or not scale:
-                raise ValueError(
-                    f"policy.obs_scale must be a list of numbers or null, got {echo(scale)}"
-                )
-            divisors = tuple(number("policy.obs_scale[]", v, gt=0.0) for v in scale)
-            object.__setattr__(self, "obs_scale", divisors)
+    _key_prefix = _field_label = "policy."
 
 
 @dataclass(frozen=True)
 class PPOConfig(ConfigFile):
     """PPO hyperparameters; all but ``lr_schedule`` are ``PPO(...)`` arguments of that name."""
 
-    learning_rate: float = 3.0e-4  # Adam step size (the initial one for a linear schedule)
-    lr_schedule: str = "linear"  # "constant", or "linear": decays to 0 at total_timesteps
-    n_steps: int = 64  # steps per env per rollout; a rollout holds n_envs · n_steps
-    batch_size: int = 512  # minibatch size; must divide n_envs · n_steps
-    n_epochs: int = 10  # passes over each rollout
-    gamma: float = 0.99  # discount factor (also VecNormalize's, for reward scaling)
-    gae_lambda: float = 0.95  # GAE bias/variance trade-off
-    clip_range: float = 0.2  # PPO ratio clipping
-    ent_coef: float = 0.0  # entropy bonus weight
-    vf_coef: float = 0.5  # value loss weight
-    max_grad_norm: float = 0.5  # gradient clipping
-    target_kl: float | None = None  # stop an update early past this KL (None: never)
+    learning_rate: float = setting(
+        3.0e-4, "Adam step size (the initial one for a linear schedule)", gt=0.0
+    )
+    lr_schedule: str = setting(
+        "linear", "constant, or linear: decays to 0 at total_timesteps", choices=LR_SCHEDULES
+    )
+    n_steps: int = setting(64, "steps per env per rollout (n_envs · n_steps a rollout)", ge=1)
+    batch_size: int = setting(512, "minibatch size; must divide n_envs · n_steps", ge=2)
+    n_epochs: int = setting(10, "passes over each rollout", ge=1)
+    gamma: float = setting(0.99, "discount factor (also VecNormalize's)", ge=0.0, le=1.0)
+    gae_lambda: float = setting(0.95, "GAE bias/variance trade-off", ge=0.0, le=1.0)
+    clip_range: float = setting(0.2, "PPO ratio clipping", gt=0.0)
+    ent_coef: float = setting(0.0, "entropy bonus weight", ge=0.0)
+    vf_coef: float = setting(0.5, "value loss weight", ge=0.0)
+    max_grad_norm: float = setting(0.5, "gradient clipping", gt=0.0)
+    target_kl: float | None = setting(
+        None, "stop an update early past this KL (null: never)", kind=number, gt=0.0,
+        optional=True,
+    )  # fmt: skip
 
     _config_name = "TrainConfig.ppo"
-    _key_prefix = "ppo."
-
-    def __post_init__(self) -> None:
-        def field_(name: str, kind: Any, **bounds: Any) -> None:
-            check(self, name, kind, label=f"ppo.{name}", **bounds)
-
-        field_("learning_rate", number, gt=0.0)
-        field_("lr_schedule", choice, choices=LR_SCHEDULES)
-        field_("n_steps", integer, ge=1)
-        field_("batch_size", integer, ge=2)
-        field_("n_epochs", integer, ge=1)
-        field_("gamma", number, ge=0.0, le=1.0)
-        field_("gae_lambda", number, ge=0.0, le=1.0)
-        field_("clip_range", number, gt=0.0)
-        field_("ent_coef", number, ge=0.0)
-        field_("vf_coef", number, ge=0.0)
-        field_("max_grad_norm", number, gt=0.0)
-        if self.target_kl is not None:
-            field_("target_kl", number, gt=0.0)
+    _key_prefix = _field_label = "ppo."
 
     def algorithm_kwargs(self) -> dict[str, Any]:
         """The ``PPO(...)`` keyword arguments, with ``learning_rate`` as its schedule."""
@@ -140,59 +150,34 @@ class SACConfig(ConfigFile):
     are TQC's (``n_critics`` is SAC's too).
     """
 
-    learning_rate: float = 1.0e-3  # Adam step size, constant
-    buffer_size: int = 200_000  # replay buffer capacity [transitions]
-    learning_starts: int = 1_000  # [timesteps] of random actions before the first update
-    batch_size: int = 256  # transitions per gradient step
-    tau: float = 0.05  # soft target update rate
-    gamma: float = 0.98  # discount factor
-    train_freq: int = 1  # [steps per car] between updates
-    gradient_steps: int = 1  # updates each time (-1: as many as steps collected)
-    ent_coef: float | str = "auto"  # entropy weight: a number, "auto" or "auto_<initial>"
-    n_critics: int = 2  # Q networks
-    n_quantiles: int = 25  # TQC: quantiles per critic
-    top_quantiles_to_drop_per_net: int = 2  # TQC: truncated quantiles per critic
+    learning_rate: float = setting(1.0e-3, "Adam step size, constant", gt=0.0)
+    buffer_size: int = setting(
+        200_000, "replay buffer capacity", unit="transitions", ge=1, le=MAX_BUFFER
+    )
+    learning_starts: int = setting(
+        1_000, "random actions before the first update", unit="timesteps", ge=0
+    )
+    batch_size: int = setting(256, "transitions per gradient step", ge=1)
+    tau: float = setting(0.05, "soft target update rate", gt=0.0, le=1.0)
+    gamma: float = setting(0.98, "discount factor", ge=0.0, le=1.0)
+    train_freq: int = setting(1, "between updates", unit="steps per car", ge=1)
+    gradient_steps: int = setting(
+        1, "updates each time (-1: as many as steps collected)", ge=1, allow=(-1,), note="or -1"
+    )
+    ent_coef: float | str = setting(
+        "auto", 'entropy weight: a number, "auto" or "auto_<initial>"', kind=_ent_coef, gt=0.0
+    )
+    n_critics: int = setting(2, "Q networks", ge=1, le=MAX_LAYERS)
+    n_quantiles: int = setting(25, "TQC: quantiles per critic", ge=1, le=MAX_LAYER_WIDTH)
+    top_quantiles_to_drop_per_net: int = setting(
+        2, "TQC: truncated quantiles per critic", ge=0, lt="n_quantiles"
+    )
 
     _config_name = "TrainConfig.sac"
-    _key_prefix = "sac."
+    _key_prefix = _field_label = "sac."
 
     def __post_init__(self) -> None:
-        def field_(name: str, kind: Any, **bounds: Any) -> None:
-            check(self, name, kind, label=f"sac.{name}", **bounds)
-
-        field_("learning_rate", number, gt=0.0)
-        field_("buffer_size", integer, ge=1, le=MAX_BUFFER)
-        field_("learning_starts", integer, ge=0)
-        field_("batch_size", integer, ge=1)
-        field_("tau", number, gt=0.0, le=1.0)
-        field_("gamma", number, ge=0.0, le=1.0)
-        field_("train_freq", integer, ge=1)
-        if self.gradient_steps != -1:
-            field_("gradient_steps", integer, ge=1)
-        ent = self.ent_coef
-        if isinstance(ent, str):
-            # As SB3 reads it: "auto", or "auto_<initial>" with a finite initial value > 0.
-            head, sep, initial = ent.partition("_")
-            ok = head == "auto" and (not sep or "_" not in initial)
-            if ok and sep:
-                try:
-                    ok = (
-                        math.isfinite(float(initial))
-                        and float(initial) > 0
-                        and initial.strip() == initial
-                    )
-                except ValueError:
-                    ok = False
-            if not ok:
-                raise ValueError(
-                    f"sac.ent_coef must be a positive number, 'auto' or 'auto_<initial>' "
-                    f"(e.g. auto_0.1), got {echo(ent)}"
-                )
-        else:
-            field_("ent_coef", number, gt=0.0)
-        field_("n_critics", integer, ge=1, le=MAX_LAYERS)
-        field_("n_quantiles", integer, ge=1, le=MAX_LAYER_WIDTH)
-        field_("top_quantiles_to_drop_per_net", integer, ge=0)
+        super().__post_init__()  # every setting, in declaration order
         if self.top_quantiles_to_drop_per_net >= self.n_quantiles:
             raise ValueError(
                 f"sac.top_quantiles_to_drop_per_net ({self.top_quantiles_to_drop_per_net}) "
@@ -213,18 +198,16 @@ class SACConfig(ConfigFile):
 class HerConfig(ConfigFile):
     """Hindsight Experience Replay: SB3's ``HerReplayBuffer`` for SAC/TQC on a goal task."""
 
-    enabled: bool = False  # relabel with HER (``--her``); needs a goal-conditioned task
-    n_sampled_goal: int = 4  # relabelled goals per real one (a fraction 4/5 of each batch)
-    goal_selection_strategy: str = "future"  # future | final | episode
+    enabled: bool = setting(False, "relabel with HER (--her); needs a goal-conditioned task")
+    n_sampled_goal: int = setting(
+        4, "relabelled goals per real one (a fraction 4/5 of each batch)", ge=1, le=64
+    )
+    goal_selection_strategy: str = setting(
+        "future", "which goals relabel a transition", choices=GOAL_SELECTION
+    )
 
     _config_name = "TrainConfig.her"
-    _key_prefix = "her."
-
-    def __post_init__(self) -> None:
-        check(self, "enabled", flag, label="her.enabled")
-        check(self, "n_sampled_goal", integer, ge=1, le=64, label="her.n_sampled_goal")
-        check(self, "goal_selection_strategy", choice, choices=GOAL_SELECTION,
-              label="her.goal_selection_strategy")  # fmt: skip
+    _key_prefix = _field_label = "her."
 
 
 @dataclass(frozen=True)
@@ -237,10 +220,10 @@ class TrainConfig(ConfigFile):
     total_timesteps: int = option(2_000_000, "env steps to train for, summed over the cars")
     n_envs: int = option(64, "cars stepped together by the native vector env")
     env: str | dict[str, Any] | None = None  # EnvConfig: YAML path, mapping, or None (defaults)
-    ppo: PPOConfig = field(default_factory=PPOConfig)  # PPO's hyperparameters (algo: ppo)
-    sac: SACConfig = field(default_factory=SACConfig)  # SAC's and TQC's (algo: sac, tqc)
-    her: HerConfig = field(default_factory=HerConfig)  # HER for sac/tqc on a goal task
-    policy: PolicyConfig = field(default_factory=PolicyConfig)  # the network
+    ppo: PPOConfig = section(PPOConfig, "stable_baselines3.PPO arguments (algo: ppo)")
+    sac: SACConfig = section(SACConfig, "SAC's and TQC's arguments (algo: sac, tqc)")
+    her: HerConfig = section(HerConfig, "HER for sac/tqc on a goal task")
+    policy: PolicyConfig = section(PolicyConfig, "the network: separate actor and critic MLPs")
     normalize: bool = False  # VecNormalize obs (stats saved beside models); false: obs_scale
     normalize_reward: bool = False  # VecNormalize also scales rewards (needs normalize)
     clip_obs: float = 10.0  # VecNormalize clips normalised observations to ±this

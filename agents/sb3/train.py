@@ -54,7 +54,7 @@ from agents.layouts import (
 from agents.options import add_options, given, parse_sets
 from agents.provenance import provenance_line
 from agents.sb3.algorithms import algorithm_class, algorithm_kwargs
-from agents.sb3.config import TrainConfig
+from agents.sb3.config import HerConfig, PolicyConfig, PPOConfig, SACConfig, TrainConfig
 from agents.sb3.model_io import save_model
 from agents.sb3.resume import check_fresh, check_same_run, load_checkpoint, plan_resume
 from agents.sb3.run import (
@@ -66,6 +66,7 @@ from agents.sb3.run import (
     run_lock,
 )
 from agents.sb3.stats_io import new_vec_normalize, save_stats
+from simplecar_env.settings import declared
 
 EVAL_SEED = 1_000_000  # evaluation episode k during training uses seed EVAL_SEED + k
 TRAIN_SEED_OFFSET = 2_000_000  # training seeds are this plus a 32-bit mix (see _seeds)
@@ -273,15 +274,16 @@ def _require_libraries(algo: str) -> None:
 # The command line.
 
 
-# The TrainConfig fields that are flags of their own; any field is also --set KEY=VALUE.
-_FLAGS = ("seed", "task", "algo", "total_timesteps", "n_envs", "progress_bar")
+# Every setting of the nested sections is a flag of its own, e.g. --ppo.learning-rate (and
+# --set KEY=VALUE sets any field); TrainConfig's own flags are its option() fields.
+_SECTIONS = {"ppo": PPOConfig, "sac": SACConfig, "her": HerConfig, "policy": PolicyConfig}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--config", type=Path, help="TrainConfig YAML (default: the built-in tuned config)"
     )
-    add_options(parser, TrainConfig, only=_FLAGS)
+    add_options(parser, TrainConfig)
     parser.add_argument(
         "--her",
         action="store_true",
@@ -311,11 +313,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="with --resume: also load checkpoints in the old pickled format, which run code "
         "when loaded (only for runs you made yourself)",
     )
+    about = {f.name: spec.help for f, spec in declared(TrainConfig)}
+    for name, cls in _SECTIONS.items():
+        group = parser.add_argument_group(f"{name}.* flags", about[name])
+        add_options(group, cls, prefix=f"{name}.")
+
+
+def _section_flags(args: argparse.Namespace) -> dict[str, Any]:
+    """The nested sections' flags given, as dotted keys (``"ppo.learning_rate"``)."""
+    updates: dict[str, Any] = {}
+    for name, cls in _SECTIONS.items():
+        updates.update(given(args, cls, prefix=f"{name}."))
+    return updates
 
 
 def _overrides(args: argparse.Namespace) -> dict[str, Any]:
     updates = parse_sets(args.overrides)
-    updates.update(given(args, TrainConfig, only=_FLAGS))
+    updates.update(given(args, TrainConfig))
+    updates.update(_section_flags(args))
     if getattr(args, "her", None):
         updates["her.enabled"] = True
     return updates
@@ -356,7 +371,7 @@ def prepare(args: argparse.Namespace) -> tuple[TrainConfig, Path, bool]:
                 ("--set", args.overrides or None),
             )
             if value is not None
-        ]
+        ] + ["--" + key.replace("_", "-") for key in _section_flags(args)]
         if clash:
             raise ValueError(f"--resume continues a run as configured; drop {', '.join(clash)}")
         run_dir = args.resume

@@ -101,3 +101,36 @@ def test_trust_pickle_is_off_by_default_and_only_a_flag(tmp_path):
     with pytest.raises(ValueError, match=r"can only be set on the command line \(--trust-pickle\)"):
         CompareConfig.from_yaml(sent)
     assert "trust_pickle" not in CompareConfig(trust_pickle=True).to_yaml()
+
+
+def test_train_flags_come_from_the_settings_nested_sections_included(tmp_path):
+    from agents.sb3.train import _overrides, prepare
+
+    parser = cli.build_parser("train")
+    argv = ["train", "--ppo.learning-rate", "1e-4", "--sac.buffer-size", "5000"]
+    argv += ["--her.n-sampled-goal", "3", "--sac.ent-coef", "auto_0.1", "--sac.ent-coef", "0.2"]
+    argv += ["--policy.net-arch", "32", "32", "--no-policy.mirror", "--seed", "3", "--her"]
+    argv += ["--set", "ppo.n_epochs=4", "--set", "sac.buffer_size=9"]  # a flag beats --set
+    assert _overrides(parser.parse_args(argv)) == {
+        "ppo.n_epochs": 4,
+        "sac.buffer_size": 5000,
+        "seed": 3,
+        "ppo.learning_rate": 1e-4,
+        "sac.ent_coef": 0.2,
+        "her.n_sampled_goal": 3,
+        "policy.net_arch": (32, 32),
+        "policy.mirror": False,
+        "her.enabled": True,
+    }
+    old = ["train", "--total-timesteps", "5", "--n-envs", "2", "--algo", "sac", "--no-progress-bar"]
+    assert _overrides(parser.parse_args(old)) == {
+        "total_timesteps": 5,
+        "n_envs": 2,
+        "algo": "sac",
+        "progress_bar": False,
+    }
+    resume = parser.parse_args(["train", "--resume", str(tmp_path), "--ppo.gamma", "0.9"])
+    with pytest.raises(
+        ValueError, match=r"--resume continues a run as configured; drop --ppo\.gamma"
+    ):
+        prepare(resume)
