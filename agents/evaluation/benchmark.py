@@ -38,7 +38,7 @@ from agents.evaluation.specs import CONTROLLER, PPO, parse_policy_spec
 from agents.options import add_options, check_seed_range, given, option, probe_folder
 from agents.policies.gains import TUNED
 from agents.provenance import versions
-from agents.suite import suite_entry
+from agents.suite import shipped_dir, suite_entry
 from simplecar_env.config import EnvConfig
 from simplecar_env.configfile import shorten
 from simplecar_env.tasks import TASK_IDS, task_of
@@ -101,7 +101,7 @@ class BenchmarkConfig:
         """The compare run of ``task``: its tuned law as the reference, then its shipped PPO
         (left out, with a note in the results, where the task has none)."""
         policies = [LAW]
-        if parse_policy_spec(PPO, task).exists():
+        if shipped_dir(PPO, task) is not None and parse_policy_spec(PPO, task).exists():
             policies.append(PPO)
         return CompareConfig(
             task=task,
@@ -165,8 +165,13 @@ def benchmark(
     probe_folder("BenchmarkConfig.out", out)
     for task, cfg in configs.items():
         if PPO not in cfg.policies:
-            model = parse_policy_spec(PPO, task).model_file
-            note = f"note: {task} has no shipped PPO model at {model}; its row is the law's alone"
+            if shipped_dir(PPO, task) is None:  # its suite entry names none
+                note = f"note: {task} has no shipped PPO model; its row is the law's alone"
+            else:
+                model = parse_policy_spec(PPO, task).model_file
+                note = (
+                    f"note: {task} has no shipped PPO model at {model}; its row is the law's alone"
+                )
             notes.append(note)
             say(note)
     for task, cfg in configs.items():

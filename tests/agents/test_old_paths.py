@@ -39,8 +39,9 @@ def test_each_old_module_is_its_new_module(old):
 def test_old_names_inside_old_packages_are_the_same_objects():
     from agents.ppo.inference import PPOPolicy as old_policy
     from agents.ppo.networks import GoalFeatures, MirrorPolicy
-    from agents.sb3 import inference, networks
     from agents.train_policy import MirrorPolicy as oldest
+
+    from agents.sb3 import inference, networks
 
     assert MirrorPolicy is oldest is networks.MirrorPolicy
     assert GoalFeatures is networks.GoalFeatures and old_policy is inference.PPOPolicy
@@ -50,6 +51,7 @@ def test_old_names_inside_old_packages_are_the_same_objects():
         critical_ratios,
         make_controller,
     )
+
     from agents.policies import analysis, law, potential
 
     assert ProportionalDampingController is law.ProportionalDampingController

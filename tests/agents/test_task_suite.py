@@ -6,11 +6,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from helpers import ship
 
-from agents.evaluate import evaluate
 from agents.bounds import least_steps
+from agents.evaluate import evaluate
 from agents.evaluation.benchmark import BenchmarkConfig, benchmark, lower_bounds
 from agents.evaluation.specs import parse_policy_spec
 from agents.policies.gains import Gains
@@ -22,7 +21,6 @@ from simplecar_env.obstacles import ObstaclesConfig
 from simplecar_env.tasks import TASK_IDS, task_of
 
 ROOT = Path(__file__).resolve().parents[2]
-NEW = TASK_IDS[1:]
 
 
 @pytest.mark.parametrize("task", TASK_IDS)
@@ -33,10 +31,10 @@ def test_every_task_ships_the_four_presets_and_its_user_copy(task):
     assert (ROOT / "configs" / packaged.name).read_text() == packaged.read_text()
 
 
-@pytest.mark.parametrize("task", NEW)
+@pytest.mark.parametrize("task", TASK_IDS)
 def test_the_tuned_law_of_each_task_reaches_its_goals(task):
     law = make_controller("tuned", task)
-    assert isinstance(law, PotentialFieldController) == (task == "SimpleCarObstacles-v0")
+    assert type(law) is law_entry(task).law
     result = evaluate(law, 200, seed=0, task=task)
     # A regression guard: measured 100 % on Arrive and Tour, 99.5 % on Obstacles (1 of 200
     # missed); 98 % allows three more misses, not a law that stopped working.
@@ -174,7 +172,6 @@ def test_the_potential_field_law_takes_its_config_in_any_form_and_its_own_preset
 
 
 def test_benchmark_checks_every_folder_first_and_notes_a_missing_model(tmp_path, monkeypatch):
-    from agents import specs
     from agents.layouts import RUN_MARKER
 
     out = tmp_path / "bench"
@@ -215,3 +212,23 @@ def test_episode_files_keep_collisions_and_layouts_and_tours_have_sane_path_rati
                    echo=None, show_table=False)  # fmt: skip
     ratio = tour.summary["policies"]["controller:tuned"]["path_ratio"]["value"]
     assert 1.0 <= ratio < 1.5  # against the route through every waypoint
+
+
+def test_a_task_without_a_suite_entry_runs_with_the_defaults(tmp_path, monkeypatch):
+    """A task registered in the env and nowhere else: the reach law on SimpleCar-v0's presets,
+    no shipped model, no lower bound; compare and the benchmark still run it."""
+    from agents import suite
+    from agents.evaluation.compare import CompareConfig, compare
+
+    task = "SimpleCarTour-v0"
+    monkeypatch.delitem(suite.SUITE, task)
+    entry = suite.suite_entry(task)
+    assert entry == suite.SuiteEntry() and entry.presets_file == "agents/data/controller.yaml"
+    assert shipped_dir("ppo", task) is None and load_presets(task=task) == load_presets()
+    assert type(make_controller("tuned", task)) is ProportionalDampingController
+    run = compare(CompareConfig(task=task, episodes=4, out=str(tmp_path / "c"), plots=False,
+                                gif=False), echo=None)  # fmt: skip
+    assert all(p.startswith("controller:") for p in run.summary["policies"])
+    data = benchmark(BenchmarkConfig(episodes=4, out=str(tmp_path / "b"), plots=False,
+                                     tasks=(task,)), echo_=None)  # fmt: skip
+    assert task not in data["lower_bounds"]

@@ -13,13 +13,20 @@ from agents.evaluate import evaluate
 from agents.sb3.config import TrainConfig
 from agents.sb3.inference import PPOPolicy
 from agents.sb3.train import EVAL_SEED, train
-from agents.suite import shipped_dir
-from simplecar_env.tasks import TASK_IDS, task_of
+from agents.suite import shipped_dir, suite_entry
+from simplecar_env.tasks import ENV_ID, TASK_IDS, task_of
 
 ROOT = Path(__file__).resolve().parents[2]
-NEW = TASK_IDS[1:]
-NAMES = {"SimpleCarArrive-v0": "arrive", "SimpleCarTour-v0": "tour",
-         "SimpleCarObstacles-v0": "obstacles"}  # fmt: skip
+# The suite's Box tasks with a PPO config of their own (agents.suite), and that config.
+TRAINED = [task for task in TASK_IDS if suite_entry(task).train_configs]
+# SimpleCar-v0's shipped model has its own tests (test_train.py); every other task's here.
+SHIPPED = [task for task in TRAINED if task != ENV_ID and shipped_dir("ppo", task)]
+
+
+def train_config(task: str) -> Path:
+    return ROOT / suite_entry(task).train_configs[0]
+
+
 TINY = {
     "total_timesteps": 1024,
     "n_envs": 8,
@@ -33,9 +40,9 @@ TINY = {
 }
 
 
-@pytest.mark.parametrize("task", NEW)
+@pytest.mark.parametrize("task", TRAINED)
 def test_each_tasks_config_names_it_and_fits_its_observation(task):
-    cfg = TrainConfig.from_yaml(ROOT / "configs" / f"ppo_{NAMES[task]}.yaml")
+    cfg = TrainConfig.from_yaml(train_config(task))
     assert cfg.task == task
     divisors = cfg.obs_divisors()
     assert len(divisors) == task_of(task).obs_dim(cfg.env_config())
@@ -46,7 +53,7 @@ def test_each_tasks_config_names_it_and_fits_its_observation(task):
         cfg.override({"policy.obs_scale": [1.0] * 30})
 
 
-@pytest.mark.parametrize("task", NEW)
+@pytest.mark.parametrize("task", TRAINED)
 def test_the_mirror_is_a_symmetry_of_each_task(task):
     """S, A map trajectories onto trajectories with the same rewards, layout and all."""
     import gymnasium as gym
@@ -56,9 +63,10 @@ def test_the_mirror_is_a_symmetry_of_each_task(task):
     obs, _ = env.reset(seed=3)
     start = env.state
     turned = start + [0.0, 0.0, np.pi, -2.0 * start[3], 0.0]
-    layout = {"SimpleCarArrive-v0": {"goal": env.goal}, "SimpleCarTour-v0": {"goals": getattr(
-        env, "goals", None)}, "SimpleCarObstacles-v0": {"goal": env.goal, "obstacles": getattr(
-        env, "obstacles", None)}}[task]  # fmt: skip
+    # the same layout, whatever the task draws: a goal, waypoints, obstacles
+    layout = {key: getattr(env, key) for key in ("goals", "obstacles") if hasattr(env, key)}
+    if "goals" not in layout:
+        layout["goal"] = env.goal
     obs_t, _ = twin.reset(options={"start": turned, **layout})
     rng = np.random.default_rng(0)
     for _ in range(80):
@@ -72,9 +80,9 @@ def test_the_mirror_is_a_symmetry_of_each_task(task):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("task", NEW)
+@pytest.mark.parametrize("task", TRAINED)
 def test_a_tiny_run_on_each_task_trains_loads_and_drives_it(task, tmp_path):
-    cfg = TrainConfig.from_yaml(ROOT / "configs" / f"ppo_{NAMES[task]}.yaml").override(TINY)
+    cfg = TrainConfig.from_yaml(train_config(task)).override(TINY)
     train(cfg, tmp_path / "run", say=lambda _: None)
     policy = PPOPolicy.load(tmp_path / "run")
     assert policy.task == task
@@ -94,7 +102,7 @@ def test_a_tiny_run_on_each_task_trains_loads_and_drives_it(task, tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("task", NEW)
+@pytest.mark.parametrize("task", SHIPPED)
 def test_the_shipped_model_of_each_task_meets_its_targets(task):
     folder = shipped_dir("ppo", task)
     if not (folder / "model.zip").is_file():
@@ -102,7 +110,7 @@ def test_the_shipped_model_of_each_task_meets_its_targets(task):
     files = {p.name for p in folder.iterdir()}
     assert {"model.zip", "config.yaml", "command.txt", "learning_curve.png"} <= files
     cfg = TrainConfig.from_yaml(folder / "config.yaml").resolved()  # keys added since: defaults
-    want = TrainConfig.from_yaml(ROOT / "configs" / f"ppo_{NAMES[task]}.yaml").resolved()
+    want = TrainConfig.from_yaml(train_config(task)).resolved()
     # Trained from the task's config as it stands (the progress bar only changes the display).
     assert dataclasses.replace(cfg, progress_bar=want.progress_bar) == want
     selected_on = set(range(EVAL_SEED, EVAL_SEED + cfg.n_eval_episodes))
