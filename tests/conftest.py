@@ -39,11 +39,11 @@ def tiny_ppo(tmp_path_factory):
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from agents.ppo.algorithms import ppo_kwargs
-    from agents.ppo.config import TrainConfig
-    from agents.ppo.model_io import save_model
-    from agents.ppo.stats_io import save_stats
-    from agents.ppo.vec_env import SimpleCarVecEnv
+    from agents.sb3.algorithms import ppo_kwargs
+    from agents.sb3.config import TrainConfig
+    from agents.sb3.model_io import save_model
+    from agents.sb3.stats_io import save_stats
+    from agents.sb3.vec_env import SimpleCarVecEnv
 
     folder = tmp_path_factory.mktemp("tiny-ppo")
     cfg = TrainConfig().override(

@@ -2,6 +2,13 @@
 
 from __future__ import annotations
 
+import base64
+import json
+import os
+import pickle
+import zipfile
+from pathlib import Path
+
 import numpy as np
 
 
@@ -62,7 +69,7 @@ def require_installed(module):
 
 
 # ---------------------------------------------------------------------------------------
-# Crafted zips and the memory they cost (tests/ppo/test_*_file_limits.py)
+# Crafted zips and the memory they cost (tests/sb3/test_*_file_limits.py)
 
 
 def zeros_deflated(size: int) -> bytes:
@@ -163,3 +170,55 @@ def ship(monkeypatch, task, folder, kind="ppo"):
 
     entry = suite.suite_entry(task)
     monkeypatch.setitem(suite.SUITE, task, replace(entry, models={**entry.models, kind: folder}))
+
+
+# ---------------------------------------------------------------------------------------
+# Tiny SB3 runs and a planted pickle payload (tests/sb3: model files, run folders)
+
+ROOT = Path(__file__).resolve().parents[1]
+PRETRAINED = ROOT / "agents" / "pretrained"
+TINY = {
+    "total_timesteps": 2048,
+    "n_envs": 8,
+    "ppo.n_steps": 64,
+    "ppo.batch_size": 256,
+    "ppo.n_epochs": 1,
+    "eval_freq": 1024,
+    "n_eval_episodes": 8,
+    "checkpoint_freq": 512,
+    "progress_bar": False,
+}
+
+
+def tiny(**changes: object):
+    """The shipped TrainConfig cut to a run of seconds (:data:`TINY`), with ``changes``."""
+    from agents.sb3.config import TrainConfig
+
+    return TrainConfig().override({**TINY, **changes})
+
+
+class Payload:
+    """Pickled, it creates ``marker`` when unpickled: proof that loading ran code."""
+
+    def __init__(self, marker: Path) -> None:
+        self.marker = str(marker)
+
+    def __reduce__(self):
+        return (os.mkdir, (self.marker,))
+
+
+def plant_payload(model: Path, marker: Path, *, keep_manifest: bool) -> None:
+    """Replace the pickled observation space in ``model``'s data with ``Payload(marker)``."""
+    from agents.sb3.model_io import MANIFEST
+
+    with zipfile.ZipFile(model) as archive:
+        entries = {name: archive.read(name) for name in archive.namelist()}
+    data = json.loads(entries["data"])
+    blob = base64.b64encode(pickle.dumps(Payload(marker))).decode()
+    data["observation_space"] = {":type:": "<class 'x'>", ":serialized:": blob}
+    entries["data"] = json.dumps(data).encode()
+    if not keep_manifest:
+        entries.pop(MANIFEST, None)
+    with zipfile.ZipFile(model, "w") as archive:
+        for name, content in entries.items():
+            archive.writestr(name, content)

@@ -15,11 +15,9 @@ import zipfile
 from pathlib import Path
 
 import pytest
-
 from helpers import ship
 
 from agents import cli
-from agents import specs as policies
 from agents.evaluation.specs import parse_policy_spec
 from agents.sb3.model_io import MANIFEST
 

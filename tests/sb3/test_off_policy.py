@@ -25,8 +25,8 @@ import simplecar_env  # noqa: F401  (registers the envs)
 from agents import cli
 from agents.evaluate import OnGoalTask, evaluate
 from agents.evaluation.specs import parse_policy_spec
-from agents.sb3.buffer_io import load_buffer, restore_buffer, save_buffer
 from agents.rl_zoo.export import rl_zoo_off_policy_hyperparams
+from agents.sb3.buffer_io import load_buffer, restore_buffer, save_buffer
 from agents.sb3.config import TrainConfig, sac_her_config
 from agents.sb3.inference import PPOPolicy
 from agents.sb3.model_io import MANIFEST, UntrustedFileError
