@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from simplecar_env.config import EnvConfig
-from simplecar_env.dynamics import OMEGA, THETA, V, X, Y
+from simplecar_env.dynamics import OMEGA, STATE_DIM, THETA, V, X, Y
 
 BACKGROUND = (244, 242, 236)
 GRID = (222, 219, 210)
@@ -122,6 +122,14 @@ class Renderer:
         x1, y1 = self.to_pixels(L, -L)
         pg.draw.rect(bg, WALL, pg.Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1), width=2)
         return bg
+
+    def draw_row(self, task: Any, row: np.ndarray, out: np.ndarray, t: float) -> np.ndarray | None:
+        """:meth:`draw` of the car of ``task`` whose row is ``row`` (state, target, task
+        columns) and whose last results are ``out`` (the task's output row), at ``t`` [s]."""
+        outputs = task.outputs
+        force, torque = out[outputs.value("force")], out[outputs.value("torque")]
+        goal = row[STATE_DIM : STATE_DIM + 2]  # every task's target columns (task.GX, GY)
+        return self.draw(row[:STATE_DIM], goal, t, force, torque, task.scene(row, self.config))
 
     def draw(
         self,

@@ -25,7 +25,7 @@ from typing import Any
 import gymnasium as gym
 from gymnasium.vector import VectorEnv
 
-from simplecar_env import arrive, env, goal, obstacles, reach, tour, vector
+from simplecar_env import arrive, env, goal, goal_envs, obstacles, reach, tour, vector
 from simplecar_env.task import Task
 from simplecar_env.validate import echo
 
@@ -65,7 +65,7 @@ def register_task(task: Task) -> Task:
     one must have registered the task first, as for any third-party env). Each lists
     ``gym.Env`` / ``VectorEnv`` among its direct bases: tools such as skrl's ``wrap_env``
     recognise an env by its class's direct bases only. A goal-conditioned task (a
-    ``dict_observation``) gets :class:`~simplecar_env.env.GoalTaskEnv`'s Dict observations and
+    ``dict_observation``) gets :class:`~simplecar_env.goal_envs.GoalTaskEnv`'s Dict observations and
     ``compute_reward``. Gymnasium truncates at the config class's ``max_episode_steps``.
     Returns ``task``; ``ValueError`` if its id or class names are taken.
     """
@@ -76,8 +76,8 @@ def register_task(task: Task) -> Task:
         if name in vars(module):
             raise ValueError(f"{module.__name__}.{name} exists already; rename task {task!r}")
     goal_conditioned = bool(task.dict_observation)
-    env_base = env.GoalTaskEnv if goal_conditioned else env.TaskEnv
-    vector_base = vector.GoalTaskVectorEnv if goal_conditioned else vector.TaskVectorEnv
+    env_base = goal_envs.GoalTaskEnv if goal_conditioned else env.TaskEnv
+    vector_base = goal_envs.GoalTaskVectorEnv if goal_conditioned else vector.TaskVectorEnv
     vector_doc = f"``num_envs`` independent {task.env_id} episodes, batched (see TaskVectorEnv)."
     env_class = _bind(env, names[0], (env_base, gym.Env), task, task.spec, batched=False)
     vector_class = _bind(vector, names[1], (vector_base, VectorEnv), task, vector_doc, batched=True)

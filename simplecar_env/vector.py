@@ -19,43 +19,18 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from simplecar_env import goal, kernel
+from simplecar_env import kernel, vector_infos
 from simplecar_env.config import MAX_EPISODE_STEPS, EnvConfigLike, resolve_config
 from simplecar_env.dynamics import ACTION_DIM, PARALLEL_MIN_CARS, STATE_DIM
 from simplecar_env.kernel import KERNEL_DTYPES
-from simplecar_env.randomize import CAR_FIELDS, Mismatch
+from simplecar_env.randomize import Mismatch
 from simplecar_env.task import GX, Task
 from simplecar_env.validate import echo, integer
 
-__all__ = ["VECTOR_ENVS", "GoalTaskVectorEnv", "TaskVectorEnv", "vector_env_class"]
+__all__ = ["VECTOR_ENVS", "TaskVectorEnv", "vector_env_class"]
 
-# Each mode by the enum, by a snake-case name and by its value ("NextStep", as sync spells it).
-_AUTORESET_MODES = {
-    key: mode for mode in AutoresetMode for key in (mode, mode.name.lower(), mode.value)
-}
-# For step(): reading a member off the enum class costs ~0.1 µs in Python 3.11, a global ~0.01.
+# Read in step(): a module global is cheaper than an attribute of the enum class.
 _NEXT_STEP, _DISABLED = AutoresetMode.NEXT_STEP, AutoresetMode.DISABLED
-
-
-def _reset_mask(mask: Any, n: int) -> np.ndarray:
-    """``options["reset_mask"]`` checked as the sync vector env checks it, with its errors.
-
-    Returns a read-only copy, the masks of the reset info: the caller's array is not aliased.
-    """
-    if not isinstance(mask, np.ndarray):
-        raise TypeError(f"`options['reset_mask']` must be a numpy array, got {type(mask)}")
-    if mask.shape != (n,):
-        raise ValueError(f"`options['reset_mask']` must have shape `({n},)`, got {mask.shape}")
-    if mask.dtype != np.bool_:
-        raise TypeError(f"`options['reset_mask']` must have `dtype=np.bool_`, got {mask.dtype}")
-    if not mask.any():
-        raise ValueError(
-            "`options['reset_mask']` must contain a boolean array with at least one True "
-            f"value, got reset_mask={echo(mask)}"
-        )
-    mask = mask.copy()
-    mask.setflags(write=False)
-    return mask
 
 
 class TaskVectorEnv(VectorEnv):
@@ -159,15 +134,7 @@ class TaskVectorEnv(VectorEnv):
         max_episode_steps = integer(
             "max_episode_steps", max_episode_steps, ge=1, le=MAX_EPISODE_STEPS
         )
-        try:
-            mode = _AUTORESET_MODES.get(autoreset_mode)  # type: ignore[call-overload]
-        except TypeError:  # unhashable: no mode, and a bad value is a ValueError here
-            mode = None
-        if mode is None:
-            raise ValueError(
-                "autoreset_mode must be 'next_step', 'same_step' or 'disabled', "
-                f"got {echo(autoreset_mode)}"
-            )
+        mode = vector_infos.autoreset_mode(autoreset_mode)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be 'rgb_array' or None, got {render_mode!r}")
         if render_cars is None:
@@ -178,11 +145,8 @@ class TaskVectorEnv(VectorEnv):
         self.max_episode_steps = max_episode_steps
         self.autoreset_mode = mode
         self.render_mode = render_mode
-        self.metadata = {
-            **self.metadata,
-            "render_fps": round(1.0 / self.config.car.dt),
-            "autoreset_mode": mode,
-        }
+        fps = round(1.0 / self.config.car.dt)
+        self.metadata = {**self.metadata, "render_fps": fps, "autoreset_mode": mode}
         self.single_observation_space, self.single_action_space = task.spaces(self.config)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
@@ -217,8 +181,8 @@ class TaskVectorEnv(VectorEnv):
         self._goal = self._cars[:, GX : GX + 2]
         self._outputs = self.task.outputs
         # The `_key` mask of a key every car has. Read-only, so that one array can serve
-        # every key of every step: a fresh mask per key (np.ones, ~0.8 µs) would cost ~9 µs
-        # a step, about what a whole step costs at N = 16 (measured).
+        # every key of every step: a fresh mask per key would cost about what a whole step
+        # costs at N = 16.
         self._everyone = np.ones(self.num_envs, dtype=bool)
         self._everyone.setflags(write=False)
         parallel = self.num_envs >= PARALLEL_MIN_CARS
@@ -248,15 +212,11 @@ class TaskVectorEnv(VectorEnv):
         seed: int | Sequence[int | None] | None = None,
         options: dict[str, Any] | None = None,
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Reset every car, or those of ``options["reset_mask"]``; as the sync vector env does.
+        """Reset every car, or those of ``options["reset_mask"]`` (see the class docstring).
 
         ``seed=s`` seeds car i with s + i; a list gives one seed per car (None: that car's
-        generator continues). ``options`` (``start`` / ``goal``) apply to every car reset,
-        as the sync vector env passes them to each sub-env; they are used for this reset
-        only, not for autoresets. ``options["reset_mask"]`` makes it a partial reset (see the
-        class docstring): only the cars where the mask is True are reset and seeded. A
-        refused reset (bad options, mask or seeds) raises and changes nothing, generators
-        included.
+        generator continues). The other ``options`` apply to every car reset, for this reset
+        only. A refused reset raises and changes nothing, generators included.
         """
         n = self.num_envs
         if seed is None:
@@ -270,7 +230,7 @@ class TaskVectorEnv(VectorEnv):
         mask = None
         if isinstance(options, Mapping) and "reset_mask" in options:
             options = dict(options)  # a copy: the caller's dict keeps its mask
-            mask = _reset_mask(options.pop("reset_mask"), n)
+            mask = vector_infos.reset_mask(options.pop("reset_mask"), n)
             if self._rngs is None:
                 raise RuntimeError(
                     f"{type(self).__name__}: a partial reset (reset_mask) needs a full reset() "
@@ -352,23 +312,12 @@ class TaskVectorEnv(VectorEnv):
             self._noisy(obs, rows, self._steps)  # the callers zeroed their counters first
 
     def _with_car(self, info: dict[str, Any], mask: np.ndarray, first: bool) -> dict[str, Any]:
-        """``info`` with the cars ``mask`` reset: their ``info["car"]``, as sync adds it.
-
-        Sync meets a reset car's ``car`` key right after its reset keys: ``first`` puts it
-        there (car 0 was reset, so its info set the order), else it comes last.
-        """
+        """``info`` with the cars ``mask`` reset: their ``info["car"]`` under ``randomize``
+        (:func:`~simplecar_env.vector_infos.with_car`)."""
         if not self._car_info:
             return info
-        cars = self._mismatch.cars
-        car: dict[str, Any] = {}
-        for j, name in enumerate(CAR_FIELDS):
-            car[name] = np.where(mask, cars[:, j], 0.0)
-            car["_" + name] = mask
-        if not first:
-            return {**info, "car": car, "_car": mask}
-        reset_keys = [k for key in self._outputs.reset for k in (key, "_" + key)]
-        head = {k: info[k] for k in reset_keys if k in info}
-        return {**head, "car": car, "_car": mask, **info}
+        cars, reset = self._mismatch.cars, self._outputs.reset
+        return vector_infos.with_car(info, cars, mask, first, reset)
 
     def _restart(self, rows: np.ndarray, obs: np.ndarray, out: np.ndarray) -> None:
         """Reset cars ``rows`` within a step: their observations, counters and results.
@@ -470,17 +419,9 @@ class TaskVectorEnv(VectorEnv):
         if not done.any():
             return obs, out[:, reward_col], terminated, truncated, info
         rows = np.flatnonzero(done)
-        # The ended episodes' last step, laid out as the sync vector env lays it out: their
-        # observations in an object array (None elsewhere), their infos with zeros elsewhere.
+        # The ended episodes' last step, laid out as the sync vector env lays it out.
         done.setflags(write=False)
-        final_cols = np.zeros((self._width, n))  # column-major: zeroing it is one memset
-        final_cols[:, rows] = out[rows].T
-        final_info, _ = outputs.batched_columns(final_cols, done, done)
-        final_obs = np.empty(n, dtype=object)
-        for i in rows.tolist():
-            final_obs[i] = obs[i].copy()
-        final = {"final_obs": final_obs, "_final_obs": done, "final_info": final_info}
-        final["_final_info"] = done
+        final, final_cols = vector_infos.final_step(outputs, out, obs, done, rows)
         self._restart(rows, obs, out)
         out[rows, reward_col] = final_cols[reward_col, rows]  # the ended step's reward is returned
         rewards = out[:, reward_col]
@@ -517,20 +458,11 @@ class TaskVectorEnv(VectorEnv):
                 Renderer(self.config, self.render_mode, fps, self.task.env_id)
                 for _ in range(self.render_cars)
             ]
-        frames = []
-        force, torque = self._outputs.value("force"), self._outputs.value("torque")
-        for i, renderer in enumerate(self._renderers):
-            frames.append(
-                renderer.draw(
-                    self._state[i],
-                    self._goal[i],
-                    float(self._steps[i]) * self.config.car.dt,
-                    self._out[i, force],
-                    self._out[i, torque],
-                    self.task.scene(self._cars[i], self.config),
-                )
-            )
-        return tuple(frames)
+        dt, cars, out = self.config.car.dt, self._cars, self._out
+        return tuple(
+            renderer.draw_row(self.task, cars[i], out[i], float(self._steps[i]) * dt)
+            for i, renderer in enumerate(self._renderers)
+        )
 
     def close_extras(self, **kwargs: Any) -> None:
         for renderer in self._renderers:
@@ -546,31 +478,6 @@ class TaskVectorEnv(VectorEnv):
     def goals(self) -> np.ndarray:
         """The current targets (N, 2) [cm], a copy: each car's goal, a tour's waypoint."""
         return self._goal.copy()
-
-
-class GoalTaskVectorEnv(goal.GoalConditioned, TaskVectorEnv):
-    """A goal-conditioned task's vector env: observations as the task's batched ``Dict``
-    (views of the step's one array; ``info["final_obs"]`` holds a dict per finished car), and
-    the ``GoalEnv`` methods, batched (:class:`~simplecar_env.goal.GoalConditioned`)."""
-
-    def reset(  # type: ignore[override]
-        self,
-        *,
-        seed: int | Sequence[int | None] | None = None,
-        options: dict[str, Any] | None = None,
-    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        obs, info = super().reset(seed=seed, options=options)
-        return self.task.as_observation(obs), info
-
-    def step(  # type: ignore[override]
-        self, actions: Any
-    ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-        obs, rewards, terminated, truncated, info = super().step(actions)
-        final = info.get("final_obs")
-        if final is not None:
-            for i in np.flatnonzero(info["_final_obs"]).tolist():
-                final[i] = self.task.as_observation(final[i])
-        return self.task.as_observation(obs), rewards, terminated, truncated, info
 
 
 # The native vector env class of each registered task, by env id (register_task fills it).
