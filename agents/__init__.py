@@ -11,7 +11,7 @@
 | `policies/`    | the control law, its gains and presets, its analysis, the potential field |
 | ground         | evaluate (Policy, the one evaluator), bounds, options, layouts, files    |
 
-Each layer imports only those below it. ``compat/`` keeps the 0.3 import paths working.
+Each layer imports only those below it. ``compat`` keeps the 0.3 import paths working.
 """
 
 from agents.compat import install

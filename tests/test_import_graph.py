@@ -71,3 +71,69 @@ def test_no_module_imports_one_that_imports_it_back():
     graph = import_graph()
     assert "agents.sb3.train" in graph and "agents.sb3.algorithms" in graph["agents.sb3.train"]
     assert circles(graph) == []
+
+
+# The floors of the house, lowest first: a module imports only from its own floor or below.
+# `python -m MODULE` hands its arguments to agents.cli.main inside `if __name__ == "__main__"`:
+# that hand-off is the entry point, not a dependency, and is not counted.
+FLOORS = [
+    ("simplecar_env",),
+    ("agents.compat",),  # the 0.3 paths: a finder that imports the new modules by name only
+    ("agents.evaluate", "agents.bounds", "agents.options", "agents.atomic", "agents.archives",
+     "agents.provenance", "agents.extras", "agents.layouts", "agents.cli"),
+    ("agents.policies",),
+    ("agents.plotting", "agents.suite"),
+    ("agents.sb3",),
+    ("agents.rl_zoo",),
+    ("agents.evaluation",),
+    ("agents.experiments",),
+    ("agents",),  # the package: it installs the finder
+]  # fmt: skip
+
+
+def floor_of(module: str) -> int:
+    best, floor = -1, -1
+    for k, names in enumerate(FLOORS):
+        for name in names:
+            if (module == name or module.startswith(name + ".")) and len(name) > best:
+                best, floor = len(name), k
+    assert floor >= 0, f"{module} stands on no floor of FLOORS"
+    return floor
+
+
+def _is_main_guard(node: ast.AST) -> bool:
+    test = getattr(node, "test", None)
+    return isinstance(node, ast.If) and "__main__" in ast.unparse(test) if test else False
+
+
+def layered_graph() -> dict[str, set[str]]:
+    """import_graph() without the imports inside ``if __name__ == "__main__"``."""
+    graph = import_graph()
+    for name in graph:
+        path = ROOT / (name.replace(".", "/") + ".py")
+        if not path.exists():
+            path = ROOT / name.replace(".", "/") / "__init__.py"
+        guarded = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if _is_main_guard(node):
+                for sub in ast.walk(node):
+                    if isinstance(sub, ast.ImportFrom) and sub.module:
+                        guarded.add(sub.module)
+        graph[name] -= guarded
+    return graph
+
+
+def test_no_module_imports_from_a_floor_above_its_own():
+    up = [
+        f"{a} -> {b}"
+        for a, targets in layered_graph().items()
+        for b in sorted(targets)
+        if floor_of(b) > floor_of(a)
+    ]
+    assert up == []
+
+
+def test_the_env_never_imports_the_agents():
+    graph = import_graph()
+    assert not [(a, b) for a in graph if a.startswith("simplecar_env") for b in graph[a]
+                if b.startswith("agents")]  # fmt: skip

@@ -32,8 +32,15 @@ def run(*args: str) -> subprocess.CompletedProcess[str]:
 @pytest.mark.parametrize("old", sorted(OLD_PATHS))
 def test_each_old_module_is_its_new_module(old):
     module = importlib.import_module(old)
-    assert module is importlib.import_module(OLD_PATHS[old])
     assert sys.modules[old] is module
+    new = OLD_PATHS[old]
+    if isinstance(new, str):
+        assert module is importlib.import_module(new)
+        return
+    for target in new:  # its names went to several modules: it holds each one's
+        real = importlib.import_module(target)
+        for name in getattr(real, "__all__", ()):
+            assert getattr(module, name) is getattr(real, name), name
 
 
 def test_old_names_inside_old_packages_are_the_same_objects():
@@ -141,5 +148,5 @@ def test_python_dash_m_of_an_old_module_runs_the_new_one(module, says):
 
 def test_python_dash_m_agents_ppo_rl_zoo_runs_rl_zoo_scripts():
     for module in ("agents.ppo.rl_zoo", "agents.rl_zoo"):
-        done = run("-m", module)  # no SCRIPT: its usage line, naming the spelling used
-        assert done.returncode == 1 and f"usage: python -m {module} SCRIPT" in done.stderr
+        done = run("-m", module)  # no SCRIPT: its usage line (the new spelling)
+        assert done.returncode == 1 and "usage: python -m agents.rl_zoo SCRIPT" in done.stderr

@@ -14,9 +14,11 @@
 :func:`install` (run by ``import agents``) puts a finder in front of :data:`sys.meta_path`
 that answers an old name with the module of its new one: the *same* module object, so a
 class unpickled by either path is one class. ``python -m OLD`` runs the new module's code as
-``__main__``. :data:`OLD_PATHS` is the whole table; an old module whose names moved to
-several new ones is a re-export module here (:mod:`agents.compat.controller`,
-:mod:`agents.compat.rl_zoo`).
+``__main__``. :data:`OLD_PATHS` is the whole table. An old module whose names moved to
+several new ones (``agents.controller``, ``agents.ppo.rl_zoo``) is answered by a module made
+here of their names, rl-zoo's ``hyperparams`` mappings merged; ``python -m`` of it runs the
+last one named. Nothing here imports the new modules until an old name is asked for, so
+this module stands on the ground floor of agents/.
 """
 
 from __future__ import annotations
@@ -31,13 +33,21 @@ from types import CodeType, ModuleType
 
 __all__ = ["OLD_PATHS", "current_path", "install"]
 
-# old module (and, for a package, everything under it) -> its module now
-OLD_PATHS = {
+# old module (and, for a package, everything under it) -> its module now, or the modules
+# its names went to
+OLD_PATHS: dict[str, str | tuple[str, ...]] = {
     "agents.ppo": "agents.sb3",
-    "agents.ppo.rl_zoo": "agents.compat.rl_zoo",  # PPO's and SAC's entries, as it served them
+    # PPO's and SAC's entries in one --conf-file module, and `python -m` of rl-zoo scripts
+    "agents.ppo.rl_zoo": ("agents.rl_zoo.ppo", "agents.rl_zoo.sac", "agents.rl_zoo"),
     "agents.ppo.rl_zoo_tqc": "agents.rl_zoo.tqc",
     "agents.train_policy": "agents.sb3.networks",  # pickles of model files saved before 0.2
-    "agents.controller": "agents.compat.controller",
+    "agents.controller": (
+        "agents.policies.gains",
+        "agents.policies.analysis",
+        "agents.policies.law",
+        "agents.policies.potential",
+        "agents.suite",
+    ),
     "agents.specs": "agents.evaluation.specs",
     "agents.compare": "agents.evaluation.compare",
     "agents.benchmark": "agents.evaluation.benchmark",
@@ -51,13 +61,30 @@ OLD_PATHS = {
 
 def current_path(name: str) -> str:
     """``name`` (a module or a dotted name in one) spelt the current way; unchanged if it is
-    not an old spelling: ``agents.ppo.networks.MirrorPolicy`` -> ``agents.sb3.networks.…``."""
+    not an old spelling: ``agents.ppo.networks.MirrorPolicy`` -> ``agents.sb3.networks.…``.
+    (An old module whose names went to several is not renamed: its module is made here.)"""
     parts = name.split(".")
     for k in range(len(parts), 0, -1):
         new = OLD_PATHS.get(".".join(parts[:k]))
-        if new is not None:
+        if isinstance(new, str):
             return ".".join([new, *parts[k:]])
+        if new is not None:
+            return name
     return name
+
+
+def _merged(name: str, targets: tuple[str, ...]) -> ModuleType:
+    """A module ``name`` holding the public names of ``targets``; ``hyperparams`` merged."""
+    module = ModuleType(name, f"{name} of 0.3: its names are now in {', '.join(targets)}")
+    hyperparams: dict[str, object] = {}
+    for target in targets:
+        real = importlib.import_module(target)
+        names = getattr(real, "__all__", [n for n in vars(real) if not n.startswith("_")])
+        vars(module).update({n: getattr(real, n) for n in names if hasattr(real, n)})
+        hyperparams.update(getattr(real, "hyperparams", {}))
+    if hyperparams:
+        module.hyperparams = hyperparams  # type: ignore[attr-defined]
+    return module
 
 
 class _OldPaths(importlib.abc.MetaPathFinder, importlib.abc.Loader):
@@ -66,6 +93,9 @@ class _OldPaths(importlib.abc.MetaPathFinder, importlib.abc.Loader):
     def find_spec(
         self, fullname: str, path: Sequence[str] | None = None, target: ModuleType | None = None
     ) -> importlib.machinery.ModuleSpec | None:
+        merged = OLD_PATHS.get(fullname)
+        if isinstance(merged, tuple):
+            return importlib.machinery.ModuleSpec(fullname, self, loader_state=merged)
         new = current_path(fullname)
         if new == fullname:
             return None
@@ -81,6 +111,8 @@ class _OldPaths(importlib.abc.MetaPathFinder, importlib.abc.Loader):
         return spec
 
     def create_module(self, spec: importlib.machinery.ModuleSpec) -> ModuleType:
+        if isinstance(spec.loader_state, tuple):
+            return _merged(spec.name, spec.loader_state)
         return importlib.import_module(spec.loader_state)  # the new module, as it is
 
     def exec_module(self, module: ModuleType) -> None:
@@ -88,7 +120,11 @@ class _OldPaths(importlib.abc.MetaPathFinder, importlib.abc.Loader):
 
     def get_code(self, fullname: str) -> CodeType | None:
         """The new module's code: what ``python -m OLD`` runs as ``__main__``."""
-        real = importlib.util.find_spec(current_path(fullname))
+        merged = OLD_PATHS.get(fullname)
+        new = merged[-1] if isinstance(merged, tuple) else current_path(fullname)
+        real = importlib.util.find_spec(new)
+        if real is not None and real.submodule_search_locations is not None:
+            real = importlib.util.find_spec(f"{new}.__main__")  # a package: its __main__
         loader = real.loader if real is not None else None
         if real is None or not isinstance(loader, importlib.abc.InspectLoader):
             raise ImportError(f"no code for {fullname}")
