@@ -312,6 +312,13 @@ TASK = kernel.car_task(
     mirror=mirror,
     scene=scene,
     spec=SPEC,
+    small_config={
+        "arena_half_size": 300.0,
+        "spawn_margin": 50.0,
+        "min_goal_distance": 150.0,
+        "num_obstacles": 4,
+        "ray_range": 150.0,
+    },
     views=(
         View(
             "obstacles",

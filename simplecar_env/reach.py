@@ -222,4 +222,5 @@ TASK = kernel.car_task(
     transition=transition,
     transition_parallel=transition_parallel,
     spec=SPEC,
+    small_config={"arena_half_size": 200.0, "spawn_margin": 50.0, "goal_radius": 30.0},
 )

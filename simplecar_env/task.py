@@ -138,6 +138,9 @@ class Task:
     base_env_id: str = ""
     # Properties its env and vector env add (a tour's waypoints, the obstacles).
     views: tuple[View, ...] = ()
+    # Config overrides under which every way an episode ends (success, failure, truncation)
+    # happens within a short run: what the per-task tests (tests/env/test_tasks.py) run.
+    small_config: Mapping[str, Any] = field(default_factory=dict)
 
     @property
     def class_name(self) -> str:

@@ -67,6 +67,8 @@ def register_task(task: Task) -> Task:
     recognise an env by its class's direct bases only. A goal-conditioned task (a
     ``dict_observation``) gets :class:`~simplecar_env.goal_envs.GoalTaskEnv`'s Dict observations and
     ``compute_reward``. Gymnasium truncates at the config class's ``max_episode_steps``.
+    :data:`TASK_IDS` and :data:`TRAIN_TASK_IDS` are rebuilt (read them off the module after
+    registering; a name imported earlier keeps the old tuple), the dicts are updated in place.
     Returns ``task``; ``ValueError`` if its id or class names are taken.
     """
     if task.env_id in ALL_TASKS:

@@ -343,6 +343,12 @@ TASK = kernel.car_task(
     scene=scene,
     route=route,
     spec=SPEC,
+    small_config={
+        "arena_half_size": 200.0,
+        "spawn_margin": 50.0,
+        "goal_radius": 40.0,
+        "num_waypoints": 3,
+    },
     views=(
         View(
             "goals",

@@ -12,8 +12,9 @@ from helpers import assert_identical
 
 import simplecar_env
 from simplecar_env.goal import ArriveGoalConfig, GoalConfig
+from simplecar_env.tasks import GOAL_TASKS
 
-GOAL_IDS = ("SimpleCarGoal-v0", "SimpleCarArriveGoal-v0")
+GOAL_IDS = tuple(GOAL_TASKS)  # every goal-conditioned task registered
 
 
 def _record(env_id, steps, seed=0, **kwargs):

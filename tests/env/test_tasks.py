@@ -8,27 +8,32 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.vector import AutoresetMode
+from gymnasium.vector import AutoresetMode, VectorEnv
 from helpers import assert_identical
 
 import simplecar_env
+import simplecar_env.env
+import simplecar_env.vector
 from simplecar_env import obstacles, tour
 from simplecar_env.arrive import ArriveConfig
 from simplecar_env.obstacles import ObstaclesConfig
-from simplecar_env.tasks import TASK_IDS, task_of
+from simplecar_env.tasks import (
+    ALL_TASKS,
+    ENV_ID,
+    GOAL_BASE,
+    GOAL_TASKS,
+    TASK_IDS,
+    TRAIN_TASK_IDS,
+    task_of,
+)
 from simplecar_env.tour import TourConfig
 
-NEW = ("SimpleCarArrive-v0", "SimpleCarTour-v0", "SimpleCarObstacles-v0")
 MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP, AutoresetMode.DISABLED)
-# Small arenas and short episodes, so that every way an episode ends happens in a short run.
-SMALL = {
-    "SimpleCarArrive-v0": {"arena_half_size": 200.0, "spawn_margin": 50.0, "goal_radius": 30.0,
-                           "stop_speed": 30.0},
-    "SimpleCarTour-v0": {"arena_half_size": 200.0, "spawn_margin": 50.0, "goal_radius": 40.0,
-                         "num_waypoints": 3},
-    "SimpleCarObstacles-v0": {"arena_half_size": 300.0, "spawn_margin": 50.0,
-                              "min_goal_distance": 150.0, "num_obstacles": 4, "ray_range": 150.0},
-}  # fmt: skip
+
+
+def small(env_id):
+    """The task's small arena and short episodes: every way an episode ends happens soon."""
+    return dict(task_of(env_id).small_config)
 
 
 def steer(obs, rng=None, mode=0):
@@ -48,21 +53,30 @@ def steer(obs, rng=None, mode=0):
     return np.clip(np.stack([f, tau], axis=1), -1.0, 1.0).astype(np.float32)
 
 
-def test_every_task_is_registered_with_its_own_classes():
-    assert TASK_IDS == ("SimpleCar-v0", *NEW)
-    for env_id in TASK_IDS:
-        env = gym.make(env_id)
-        assert type(env.unwrapped).task is task_of(env_id)
-        assert env.spec.max_episode_steps == task_of(env_id).config_class().max_episode_steps
-        vec = gym.make_vec(env_id, 2, vectorization_mode="vector_entry_point")
-        assert type(vec).task is task_of(env_id)
-        # The spec is the class docstring, with its tables.
-        doc = type(env.unwrapped).__doc__
-        for section in ("## Action space", "## Observation space", "## Rewards", "## Info"):
-            assert section in doc, (env_id, section)
+@pytest.mark.parametrize("env_id", ALL_TASKS)
+def test_every_task_is_registered_with_its_own_classes(env_id):
+    task = task_of(env_id)
+    env = gym.make(env_id)
+    cls = type(env.unwrapped)
+    assert cls.task is task and cls is getattr(simplecar_env.env, f"{task.class_name}Env")
+    assert gym.Env in cls.__bases__  # skrl recognises an env by its direct bases
+    assert env.spec.max_episode_steps == task.config_class().max_episode_steps
+    vec = gym.make_vec(env_id, 2, vectorization_mode="vector_entry_point")
+    assert type(vec).task is task and VectorEnv in type(vec).__bases__
+    assert type(vec) is getattr(simplecar_env.vector, f"{task.class_name}VectorEnv")
+    # The spec is the class docstring, with its tables.
+    assert cls.__doc__ == task.spec
+    for section in ("## Action space", "## Observation space", "## Rewards", "## Info"):
+        assert section in cls.__doc__, (env_id, section)
 
 
-@pytest.mark.parametrize("env_id", NEW)
+def test_the_tables_list_every_registered_task_once():
+    assert ENV_ID == TASK_IDS[0] == "SimpleCar-v0"
+    assert TRAIN_TASK_IDS == tuple(ALL_TASKS) == (*TASK_IDS, *GOAL_TASKS)
+    assert set(GOAL_BASE) == set(GOAL_TASKS) and set(GOAL_BASE.values()) <= set(TASK_IDS)
+
+
+@pytest.mark.parametrize("env_id", TASK_IDS)
 def test_both_checkers_are_silent(env_id, monkeypatch):
     from gymnasium.utils.env_checker import check_env
     from stable_baselines3.common.env_checker import check_env as sb3_check_env
@@ -77,9 +91,9 @@ def test_both_checkers_are_silent(env_id, monkeypatch):
         sb3_check_env(gym.make(env_id).unwrapped, warn=True)
 
 
-@pytest.mark.parametrize("env_id", NEW)
+@pytest.mark.parametrize("env_id", TASK_IDS)
 def test_bounds_hold_terms_add_up_and_every_ending_happens(env_id):
-    env = gym.make(env_id, max_episode_steps=150, **SMALL[env_id])
+    env = gym.make(env_id, max_episode_steps=150, **small(env_id))
     rng = np.random.default_rng(1)
     seen = {"success": 0, "failure": 0, "truncated": 0}
     obs, info = env.reset(seed=0)
@@ -100,7 +114,7 @@ def test_bounds_hold_terms_add_up_and_every_ending_happens(env_id):
     assert all(seen.values()), seen
 
 
-@pytest.mark.parametrize("env_id", NEW)
+@pytest.mark.parametrize("env_id", TASK_IDS)
 def test_same_seed_same_episode_and_a_pickle_carries_on(env_id):
     def run(env, seed=None, steps=80):
         out = [env.reset(seed=seed)[0]] if seed is not None else []
@@ -120,7 +134,7 @@ def test_same_seed_same_episode_and_a_pickle_carries_on(env_id):
 
 
 def _native_and_sync(env_id, n, mode, max_episode_steps):
-    kwargs = {"max_episode_steps": max_episode_steps, **SMALL[env_id]}
+    kwargs = {"max_episode_steps": max_episode_steps, **small(env_id)}
     native = gym.make_vec(
         env_id, n, vectorization_mode="vector_entry_point", autoreset_mode=mode, **kwargs
     )
@@ -131,7 +145,7 @@ def _native_and_sync(env_id, n, mode, max_episode_steps):
 
 
 @pytest.mark.parametrize("mode", MODES, ids=lambda m: m.value)
-@pytest.mark.parametrize("env_id", NEW)
+@pytest.mark.parametrize("env_id", TASK_IDS)
 def test_vector_env_is_identical_to_the_sync_vector_env(env_id, mode):
     n = 4
     native, sync = _native_and_sync(env_id, n, mode, 120)
@@ -163,7 +177,7 @@ def test_vector_env_is_identical_to_the_sync_vector_env(env_id, mode):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("env_id", NEW)
+@pytest.mark.parametrize("env_id", TASK_IDS)
 def test_vector_env_copies_pickles_and_the_parallel_kernel(env_id):
     n = 3000  # past PARALLEL_MIN_CARS: the threaded kernel
     env = gym.make_vec(env_id, n, vectorization_mode="vector_entry_point")
@@ -453,7 +467,7 @@ def test_rays_from_outside_the_arena_read_the_wall_they_cross():
     assert obs[8 + 8] == np.float32(9.0 / 300.0)  # behind: the wall at x = 500, 9 cm back
 
 
-@pytest.mark.parametrize("env_id", NEW)
+@pytest.mark.parametrize("env_id", TASK_IDS)
 def test_frames_draw_the_task_scene(env_id):
     env = gym.make(env_id, render_mode="rgb_array")
     env.reset(seed=0)
@@ -461,7 +475,8 @@ def test_frames_draw_the_task_scene(env_id):
     assert frame.shape == (512, 512, 3) and frame.dtype == np.uint8
     plain = gym.make("SimpleCar-v0", render_mode="rgb_array")
     plain.reset(seed=0)
-    if env_id == "SimpleCarArrive-v0":  # the same start and goal as SimpleCar-v0 draws, and no more
+    u = env.unwrapped
+    if not u.task.scene(u._cars[0], u.config):  # the same start and goal as SimpleCar-v0's
         assert np.array_equal(frame, plain.render())
     else:  # the waypoints or the obstacles are drawn
         assert not np.array_equal(frame, plain.render())
