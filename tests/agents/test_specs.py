@@ -3,7 +3,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agents import specs as policies
+from agents.evaluation import specs as policies
 from agents.evaluation.specs import inference_threads, parse_policy_spec
 from agents.policies.law import ProportionalDampingController
 from agents.suite import SHIPPED_MODEL_DIR, load_presets

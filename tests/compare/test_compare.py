@@ -9,12 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-
 from helpers import ship
 
 from agents import cli
-from agents import specs as policies
 from agents.evaluate import EvalResult, evaluate
+from agents.evaluation import specs as policies
 from agents.evaluation.compare import CompareConfig, compare
 from agents.evaluation.compare.cli import add_arguments, config_from_args
 from agents.evaluation.compare.config import default_policies, output_files
