@@ -30,8 +30,8 @@ from pathlib import Path
 from typing import Any
 
 from simplecar_env.configfile import shorten
-from simplecar_env.settings import INFER, Setting, declared, setting
-from simplecar_env.validate import echo
+from simplecar_env.settings import INFER, Setting, declared, flag_name, setting
+from simplecar_env.validate import echo, flag
 
 __all__ = [
     "MAX_SEED",
@@ -43,6 +43,7 @@ __all__ = [
     "given",
     "option",
     "probe_folder",
+    "pickle_option",
 ]
 
 # Episode k's seed is SEED + k, and compare stores the episode seeds as numpy int64
@@ -77,8 +78,14 @@ def option(
                    **declared_as)  # fmt: skip
 
 
-def _flag(f: Field[Any], spec: Setting, prefix: str) -> str:
-    return "--" + prefix + (spec.flag[2:] if spec.flag else f.name.replace("_", "-"))
+def pickle_option() -> Any:
+    """The ``trust_pickle`` field (``--trust-pickle``) of a command that loads PPO model files."""
+    return option(
+        False,
+        "also load PPO model files in the old pickled format, which run code when loaded: "
+        "only for files you made yourself",
+        kind=flag,
+    )
 
 
 def _base_type(hint: Any) -> tuple[Any, bool]:
@@ -145,7 +152,9 @@ def add_options(
                 kwargs["nargs"] = "+"
             elif repeatable:
                 kwargs["action"] = "append"
-        parser.add_argument(_flag(f, spec, prefix), required=required, default=None, **kwargs)
+        parser.add_argument(
+            flag_name(f.name, spec, prefix), required=required, default=None, **kwargs
+        )
 
 
 def _show_default(value: Any) -> str:

@@ -26,7 +26,8 @@ redeclares a field with a plain default (``max_episode_steps: int = 800``) keeps
 class's declaration: only the default changes.
 
 Messages name a field ``<label><name>``; the label is the class's ``_field_label`` if it sets
-one (``"ppo."``, ``""``), else ``<_config_name or class name>.``, as ``validate.check`` did.
+one (``"ppo."``, ``""``), else ``<_config_name or class name>.``, as ``validate.check`` did;
+``_field_label = "--"`` names a field by its flag (``--n-trials``, a command's own flags).
 """
 
 from __future__ import annotations
@@ -48,6 +49,7 @@ __all__ = [
     "check_settings",
     "declared",
     "field_label",
+    "flag_name",
     "limits_table",
     "section",
     "setting",
@@ -203,11 +205,23 @@ def declared(cls: type) -> tuple[tuple[Field[Any], Setting], ...]:
 @functools.cache
 def _checked(cls: type) -> tuple[tuple[str, str, Setting], ...]:
     label = field_label(cls)
-    return tuple((f.name, label + f.name, s) for f, s in declared(cls) if s.kind is not None)
+    return tuple(
+        (f.name, flag_name(f.name, s) if label == "--" else label + f.name, s)
+        for f, s in declared(cls)
+        if s.kind is not None
+    )
+
+
+def flag_name(name: str, spec: Setting, prefix: str = "") -> str:
+    """Field ``name``'s command-line flag: ``--n-trials``, its own ``--policy``, ``--ppo.gamma``."""
+    return "--" + prefix + (spec.flag[2:] if spec.flag else name.replace("_", "-"))
 
 
 def field_label(cls: type) -> str:
-    """How messages prefix ``cls``'s field names: ``"EnvConfig."``, ``"ppo."``, ``""``."""
+    """How messages prefix ``cls``'s field names: ``"EnvConfig."``, ``"ppo."``, ``""``.
+
+    ``"--"`` names each field by its flag instead (``--n-trials``), for a command whose every
+    field is one."""
     label = getattr(cls, "_field_label", None)
     if label is None:
         label = f"{getattr(cls, '_config_name', '') or cls.__name__}."

@@ -35,14 +35,15 @@ from agents.evaluate import EvalResult
 from agents.evaluation.compare.config import CompareConfig, check_out_folder
 from agents.evaluation.compare.report import json_safe
 from agents.evaluation.specs import CONTROLLER, PPO, parse_policy_spec
-from agents.options import add_options, check_seed_range, given, option, probe_folder
+from agents.options import add_options, check_seed_range, given, option, pickle_option, probe_folder
 from agents.policies.gains import TUNED
 from agents.provenance import versions
 from agents.suite import shipped_dir, suite_entry
 from simplecar_env.config import EnvConfig
 from simplecar_env.configfile import shorten
+from simplecar_env.settings import check_settings
 from simplecar_env.tasks import TASK_IDS, task_of
-from simplecar_env.validate import check, echo, flag, integer
+from simplecar_env.validate import echo, flag
 
 __all__ = ["BenchmarkConfig", "benchmark", "lower_bounds"]
 
@@ -55,23 +56,20 @@ LAW = f"{CONTROLLER}:{TUNED}"
 class BenchmarkConfig:
     """One ``simplecar benchmark`` run; every field is a flag."""
 
-    episodes: int = option(1000, "episodes per task and policy; episode k is reset(seed=SEED + k)")
-    seed: int = option(0, "the first episode's seed (PPO training evaluates on other seeds)")
+    episodes: int = option(
+        1000, "episodes per task and policy; episode k is reset(seed=SEED + k)", ge=1
+    )
+    seed: int = option(0, "the first episode's seed (PPO training evaluates on other seeds)", ge=0)
     tasks: tuple[str, ...] = option(
         (), f"a task (env id) to run, repeatable (none: all of {', '.join(TASK_IDS)})",
         flag="--task", metavar="ID",
     )  # fmt: skip
     out: str = option("results/benchmark", "output folder", metavar="DIR")
-    plots: bool = option(True, "write each task's trajectories.png and time_to_goal.png")
-    trust_pickle: bool = option(
-        False,
-        "also load PPO model files in the old pickled format, which run code when loaded: "
-        "only for files you made yourself",
-    )
+    plots: bool = option(True, "write each task's trajectories.png and time_to_goal.png", kind=flag)
+    trust_pickle: bool = pickle_option()
 
     def __post_init__(self) -> None:
-        check(self, "episodes", integer, ge=1)
-        check(self, "seed", integer, ge=0)
+        check_settings(self)  # every declared setting, in declaration order
         check_seed_range("BenchmarkConfig.seed", self.seed, self.episodes)
         if isinstance(self.tasks, str) or not isinstance(self.tasks, (list, tuple)):
             raise ValueError(f"BenchmarkConfig.tasks must be a list, got {echo(self.tasks)}")
@@ -90,8 +88,6 @@ class BenchmarkConfig:
             raise ValueError(f"BenchmarkConfig.out must be a folder path, got {echo(self.out)}")
         object.__setattr__(self, "out", os.fspath(self.out))
         check_out_folder(self.out, "BenchmarkConfig.out")
-        check(self, "plots", flag)
-        check(self, "trust_pickle", flag)
 
     @property
     def task_ids(self) -> tuple[str, ...]:

@@ -37,11 +37,13 @@ from agents.options import (
     check_seed_range,
     given,
     option,
+    pickle_option,
     probe_folder,
 )
 from simplecar_env.config import EnvConfig, env_reference, resolve_config
+from simplecar_env.settings import check_settings
 from simplecar_env.tasks import ENV_ID, TASK_IDS, task_of
-from simplecar_env.validate import check, echo, flag, integer
+from simplecar_env.validate import echo
 
 __all__ = [
     "BAND_HEIGHT",
@@ -310,23 +312,20 @@ class RecordConfig:
     side_by_side: str | None = option(
         None, "a second policy, driven on the same seeds and shown to the right", metavar="SPEC2"
     )
-    episodes: int = option(3, "episodes back to back; episode k is reset(seed=SEED + k)")
+    episodes: int = option(3, "episodes back to back; episode k is reset(seed=SEED + k)", ge=1)
     seed: int = option(
-        0, "the first episode's seed, at most 2**63 - EPISODES (0: the first episodes of compare)"
+        0,
+        "the first episode's seed, at most 2**63 - EPISODES (0: the first episodes of compare)",
+        ge=0,
     )
     out: str = option("results/run.mp4", "output file: .mp4 (H.264) or .gif", metavar="FILE")
     env: str | None = option(None, "EnvConfig YAML (default: the task's)", metavar="YAML")
-    trust_pickle: bool = option(
-        False,
-        "also load PPO model files in the old pickled format, which run code when loaded: "
-        "only for files you made yourself",
-    )
+    trust_pickle: bool = pickle_option()
     specs: tuple[PolicySpec, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         task_of(self.task)  # ValueError naming the valid ids
-        check(self, "episodes", integer, ge=1)
-        check(self, "seed", integer, ge=0)
+        check_settings(self)  # every declared setting, in declaration order
         # The same bound as compare's, so that --seed S shows compare's episodes S, S + 1…
         check_seed_range("RecordConfig.seed", self.seed, self.episodes)
         if not isinstance(self.out, (str, os.PathLike)) or not os.fspath(self.out):
@@ -336,7 +335,6 @@ class RecordConfig:
         if suffix not in VIDEO_SUFFIXES:
             raise ValueError(f"out must end in .mp4 or .gif, got {echo(self.out)}")
         check_output_path("RecordConfig.out", self.out, folder=False)
-        check(self, "trust_pickle", flag)
         cls = task_of(self.task).config_class
         object.__setattr__(self, "env", env_reference("RecordConfig.env", self.env, cls))
         specs = [parse_policy_spec(self.policy, self.task)]

@@ -47,7 +47,8 @@ from agents.suite import load_gains
 from simplecar_env.config import EnvConfig
 from simplecar_env.dynamics import THETA, CarParams
 from simplecar_env.env import SimpleCarEnv
-from simplecar_env.validate import check, echo, number
+from simplecar_env.settings import check_settings
+from simplecar_env.validate import echo, number
 
 DEFAULT_OUT = Path("results/step_response.png")
 SETTLING_BAND = 0.02  # the 2 % settling criterion
@@ -169,17 +170,19 @@ class ResponseArgs:
     """Options of ``simplecar response``; every field is a flag."""
 
     out: Path = option(DEFAULT_OUT, "PNG to write", metavar="PNG")
-    theta_d: float = option(1.0, "the fixed desired heading [rad]")
-    duration: float = option(3.0, "simulated time [s]")
+    theta_d: float = option(1.0, "the fixed desired heading", unit="rad")
+    duration: float = option(3.0, "simulated time", unit="s")
     config: Path | None = option(
         None, "a controller YAML holding the presets (default: the shipped presets)", metavar="YAML"
     )
-    dt: float = option(5e-4, "integration step of the linear panel [s]")
+    dt: float = option(5e-4, "integration step of the linear panel", unit="s", gt=0.0)
     presets: tuple[str, ...] = option(REGIMES, "presets to plot", metavar="NAME", many=True)
+
+    _field_label = ""  # messages name a field bare: "dt must be > 0"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "theta_d", _check_theta_d(self.theta_d))
-        check(self, "dt", number, gt=0.0, label="dt")
+        check_settings(self)  # every declared setting (dt), in declaration order
         _check_duration(self.duration, self.dt)
         _check_duration(self.duration, EnvConfig().car.dt)
         if not self.presets:

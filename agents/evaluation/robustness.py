@@ -48,7 +48,7 @@ from agents.evaluation.specs import (
     unique_labels,
 )
 from agents.extras import require
-from agents.options import add_options, check_seed_range, given, option, probe_folder
+from agents.options import add_options, check_seed_range, given, option, pickle_option, probe_folder
 from agents.policies.analysis import analyze, critical_ratios
 from agents.policies.gains import TUNED
 from agents.provenance import provenance_line, versions
@@ -57,7 +57,7 @@ from simplecar_env.config import EnvConfig, env_reference, resolve_config
 from simplecar_env.configfile import ConfigFile, shorten
 from simplecar_env.randomize import FACTOR_FIELDS, MAX_FACTOR, MIN_FACTOR
 from simplecar_env.tasks import ENV_ID, TASK_IDS, task_of
-from simplecar_env.validate import check, echo, flag, integer, number
+from simplecar_env.validate import echo, flag, number
 
 __all__ = ["RobustnessConfig", "parse_grid", "robustness"]
 
@@ -148,19 +148,17 @@ class RobustnessConfig(ConfigFile):
         f"{', '.join(FACTOR_FIELDS)}; repeatable, at most two",
         metavar="NAME=VALUES",
     )
-    episodes: int = option(1000, "episodes per cell and policy; episode k is reset(seed=SEED + k)")
-    seed: int = option(0, "the first episode's seed")
+    episodes: int = option(
+        1000, "episodes per cell and policy; episode k is reset(seed=SEED + k)", ge=1
+    )
+    seed: int = option(0, "the first episode's seed", ge=0)
     out: str = option("results/robustness", "output folder", metavar="DIR")
     env: str | dict[str, Any] | None = option(
         None, "the nominal EnvConfig YAML (in a YAML config: a path, a mapping or null)",
         metavar="YAML",
     )  # fmt: skip
-    plots: bool = option(True, "write a heatmap PNG per policy")
-    trust_pickle: bool = option(
-        False,
-        "also load PPO model files in the old pickled format, which run code when loaded: "
-        "only for files you made yourself",
-    )
+    plots: bool = option(True, "write a heatmap PNG per policy", kind=flag)
+    trust_pickle: bool = pickle_option()
 
     _file_kind = "robustness config"
     _cli_only = ("trust_pickle",)
@@ -187,8 +185,7 @@ class RobustnessConfig(ConfigFile):
         if twice:
             raise ValueError(f"RobustnessConfig.policies: {twice} given more than once")
         parse_grid(self.grid)
-        check(self, "episodes", integer, ge=1)
-        check(self, "seed", integer, ge=0)
+        super().__post_init__()  # every declared setting, in declaration order
         check_seed_range("RobustnessConfig.seed", self.seed, self.episodes)
         if not isinstance(self.out, (str, os.PathLike)) or not os.fspath(self.out):
             raise ValueError(f"RobustnessConfig.out must be a folder path, got {echo(self.out)}")
@@ -201,8 +198,6 @@ class RobustnessConfig(ConfigFile):
                 self.cell_config(cell)
             except ValueError as exc:
                 raise ValueError(f"RobustnessConfig.grid: {exc}") from None
-        check(self, "plots", flag)
-        check(self, "trust_pickle", flag)
 
     def env_config(self) -> EnvConfig:
         """The nominal env config, the one every cell changes the car of."""

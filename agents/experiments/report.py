@@ -45,7 +45,6 @@ from agents.experiments.estimators import (
 from agents.experiments.storage import default_storage, open_storage, storage_label
 from agents.options import add_options, check_output_path, given, option
 from simplecar_env.configfile import ConfigFile
-from simplecar_env.validate import check, integer
 
 __all__ = ["ReportConfig", "estimates", "report", "run_table"]
 
@@ -66,10 +65,11 @@ class ReportConfig(ConfigFile):
         "order; none: runs/studies/<study>.journal", flag="--storage", metavar="URL",
     )  # fmt: skip
     out: str = option("results/report", "output folder", metavar="DIR")
-    reps: int = option(2000, "bootstrap resamples per interval")
-    seed: int = option(0, "the bootstrap's RNG seed: same runs, same intervals")
+    reps: int = option(2000, "bootstrap resamples per interval", ge=10, le=1_000_000)
+    seed: int = option(0, "the bootstrap's RNG seed: same runs, same intervals", ge=0, le=2**32 - 1)
 
     _file_kind = "report config"
+    _field_label = "--"  # messages name a field by its flag
 
     def __post_init__(self) -> None:
         for name in ("studies", "storages"):
@@ -90,8 +90,7 @@ class ReportConfig(ConfigFile):
         twice = sorted({s for s, u in pairs if pairs.count((s, u)) > 1})
         if twice:
             raise ValueError(f"--study: {twice} given more than once")
-        check(self, "reps", integer, ge=10, le=1_000_000, label="--reps")
-        check(self, "seed", integer, ge=0, le=2**32 - 1, label="--seed")
+        super().__post_init__()  # every declared setting (--reps, --seed), in declaration order
         check_output_path("--out", self.out, folder=True)
 
     @property

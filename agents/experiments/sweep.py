@@ -38,20 +38,20 @@ from typing import Any
 
 from agents.experiments.storage import (
     DEFAULT_ROOT,
-    GRACE_PERIOD,
-    HEARTBEAT_INTERVAL,
     check_heartbeat,
     claim_identity,
     default_storage,
     drain,
     failed_as_stale,
+    grace_option,
+    heartbeat_option,
     open_storage,
     storage_label,
 )
 from agents.options import add_options, given, option, parse_sets
 from simplecar_env.configfile import ConfigFile
 from simplecar_env.tasks import TASK_IDS, task_of
-from simplecar_env.validate import check, echo, integer
+from simplecar_env.validate import echo
 
 __all__ = ["SweepConfig", "parse_seeds", "run_cells", "sweep", "unfinished"]
 
@@ -107,18 +107,19 @@ class SweepConfig(ConfigFile):
     seeds: str = option("0-4", "training seeds: 0-9, 0,3,7 or 0-4,10")
     storage: str | None = option(None, "an RDB URL or a journal file (default: "
                                  "runs/studies/<study>.journal)", metavar="URL")  # fmt: skip
-    episodes: int = option(1000, "test episodes per run (seeds 0 … episodes − 1)")
+    episodes: int = option(1000, "test episodes per run (seeds 0 … episodes − 1)", ge=1, le=100_000)
     overrides: tuple[str, ...] = option(
         (), "a setting of every run, KEY=VALUE as simplecar train's --set, repeatable",
         flag="--set", metavar="KEY=VALUE",
     )  # fmt: skip
     root: str = option(str(DEFAULT_ROOT), "the folder of the studies' run folders",
                        metavar="DIR")  # fmt: skip
-    heartbeat_interval: int = option(HEARTBEAT_INTERVAL, "[s] between a run's heartbeats")
-    grace_period: int = option(GRACE_PERIOD, "[s] without a heartbeat before a run is dead")
+    heartbeat_interval: int = heartbeat_option("run")
+    grace_period: int = grace_option("run")
     fixed: dict[str, Any] = field(default_factory=dict)
 
     _file_kind = "sweep config"
+    _field_label = "--"  # messages name a field by its flag
 
     def __post_init__(self) -> None:
         from agents.experiments.tune import _NAME
@@ -135,7 +136,7 @@ class SweepConfig(ConfigFile):
             raise ValueError("--task: a task is given twice")
         object.__setattr__(self, "tasks", tasks)
         parse_seeds(self.seeds)
-        check(self, "episodes", integer, ge=1, le=100_000, label="--episodes")
+        super().__post_init__()  # --episodes, the heartbeat's two, in declaration order
         check_heartbeat(self)
         fixed = {**self.fixed, **parse_sets(self.overrides)}
         for key in ("seed", "task"):

@@ -61,19 +61,19 @@ import numpy as np
 from agents.atomic import write_text
 from agents.experiments.storage import (
     DEFAULT_ROOT,
-    GRACE_PERIOD,
-    HEARTBEAT_INTERVAL,
     check_heartbeat,
     claim_identity,
     default_storage,
     drain,
+    grace_option,
+    heartbeat_option,
     open_storage,
     storage_label,
 )
 from agents.options import add_options, given, option, parse_sets
 from simplecar_env.configfile import ConfigFile
 from simplecar_env.tasks import ENV_ID, TASK_IDS, task_of
-from simplecar_env.validate import check, choice, echo, integer
+from simplecar_env.validate import echo, integer
 
 __all__ = ["TUNE_SEED", "TuneConfig", "penalised_time", "tune"]
 
@@ -96,7 +96,7 @@ def penalised_time(success: np.ndarray, time_s: np.ndarray, limit_s: float) -> f
 class TuneConfig(ConfigFile):
     """One ``simplecar tune`` worker. Every field is a flag."""
 
-    policy: str = option(help="what to tune: controller (the law's gains) or ppo")
+    policy: str = option(help="what to tune: controller (the law's gains) or ppo", choices=POLICIES)
     study: str = option(help="the study's name; workers with the same name and storage share it")
     task: str = option(ENV_ID, f"the env id: {', '.join(TASK_IDS)}")
     storage: str | None = option(
@@ -105,10 +105,15 @@ class TuneConfig(ConfigFile):
         "runs/studies/<study>.journal)",
         metavar="URL",
     )
-    n_trials: int = option(20, "finished trials the study should hold, over all its workers")
+    n_trials: int = option(20, "finished trials the study should hold, over all its workers", ge=1)
     timeout: float | None = option(None, "stop starting trials after this many seconds")
-    episodes: int = option(200, "episodes per evaluation (the objective's and PPO's reports)")
-    seed: int | None = option(None, "the TPE sampler's seed (leave unset with several workers)")
+    episodes: int = option(
+        200, "episodes per evaluation (the objective's and PPO's reports)", ge=REPORTS, le=100_000
+    )
+    seed: int | None = option(
+        None, "the TPE sampler's seed (leave unset with several workers)", kind=integer, ge=0,
+        le=2**32 - 1, optional=True,
+    )  # fmt: skip
     config: str | None = option(None, "PPO: the base TrainConfig YAML (default: the built-in)",
                                 metavar="YAML")  # fmt: skip
     overrides: tuple[str, ...] = option(
@@ -120,14 +125,15 @@ class TuneConfig(ConfigFile):
     )
     root: str = option(str(DEFAULT_ROOT), "the folder of the studies' run folders and results",
                        metavar="DIR")  # fmt: skip
-    heartbeat_interval: int = option(HEARTBEAT_INTERVAL, "[s] between a trial's heartbeats")
-    grace_period: int = option(GRACE_PERIOD, "[s] without a heartbeat before a trial is dead")
+    heartbeat_interval: int = heartbeat_option("trial")
+    grace_period: int = grace_option("trial")
     fixed: dict[str, Any] = field(default_factory=dict)  # the parsed --set values
 
     _file_kind = "tune config"
+    _field_label = "--"  # messages name a field by its flag
 
     def __post_init__(self) -> None:
-        check(self, "policy", choice, choices=POLICIES, label="--policy")
+        super().__post_init__()  # every declared setting (--policy, --n-trials, …) in order
         if not isinstance(self.study, str) or not _NAME.fullmatch(self.study):
             raise ValueError(
                 f"--study must be a name of letters, digits, '_', '.', '-' (at most 100), "
@@ -136,14 +142,10 @@ class TuneConfig(ConfigFile):
         task_of(self.task)
         if self.task not in TASK_IDS:
             raise ValueError(f"--task: tune takes the Box suite ({', '.join(TASK_IDS)})")
-        check(self, "n_trials", integer, ge=1, label="--n-trials")
         if self.timeout is not None and not (
             isinstance(self.timeout, (int, float)) and self.timeout > 0
         ):
             raise ValueError(f"--timeout must be a positive number of seconds, got {self.timeout}")
-        check(self, "episodes", integer, ge=REPORTS, le=100_000, label="--episodes")
-        if self.seed is not None:
-            check(self, "seed", integer, ge=0, le=2**32 - 1, label="--seed")
         check_heartbeat(self)
         fixed = {**self.fixed, **parse_sets(self.overrides)}
         object.__setattr__(self, "fixed", fixed)

@@ -11,11 +11,12 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from importlib import resources
 
 from simplecar_env.configfile import ConfigFile, parse_yaml, read_yaml
-from simplecar_env.validate import check, echo, number
+from simplecar_env.settings import setting
+from simplecar_env.validate import echo, number
 
 __all__ = [
     "CRITICALLY_DAMPED",
@@ -46,23 +47,18 @@ REGIMES = (CRITICALLY_DAMPED, UNDERDAMPED, OSCILLATING)  # the note's three sket
 class Gains(ConfigFile):
     """Gains of the law, per unit mass and inertia (the law multiplies by m and I).
 
-    ``k_v1`` > 0 and ``k_p`` > 0, ``k_v2`` >= 0, all finite; bad values raise ``ValueError``
-    naming the field.
+    ``k_v1`` > 0 and ``k_p`` > 0, ``k_v2`` >= 0 (the note's pure oscillation; the other two
+    must act), all finite; bad values raise ``ValueError`` naming the field.
     """
 
-    k_v1: float  # speed-loop gain; the speed loop's time constant is 1/k_v1 [1/s]
-    k_p: float  # heading stiffness; ω_n = √k_p [1/s²]
-    k_v2: float  # heading drag; ζ = k_v2 / (2√k_p) [1/s]
+    k_v1: float = setting(
+        help="speed-loop gain; the speed loop's time constant is 1/k_v1", unit="1/s",
+        kind=number, gt=0.0,
+    )  # fmt: skip
+    k_p: float = setting(help="heading stiffness; ω_n = √k_p", unit="1/s²", kind=number, gt=0.0)
+    k_v2: float = setting(help="heading drag; ζ = k_v2 / (2√k_p)", unit="1/s", kind=number, ge=0.0)
 
     _required_keys = True
-
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            # k_v2 = 0 is the note's pure oscillation; the other two must act.
-            if f.name == "k_v2":
-                check(self, f.name, number, ge=0.0)
-            else:
-                check(self, f.name, number, gt=0.0)
 
     @classmethod
     def from_damping_ratio(cls, k_v1: float, k_p: float, zeta: float) -> Gains:

@@ -13,7 +13,7 @@ from simplecar_env.config import EnvConfigLike, resolve_config
 from simplecar_env.configfile import ConfigFile
 from simplecar_env.obstacles import ObstaclesConfig
 from simplecar_env.reach import OBS_DIM, OBS_GOAL_DX, OBS_GOAL_DY
-from simplecar_env.validate import check, number
+from simplecar_env.settings import setting
 
 __all__ = ["Avoidance", "PotentialFieldController"]
 
@@ -29,14 +29,9 @@ class Avoidance(ConfigFile):
     reading within ±45° of the heading. Defaults: tuned on training seeds 10000..10999.
     """
 
-    repulsion: float = 1.5  # weight of the field against the unit pull to the goal, >= 0
-    influence: float = 60.0  # readings farther than this do not push, > 0 [cm]
-    brake: float = 1.0  # speed allowed per cm of clearance ahead, > 0 [1/s]
-
-    def __post_init__(self) -> None:
-        check(self, "repulsion", number, ge=0.0)
-        check(self, "influence", number, gt=0.0)
-        check(self, "brake", number, gt=0.0)
+    repulsion: float = setting(1.5, "weight of the field against the unit pull to the goal", ge=0.0)
+    influence: float = setting(60.0, "readings farther than this do not push", unit="cm", gt=0.0)
+    brake: float = setting(1.0, "speed allowed per cm of clearance ahead", unit="1/s", gt=0.0)
 
 
 class PotentialFieldController(ProportionalDampingController):

@@ -24,13 +24,13 @@ from agents.layouts import (  # a results folder's names: the layout module owns
     TRAJECTORIES_PNG,
     is_run_folder,
 )
-from agents.options import check_output_path, check_seed_range, option
+from agents.options import check_output_path, check_seed_range, option, pickle_option
 from agents.policies.gains import DEFAULT_PRESET, TUNED
 from agents.suite import load_presets, shipped_dir
 from simplecar_env.config import EnvConfig, env_reference, resolve_config
 from simplecar_env.configfile import ConfigFile, shorten
 from simplecar_env.tasks import ENV_ID, TRAIN_TASK_IDS, task_of
-from simplecar_env.validate import check, echo, flag, integer
+from simplecar_env.validate import echo, flag
 
 __all__ = [
     "DEFAULT_BASELINE",
@@ -74,11 +74,12 @@ class CompareConfig(ConfigFile):
     """One ``simplecar compare`` run. Loaded from YAML; flags override fields."""
 
     task: str = option(ENV_ID, f"the env id to compare on: {', '.join(TRAIN_TASK_IDS)}")
-    episodes: int = option(1000, "episodes per policy; episode k is reset(seed=SEED + k)")
+    episodes: int = option(1000, "episodes per policy; episode k is reset(seed=SEED + k)", ge=1)
     seed: int = option(
         0,
         "the first episode's seed, at most 2**63 - EPISODES (PPO training evaluates on other "
         "seeds)",
+        ge=0,
     )
     policies: tuple[str, ...] = option(
         (),
@@ -96,27 +97,26 @@ class CompareConfig(ConfigFile):
     env: str | dict[str, Any] | None = option(
         None, "EnvConfig YAML (in a YAML config: a path, a mapping or null)", metavar="YAML"
     )
-    plots: bool = option(True, "write trajectories.png and time_to_goal.png")
-    gif: bool = option(True, "write compare.gif")
-    trajectory_panels: int = option(9, "start/goal pairs in trajectories.png (1-9)")
-    gif_episodes: int = option(2, "episodes in compare.gif (1-9), taken from those pairs")
-    bootstrap_resamples: int = option(stats.BOOTSTRAP_RESAMPLES, "resamples per bootstrap interval")
+    plots: bool = option(True, "write trajectories.png and time_to_goal.png", kind=flag)
+    gif: bool = option(True, "write compare.gif", kind=flag)
+    trajectory_panels: int = option(9, "start/goal pairs in trajectories.png", ge=1, le=MAX_PANELS)
+    gif_episodes: int = option(
+        2, "episodes in compare.gif, taken from those pairs", ge=1, le=MAX_PANELS
+    )
+    bootstrap_resamples: int = option(
+        stats.BOOTSTRAP_RESAMPLES, "resamples per bootstrap interval", ge=1
+    )
     bootstrap_seed: int = option(
-        stats.BOOTSTRAP_SEED, "the bootstrap's RNG seed: same data, same intervals"
+        stats.BOOTSTRAP_SEED, "the bootstrap's RNG seed: same data, same intervals", ge=0
     )
-    trust_pickle: bool = option(
-        False,
-        "also load PPO model files in the old pickled format, which run code when loaded: "
-        "only for files you made yourself",
-    )
+    trust_pickle: bool = pickle_option()
 
     _file_kind = "compare config"
     _cli_only = ("trust_pickle",)
 
     def __post_init__(self) -> None:
         task_of(self.task)  # ValueError naming the valid ids
-        check(self, "episodes", integer, ge=1)
-        check(self, "seed", integer, ge=0)
+        super().__post_init__()  # every declared setting, in declaration order
         check_seed_range("CompareConfig.seed", self.seed, self.episodes)
         if isinstance(self.policies, str) or not isinstance(self.policies, (list, tuple)):
             raise ValueError(f"CompareConfig.policies must be a list, got {echo(self.policies)}")
@@ -144,13 +144,6 @@ class CompareConfig(ConfigFile):
             "env",
             env_reference("CompareConfig.env", self.env, task_of(self.task).config_class),
         )
-        check(self, "plots", flag)
-        check(self, "gif", flag)
-        check(self, "trajectory_panels", integer, ge=1, le=MAX_PANELS)
-        check(self, "gif_episodes", integer, ge=1, le=MAX_PANELS)
-        check(self, "bootstrap_resamples", integer, ge=1)
-        check(self, "bootstrap_seed", integer, ge=0)
-        check(self, "trust_pickle", flag)
 
     # -- derived ----------------------------------------------------------------------------
     def env_config(self) -> EnvConfig:
