@@ -89,10 +89,11 @@ def _transition_row(cars, act, p, obs, out, i):
     arena = p[kernel.T_ARENA]
     success = d <= p[kernel.T_GOAL_RADIUS] and abs(v) <= p[T_STOP_SPEED]
     out_of_bounds = (not success) and (abs(x) > arena or abs(y) > arena)
+    # Like progress, potential-based (Φ = −w·d − w_s·h): the optimal policies stay as they are.
+    stop = p[T_STOP_W] * (h_prev - _slowness(v, d, p))
     k = i * OUT_DIM
     kernel.base_terms(out, k, COLUMNS, d_prev, d, a_f, a_t, success, out_of_bounds, p)
-    # Like progress, potential-based (Φ = −w·d − w_s·h): the optimal policies stay as they are.
-    out[k + O_STOP] = p[T_STOP_W] * (h_prev - _slowness(v, d, p))
+    out[k + O_STOP] = stop
     kernel.finish_row(out, k, FINISH, d, force, torque, success, out_of_bounds)
 
 
@@ -100,25 +101,19 @@ def _transition_row(cars, act, p, obs, out, i):
 @numba.njit(cache=True)
 def transition(cars, action, p, obs, out):
     """Step every car (see :class:`~simplecar_env.task.Task`); -1 or the first bad car."""
-    act = action.ravel()
-    bad = kernel.first_non_finite(act)
-    if bad >= 0:
-        return bad
-    for i in range(cars.shape[0]):
+    act, bad, n = kernel.checked(action, cars)
+    for i in range(n):
         _transition_row(cars, act, p[i], obs, out, i)
-    return -1
+    return bad
 
 
 @numba.njit(cache=True, parallel=True)
 def transition_parallel(cars, action, p, obs, out):
     """:func:`transition` over threads; the same results, bit for bit."""
-    act = action.ravel()
-    bad = kernel.first_non_finite(act)
-    if bad >= 0:
-        return bad
-    for i in numba.prange(cars.shape[0]):
+    act, bad, n = kernel.checked(action, cars)
+    for i in numba.prange(n):
         _transition_row(cars, act, p[i], obs, out, i)
-    return -1
+    return bad
 
 
 SPEC = r"""Drive the simple car to a goal point and stop there: SimpleCarArrive-v0.
@@ -175,12 +170,11 @@ SPEC = r"""Drive the simple car to a goal point and stop there: SimpleCarArrive-
     """
 
 TASK = kernel.car_task(
-    env_id="SimpleCarArrive-v0",
-    config_class=ArriveConfig,
-    outputs=OUTPUTS,
-    pack_params=pack_params,
-    transition=transition,
-    transition_parallel=transition_parallel,
+    "SimpleCarArrive-v0",
+    ArriveConfig,
+    OUTPUTS,
+    pack_params,
+    (transition, transition_parallel),
     spec=SPEC,
     small_config={
         "arena_half_size": 200.0,

@@ -264,31 +264,23 @@ def _transition_row(cars, act, p, obs, out, obs_dim, size, i):
 @numba.njit(cache=True)
 def transition(cars, action, p, obs, out):
     """Step every car (see :class:`~simplecar_env.task.Task`); -1 or the first bad car."""
-    act = action.ravel()
-    bad = kernel.first_non_finite(act)
-    if bad >= 0:
-        return bad
-    n = cars.shape[0]
-    obs_dim = obs.shape[0] // n
+    act, bad, n = kernel.checked(action, cars)
+    obs_dim = obs.shape[0] // cars.shape[0]
     size = (obs_dim - kernel.OBS_DIM) // 2
     for i in range(n):
         _transition_row(cars, act, p[i], obs, out, obs_dim, size, i)
-    return -1
+    return bad
 
 
 @numba.njit(cache=True, parallel=True)
 def transition_parallel(cars, action, p, obs, out):
     """:func:`transition` over threads; the same results, bit for bit."""
-    act = action.ravel()
-    bad = kernel.first_non_finite(act)
-    if bad >= 0:
-        return bad
-    n = cars.shape[0]
-    obs_dim = obs.shape[0] // n
+    act, bad, n = kernel.checked(action, cars)
+    obs_dim = obs.shape[0] // cars.shape[0]
     size = (obs_dim - kernel.OBS_DIM) // 2
     for i in numba.prange(n):
         _transition_row(cars, act, p[i], obs, out, obs_dim, size, i)
-    return -1
+    return bad
 
 
 @numba.njit(cache=True)
@@ -409,14 +401,13 @@ def _task(env_id: str, config_class: type[GoalConfig], size: int, base: str, spe
     observation = FieldList((*kernel.OBSERVATION, *_fields(size)))
     keys = (("observation", kernel.OBS_DIM), ("achieved_goal", size), ("desired_goal", size))
     return kernel.car_task(
-        env_id=env_id,
-        config_class=config_class,
-        outputs=OUTPUTS,
+        env_id,
+        config_class,
+        OUTPUTS,
+        _pack,
+        (transition, transition_parallel),
         observation=lambda config: observation,
         observation_bounds=_bounds(size),
-        pack_params=_pack,
-        transition=transition,
-        transition_parallel=transition_parallel,
         observe_rows=observe_rows,
         dict_observation=keys,
         spec=spec,

@@ -65,6 +65,7 @@ __all__ = [
     "base_columns",
     "base_terms",
     "car_task",
+    "checked",
     "distance_reset",
     "finish_row",
     "first_non_finite",
@@ -331,6 +332,16 @@ def first_non_finite(act):
 
 
 @numba.njit(cache=True, inline="always")
+def checked(action, cars):
+    """A driver's start: ``(act, bad, n)``, the actions flat, :func:`first_non_finite`'s
+    verdict and how many cars to step: all of them, or none if an action is not finite (the
+    driver then returns ``bad`` having changed nothing)."""
+    act = action.ravel()
+    bad = first_non_finite(act)
+    return act, bad, cars.shape[0] if bad < 0 else 0
+
+
+@numba.njit(cache=True, inline="always")
 def base_terms(out, j, columns, d_prev, d, a_f, a_t, success, out_of_bounds, p):
     """The five shared reward terms into ``out[j + columns[k]]`` (:func:`base_columns`' order).
 
@@ -366,12 +377,19 @@ def finish_row(out, j, columns, d, force, torque, success, out_of_bounds):
     out[j + columns[5]] = 1.0 if out_of_bounds else 0.0
 
 
-def car_task(**fields: Any) -> Task:
-    """A :class:`~simplecar_env.task.Task` with SimpleCar-v0's defaults for what ``fields``
-    leave out: the (N, 7) car row, the base observation and its bounds, the base observation
-    kernel, the reset options ``start``/``goal`` and their starts, the reset info's
-    ``distance`` (column ``outputs.value("distance")``) and the base mirror."""
-    outputs: OutputSchema = fields["outputs"]
+def car_task(
+    env_id: str,
+    config_class: type[EnvConfig],
+    outputs: OutputSchema,
+    pack_params: Callable[[Any], np.ndarray],
+    drivers: tuple[Any, Any],
+    **fields: Any,
+) -> Task:
+    """A :class:`~simplecar_env.task.Task` of ``env_id``: its config class, outputs, parameter
+    row and ``drivers`` (``transition``, ``transition_parallel``), with SimpleCar-v0's defaults
+    for what ``fields`` leave out: the (N, 7) car row, the base observation and its bounds, the
+    base observation kernel, the reset options ``start``/``goal`` and their starts, the reset
+    info's ``distance`` (column ``outputs.value("distance")``) and the base mirror."""
     defaults: dict[str, Any] = {
         "observation": lambda config: OBSERVATION,
         "observation_bounds": observation_bounds,
@@ -382,4 +400,13 @@ def car_task(**fields: Any) -> Task:
         "reset_outputs": distance_reset(outputs.value("distance")),
         "mirror": base_mirror,
     }
-    return Task(**{**defaults, **fields})
+    transition, transition_parallel = drivers
+    return Task(
+        env_id=env_id,
+        config_class=config_class,
+        outputs=outputs,
+        pack_params=pack_params,
+        transition=transition,
+        transition_parallel=transition_parallel,
+        **{**defaults, **fields},
+    )

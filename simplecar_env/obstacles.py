@@ -159,16 +159,12 @@ def _transition_row(cars, act, p, obs, out, obs_dim, buffers, i):
 @numba.njit(cache=True, error_model="numpy")
 def transition(cars, action, p, obs, out):
     """Step every car (see :class:`~simplecar_env.task.Task`); -1 or the first bad car."""
-    act = action.ravel()
-    bad = kernel.first_non_finite(act)
-    if bad >= 0:
-        return bad
-    n = cars.shape[0]
-    obs_dim = obs.shape[0] // n
+    act, bad, n = kernel.checked(action, cars)
+    obs_dim = obs.shape[0] // cars.shape[0]
     buffers = sensing.scratch(p[0])
     for i in range(n):
         _transition_row(cars, act, p[i], obs, out, obs_dim, buffers, i)
-    return -1
+    return bad
 
 
 _CHUNK = 256  # cars per scratch buffer in the threaded kernel
@@ -177,12 +173,8 @@ _CHUNK = 256  # cars per scratch buffer in the threaded kernel
 @numba.njit(cache=True, parallel=True, error_model="numpy")
 def transition_parallel(cars, action, p, obs, out):
     """:func:`transition` over threads, in chunks of cars; the same results, bit for bit."""
-    act = action.ravel()
-    bad = kernel.first_non_finite(act)
-    if bad >= 0:
-        return bad
-    n = cars.shape[0]
-    obs_dim = obs.shape[0] // n
+    act, bad, n = kernel.checked(action, cars)
+    obs_dim = obs.shape[0] // cars.shape[0]
     for chunk in numba.prange((n + _CHUNK - 1) // _CHUNK):
         buffers = sensing.scratch(p[0])
         for i in range(chunk * _CHUNK, min(n, (chunk + 1) * _CHUNK)):
@@ -296,15 +288,14 @@ SPEC = r"""Drive the simple car to a goal past disk obstacles, sensing them: Sim
     """
 
 TASK = kernel.car_task(
-    env_id="SimpleCarObstacles-v0",
-    config_class=ObstaclesConfig,
-    outputs=OUTPUTS,
+    "SimpleCarObstacles-v0",
+    ObstaclesConfig,
+    OUTPUTS,
+    pack_params,
+    (transition, transition_parallel),
     observation=observation,
     observation_bounds=observation_bounds,
     row_dim=row_dim,
-    pack_params=pack_params,
-    transition=transition,
-    transition_parallel=transition_parallel,
     observe_rows=observe_rows,
     parse_options=parse_options,
     sample=sample,

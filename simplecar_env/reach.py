@@ -75,25 +75,19 @@ def transition(cars, action, p, obs, out):
     results to ``out`` (OUT_DIM·N,). Returns -1, or, if any action is NaN or inf, the first
     such car's index, having changed nothing.
     """
-    act = action.ravel()
-    bad = kernel.first_non_finite(act)
-    if bad >= 0:
-        return bad
-    for i in range(cars.shape[0]):
+    act, bad, n = kernel.checked(action, cars)
+    for i in range(n):
         _transition_row(cars, act, p[i], obs, out, i)
-    return -1
+    return bad
 
 
 @numba.njit(cache=True, parallel=True)
 def transition_parallel(cars, action, p, obs, out):
     """:func:`transition` with the cars split over threads; the same results, bit for bit."""
-    act = action.ravel()
-    bad = kernel.first_non_finite(act)
-    if bad >= 0:
-        return bad
-    for i in numba.prange(cars.shape[0]):
+    act, bad, n = kernel.checked(action, cars)
+    for i in numba.prange(n):
         _transition_row(cars, act, p[i], obs, out, i)
-    return -1
+    return bad
 
 
 SPEC = r"""Drive a rigid disk that always moves along its own heading to a goal point.
@@ -215,12 +209,11 @@ SPEC = r"""Drive a rigid disk that always moves along its own heading to a goal 
     """
 
 TASK = kernel.car_task(
-    env_id="SimpleCar-v0",
-    config_class=EnvConfig,
-    outputs=OUTPUTS,
-    pack_params=pack_params,
-    transition=transition,
-    transition_parallel=transition_parallel,
+    "SimpleCar-v0",
+    EnvConfig,
+    OUTPUTS,
+    pack_params,
+    (transition, transition_parallel),
     spec=SPEC,
     small_config={"arena_half_size": 200.0, "spawn_margin": 50.0, "goal_radius": 30.0},
 )

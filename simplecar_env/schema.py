@@ -12,12 +12,13 @@ The schema also names the flags that end an episode (``terminal``) and the keys 
 ``info`` carries (``reset``). Every ``info`` is built from that row by the builders here: the
 single env's (Python scalars), the vector env's (``(N,)`` arrays with Gymnasium's ``_key``
 masks, shaped exactly as its sync vector env builds them) and the SB3 adapter's (a dict per
-env). Adding a reward term is one line in the schema plus its computation (and its place in
-the sum) in the kernel.
+env). The reward is the sum of the term columns in declared order, written by the kernels'
+shared :func:`~simplecar_env.kernel.finish_row` (the terms come first and are contiguous for
+that): adding a reward term is one line in the schema plus its computation in the kernel.
 
-The builders are generated from the schema as straight-line code, the
-way :mod:`dataclasses` generates ``__init__``: a single env step costs ~2 µs, and a dict built
-by a loop costs ~1 µs more than the literal (measured).
+The builders are generated from the schema as straight-line code, the way :mod:`dataclasses`
+generates ``__init__``: a single env step takes a couple of microseconds, and a dict built by
+a loop costs about half that again more than the literal.
 """
 
 from __future__ import annotations
@@ -76,7 +77,8 @@ class OutputSchema:
     """The per-car results of a task kernel: reward terms, values and flags.
 
     Args:
-        terms: reward terms, in the order they are summed; ``info["reward_terms"]``.
+        terms: reward terms, in the order they are summed (columns 0 …, then the reward);
+            ``info["reward_terms"]``.
         values: float entries of ``info``.
         flags: bool entries of ``info``, stored as 0.0 / 1.0.
         counts: int entries of ``info`` (an index, a tally), stored as whole floats.

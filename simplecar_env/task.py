@@ -1,12 +1,13 @@
 """What a task supplies to the one generic env and vector env: the hooks of HighwayEnv's
 ``AbstractEnv.step`` template, as data.
 
-A task (``reach``, ``arrive``, ``tour``, ``obstacles``) is one module that builds one
-:class:`Task`. :class:`~simplecar_env.env.TaskEnv` and
-:class:`~simplecar_env.vector.TaskVectorEnv` run any task unchanged, and a task never copies
-them: it supplies its config class, its observation fields and bounds, its output schema
-(reward terms, info values, flags and counts), the compiled kernels that step and observe its
-cars, and its episode starts.
+A task (``reach``, ``arrive``, ``tour``, ``obstacles``, ``goal``'s two) is one module that
+builds one :class:`Task` (most with :func:`simplecar_env.kernel.car_task`), and one line,
+:func:`simplecar_env.tasks.register_task`, makes it an env.
+:class:`~simplecar_env.env.TaskEnv` and :class:`~simplecar_env.vector.TaskVectorEnv` run any
+task unchanged, and a task never copies them: it supplies its config class, its observation
+fields and bounds, its output schema (reward terms, info values, flags and counts), the
+compiled kernels that step and observe its cars, and its episode starts.
 
 Every task keeps its cars in one float64 buffer, a row per car::
 

@@ -185,25 +185,19 @@ def _transition_row(cars, act, p, obs, out, i):
 @numba.njit(cache=True)
 def transition(cars, action, p, obs, out):
     """Step every car (see :class:`~simplecar_env.task.Task`); -1 or the first bad car."""
-    act = action.ravel()
-    bad = kernel.first_non_finite(act)
-    if bad >= 0:
-        return bad
-    for i in range(cars.shape[0]):
+    act, bad, n = kernel.checked(action, cars)
+    for i in range(n):
         _transition_row(cars, act, p[i], obs, out, i)
-    return -1
+    return bad
 
 
 @numba.njit(cache=True, parallel=True)
 def transition_parallel(cars, action, p, obs, out):
     """:func:`transition` over threads; the same results, bit for bit."""
-    act = action.ravel()
-    bad = kernel.first_non_finite(act)
-    if bad >= 0:
-        return bad
-    for i in numba.prange(cars.shape[0]):
+    act, bad, n = kernel.checked(action, cars)
+    for i in numba.prange(n):
         _transition_row(cars, act, p[i], obs, out, i)
-    return -1
+    return bad
 
 
 def parse_options(
@@ -327,15 +321,14 @@ SPEC = r"""Drive the simple car through K goal points in order: SimpleCarTour-v0
     """
 
 TASK = kernel.car_task(
-    env_id="SimpleCarTour-v0",
-    config_class=TourConfig,
-    outputs=OUTPUTS,
+    "SimpleCarTour-v0",
+    TourConfig,
+    OUTPUTS,
+    pack_params,
+    (transition, transition_parallel),
     observation=lambda config: OBSERVATION_TOUR,
     observation_bounds=observation_bounds,
     row_dim=row_dim,
-    pack_params=pack_params,
-    transition=transition,
-    transition_parallel=transition_parallel,
     observe_rows=observe_rows,
     parse_options=parse_options,
     sample=sample,

@@ -65,18 +65,16 @@ def _row(cars, act, p, obs, out, i):
 
 @numba.njit(cache=True)
 def transition(cars, action, p, obs, out):
-    act = action.ravel()
-    bad = kernel.first_non_finite(act)
-    for i in range(cars.shape[0] if bad < 0 else 0):
+    act, bad, n = kernel.checked(action, cars)
+    for i in range(n):
         _row(cars, act, p[i], obs, out, i)
     return bad
 
 
 @numba.njit(cache=True, parallel=True)
 def transition_parallel(cars, action, p, obs, out):
-    act = action.ravel()
-    bad = kernel.first_non_finite(act)
-    for i in numba.prange(cars.shape[0] if bad < 0 else 0):
+    act, bad, n = kernel.checked(action, cars)
+    for i in numba.prange(n):
         _row(cars, act, p[i], obs, out, i)
     return bad
 
@@ -86,13 +84,7 @@ def pack_params(config):
 
 
 TASK = kernel.car_task(
-    env_id="Throwaway-v0",
-    config_class=EnvConfig,
-    outputs=OUTPUTS,
-    pack_params=pack_params,
-    transition=transition,
-    transition_parallel=transition_parallel,
-    spec=__doc__,
+    "Throwaway-v0", EnvConfig, OUTPUTS, pack_params, (transition, transition_parallel), spec=__doc__
 )
 '''
 
