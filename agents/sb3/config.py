@@ -24,7 +24,7 @@ from simplecar_env.config import EnvConfig, env_reference, resolve_config
 from simplecar_env.configfile import ConfigFile
 from simplecar_env.settings import section, setting
 from simplecar_env.tasks import ENV_ID, GOAL_TASKS, TRAIN_TASK_IDS, task_of
-from simplecar_env.validate import check, choice, echo, flag, integer, number
+from simplecar_env.validate import echo, flag, integer, number
 
 ACTIVATIONS = ("tanh", "relu")
 ALGOS = ("ppo", "sac", "tqc")  # tqc: sb3-contrib's TQC
@@ -56,6 +56,12 @@ def _divisors(label: str, value: Any, *, gt: float) -> tuple[float, ...]:
     if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple)) or not value:
         raise ValueError(f"{label} must be a list of numbers or null, got {echo(value)}")
     return tuple(number(f"{label}[]", v, gt=gt) for v in value)
+
+
+def _task(label: str, value: Any) -> Any:
+    """A setting kind: an env id train knows (``task_of``'s message lists them)."""
+    task_of(value)
+    return value
 
 
 def _ent_coef(label: str, value: Any, *, gt: float) -> float | str:
@@ -214,36 +220,60 @@ class HerConfig(ConfigFile):
 class TrainConfig(ConfigFile):
     """One ``simplecar train`` run. Loaded from YAML; CLI flags override fields."""
 
-    seed: int = option(0, "seeds python, numpy, torch and both envs; same seed, same run")
-    task: str = option(ENV_ID, f"the env id to train on: {', '.join(TRAIN_TASK_IDS)}")
-    algo: str = option("ppo", "the algorithm: ppo, sac, or tqc (sb3-contrib's)")
-    total_timesteps: int = option(2_000_000, "env steps to train for, summed over the cars")
-    n_envs: int = option(64, "cars stepped together by the native vector env")
-    env: str | dict[str, Any] | None = None  # EnvConfig: YAML path, mapping, or None (defaults)
+    # SB3 seeds numpy's legacy generator, which takes 32-bit seeds only.
+    seed: int = option(
+        0, "seeds python, numpy, torch and both envs; same seed, same run", ge=0, le=2**32 - 1
+    )
+    task: str = option(ENV_ID, f"the env id to train on: {', '.join(TRAIN_TASK_IDS)}", kind=_task)
+    algo: str = option("ppo", "the algorithm: ppo, sac, or tqc (sb3-contrib's)", choices=ALGOS)
+    total_timesteps: int = option(
+        2_000_000, "env steps to train for, summed over the cars", unit="timesteps", ge=1
+    )
+    n_envs: int = option(
+        64, "cars stepped together by the native vector env", unit="cars", ge=1, le=MAX_ENVS
+    )
+    env: str | dict[str, Any] | None = setting(
+        None, "EnvConfig: null (the task's defaults), a YAML path, or a mapping", kind=None,
+        cli=False,
+    )  # fmt: skip
     ppo: PPOConfig = section(PPOConfig, "stable_baselines3.PPO arguments (algo: ppo)")
     sac: SACConfig = section(SACConfig, "SAC's and TQC's arguments (algo: sac, tqc)")
     her: HerConfig = section(HerConfig, "HER for sac/tqc on a goal task")
     policy: PolicyConfig = section(PolicyConfig, "the network: separate actor and critic MLPs")
-    normalize: bool = False  # VecNormalize obs (stats saved beside models); false: obs_scale
-    normalize_reward: bool = False  # VecNormalize also scales rewards (needs normalize)
-    clip_obs: float = 10.0  # VecNormalize clips normalised observations to ±this
-    eval_freq: int = 20_000  # [timesteps] between evaluations (and at the end)
-    n_eval_episodes: int = 200  # episodes per evaluation, a fixed seed block each time
-    checkpoint_freq: int = 102_400  # [timesteps] between checkpoints, at rollout ends
-    device: str = "cpu"  # torch device: "cpu" (fastest for this MLP), "cuda" or "auto"
-    torch_threads: int = 1  # torch intra-op threads; fixed so runs are reproducible
-    progress_bar: bool = option(True, "show a tqdm/rich progress bar")
-    verbose: int = 0  # SB3 verbosity: 0 quiet, 1 prints a table per rollout
+    normalize: bool = option(
+        False, "VecNormalize the observations (stats saved beside models); false: obs_scale",
+        kind=flag,
+    )  # fmt: skip
+    normalize_reward: bool = option(
+        False, "VecNormalize also scales rewards (needs normalize)", kind=flag
+    )
+    clip_obs: float = option(10.0, "VecNormalize clips normalised observations to ±this", gt=0.0)
+    eval_freq: int = option(
+        20_000, "how often to evaluate (and at the end)", unit="timesteps", ge=1
+    )
+    n_eval_episodes: int = option(
+        200, "episodes per evaluation, a fixed seed block each time", ge=1, le=MAX_ENVS
+    )
+    checkpoint_freq: int = option(
+        102_400, "how often to checkpoint, at rollout ends", unit="timesteps", ge=1
+    )
+    device: str = option(
+        "cpu", "torch device: cpu (fastest for this MLP), cuda or auto", choices=DEVICES
+    )
+    torch_threads: int = option(
+        1, "torch intra-op threads; fixed so runs are reproducible", ge=1, le=MAX_TORCH_THREADS
+    )
+    progress_bar: bool = option(True, "show a tqdm/rich progress bar", kind=flag)
+    verbose: int = option(0, "SB3 verbosity: 0 quiet, 1 prints a table per rollout", ge=0)
 
     _file_kind = "train config"
+    _field_label = ""  # messages name a top-level field bare: "seed must be in [0, …]"
 
     def __post_init__(self) -> None:
-        # SB3 seeds numpy's legacy generator, which takes 32-bit seeds only.
-        check(self, "seed", integer, ge=0, le=2**32 - 1, label="seed")
-        task_of(self.task)  # ValueError naming the valid ids
-        check(self, "total_timesteps", integer, ge=1, label="total_timesteps")
-        check(self, "n_envs", integer, ge=1, le=MAX_ENVS, label="n_envs")
-        check(self, "algo", choice, choices=ALGOS, label="algo")
+        # Every declared setting first, in declaration order (seed, task, algo, … verbose):
+        # the cross-field rules below read them checked (normalize: "yes" is refused as
+        # not a bool, never taken as true by the mirror rule).
+        super().__post_init__()
         for name, cls in (("ppo", PPOConfig), ("sac", SACConfig), ("her", HerConfig),
                           ("policy", PolicyConfig)):  # fmt: skip
             value = getattr(self, name)
@@ -320,8 +350,6 @@ class TrainConfig(ConfigFile):
                 f"policy.obs_scale has {len(self.policy.obs_scale)} entries; {self.task}'s "
                 f"{part} has {obs_dim}"
             )
-        check(self, "normalize", flag, label="normalize")
-        check(self, "normalize_reward", flag, label="normalize_reward")
         if self.normalize_reward and not self.normalize:
             raise ValueError("normalize_reward: true needs normalize: true")
         if self.policy.mirror and self.normalize:
@@ -329,14 +357,6 @@ class TrainConfig(ConfigFile):
                 "policy.mirror: true needs normalize: false (the mirror acts on raw "
                 "observations; VecNormalize's mean shift would break its symmetry)"
             )
-        check(self, "clip_obs", number, gt=0.0, label="clip_obs")
-        for name in ("eval_freq", "checkpoint_freq"):
-            check(self, name, integer, ge=1, label=name)
-        check(self, "n_eval_episodes", integer, ge=1, le=MAX_ENVS, label="n_eval_episodes")
-        check(self, "torch_threads", integer, ge=1, le=MAX_TORCH_THREADS, label="torch_threads")
-        check(self, "device", choice, choices=DEVICES, label="device")
-        check(self, "progress_bar", flag, label="progress_bar")
-        check(self, "verbose", integer, ge=0, label="verbose")
         size = self.model_bytes()
         if size > MAX_MODEL_BYTES:
             raise ValueError(

@@ -56,7 +56,13 @@ from agents.provenance import provenance_line
 from agents.sb3.algorithms import algorithm_class, algorithm_kwargs
 from agents.sb3.config import HerConfig, PolicyConfig, PPOConfig, SACConfig, TrainConfig
 from agents.sb3.model_io import save_model
-from agents.sb3.resume import check_fresh, check_same_run, load_checkpoint, plan_resume
+from agents.sb3.resume import (
+    RESUME_MAY_CHANGE,
+    check_fresh,
+    check_same_run,
+    load_checkpoint,
+    plan_resume,
+)
 from agents.sb3.run import (
     EvalHistory,
     default_run_dir,
@@ -358,15 +364,15 @@ def prepare(args: argparse.Namespace) -> tuple[TrainConfig, Path, bool]:
     """(config, run folder, resume?) from parsed flags; every error before anything is written."""
     updates = _overrides(args)
     if args.resume is not None:
+        # Every flag that changes the run is refused: TrainConfig's own but what a resume
+        # may change (RESUME_MAY_CHANGE), the hand-written ones and the sections'.
+        own = [k for k in given(args, TrainConfig) if k not in RESUME_MAY_CHANGE]
         clash = [
             flag
             for flag, value in (
                 ("--config", args.config),
-                ("--seed", args.seed),
-                ("--task", args.task),
-                ("--algo", args.algo),
+                *(("--" + key.replace("_", "-"), True) for key in own),
                 ("--her", args.her),
-                ("--n-envs", args.n_envs),
                 ("--run-dir", args.run_dir),
                 ("--set", args.overrides or None),
             )

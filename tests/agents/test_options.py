@@ -1,6 +1,7 @@
 """Each CLI option is written once, as a config field; the parsers are derived from them."""
 
 import argparse
+import re
 
 import pytest
 
@@ -134,3 +135,35 @@ def test_train_flags_come_from_the_settings_nested_sections_included(tmp_path):
         ValueError, match=r"--resume continues a run as configured; drop --ppo\.gamma"
     ):
         prepare(resume)
+
+
+@pytest.mark.parametrize(
+    ("flags", "dropped"),
+    [
+        (["--device", "cuda"], "--device"),
+        (["--no-normalize", "--clip-obs", "5"], "--normalize, --clip-obs"),
+        (["--torch-threads", "2", "--eval-freq", "10"], "--eval-freq, --torch-threads"),
+        (["--n-envs", "2", "--her"], "--n-envs, --her"),
+    ],
+)
+def test_every_top_level_train_setting_is_a_flag_and_resume_refuses_the_run_changing_ones(
+    tmp_path, flags, dropped
+):
+    from agents.sb3.config import TrainConfig
+    from agents.sb3.train import prepare
+
+    parser = cli.build_parser("train")
+    (train,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    dests = {a.dest for a in train.choices["train"]._actions}
+    assert {f.name for f, s in declared(TrainConfig) if s.cli} <= dests
+    with pytest.raises(ValueError, match="drop " + re.escape(dropped) + "$"):
+        prepare(parser.parse_args(["train", "--resume", str(tmp_path), *flags]))
+
+
+def test_resume_takes_the_flags_a_resume_may_change(tmp_path):
+    from agents.sb3.train import prepare
+
+    parser = cli.build_parser("train")
+    argv = ["--total-timesteps", "9", "--verbose", "1", "--no-progress-bar"]
+    with pytest.raises(FileNotFoundError, match="not a run folder"):  # past the flag check
+        prepare(parser.parse_args(["train", "--resume", str(tmp_path), *argv]))
