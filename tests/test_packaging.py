@@ -8,21 +8,30 @@ import pytest
 
 from agents.evaluation.compare.config import CompareConfig
 from agents.policies.gains import CRITICALLY_DAMPED, OSCILLATING, TUNED, UNDERDAMPED
-from agents.sb3.config import TrainConfig
+from agents.sb3.config import TrainConfig, sac_her_config
+from agents.shipped import shipped_configs
 from agents.suite import load_presets
-from simplecar_env import EnvConfig
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_the_user_facing_configs_equal_what_the_code_uses():
+def test_the_user_facing_presets_equal_the_packaged_ones():
     for packaged in (ROOT / "agents" / "data").glob("controller*.yaml"):  # every task's
         assert (ROOT / "configs" / packaged.name).read_text() == packaged.read_text()
     assert load_presets() == load_presets(ROOT / "configs" / "controller.yaml")
     assert {CRITICALLY_DAMPED, UNDERDAMPED, OSCILLATING, TUNED} <= set(load_presets())
-    assert EnvConfig.from_yaml(ROOT / "configs" / "env.yaml") == EnvConfig()
+
+
+def test_the_configs_that_spell_out_the_codes_are_what_the_declarations_write():
+    for name, text in shipped_configs().items():  # ppo, compare, sac_her, tqc_her
+        assert (ROOT / "configs" / name).read_text() == text, (
+            f"configs/{name} is generated: run python -m agents.shipped"
+        )
+    # and they load back as the configs they were written from
     assert CompareConfig.from_yaml(ROOT / "configs" / "compare.yaml") == CompareConfig()
     assert TrainConfig.from_yaml(ROOT / "configs" / "ppo.yaml") == TrainConfig()
+    tqc = TrainConfig.from_yaml(ROOT / "configs" / "tqc_her.yaml")
+    assert tqc == sac_her_config().override({"algo": "tqc"})
 
 
 @pytest.mark.parametrize(

@@ -6,8 +6,8 @@ argument of the same name), :class:`SACConfig` (SAC and TQC, the same way; TQC's
 fields are marked), :class:`HerConfig` (``HerReplayBuffer``) and :class:`PolicyConfig` (the
 MLP). Only the chosen algorithm's section is used; the others keep their defaults. Each
 refuses unknown keys and bad values at construction with a ``ValueError`` naming the field by
-its dotted path (``ppo.batch_size``). The defaults are the tuned values that
-``configs/ppo.yaml`` (and for SAC ``configs/sac_her.yaml``) spell out; a test keeps them equal.
+its dotted path (``ppo.batch_size``). The defaults are the tuned values; ``configs/ppo.yaml``
+(and for SAC ``configs/sac_her.yaml``) is written from them and their settings (agents.shipped).
 
 This module imports neither torch nor SB3, so configs can be checked cheaply.
 """
@@ -484,7 +484,7 @@ def her_rows_per_car(max_episode_steps: int) -> int:
 
 
 def sac_her_config() -> TrainConfig:
-    """``configs/sac_her.yaml``: SAC + HER on SimpleCarGoal-v0 (a test keeps the two equal)."""
+    """SAC + HER on SimpleCarGoal-v0, what ``configs/sac_her.yaml`` is written from."""
     return TrainConfig(
         task="SimpleCarGoal-v0",
         algo="sac",

@@ -37,7 +37,6 @@ from agents.sb3.vec_env import SimpleCarVecEnv
 
 ROOT = Path(__file__).resolve().parents[2]
 SAC_HER_YAML = ROOT / "configs" / "sac_her.yaml"
-TQC_HER_YAML = ROOT / "configs" / "tqc_her.yaml"
 SHIPPED_GOAL = ROOT / "agents" / "pretrained" / "goal"
 GOAL = "SimpleCarGoal-v0"
 
@@ -72,11 +71,6 @@ def her_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 # ---------------------------------------------------------------------------------------
 # Config
-
-
-def test_the_yaml_configs_are_the_built_in_ones():
-    assert TrainConfig.from_yaml(SAC_HER_YAML) == sac_her_config()
-    assert TrainConfig.from_yaml(TQC_HER_YAML) == sac_her_config().override({"algo": "tqc"})
 
 
 @pytest.mark.parametrize(

@@ -94,10 +94,6 @@ def mirror_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
 # Config
 
 
-def test_configs_ppo_yaml_is_the_builtin_default():
-    assert TrainConfig.from_yaml(PPO_YAML) == TrainConfig()
-
-
 def test_ppo_fields_are_ppo_arguments():
     from stable_baselines3 import PPO
 
@@ -188,14 +184,14 @@ def test_flags_override_the_config_file(tmp_path):
             prepare(parser.parse_args(["train", *bad]))
 
 
-def test_rl_zoo_config_matches_configs_ppo_yaml():
+def test_rl_zoo_config_is_the_builtin_default_in_rl_zoos_terms():
     from agents.rl_zoo.ppo import hyperparams
 
     entry = yaml.safe_load(RL_ZOO_YML.read_text())
     # the file to edit is the module rl-zoo imports
     assert entry == {"SimpleCar-v0": hyperparams["SimpleCar-v0"]}
     assert list(hyperparams) == ["SimpleCar-v0"]  # SAC's and TQC's: agents.rl_zoo.sac, .tqc
-    zoo, config = entry["SimpleCar-v0"], TrainConfig.from_yaml(PPO_YAML)
+    zoo, config = entry["SimpleCar-v0"], TrainConfig()  # what configs/ppo.yaml is written from
     ours = rl_zoo_hyperparams(config)
     # Only how the rollout is cut differs (fewer envs, for -optimize; see the file's comments):
     # its size and everything else agree.
