@@ -1,4 +1,4 @@
-# Gains of the proportional-damping control law (agents/controller.py) for SimpleCarTour-v0: the
+# Gains of the proportional-damping control law (agents/policies/law.py) for SimpleCarTour-v0: the
 # law on the current waypoint, unchanged; the same preset names and meaning as controller.yaml.
 #   f = m·k_v1·(v_d − v)          k_v1 [1/s]: speed loop, time constant 1/k_v1
 #   τ = I·(k_p·e − k_v2·ω)        k_p [1/s²]: ω_n = √k_p;  k_v2 [1/s]: ζ = k_v2 / (2√k_p)

@@ -32,7 +32,7 @@ policy:                   # separate actor and critic MLPs
   activation: tanh        # tanh | relu
   log_std_init: 0.0
   ortho_init: true
-  # MirrorPolicy (agents/ppo/networks.py): exactly equivariant under the car's front/back
+  # MirrorPolicy (agents/sb3/networks.py): exactly equivariant under the car's front/back
   # symmetry, so it reverses to goals behind instead of turning round (~0.25 s faster there).
   mirror: true
   # Fixed divisors of (x, y, cos, sin, v, ω, goal dx, goal dy) when normalize is false.
