@@ -4,8 +4,10 @@ of the suite is held to (both env checkers silent, the native vector env equal t
 one), then unregisters it."""
 
 import importlib
+import re
 import sys
 import warnings
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -17,76 +19,9 @@ import simplecar_env.tasks
 import simplecar_env.vector
 from simplecar_env.tasks import ALL_TASKS, register_task, unregister_task
 
-# The recipe: declare the outputs, write the row kernel from simplecar_env.kernel's pieces and
-# its two drivers, build the Task with kernel.car_task (SimpleCar-v0's defaults for the rest).
-MODULE = '''
-"""Throwaway-v0: SimpleCar-v0 with a cost on speed, 0.001 per cm/s."""
-
-import numba
-
-from simplecar_env import kernel
-from simplecar_env.config import EnvConfig
-from simplecar_env.schema import Field, OutputSchema
-from simplecar_env.task import GX, GY
-
-OUTPUTS = OutputSchema(
-    terms=(
-        kernel.PROGRESS,
-        kernel.TIME,
-        kernel.CONTROL,
-        Field("speed", "reward", "-0.001 per cm/s of speed"),
-        kernel.SUCCESS,
-        kernel.LEAVING,
-    ),
-    values=kernel.VALUES,
-    flags=(kernel.IS_SUCCESS, kernel.OUT_OF_BOUNDS),
-    terminal=("is_success", "out_of_bounds"),
-    reset=("distance", "is_success"),
-)
-COLUMNS = kernel.base_columns(OUTPUTS)
-O_SPEED = OUTPUTS.term("speed")
-WIDTH = OUTPUTS.width
-
-
-@numba.njit(cache=True, inline="always")
-def _row(cars, act, p, obs, out, i):
-    d_prev = kernel.target_distance(cars, i)
-    a_f, a_t, force, torque, x, y, v, w, c, s = kernel.advance(cars, act, p, i)
-    kernel.observe_base(x, y, c, s, v, w, cars[i, GX], cars[i, GY], obs, i * kernel.OBS_DIM)
-    d = kernel.target_distance(cars, i)
-    success = d <= p[kernel.T_GOAL_RADIUS]
-    arena = p[kernel.T_ARENA]
-    leaving = (not success) and (abs(x) > arena or abs(y) > arena)
-    j = i * WIDTH
-    kernel.base_terms(out, j, COLUMNS, d_prev, d, a_f, a_t, success, leaving, p)
-    out[j + O_SPEED] = -0.001 * abs(v)
-    kernel.finish_row(out, j, COLUMNS[5:], d, force, torque, success, leaving)
-
-
-@numba.njit(cache=True)
-def transition(cars, action, p, obs, out):
-    act, bad, n = kernel.checked(action, cars)
-    for i in range(n):
-        _row(cars, act, p[i], obs, out, i)
-    return bad
-
-
-@numba.njit(cache=True, parallel=True)
-def transition_parallel(cars, action, p, obs, out):
-    act, bad, n = kernel.checked(action, cars)
-    for i in numba.prange(n):
-        _row(cars, act, p[i], obs, out, i)
-    return bad
-
-
-def pack_params(config):
-    return kernel.pack_fields(config, kernel.BASE_PARAMS)
-
-
-TASK = kernel.car_task(
-    "Throwaway-v0", EnvConfig, OUTPUTS, pack_params, (transition, transition_parallel), spec=__doc__
-)
-'''
+# The recipe, as the docs give it: docs/make_your_own_task.md's first python block.
+DOC = Path(__file__).resolve().parents[2] / "docs" / "make_your_own_task.md"
+MODULE = re.search(r"```python\n(.*?)```", DOC.read_text(), re.S).group(1)
 
 
 @pytest.fixture
