@@ -15,8 +15,9 @@ After the update (never before) the speed and turn rate saturate at ``max_speed`
 
 Everything here is pure: no RNG, no pygame, no state. :func:`integrate` is the scalar core,
 compiled with numba so it costs nanoseconds per car; :func:`step` is the batched public
-function over any leading axes, and the env kernels in :mod:`simplecar_env.reach` call the
-same :func:`integrate`, so single env, vector env and this module can never drift apart.
+function over any leading axes, and the env kernels (through :mod:`simplecar_env.kernel`'s
+``advance``) call the same :func:`integrate`, so single env, vector env and this module can
+never drift apart.
 """
 
 from __future__ import annotations
