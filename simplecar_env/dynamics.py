@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numba
 import numpy as np
@@ -58,6 +59,11 @@ P_INV_MASS, P_INV_INERTIA, P_DT, P_MAX_SPEED, P_MAX_TURN_RATE, P_MAX_FORCE, P_MA
 CAR_PARAM_DIM = 7
 
 
+def _positive(default: float, name: str, help: str, unit: str, **more: Any) -> Any:
+    """A car constant's setting: > 0 and at most its :data:`CAR_LIMITS` entry."""
+    return setting(default, help, unit=unit, gt=0.0, le=CAR_LIMITS[name], **more)
+
+
 @dataclass(frozen=True)
 class CarParams(ConfigFile):
     """Physical parameters of the car: finite, > 0 and at most :data:`CAR_LIMITS` (dt ≥ 1e-4).
@@ -66,27 +72,19 @@ class CarParams(ConfigFile):
     env's render_fps is round(1 / dt): dt >= MIN_DT keeps it <= 10,000, never an overflow.
     """
 
-    mass: float = setting(1.0, "m", unit="kg", gt=0.0, le=CAR_LIMITS["mass"], invertible=True)
-    inertia: float = setting(
-        1.0, "I about z", unit="kg·cm²", gt=0.0, le=CAR_LIMITS["inertia"], invertible=True
-    )
+    mass: float = _positive(1.0, "mass", "m", "kg", invertible=True)
+    inertia: float = _positive(1.0, "inertia", "I about z", "kg·cm²", invertible=True)
     dt: float = setting(0.05, "integration step Δt", unit="s", ge=MIN_DT, le=CAR_LIMITS["dt"])
-    max_force: float = setting(
-        200.0, "|f| limit, scales the env's action", unit="kg·cm/s²", gt=0.0,
-        le=CAR_LIMITS["max_force"],
-    )  # fmt: skip
-    max_torque: float = setting(
-        40.0, "|τ| limit, scales the env's action", unit="kg·cm²/s²", gt=0.0,
-        le=CAR_LIMITS["max_torque"],
-    )  # fmt: skip
-    max_speed: float = setting(
-        200.0, "|v| saturates here after each update", unit="cm/s", gt=0.0,
-        le=CAR_LIMITS["max_speed"],
-    )  # fmt: skip
-    max_turn_rate: float = setting(
-        4.0, "|ω| saturates here after each update", unit="rad/s", gt=0.0,
-        le=CAR_LIMITS["max_turn_rate"],
-    )  # fmt: skip
+    max_force: float = _positive(
+        200.0, "max_force", "|f| limit, scales the env's action", "kg·cm/s²"
+    )
+    max_torque: float = _positive(
+        40.0, "max_torque", "|τ| limit, scales the env's action", "kg·cm²/s²"
+    )
+    max_speed: float = _positive(200.0, "max_speed", "|v| saturates here after each update", "cm/s")
+    max_turn_rate: float = _positive(
+        4.0, "max_turn_rate", "|ω| saturates here after each update", "rad/s"
+    )
 
     @property
     def max_acceleration(self) -> float:
