@@ -17,8 +17,8 @@ from simplecar_env import kernel
 from simplecar_env.config import MAX_REWARD_WEIGHT, EnvConfig
 from simplecar_env.dynamics import CAR_LIMITS, V
 from simplecar_env.schema import Field, OutputSchema
+from simplecar_env.settings import limits_table, setting
 from simplecar_env.task import GX, GY
-from simplecar_env.validate import check, number
 
 __all__ = ["OUTPUTS", "SPEC", "TASK", "ArriveConfig"]
 
@@ -27,15 +27,17 @@ __all__ = ["OUTPUTS", "SPEC", "TASK", "ArriveConfig"]
 class ArriveConfig(EnvConfig):
     """SimpleCar-v0's fields plus the stop condition and its shaping."""
 
-    stop_speed: float = 10.0  # success needs |v| <= this inside goal_radius, > 0 [cm/s]
-    stop_weight: float = 0.02  # reward per cm/s of speed shed near the goal, <= 1e6 [s/cm]
-    slow_radius: float = 100.0  # speed shaping acts within this distance of the goal, > 0 [cm]
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        check(self, "stop_speed", number, gt=0.0, le=CAR_LIMITS["max_speed"])
-        check(self, "stop_weight", number, ge=0.0, le=MAX_REWARD_WEIGHT)
-        check(self, "slow_radius", number, gt=0.0)
+    stop_speed: float = setting(
+        10.0, "success needs |v| <= this inside goal_radius", unit="cm/s", gt=0.0,
+        le=CAR_LIMITS["max_speed"],
+    )  # fmt: skip
+    stop_weight: float = setting(
+        0.02, "reward per cm/s of speed shed near the goal", unit="s/cm", ge=0.0,
+        le=MAX_REWARD_WEIGHT,
+    )  # fmt: skip
+    slow_radius: float = setting(
+        100.0, "speed shaping acts within this distance of the goal", unit="cm", gt=0.0
+    )
 
 
 OUTPUTS = OutputSchema(
@@ -116,7 +118,8 @@ def transition_parallel(cars, action, p, obs, out):
     return bad
 
 
-SPEC = r"""Drive the simple car to a goal point and stop there: SimpleCarArrive-v0.
+SPEC = (
+    r"""Drive the simple car to a goal point and stop there: SimpleCarArrive-v0.
 
     ## Description
     The car, arena, starts, action and observation of SimpleCar-v0
@@ -155,11 +158,9 @@ SPEC = r"""Drive the simple car to a goal point and stop there: SimpleCarArrive-
     ## Arguments
     As SimpleCar-v0, with :class:`~simplecar_env.arrive.ArriveConfig`'s extra fields:
 
-    | field           | default | meaning                                        | limit        |
-    |-----------------|---------|------------------------------------------------|--------------|
-    | ``stop_speed``  | 10      | success needs \|v\| ≤ this [cm/s]              | (0, 1e6]     |
-    | ``stop_weight`` | 0.02    | weight of the stop shaping term [s/cm]         | [0, 1e6]     |
-    | ``slow_radius`` | 100     | the stop term acts within this distance [cm]   | > 0          |
+"""
+    + limits_table(ArriveConfig, own=True, indent="    ")
+    + r"""
 
     ## Info
     ``distance`` [cm], ``force``, ``torque``, ``is_success``, ``out_of_bounds``,
@@ -168,6 +169,7 @@ SPEC = r"""Drive the simple car to a goal point and stop there: SimpleCarArrive-
     ## Version history
     - v0: initial release.
     """
+)
 
 TASK = kernel.car_task(
     "SimpleCarArrive-v0",

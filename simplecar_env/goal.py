@@ -39,8 +39,8 @@ from simplecar_env.arrive import ArriveConfig
 from simplecar_env.config import EnvConfig
 from simplecar_env.dynamics import V, X, Y
 from simplecar_env.schema import Field, FieldList, OutputSchema
+from simplecar_env.settings import limits_table, setting
 from simplecar_env.task import GX, GY, Task
-from simplecar_env.validate import check, choice
 
 __all__ = [
     "ARRIVE_TASK",
@@ -68,15 +68,17 @@ ARRIVE_UNUSED_FIELDS = ("stop_weight", "slow_radius")
 class GoalConfig(EnvConfig):
     """SimpleCar-v0's fields plus the reward's kind; leaving the arena costs more here."""
 
-    # "sparse": −1 every step until success, 0 on it; "dense": −distance [m] every step.
-    reward_type: str = "sparse"
-    # Paid on the step that leaves the arena, on top of that step's reward. 100 = 1 / (1 − γ)
-    # at γ = 0.99: leaving is worth what failing forever is, so it never beats trying.
+    reward_type: str = setting(
+        "sparse", "sparse: −1 a step until success, 0 on it; dense: −distance [m] a step",
+        choices=REWARD_TYPES,
+    )  # fmt: skip
+    # Paid on the step that leaves the arena, on top of that step's reward (the declaration is
+    # EnvConfig's). 100 = 1 / (1 − γ) at γ = 0.99: leaving is worth what failing forever is,
+    # so it never beats trying.
     out_of_bounds_penalty: float = 100.0
 
     def __post_init__(self) -> None:
-        super().__post_init__()
-        check(self, "reward_type", choice, choices=REWARD_TYPES)
+        super().__post_init__()  # every setting, in declaration order
         fields = self.__dataclass_fields__
         for name in (*UNUSED_FIELDS, *ARRIVE_UNUSED_FIELDS):
             if name in fields and getattr(self, name) != fields[name].default:
@@ -332,7 +334,8 @@ def _bounds(size: int) -> Any:
     return observation_bounds
 
 
-SPEC = r"""Drive the simple car to a goal, goal-conditioned for HER: SimpleCarGoal-v0.
+SPEC = (
+    r"""Drive the simple car to a goal, goal-conditioned for HER: SimpleCarGoal-v0.
 
     ## Description
     SimpleCar-v0's car, arena, action, starts and reset options
@@ -387,6 +390,10 @@ SPEC = r"""Drive the simple car to a goal, goal-conditioned for HER: SimpleCarGo
     use for (``progress_weight``, ``time_penalty``, ``control_weight``, ``success_bonus``;
     Arrive's ``stop_weight``, ``slow_radius``) are refused at any value but their default.
 
+"""
+    + limits_table(GoalConfig, own=True, indent="    ")
+    + r"""
+
     ## Info
     ``distance`` [cm; on a step, between the observed goals, on reset from the state],
     ``force``, ``torque``, ``is_success``, ``out_of_bounds``, ``reward_terms``; ``reset``
@@ -395,6 +402,7 @@ SPEC = r"""Drive the simple car to a goal, goal-conditioned for HER: SimpleCarGo
     ## Version history
     - v0: initial release.
     """
+)
 
 
 def _task(env_id: str, config_class: type[GoalConfig], size: int, base: str, spec: str) -> Task:

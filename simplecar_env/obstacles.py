@@ -23,8 +23,8 @@ from simplecar_env.dynamics import X, Y
 from simplecar_env.layouts import parse_options, sample, sample_rows, straight_line_blocked
 from simplecar_env.schema import Field, FieldList, OutputSchema
 from simplecar_env.sensing import observe_rows, obstacle_rows, pack_params, row_dim
+from simplecar_env.settings import limits_table, setting
 from simplecar_env.task import View
-from simplecar_env.validate import check, flag, integer, number
 
 __all__ = [
     "OUTPUTS",
@@ -43,29 +43,32 @@ MAX_RAYS = 256
 class ObstaclesConfig(EnvConfig):
     """SimpleCar-v0's fields plus the obstacles, the car's size and the range sensor."""
 
-    min_goal_distance: float = 300.0  # sampled goals are at least this far from the start [cm]
-    max_episode_steps: int = 600  # truncation, <= 1e9 [steps]: 30 s
-    num_obstacles: int = 8  # M disk obstacles per episode, in [0, 64]
-    obstacle_radius_min: float = 30.0  # radii are uniform in [min, max], > 0 [cm]
-    obstacle_radius_max: float = 60.0  # [cm]
-    car_radius: float = 15.0  # the car is a disk of this radius, > 0 [cm]
-    # Obstacles keep more than 2·car_radius + this apart and from the walls, and start and
-    # goal keep car_radius + this from them [cm].
-    clearance: float = 10.0
-    num_rays: int = 16  # R range readings, ray k at 2πk/R from the heading, in [1, 256]
-    ray_range: float = 300.0  # readings are capped here and divided by it, > 0 [cm]
-    collision_penalty: float = 10.0  # paid on the step that touches an obstacle, <= 1e6
-    render_rays: bool = True  # draw the rays in rendered frames
+    min_goal_distance: float = 300.0  # the declarations of these two are EnvConfig's
+    max_episode_steps: int = 600  # 30 s
+    num_obstacles: int = setting(8, "M disk obstacles per episode", ge=0, le=MAX_OBSTACLES)
+    obstacle_radius_min: float = setting(30.0, "radii are uniform in [min, max]", unit="cm", gt=0.0)
+    obstacle_radius_max: float = setting(
+        60.0, "radii are uniform in [min, max]", unit="cm", gt=0.0, note=">= obstacle_radius_min"
+    )
+    car_radius: float = setting(15.0, "the car is a disk of this radius", unit="cm", gt=0.0)
+    clearance: float = setting(
+        10.0, "obstacles keep more than 2·car_radius + this apart and from the walls, and "
+        "start and goal keep car_radius + this from them", unit="cm", ge=0.0,
+    )  # fmt: skip
+    num_rays: int = setting(
+        16, "R range readings, ray k at 2πk/R from the heading", ge=1, le=MAX_RAYS
+    )
+    ray_range: float = setting(
+        300.0, "readings are capped here and divided by it", unit="cm", gt=0.0
+    )
+    collision_penalty: float = setting(
+        10.0, "paid on the step that touches an obstacle", unit="reward", ge=0.0,
+        le=MAX_REWARD_WEIGHT,
+    )  # fmt: skip
+    render_rays: bool = setting(True, "draw the rays in rendered frames")
 
     def __post_init__(self) -> None:
-        super().__post_init__()
-        check(self, "num_obstacles", integer, ge=0, le=MAX_OBSTACLES)
-        check(self, "num_rays", integer, ge=1, le=MAX_RAYS)
-        for name in ("obstacle_radius_min", "obstacle_radius_max", "car_radius", "ray_range"):
-            check(self, name, number, gt=0.0)
-        check(self, "clearance", number, ge=0.0)
-        check(self, "collision_penalty", number, ge=0.0, le=MAX_REWARD_WEIGHT)
-        check(self, "render_rays", flag)
+        super().__post_init__()  # every setting, in declaration order
         if self.obstacle_radius_max < self.obstacle_radius_min:
             raise ValueError(
                 f"ObstaclesConfig.obstacle_radius_max ({self.obstacle_radius_max:g}) must be "
@@ -208,7 +211,8 @@ def scene(row: np.ndarray, config: ObstaclesConfig) -> dict[str, Any]:
     return drawn
 
 
-SPEC = r"""Drive the simple car to a goal past disk obstacles, sensing them: SimpleCarObstacles-v0.
+SPEC = (
+    r"""Drive the simple car to a goal past disk obstacles, sensing them: SimpleCarObstacles-v0.
 
     ## Description
     SimpleCar-v0's car, arena and action (:class:`~simplecar_env.env.SimpleCarEnv` has the
@@ -264,20 +268,12 @@ SPEC = r"""Drive the simple car to a goal past disk obstacles, sensing them: Sim
     - truncated: by the registered ``max_episode_steps`` (600 steps = 30 s).
 
     ## Arguments
-    As SimpleCar-v0, with :class:`~simplecar_env.obstacles.ObstaclesConfig`'s extra fields:
+    As SimpleCar-v0, with :class:`~simplecar_env.obstacles.ObstaclesConfig`'s extra fields
+    (``num_rays`` even for the PPO mirror policy):
 
-    | field                      | default | meaning                                   | limit    |
-    |----------------------------|---------|-------------------------------------------|----------|
-    | ``num_obstacles``          | 8       | M                                         | [0, 64]  |
-    | ``obstacle_radius_min/max``| 30, 60  | radius range [cm]                         | > 0      |
-    | ``car_radius``             | 15      | the car's radius [cm]                     | > 0      |
-    | ``clearance``              | 10      | margin beyond the car's diameter [cm]     | >= 0     |
-    | ``num_rays``               | 16      | R (even for the PPO mirror policy)        | [1, 256] |
-    | ``ray_range``              | 300     | sensor range [cm]                         | > 0      |
-    | ``collision_penalty``      | 10      | [reward]                                  | [0, 1e6] |
-    | ``render_rays``            | true    | draw the rays                             |          |
-    | ``min_goal_distance``      | 300     | as SimpleCar-v0 [cm]                      |          |
-    | ``max_episode_steps``      | 600     | truncation [steps]                        |          |
+"""
+    + limits_table(ObstaclesConfig, own=True, indent="    ")
+    + r"""
 
     ## Info
     ``distance`` [cm], ``force``, ``torque``, ``is_success``, ``out_of_bounds``,
@@ -286,6 +282,7 @@ SPEC = r"""Drive the simple car to a goal past disk obstacles, sensing them: Sim
     ## Version history
     - v0: initial release.
     """
+)
 
 TASK = kernel.car_task(
     "SimpleCarObstacles-v0",

@@ -276,17 +276,20 @@ def _rows(cls: type, prefix: str = "") -> Iterator[tuple[str, Any, Setting]]:
             yield prefix + f.name, _default(f), spec
 
 
-def limits_table(cls: type) -> str:
+def limits_table(cls: type, *, own: bool = False, indent: str = "") -> str:
     """The markdown table of ``cls``'s settings: name, default, unit, bounds and meaning.
 
     Nested sections (``car``) are spelled out as dotted names (``car.mass``); a ``|`` in a
-    cell is escaped."""
+    cell is escaped. ``own``: only the fields ``cls`` itself declares or gives a new default
+    (a task's config beside SimpleCar-v0's); ``indent`` starts every line (a docstring's)."""
+    mine = set(cls.__dict__.get("__annotations__", {})) if own else None
     rows = [
         tuple(
             cell.replace("|", "\\|")
             for cell in (f"``{name}``", show(default), s.unit, s.describe(), s.help)
         )
         for name, default, s in _rows(cls)
+        if mine is None or name in mine
     ]
     head = ("setting", "default", "unit", "bounds", "meaning")
     widths = [max(len(r[k]) for r in [head, *rows]) for k in range(len(head))]
@@ -295,7 +298,7 @@ def limits_table(cls: type) -> str:
         return "| " + " | ".join(c.ljust(w) for c, w in zip(cells, widths, strict=True)) + " |"
 
     rule = "|" + "|".join("-" * (w + 2) for w in widths) + "|"
-    return "\n".join([line(head), rule, *map(line, rows)])
+    return "\n".join(indent + text for text in [line(head), rule, *map(line, rows)])
 
 
 def _comment(spec: Setting) -> str:

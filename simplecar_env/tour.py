@@ -23,6 +23,7 @@ from simplecar_env import kernel
 from simplecar_env.config import MAX_REWARD_WEIGHT, EnvConfig
 from simplecar_env.dynamics import STATE_DIM, X, Y
 from simplecar_env.schema import Field, FieldList, OutputSchema
+from simplecar_env.settings import limits_table, setting
 from simplecar_env.starts import (
     check_option_keys,
     check_start_has_goal,
@@ -32,7 +33,6 @@ from simplecar_env.starts import (
     sample_car,
 )
 from simplecar_env.task import GX, GY, View
-from simplecar_env.validate import check, integer, number
 
 __all__ = ["OUTPUTS", "SPEC", "TASK", "TourConfig", "waypoints"]
 
@@ -47,14 +47,12 @@ class TourConfig(EnvConfig):
     ``min_goal_distance`` the least distance from the start to the first waypoint and between
     consecutive ones."""
 
-    max_episode_steps: int = 800  # truncation, <= 1e9 [steps]: 40 s for the tour
-    num_waypoints: int = 5  # K waypoints, visited in order, in [1, 64]
-    waypoint_bonus: float = 2.0  # paid on reaching each waypoint but the last, <= 1e6 [reward]
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        check(self, "num_waypoints", integer, ge=1, le=MAX_WAYPOINTS)
-        check(self, "waypoint_bonus", number, ge=0.0, le=MAX_REWARD_WEIGHT)
+    max_episode_steps: int = 800  # 40 s for the tour (the declaration is EnvConfig's)
+    num_waypoints: int = setting(5, "K waypoints, visited in order", ge=1, le=MAX_WAYPOINTS)
+    waypoint_bonus: float = setting(
+        2.0, "paid on reaching each waypoint but the last", unit="reward", ge=0.0,
+        le=MAX_REWARD_WEIGHT,
+    )  # fmt: skip
 
 
 OBS_NEXT_DX, OBS_NEXT_DY, OBS_LEFT = range(kernel.OBS_DIM, kernel.OBS_DIM + 3)
@@ -252,7 +250,8 @@ def scene(row: np.ndarray, config: TourConfig) -> dict[str, Any]:
 
 assert STATE_DIM + 2 == TK  # the row layout above
 
-SPEC = r"""Drive the simple car through K goal points in order: SimpleCarTour-v0.
+SPEC = (
+    r"""Drive the simple car through K goal points in order: SimpleCarTour-v0.
 
     ## Description
     SimpleCar-v0's car, arena and action (:class:`~simplecar_env.env.SimpleCarEnv` has the
@@ -304,11 +303,9 @@ SPEC = r"""Drive the simple car through K goal points in order: SimpleCarTour-v0
     ## Arguments
     As SimpleCar-v0, with :class:`~simplecar_env.tour.TourConfig`'s extra fields:
 
-    | field                | default | meaning                                  | limit     |
-    |----------------------|---------|------------------------------------------|-----------|
-    | ``num_waypoints``    | 5       | K                                        | [1, 64]   |
-    | ``waypoint_bonus``   | 2       | reward per waypoint reached but the last | [0, 1e6]  |
-    | ``max_episode_steps``| 800     | truncation [steps]                       | [1, 1e9]  |
+"""
+    + limits_table(TourConfig, own=True, indent="    ")
+    + r"""
 
     ## Info
     ``distance`` (to the current waypoint) [cm], ``force``, ``torque``, ``is_success``,
@@ -319,6 +316,7 @@ SPEC = r"""Drive the simple car through K goal points in order: SimpleCarTour-v0
     ## Version history
     - v0: initial release.
     """
+)
 
 TASK = kernel.car_task(
     "SimpleCarTour-v0",

@@ -11,6 +11,7 @@ from simplecar_env import EnvConfig
 from simplecar_env.config import shipped_configs
 from simplecar_env.configfile import ConfigFile
 from simplecar_env.settings import declared, limits_table, setting, yaml_text
+from simplecar_env.tasks import ALL_TASKS
 from simplecar_env.tour import TourConfig
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -115,3 +116,24 @@ def test_option_fields_are_settings_and_nested_sections_get_dotted_flags():
     }
     help_text = parser.format_help()
     assert "step size (default 0.0003, > 0)" in " ".join(help_text.split())
+
+
+TASK_CONFIGS = [t for t in ALL_TASKS if ALL_TASKS[t].config_class is not EnvConfig]
+
+
+@pytest.mark.parametrize("env_id", TASK_CONFIGS)
+def test_each_task_spec_holds_its_configs_generated_limits_table(env_id):
+    """A task's spec lists the settings its config adds (or re-defaults) as the declarations
+    write them, so the table cannot drift from the checks."""
+    import gymnasium as gym
+
+    # the nearest class that declares fields of its own (ArriveGoalConfig only combines two)
+    mro = ALL_TASKS[env_id].config_class.__mro__
+    own = next(c for c in mro if c.__dict__.get("__annotations__"))
+    env = gym.make(env_id)
+    try:
+        doc = type(env.unwrapped).__doc__ or ""
+    finally:
+        env.close()
+    assert limits_table(own, own=True, indent="    ") in doc
+    assert "## Arguments" in doc
