@@ -15,6 +15,7 @@ import numpy as np
 from simplecar_env import kernel
 from simplecar_env.config import EnvConfig
 from simplecar_env.schema import OutputSchema
+from simplecar_env.settings import limits_table
 from simplecar_env.task import GX, GY
 
 __all__ = ["OUTPUTS", "REWARD_TERMS", "SPEC", "TASK", "pack_params"]
@@ -90,7 +91,8 @@ def transition_parallel(cars, action, p, obs, out):
     return bad
 
 
-SPEC = r"""Drive a rigid disk that always moves along its own heading to a goal point.
+SPEC = (
+    r"""Drive a rigid disk that always moves along its own heading to a goal point.
 
     ## Description
     The "simple car" of the 2D steering note (``shared/seed/2d-steering-model.md``): a disk
@@ -169,19 +171,9 @@ SPEC = r"""Drive a rigid disk that always moves along its own heading to a goal 
     Limits, beyond which a value is refused naming the field and the limit: they keep every
     observation bound finite and resolved to 1/8 cm or better in float32, and a frame small.
 
-    | field                                       | limit                                |
-    |---------------------------------------------|--------------------------------------|
-    | ``arena_half_size`` L                       | (0, 1e5] cm                          |
-    | ``spawn_margin``                            | [0, L)                               |
-    | ``min_goal_distance``                       | (goal_radius, √2·(L − spawn_margin)) |
-    | ``goal_radius``                             | (0, min_goal_distance)               |
-    | ``max_episode_steps``                       | [1, 1e9]                             |
-    | reward weights, bonus, penalty              | [0, 1e6]                             |
-    | ``screen_size``                             | [16, 4096] px, a multiple of 16      |
-    | ``car.mass``, ``car.inertia``               | (0, 1e6] kg, kg·cm²                  |
-    | ``car.dt``                                  | [1e-4, 1] s                          |
-    | ``car.max_force``, ``car.max_torque``       | (0, 1e6]                             |
-    | ``car.max_speed``, ``car.max_turn_rate``    | (0, 1e6] cm/s, rad/s                 |
+"""
+    + limits_table(EnvConfig, indent="    ")
+    + r"""
 
     ``min_goal_distance`` must stay below √2·(L − spawn_margin) (566 cm by default): from a
     start at the centre of the spawn square, no point of it is farther than a corner.
@@ -207,6 +199,7 @@ SPEC = r"""Drive a rigid disk that always moves along its own heading to a goal 
     ## Version history
     - v0: initial release.
     """
+)
 
 TASK = kernel.car_task(
     "SimpleCar-v0",

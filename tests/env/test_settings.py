@@ -118,22 +118,25 @@ def test_option_fields_are_settings_and_nested_sections_get_dotted_flags():
     assert "step size (default 0.0003, > 0)" in " ".join(help_text.split())
 
 
-TASK_CONFIGS = [t for t in ALL_TASKS if ALL_TASKS[t].config_class is not EnvConfig]
-
-
-@pytest.mark.parametrize("env_id", TASK_CONFIGS)
+@pytest.mark.parametrize("env_id", list(ALL_TASKS))
 def test_each_task_spec_holds_its_configs_generated_limits_table(env_id):
     """A task's spec lists the settings its config adds (or re-defaults) as the declarations
-    write them, so the table cannot drift from the checks."""
+    write them, so the table cannot drift from the checks; SimpleCar-v0's lists EnvConfig's
+    every setting, the car's and the mismatch's included."""
     import gymnasium as gym
 
     # the nearest class that declares fields of its own (ArriveGoalConfig only combines two)
     mro = ALL_TASKS[env_id].config_class.__mro__
     own = next(c for c in mro if c.__dict__.get("__annotations__"))
+    table = (
+        limits_table(EnvConfig, indent="    ")
+        if own is EnvConfig
+        else limits_table(own, own=True, indent="    ")
+    )
     env = gym.make(env_id)
     try:
         doc = type(env.unwrapped).__doc__ or ""
     finally:
         env.close()
-    assert limits_table(own, own=True, indent="    ") in doc
+    assert table in doc
     assert "## Arguments" in doc
