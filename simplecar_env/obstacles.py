@@ -2,8 +2,8 @@
 
 The car is a disk of radius ``car_radius``; touching an obstacle ends the episode. The
 observation appends R range readings (rays). The task is three modules: this one (its config,
-observation, outputs, row kernel and spec), :mod:`simplecar_env.sensing` (its car row,
-parameter row and compiled range sensor) and :mod:`simplecar_env.layouts` (its episode
+observation, outputs, row kernel and spec), :mod:`simplecar_env.obstacle_sensing` (its car row,
+parameter row and compiled range sensor) and :mod:`simplecar_env.obstacle_layouts` (its episode
 starts and obstacle layouts, in which a free path exists by construction, and its reset
 options).
 """
@@ -17,12 +17,13 @@ from typing import Any
 import numba
 import numpy as np
 
-from simplecar_env import kernel, sensing
+from simplecar_env import kernel
+from simplecar_env import obstacle_sensing as sensing
 from simplecar_env.config import MAX_REWARD_WEIGHT, EnvConfig
 from simplecar_env.dynamics import X, Y
-from simplecar_env.layouts import parse_options, sample, sample_rows, straight_line_blocked
+from simplecar_env.obstacle_layouts import parse_options, sample, sample_rows, straight_line_blocked
+from simplecar_env.obstacle_sensing import observe_rows, obstacle_rows, pack_params, row_dim
 from simplecar_env.schema import Field, FieldList, OutputSchema
-from simplecar_env.sensing import observe_rows, obstacle_rows, pack_params, row_dim
 from simplecar_env.settings import limits_table, setting
 from simplecar_env.task import View
 

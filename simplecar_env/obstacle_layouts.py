@@ -24,7 +24,7 @@ import numba
 import numpy as np
 
 from simplecar_env.dynamics import X, Y
-from simplecar_env.sensing import O0, obstacle_rows, row_dim
+from simplecar_env.obstacle_sensing import O0, obstacle_rows, row_dim
 from simplecar_env.splitmix import splitmix_uniform
 from simplecar_env.starts import (
     GOAL_DRAWS,
