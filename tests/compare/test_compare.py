@@ -16,7 +16,7 @@ from agents.evaluate import EvalResult, evaluate
 from agents.evaluation import specs as policies
 from agents.evaluation.compare import CompareConfig, compare
 from agents.evaluation.compare.cli import add_arguments, config_from_args
-from agents.evaluation.compare.config import default_policies, output_files
+from agents.evaluation.compare.config import default_policies, output_files, resolve
 from agents.evaluation.compare.figures import GIF_SCREEN_SIZE
 from agents.evaluation.compare.metrics import (
     SHOWCASE,
@@ -227,6 +227,24 @@ def test_baseline_outside_the_set_is_added_first():
         "controller:oscillating",
         "controller:tuned",
     ]
+
+
+def test_resolve_is_the_whole_run_as_data_and_writes_nothing(tmp_path):
+    out = tmp_path / "r"
+    config = CompareConfig(
+        policies=("controller:tuned",), baseline="controller:oscillating", out=str(out), gif=False
+    )
+    plan = resolve(config)
+    specs = ("controller:oscillating", "controller:tuned")
+    assert tuple(s.spec for s in plan.specs) == specs
+    assert plan.labels == ("oscillating", "tuned")
+    assert (plan.baseline, plan.paired_references) == (specs[0], specs)
+    assert plan.env_config == config.env_config() and plan.out == out
+    assert plan.files == tuple(output_files(config)) and plan.notes == ()
+    assert plan.resolved == config.resolved(list(specs))  # what config.yaml holds
+    with pytest.raises(AttributeError):
+        plan.baseline = "controller"  # type: ignore[misc]  # frozen
+    assert not out.exists()
 
 
 def test_goal_bearings_known_values():

@@ -38,12 +38,13 @@ flags override it.
 
 | module    | what it holds                                                            |
 |-----------|--------------------------------------------------------------------------|
-| `config`  | CompareConfig (every setting, its YAML key and its flag) and file names  |
+| `config`  | CompareConfig (every setting, its YAML key and its flag), file names;    |
+|           | ComparePlan: the config resolved once (`resolve`), read as data below    |
 | `metrics` | per-policy and paired metrics, goal bearings, the showcase episodes      |
 | `stats`   | Wilson and bootstrap intervals, paired differences                       |
 | `report`  | the summary dict, summary.json / summary.md / episodes.npz, the terminal |
 | `figures` | trajectories.png, time_to_goal.png, compare.gif                          |
-| `runner`  | :func:`compare`: load, evaluate, write                                   |
+| `runner`  | :func:`compare`: resolve, load, evaluate, write                          |
 | `cli`     | ``simplecar compare``'s flags                                            |
 """
 

@@ -1,18 +1,31 @@
-"""The typed settings of one ``simplecar compare`` run, and the names of the files it writes.
+"""The typed settings of one ``simplecar compare`` run, the run they resolve to, and the
+names of the files it writes.
 
 Every setting is a :class:`CompareConfig` field, written once: the YAML key
 (``configs/compare.yaml``), the flag (``--episodes``, ``--no-gif``…) and its help all come
-from it (:mod:`agents.options`).
+from it (:mod:`agents.options`). :func:`resolve` turns a config once, before any work, into
+a :class:`ComparePlan`: the env config, the policies to run with their labels, the paired
+references, the output folder and files, the config.yaml to write. The runner, the report
+and the figures read that plan as data and never come back here.
 """
 
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import Any
 
 from agents.evaluation.compare import stats
-from agents.evaluation.specs import CONTROLLER, LEARNED, PolicySpec, parse_policy_spec
+from agents.evaluation.specs import (
+    CONTROLLER,
+    LABELS,
+    LEARNED,
+    PolicySpec,
+    parse_policy_spec,
+    unique_labels,
+)
 from agents.layouts import (  # a results folder's names: the layout module owns them
     COMMAND_TXT,
     COMPARE_GIF,
@@ -37,9 +50,11 @@ __all__ = [
     "MAX_PANELS",
     "TUNED_SPEC",
     "CompareConfig",
+    "ComparePlan",
     "check_out_folder",
     "default_policies",
     "output_files",
+    "resolve",
 ]
 
 DEFAULT_BASELINE = f"{CONTROLLER}:{DEFAULT_PRESET}"
@@ -172,9 +187,11 @@ class CompareConfig(ConfigFile):
             refs.append(TUNED_SPEC)
         return refs
 
-    def resolved(self, specs: list[str]) -> CompareConfig:
-        """What ran, self-contained: the env spelled out and the policies actually compared."""
-        return replace(self, env=self.env_config().to_dict(), policies=tuple(specs))
+    def resolved(self, specs: list[str], env_config: EnvConfig | None = None) -> CompareConfig:
+        """What ran, self-contained: the env (``env_config``, default this config's) spelled
+        out and the policies actually compared."""
+        env = self.env_config() if env_config is None else env_config
+        return replace(self, env=env.to_dict(), policies=tuple(specs))
 
 
 def output_files(config: CompareConfig) -> list[str]:
@@ -185,3 +202,65 @@ def output_files(config: CompareConfig) -> list[str]:
     if config.gif:
         files.append(COMPARE_GIF)
     return files
+
+
+@dataclass(frozen=True)
+class ComparePlan:
+    """One compare run resolved from its :class:`CompareConfig`, once, before any work.
+
+    Plain data: what :func:`~agents.evaluation.compare.runner.compare`, the report and the
+    figures read instead of asking the config again.
+    """
+
+    config: CompareConfig  # the settings as given: episodes, seed, plots, bootstrap, …
+    env_config: EnvConfig  # the env every policy drives
+    out: Path  # the output folder
+    specs: tuple[PolicySpec, ...]  # the policies that run, in order (baseline first if added)
+    labels: tuple[str, ...]  # their names in tables and plots, one per spec, unique
+    baseline: str  # the baseline's canonical spec
+    paired_references: tuple[str, ...]  # what every policy is paired against: the baseline, …
+    notes: tuple[str, ...]  # the shipped models missing from the default set, left out
+    files: tuple[str, ...]  # the files the run writes into ``out``
+    resolved: CompareConfig  # config.yaml: the env spelled out, the policies that run
+
+
+def resolve(config: CompareConfig, say: Callable[[str], None] | None = None) -> ComparePlan:
+    """``config`` resolved into the run it describes; ``say`` hears each note as it is found.
+
+    The default set leaves out a shipped model that is missing (a note); any other missing
+    model is refused here, before a model is loaded or the output folder is created.
+    """
+    env_config = config.env_config()
+    out = Path(config.out)
+    check_out_folder(out)  # again: the folder may have changed since the config was made
+    baseline = config.spec(config.baseline).spec
+    specs: list[PolicySpec] = []
+    notes: list[str] = []
+    for spec in config.policy_specs():
+        if spec.exists():
+            specs.append(spec)
+        elif spec.shipped and config.uses_default_policies and spec.spec != baseline:
+            note = (
+                f"note: shipped {spec.label} model not found at {spec.model_file}; comparing "
+                f"without it (train one with `simplecar train`, or pass --policy {spec.kind}:PATH)"
+            )
+            notes.append(note)
+            if say is not None:
+                say(note)
+        else:
+            raise FileNotFoundError(
+                f"{LABELS[spec.kind]} model not found: {spec.model_file} (policy {spec})"
+            )
+    canonical = [s.spec for s in specs]
+    return ComparePlan(
+        config=config,
+        env_config=env_config,
+        out=out,
+        specs=tuple(specs),
+        labels=tuple(unique_labels([s.label for s in specs])),
+        baseline=baseline,
+        paired_references=tuple(config.paired_references(canonical)),
+        notes=tuple(notes),
+        files=tuple(output_files(config)),
+        resolved=config.resolved(canonical, env_config),
+    )

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.evaluation.compare.config import CompareConfig
+from agents.evaluation.compare.config import ComparePlan
 from agents.evaluation.compare.metrics import PolicyRun, gif_picks, goal_bearings
 from agents.evaluation.specs import inference_threads
 from agents.plotting import policy_colors, save_figure
@@ -226,21 +226,20 @@ def plot_time_to_goal(path: Path, runs: Sequence[PolicyRun], episodes: int) -> P
 def write_compare_gif(
     path: Path,
     runs: Sequence[PolicyRun],
-    config: CompareConfig,
-    env_config: EnvConfig,
+    plan: ComparePlan,
     showcase: Sequence[tuple[str, int]],
 ) -> Path:
     """The baseline beside PPO (else beside the first other policy) on a couple of episodes."""
     from agents.evaluation.record import Recorder, write_gif
 
-    baseline = config.spec(config.baseline).spec
-    base = next(pr for pr in runs if pr.spec.spec == baseline)
+    config = plan.config
+    base = next(pr for pr in runs if pr.spec.spec == plan.baseline)
     others = [pr for pr in runs if pr is not base]
     other = next((pr for pr in others if pr.spec.learned), others[0] if others else None)
     pair = [base] if other is None else [base, other]
     recorder = Recorder(
         [(pr.label, pr.policy) for pr in pair],
-        env_config.replace(screen_size=GIF_SCREEN_SIZE),
+        plan.env_config.replace(screen_size=GIF_SCREEN_SIZE),
         config.task,
     )
     frames: list[np.ndarray] = []

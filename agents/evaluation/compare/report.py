@@ -14,14 +14,13 @@ import os
 import shlex
 import sys
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from agents.atomic import atomic_open, write_text
 from agents.evaluation.compare import stats
-from agents.evaluation.compare.config import CompareConfig, output_files
+from agents.evaluation.compare.config import ComparePlan
 from agents.evaluation.compare.metrics import (
     BEARING_BINS,
     PolicyRun,
@@ -30,20 +29,18 @@ from agents.evaluation.compare.metrics import (
 )
 from agents.layouts import COMMAND_TXT, CONFIG_YAML, EPISODES_NPZ, SUMMARY_JSON, SUMMARY_MD
 from agents.provenance import versions
-from simplecar_env.config import EnvConfig
 
 __all__ = ["bearing_rows", "markdown", "print_tables", "summarize", "table_rows", "write_tables"]
 
 SUMMARY_FORMAT = "simplecar-compare/1"
 
 
-def summarize(
-    config: CompareConfig, env_config: EnvConfig, runs: Sequence[PolicyRun], notes: list[str]
-) -> dict[str, Any]:
+def summarize(plan: ComparePlan, runs: Sequence[PolicyRun], notes: list[str]) -> dict[str, Any]:
     """The whole ``summary.json``: per-policy metrics, pairings, parameters, versions."""
+    config, env_config = plan.config, plan.env_config
     boot = {"resamples": config.bootstrap_resamples, "seed": config.bootstrap_seed}
     by_spec = {pr.spec.spec: pr for pr in runs}
-    refs = config.paired_references(list(by_spec))
+    refs = list(plan.paired_references)
     policies = {}
     for pr in runs:
         result = pr.result
@@ -91,7 +88,7 @@ def summarize(
         "versions": versions(),
         "notes": list(notes),
         "policies": policies,
-        "files": output_files(config),
+        "files": list(plan.files),
     }
 
 
@@ -293,17 +290,17 @@ def print_tables(summary: Mapping[str, Any]) -> None:
 
 
 def write_tables(
-    out: Path,
-    config: CompareConfig,
+    plan: ComparePlan,
     summary: Mapping[str, Any],
     runs: Sequence[PolicyRun],
     command: str | None,
 ) -> None:
     """``summary.json``, ``summary.md``, ``config.yaml``, ``command.txt``, ``episodes.npz``."""
+    out, config = plan.out, plan.config
     text = json.dumps(json_safe(summary), indent=2, ensure_ascii=False, allow_nan=False)
     write_text(out / SUMMARY_JSON, text + "\n")
     write_text(out / SUMMARY_MD, markdown(summary))
-    write_text(out / CONFIG_YAML, config.resolved([pr.spec.spec for pr in runs]).to_yaml())
+    write_text(out / CONFIG_YAML, plan.resolved.to_yaml())
     if command is None:
         command = shlex.join([os.path.basename(sys.argv[0]), *sys.argv[1:]])
     write_text(out / COMMAND_TXT, command + "\n")

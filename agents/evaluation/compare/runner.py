@@ -12,19 +12,12 @@ from typing import Any
 import numpy as np
 
 from agents.evaluate import evaluate
-from agents.evaluation.compare.config import CompareConfig, check_out_folder, output_files
+from agents.evaluation.compare.config import CompareConfig, ComparePlan, resolve
 from agents.evaluation.compare.metrics import PolicyRun, pick_showcase
-from agents.evaluation.specs import (
-    LABELS,
-    PolicySpec,
-    inference_threads,
-    shared_config,
-    unique_labels,
-)
+from agents.evaluation.specs import PolicySpec, inference_threads, shared_config
 from agents.extras import require
 from agents.layouts import COMPARE_GIF, TIME_TO_GOAL_PNG, TRAJECTORIES_PNG
 from agents.options import probe_folder
-from simplecar_env.config import EnvConfig
 
 __all__ = ["CompareRun", "compare"]
 
@@ -39,6 +32,7 @@ class CompareRun:
     files: list[Path]
     notes: list[str]
     timings: dict[str, float]  # wall seconds per stage, and "total"
+    plan: ComparePlan  # the config resolved: env config, policies, references, files
 
 
 def compare(
@@ -72,11 +66,10 @@ def compare(
     # The optional packages the outputs asked for, before any work: the figures draw with
     # matplotlib, the GIF renders with pygame (and quantizes with matplotlib's Pillow).
     require(("matplotlib",) * (config.plots or config.gif) + ("pygame",) * config.gif)
-    env_config = config.env_config()
-    out = Path(config.out)
-    check_out_folder(out)  # again: the folder may have changed since the config was made
-    notes: list[str] = []
-    loaded = _load_policies(config, env_config, notes, say)
+    plan = resolve(config, say)  # the run resolved once; from here on it is read as data
+    out = plan.out
+    notes = list(plan.notes)
+    loaded = _load_policies(plan, notes, say)
     # Only now is the folder created (a missing model leaves none behind), and written to
     # once, so that an unwritable one fails before the evaluation rather than after it.
     probe_folder("CompareConfig.out", out)
@@ -89,7 +82,7 @@ def compare(
                 policy,
                 config.episodes,
                 config.seed,
-                env_config,
+                plan.env_config,
                 record_trajectories=config.plots,
                 task=config.task,
             )
@@ -103,11 +96,11 @@ def compare(
             raise RuntimeError(f"{pr.label} drove other episodes than {runs[0].label}")
     lap("evaluate")
 
-    summary = report.summarize(config, env_config, runs, notes)
+    summary = report.summarize(plan, runs, notes)
     lap("statistics")
 
     out.mkdir(parents=True, exist_ok=True)
-    report.write_tables(out, config, summary, runs, command)
+    report.write_tables(plan, summary, runs, command)
     lap("write")
     if show_table:
         report.print_tables(summary)
@@ -116,47 +109,31 @@ def compare(
     if config.plots or config.gif:
         from agents.evaluation.compare import figures
     if config.plots:
-        figures.plot_trajectories(out / TRAJECTORIES_PNG, runs, showcase, env_config)
+        figures.plot_trajectories(out / TRAJECTORIES_PNG, runs, showcase, plan.env_config)
         figures.plot_time_to_goal(out / TIME_TO_GOAL_PNG, runs, config.episodes)
         lap("plots")
     if config.gif:
-        figures.write_compare_gif(out / COMPARE_GIF, runs, config, env_config, showcase)
+        figures.write_compare_gif(out / COMPARE_GIF, runs, plan, showcase)
         lap("gif")
     timings["total"] = sum(timings.values())
-    files = [out / name for name in output_files(config)]
+    files = [out / name for name in plan.files]
     say(f"wrote {', '.join(p.name for p in files)} to {out}{os.sep} in {timings['total']:.1f} s")
-    return CompareRun(config, runs, summary, files, notes, timings)
+    return CompareRun(config, runs, summary, files, notes, timings, plan)
 
 
 def _load_policies(
-    config: CompareConfig, env_config: EnvConfig, notes: list[str], say: Callable[[str], None]
+    plan: ComparePlan, notes: list[str], say: Callable[[str], None]
 ) -> list[tuple[PolicySpec, str, Any]]:
-    """(spec, label, policy) of each policy; the default set skips a missing shipped model."""
-    baseline = config.spec(config.baseline).spec
-    specs = []
-    for spec in config.policy_specs():
-        if spec.exists():
-            specs.append(spec)
-        elif spec.shipped and config.uses_default_policies and spec.spec != baseline:
-            note = (
-                f"note: shipped {spec.label} model not found at {spec.model_file}; comparing "
-                f"without it (train one with `simplecar train`, or pass --policy {spec.kind}:PATH)"
-            )
-            notes.append(note)
-            say(note)
-        else:
-            raise FileNotFoundError(
-                f"{LABELS[spec.kind]} model not found: {spec.model_file} (policy {spec})"
-            )
+    """(spec, label, policy) of each policy the plan runs."""
     # Every model checked from its manifest before any is loaded: a model of another task
     # or kind is refused at once, not after torch is imported and the others are built.
-    for spec in specs:
-        spec.check(env_config, trust_pickle=config.trust_pickle)
-    labels = unique_labels([s.label for s in specs])
+    env_config, trust_pickle = plan.env_config, plan.config.trust_pickle
+    for spec in plan.specs:
+        spec.check(env_config, trust_pickle=trust_pickle)
     loaded = []
-    for spec, label in zip(specs, labels, strict=True):
+    for spec, label in zip(plan.specs, plan.labels, strict=True):
         try:
-            policy = spec.load(env_config, trust_pickle=config.trust_pickle)
+            policy = spec.load(env_config, trust_pickle=trust_pickle)
         except ImportError as exc:
             raise ImportError(
                 f"policy {spec} needs stable-baselines3 and torch: pip install "
