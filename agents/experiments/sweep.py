@@ -33,21 +33,18 @@ import re
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 from agents.experiments.storage import (
     DEFAULT_ROOT,
     check_heartbeat,
     claim_identity,
-    default_storage,
     drain,
     failed_as_stale,
     grace_option,
     heartbeat_option,
-    open_storage,
-    storage_label,
 )
+from agents.experiments.study import STUDY_NAME, StudyWorker
 from agents.options import add_options, given, option, parse_sets
 from simplecar_env.configfile import ConfigFile
 from simplecar_env.tasks import TASK_IDS, task_of
@@ -98,7 +95,7 @@ def parse_seeds(text: str) -> tuple[int, ...]:
 
 
 @dataclass(frozen=True)
-class SweepConfig(ConfigFile):
+class SweepConfig(StudyWorker, ConfigFile):
     """One ``simplecar sweep`` worker. Every field is a flag."""
 
     study: str = option(help="the study's name; workers with the same name and storage share it")
@@ -122,9 +119,7 @@ class SweepConfig(ConfigFile):
     _field_label = "--"  # messages name a field by its flag
 
     def __post_init__(self) -> None:
-        from agents.experiments.tune import _NAME
-
-        if not isinstance(self.study, str) or not _NAME.fullmatch(self.study):
+        if not isinstance(self.study, str) or not STUDY_NAME.fullmatch(self.study):
             raise ValueError(f"--study must be a name of letters, digits, '_', '.', '-', "
                              f"got {echo(self.study)}")  # fmt: skip
         tasks = tuple(self.tasks) or ("SimpleCar-v0",)
@@ -145,14 +140,6 @@ class SweepConfig(ConfigFile):
         object.__setattr__(self, "fixed", fixed)
         for t in tasks:  # every run's config checked now, not in the first cell
             self.train_config(t, 0)
-
-    @property
-    def storage_url(self) -> str:
-        return self.storage if self.storage is not None else default_storage(self.study)
-
-    @property
-    def study_dir(self) -> Path:
-        return Path(self.root) / self.study
 
     @property
     def cells(self) -> list[dict[str, Any]]:
@@ -251,8 +238,7 @@ def sweep(cfg: SweepConfig, say: Any = print) -> Any:
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     warnings.filterwarnings("ignore", category=ExperimentalWarning)
-    storage = open_storage(cfg.storage_url, heartbeat_interval=cfg.heartbeat_interval,
-                           grace_period=cfg.grace_period)  # fmt: skip
+    storage = cfg.open_storage()
     try:
         study = optuna.create_study(study_name=cfg.study, storage=storage, direction="minimize")
     except DuplicatedStudyError:
@@ -374,8 +360,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     cfg = SweepConfig(**given(args, SweepConfig))
     print(f"simplecar sweep: study {cfg.study}, {len(cfg.cells)} runs "
-          f"({', '.join(cfg.tasks)} × seeds {cfg.seeds}) in "
-          f"{storage_label(cfg.storage_url)}", flush=True)  # fmt: skip
+          f"({', '.join(cfg.tasks)} × seeds {cfg.seeds}) in {cfg.storage_label}",
+          flush=True)  # fmt: skip
     study = sweep(cfg)
     return 1 if unfinished(study, cfg) else 0  # a script must see that cells are left
 

@@ -48,7 +48,6 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import re
 import sys
 import time
 import warnings
@@ -63,13 +62,11 @@ from agents.experiments.storage import (
     DEFAULT_ROOT,
     check_heartbeat,
     claim_identity,
-    default_storage,
     drain,
     grace_option,
     heartbeat_option,
-    open_storage,
-    storage_label,
 )
+from agents.experiments.study import STUDY_NAME, StudyWorker
 from agents.options import add_options, given, option, parse_sets
 from simplecar_env.configfile import ConfigFile
 from simplecar_env.tasks import ENV_ID, TASK_IDS, task_of
@@ -82,7 +79,6 @@ FAILURE_FACTOR = 2.0  # a failure costs FAILURE_FACTOR × the episode's time lim
 POLICIES = ("controller", "ppo")
 REPORTS = 4  # a law trial reports after each quarter of its episodes
 BEST_FILE = "best.yaml"
-_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}")
 
 
 def penalised_time(success: np.ndarray, time_s: np.ndarray, limit_s: float) -> float:
@@ -93,7 +89,7 @@ def penalised_time(success: np.ndarray, time_s: np.ndarray, limit_s: float) -> f
 
 
 @dataclass(frozen=True)
-class TuneConfig(ConfigFile):
+class TuneConfig(StudyWorker, ConfigFile):
     """One ``simplecar tune`` worker. Every field is a flag."""
 
     policy: str = option(help="what to tune: controller (the law's gains) or ppo", choices=POLICIES)
@@ -134,7 +130,7 @@ class TuneConfig(ConfigFile):
 
     def __post_init__(self) -> None:
         super().__post_init__()  # every declared setting (--policy, --n-trials, …) in order
-        if not isinstance(self.study, str) or not _NAME.fullmatch(self.study):
+        if not isinstance(self.study, str) or not STUDY_NAME.fullmatch(self.study):
             raise ValueError(
                 f"--study must be a name of letters, digits, '_', '.', '-' (at most 100), "
                 f"got {echo(self.study)}"
@@ -153,14 +149,6 @@ class TuneConfig(ConfigFile):
             raise ValueError("--set and --config set PPO trials; a law trial has only its gains")
         if self.policy == "ppo":
             self.base_train_config()  # every fixed setting checked now, not in trial 0
-
-    @property
-    def storage_url(self) -> str:
-        return self.storage if self.storage is not None else default_storage(self.study)
-
-    @property
-    def study_dir(self) -> Path:
-        return Path(self.root) / self.study
 
     def base_train_config(self) -> Any:
         """PPO: the TrainConfig every trial starts from (the task's, the --set values)."""
@@ -336,8 +324,7 @@ def open_study(cfg: TuneConfig) -> Any:
     """The study (created, or joined if the identity matches), TPE and the median pruner."""
     import optuna
 
-    storage = open_storage(cfg.storage_url, heartbeat_interval=cfg.heartbeat_interval,
-                           grace_period=cfg.grace_period)  # fmt: skip
+    storage = cfg.open_storage()
     sampler = optuna.samplers.TPESampler(seed=cfg.seed)
     pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=0)
     study = optuna.create_study(
@@ -421,7 +408,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     cfg = TuneConfig(**given(args, TuneConfig))
     print(f"simplecar tune: study {cfg.study} ({cfg.policy} on {cfg.task}) in "
-          f"{storage_label(cfg.storage_url)}, pid {os.getpid()}", flush=True)  # fmt: skip
+          f"{cfg.storage_label}, pid {os.getpid()}", flush=True)  # fmt: skip
     tune(cfg)
     return 0
 
