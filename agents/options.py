@@ -21,11 +21,13 @@ from __future__ import annotations
 
 import argparse
 import os
+import shlex
+import sys
 import tempfile
 import types
 import typing
-from collections.abc import Iterable
-from dataclasses import MISSING, Field
+from collections.abc import Callable, Iterable
+from dataclasses import MISSING, Field, replace
 from pathlib import Path
 from typing import Any
 
@@ -40,6 +42,7 @@ __all__ = [
     "add_options",
     "check_output_path",
     "check_seed_range",
+    "command",
     "given",
     "option",
     "probe_folder",
@@ -177,6 +180,37 @@ def given(
         if value is not None:
             values[prefix + f.name] = tuple(value) if isinstance(value, list) else value
     return values
+
+
+def command(
+    cls: type, work: Callable[..., Any], *, config_file: bool = False, with_command: bool = False
+) -> tuple[Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace], int]]:
+    """A subcommand's ``add_arguments`` and ``run`` (:mod:`agents.cli`) for ``work(config)``.
+
+    The flags are ``cls``'s settings; ``config_file`` adds ``--config YAML``, a file of ``cls``
+    that the flags override; ``with_command`` passes ``work`` the command line as typed
+    (``command=``, for the ``command.txt`` it writes).
+    """
+
+    def add_arguments(parser: argparse.ArgumentParser) -> None:
+        if config_file:
+            parser.add_argument(
+                "--config", metavar="YAML", default=None,
+                help=f"a {cls.__name__} YAML; flags override it",
+            )  # fmt: skip
+        add_options(parser, cls)
+
+    def run(args: argparse.Namespace) -> int:
+        flags = given(args, cls)
+        path = getattr(args, "config", None) if config_file else None
+        config = replace(cls.from_yaml(path), **flags) if path else cls(**flags)  # type: ignore[attr-defined]
+        if with_command:
+            work(config, command=getattr(args, "command_line", None) or shlex.join(sys.argv))
+        else:
+            work(config)
+        return 0
+
+    return add_arguments, run
 
 
 # ---------------------------------------------------------------------------------------

@@ -17,14 +17,12 @@ polyline); :mod:`agents.bounds` computes and explains them.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import os
-import shlex
 import sys
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -35,7 +33,13 @@ from agents.evaluate import EvalResult
 from agents.evaluation.compare.config import CompareConfig, check_out_folder
 from agents.evaluation.compare.report import json_safe
 from agents.evaluation.specs import CONTROLLER, PPO, parse_policy_spec
-from agents.options import add_options, check_seed_range, given, option, pickle_option, probe_folder
+from agents.options import (
+    check_seed_range,
+    command,
+    option,
+    pickle_option,
+    probe_folder,
+)
 from agents.policies.gains import TUNED
 from agents.provenance import versions
 from agents.suite import shipped_dir, suite_entry
@@ -250,15 +254,7 @@ def markdown(data: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    add_options(parser, BenchmarkConfig)
-
-
-def run(args: argparse.Namespace) -> int:
-    config = replace(BenchmarkConfig(), **given(args, BenchmarkConfig))
-    command = getattr(args, "command_line", None) or shlex.join(sys.argv)
-    benchmark(config, command=command)
-    return 0
+add_arguments, run = command(BenchmarkConfig, benchmark, with_command=True)
 
 
 if __name__ == "__main__":

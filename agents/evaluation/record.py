@@ -19,7 +19,6 @@ file of unpredictable name beside it (:mod:`agents.atomic`), then ``os.replace``
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 from collections.abc import Iterator, Sequence
@@ -32,10 +31,9 @@ import numpy as np
 from agents.atomic import atomic_open, atomic_path
 from agents.evaluation.specs import PolicySpec, inference_threads, parse_policy_spec, unique_labels
 from agents.options import (
-    add_options,
     check_output_path,
     check_seed_range,
-    given,
+    command,
     option,
     pickle_option,
     probe_folder,
@@ -381,13 +379,7 @@ def record(config: RecordConfig, *, verbose: bool = True) -> list[list[EpisodeOu
     return recorder.outcomes
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    add_options(parser, RecordConfig)
-
-
-def run(args: argparse.Namespace) -> int:
-    record(RecordConfig(**given(args, RecordConfig)))
-    return 0
+add_arguments, run = command(RecordConfig, record)
 
 
 if __name__ == "__main__":

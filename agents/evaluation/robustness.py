@@ -22,12 +22,10 @@ Writes into ``--out``:
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import os
 import re
-import shlex
 import sys
 import time
 from dataclasses import dataclass, replace
@@ -48,7 +46,13 @@ from agents.evaluation.specs import (
     unique_labels,
 )
 from agents.extras import require
-from agents.options import add_options, check_seed_range, given, option, pickle_option, probe_folder
+from agents.options import (
+    check_seed_range,
+    command,
+    option,
+    pickle_option,
+    probe_folder,
+)
 from agents.policies.analysis import analyze, critical_ratios
 from agents.policies.gains import TUNED
 from agents.provenance import provenance_line, versions
@@ -426,19 +430,7 @@ def _below(ratio: float) -> str:
     return f"diverges below {ratio:.3g}×"
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--config", metavar="YAML", default=None, help="a RobustnessConfig YAML; flags override it"
-    )
-    add_options(parser, RobustnessConfig)
-
-
-def run(args: argparse.Namespace) -> int:
-    base = RobustnessConfig.from_yaml(args.config) if args.config else RobustnessConfig()
-    config = replace(base, **given(args, RobustnessConfig))
-    command = getattr(args, "command_line", None) or shlex.join(sys.argv)
-    robustness(config, command=command)
-    return 0
+add_arguments, run = command(RobustnessConfig, robustness, config_file=True, with_command=True)
 
 
 if __name__ == "__main__":

@@ -26,7 +26,6 @@ beside it, with the same estimators.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 from dataclasses import dataclass
@@ -43,7 +42,7 @@ from agents.experiments.estimators import (
     stratified_bootstrap,
 )
 from agents.experiments.storage import default_storage, open_storage, storage_label
-from agents.options import add_options, check_output_path, given, option
+from agents.options import check_output_path, command, option
 from simplecar_env.configfile import ConfigFile
 
 __all__ = ["ReportConfig", "estimates", "report", "run_table"]
@@ -305,13 +304,7 @@ def _figure(data: dict[str, Any], table: dict[str, Any], path: Path) -> None:
     save_figure(fig, path, dpi=110)
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    add_options(parser, ReportConfig)
-
-
-def run(args: argparse.Namespace) -> int:
-    report(ReportConfig(**given(args, ReportConfig)))
-    return 0
+add_arguments, run = command(ReportConfig, report)
 
 
 if __name__ == "__main__":
