@@ -38,7 +38,6 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from agents.options import option
 from simplecar_env.configfile import shorten
 from simplecar_env.validate import echo
 
@@ -53,9 +52,6 @@ __all__ = [
     "HEARTBEAT_INTERVAL",
     "MAX_RETRY",
     "StaleRetry",
-    "check_heartbeat",
-    "grace_option",
-    "heartbeat_option",
     "check_journal",
     "failed_as_stale",
     "HeartbeatJournalStorage",
@@ -77,28 +73,6 @@ JOURNAL_PEEK = 1 << 16  # [bytes] read of a journal's first line (a study's crea
 # libpq takes these in the query too; sslpassword= is the client key's. Not after a letter
 # (\b would miss "sslpassword="), so that "pwd" is no tail of another key.
 _QUERY_SECRET = re.compile(r"(?i)(?<![A-Za-z])((?:ssl)?password|passwd|pwd)=([^&#\s]*)")
-
-
-def heartbeat_option(what: str) -> Any:
-    """A worker config's ``heartbeat_interval`` field, ``what`` the thing that beats."""
-    return option(HEARTBEAT_INTERVAL, f"between a {what}'s heartbeats", unit="s", ge=1, le=3600)
-
-
-def grace_option(what: str) -> Any:
-    """A worker config's ``grace_period`` field (:func:`check_heartbeat` relates the two)."""
-    return option(
-        GRACE_PERIOD, f"without a heartbeat before a {what} is dead", unit="s", ge=1, le=86_400
-    )
-
-
-def check_heartbeat(config: Any) -> None:
-    """A worker config's grace longer than its heartbeat interval, or live trials would count
-    as dead (each in range: :func:`heartbeat_option`, :func:`grace_option`)."""
-    if config.grace_period <= config.heartbeat_interval:
-        raise ValueError(
-            f"--grace-period ({config.grace_period} s) must exceed --heartbeat-interval "
-            f"({config.heartbeat_interval} s), or live trials count as dead"
-        )
 
 
 def default_storage(study: str) -> str:

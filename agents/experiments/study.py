@@ -13,11 +13,40 @@ import re
 from pathlib import Path
 from typing import Any
 
-from agents.experiments.storage import default_storage, open_storage, storage_label
+from agents.experiments.storage import (
+    GRACE_PERIOD,
+    HEARTBEAT_INTERVAL,
+    default_storage,
+    open_storage,
+    storage_label,
+)
+from agents.options import option
 
-__all__ = ["STUDY_NAME", "StudyWorker"]
+__all__ = ["STUDY_NAME", "StudyWorker", "check_heartbeat", "grace_option", "heartbeat_option"]
 
 STUDY_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}")  # a study's name: also a folder's
+
+
+def heartbeat_option(what: str) -> Any:
+    """A worker config's ``heartbeat_interval`` field, ``what`` the thing that beats."""
+    return option(HEARTBEAT_INTERVAL, f"between a {what}'s heartbeats", unit="s", ge=1, le=3600)
+
+
+def grace_option(what: str) -> Any:
+    """A worker config's ``grace_period`` field (:func:`check_heartbeat` relates the two)."""
+    return option(
+        GRACE_PERIOD, f"without a heartbeat before a {what} is dead", unit="s", ge=1, le=86_400
+    )
+
+
+def check_heartbeat(config: Any) -> None:
+    """A worker config's grace longer than its heartbeat interval, or live trials would count
+    as dead (each in range: :func:`heartbeat_option`, :func:`grace_option`)."""
+    if config.grace_period <= config.heartbeat_interval:
+        raise ValueError(
+            f"--grace-period ({config.grace_period} s) must exceed --heartbeat-interval "
+            f"({config.heartbeat_interval} s), or live trials count as dead"
+        )
 
 
 class StudyWorker:

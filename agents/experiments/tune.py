@@ -60,13 +60,16 @@ import numpy as np
 from agents.atomic import write_text
 from agents.experiments.storage import (
     DEFAULT_ROOT,
-    check_heartbeat,
     claim_identity,
     drain,
+)
+from agents.experiments.study import (
+    STUDY_NAME,
+    StudyWorker,
+    check_heartbeat,
     grace_option,
     heartbeat_option,
 )
-from agents.experiments.study import STUDY_NAME, StudyWorker
 from agents.options import add_options, given, option, parse_sets
 from simplecar_env.configfile import ConfigFile
 from simplecar_env.tasks import ENV_ID, TASK_IDS, task_of
