@@ -1,5 +1,6 @@
+"""The law as the note writes it, and as a policy: its forces, predict, and 1000 seeded episodes."""
+
 import math
-import warnings
 from pathlib import Path
 
 import gymnasium as gym
@@ -8,10 +9,8 @@ import pytest
 
 import simplecar_env  # noqa: F401  (registers SimpleCar-v0)
 from agents.evaluate import evaluate
-from agents.policies.analysis import EulerStabilityWarning, analyze
 from agents.policies.gains import Gains
 from agents.policies.law import ProportionalDampingController, heading_error, wrap_angle
-from agents.suite import load_gains, load_presets
 from simplecar_env import CarParams, EnvConfig
 from simplecar_env.dynamics import THETA, X, Y
 
@@ -169,151 +168,6 @@ def test_controller_reads_the_car_from_its_config():
     with pytest.raises(ValueError, match="gains must be a Gains"):
         ProportionalDampingController({"k_v1": 1, "k_p": 1, "k_v2": 1})
     assert "k_p=3" in repr(ProportionalDampingController(GAINS))
-
-
-# -- gains and presets ------------------------------------------------------------------
-
-
-@pytest.mark.parametrize(
-    "kwargs, field",
-    [
-        ({"k_v1": -1.0}, "k_v1"),
-        ({"k_v1": 0.0}, "k_v1"),
-        ({"k_p": float("nan")}, "k_p"),
-        ({"k_p": 0}, "k_p"),
-        ({"k_v2": -0.1}, "k_v2"),
-        ({"k_v2": float("inf")}, "k_v2"),
-        ({"k_v1": "1"}, "k_v1"),
-        ({"k_p": True}, "k_p"),
-    ],
-)
-def test_gains_validation_names_the_field(kwargs, field):
-    with pytest.raises(ValueError, match=rf"Gains\.{field}"):
-        Gains(**{"k_v1": 1.0, "k_p": 1.0, "k_v2": 1.0, **kwargs})
-
-
-def test_gains_derived_values():
-    g = Gains.from_damping_ratio(k_v1=4.0, k_p=49.0, zeta=0.5)
-    assert g.k_v2 == pytest.approx(7.0)
-    assert (g.natural_frequency, g.damping_ratio, g.speed_time_constant) == pytest.approx(
-        (7.0, 0.5, 0.25)
-    )
-    assert Gains(1, 1, 0).k_v2 == 0.0 and isinstance(Gains(1, 2, 3).k_p, float)
-    assert Gains.from_dict(g.to_dict()) == g
-    with pytest.raises(ValueError, match="zeta"):
-        Gains.from_damping_ratio(1.0, 1.0, -0.5)
-
-
-def test_presets_have_their_regimes():
-    presets = load_presets()
-    assert set(PRESETS) <= set(presets)
-    crit = presets["critically_damped"]
-    assert crit.k_v2 == pytest.approx(2.0 * math.sqrt(crit.k_p))
-    assert 0.2 <= presets["underdamped"].damping_ratio <= 0.4
-    assert presets["oscillating"].k_v2 == 0.0
-    assert load_gains("tuned") == presets["tuned"]
-
-
-def test_from_preset_works_from_any_cwd(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    ctrl = ProportionalDampingController.from_preset("underdamped", {"goal_radius": 30.0})
-    assert ctrl.gains == load_gains("underdamped", ROOT / "configs" / "controller.yaml")
-    assert ctrl.config.goal_radius == 30.0
-
-
-def test_unknown_preset_lists_the_available_ones():
-    with pytest.raises(ValueError, match="unknown controller preset 'nope'.*critically_damped"):
-        load_gains("nope")
-    with pytest.raises(ValueError, match="available"):
-        ProportionalDampingController.from_preset("critically-damped")
-
-
-@pytest.mark.parametrize(
-    "text, match",
-    [
-        ("a:\n  k_v1: 1\n  k_p: 1\n  k_v2: 1\n  k_d: 2\n", r"preset 'a'.*unknown.*\['k_d'\]"),
-        ("a:\n  k_v1: 1\n  k_p: 1\n", r"preset 'a'.*missing.*\['k_v2'\]"),
-        ("a:\n  k_v1: 1\n  k_p: -1\n  k_v2: 1\n", r"preset 'a'.*Gains\.k_p"),
-        ("a: 3\n", r"preset 'a'.*mapping"),
-        ("- 1\n", "mapping of preset name"),
-        ("", "mapping of preset name"),
-    ],
-)
-def test_bad_yaml_is_refused_with_a_reason(tmp_path, text, match):
-    path = tmp_path / "gains.yaml"
-    path.write_text(text)
-    with pytest.raises(ValueError, match=match):
-        load_presets(path)
-
-
-def test_missing_yaml_names_the_file(tmp_path):
-    with pytest.raises(FileNotFoundError, match="missing.yaml"):
-        load_gains("tuned", tmp_path / "missing.yaml")
-
-
-# -- analysis ---------------------------------------------------------------------------
-
-
-def test_analysis_numbers_of_the_presets():
-    crit = analyze(load_gains("critically_damped"))
-    assert crit.natural_frequency == pytest.approx(15.0)
-    assert crit.damping_ratio == pytest.approx(1.0)
-    assert crit.speed_time_constant == pytest.approx(1 / 1.125)
-    # Euler keeps k_v2 = 2√k_p critically damped: a double pole at 1 − √k_p·dt.
-    assert crit.heading_poles == pytest.approx((0.25, 0.25))
-    assert crit.euler_damping_ratio == pytest.approx(1.0)
-    assert crit.overshoot == 0.0 and crit.stable and crit.warnings == ()
-    under = analyze(load_gains("underdamped"))
-    assert under.overshoot == pytest.approx(
-        100 * math.exp(-math.pi * 0.35 / math.sqrt(1 - 0.35**2))
-    )
-    assert 0.0 < under.euler_damping_ratio < under.damping_ratio  # Euler eats damping
-    assert "ω_n=15.000" in crit.summary()
-
-
-def test_poles_are_the_eigenvalues_of_the_euler_step():
-    g, dt = Gains(1.0, 40.0, 3.0), 0.05
-    a = np.array([[1.0, dt], [-g.k_p * dt, 1.0 - g.k_v2 * dt]])  # [e, ω] ← A [e, ω]
-    expected = sorted(np.linalg.eigvals(a), key=lambda z: (z.real, z.imag))
-    got = sorted(analyze(g, dt).heading_poles, key=lambda z: (z.real, z.imag))
-    np.testing.assert_allclose(got, expected, atol=1e-12)
-
-
-def test_stable_presets_raise_no_warning():
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        for name in ("critically_damped", "underdamped", "tuned"):
-            assert analyze(load_gains(name)).stable
-
-
-@pytest.mark.parametrize(
-    "gains, match",
-    [
-        (Gains(1.0, 25.0, 0.0), "heading loop unstable.*removes"),  # ζ = 0: Euler grows it
-        (Gains(1.0, 100.0, 4.0), "heading loop unstable.*removes"),  # k_v2 < k_p·dt
-        (Gains(1.0, 100.0, 45.0), r"heading loop unstable.*k_v2·dt = 2\.25 >= 2"),
-        (Gains(1.0, 900.0, 60.0), "heading loop rings"),  # λ = 1 − √k_p·dt = −0.5
-        (Gains(50.0, 25.0, 10.0), r"speed loop unstable.*k_v1·dt = 2\.5"),
-        (Gains(30.0, 25.0, 10.0), "speed loop rings"),
-    ],
-)
-def test_euler_stability_warnings(gains, match):
-    with pytest.warns(EulerStabilityWarning, match=match):
-        result = analyze(gains, 0.05)
-    assert result.warnings
-    quiet = analyze(gains, 0.001, warn=False)  # a fine enough dt fixes all but ζ = 0
-    assert (quiet.warnings == ()) == (gains.k_v2 > 0)
-
-
-def test_euler_damping_ratio_of_an_overdamped_loop_exceeds_one():
-    result = analyze(Gains(1.0, 25.0, 20.0), 0.01)  # ζ = 2, well resolved
-    assert result.euler_damping_ratio > 1.8
-    assert analyze(Gains(1.0, 400.0, 40.0), 0.05).euler_natural_frequency == math.inf  # deadbeat
-
-
-def test_analyze_refuses_a_bad_dt():
-    with pytest.raises(ValueError, match="dt"):
-        analyze(GAINS, 0.0)
 
 
 # -- the quality bar --------------------------------------------------------------------

@@ -30,7 +30,7 @@ from agents.policies.law import ProportionalDampingController
 from simplecar_env.config import EnvConfig
 
 EPISODES = 20
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 ENV = EnvConfig()
 
 
