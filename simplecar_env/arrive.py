@@ -57,9 +57,7 @@ OUTPUTS = OutputSchema(
     terminal=("is_success", "out_of_bounds"),
     reset=("distance", "is_success"),
 )
-COLUMNS = kernel.base_columns(OUTPUTS)
-FINISH = COLUMNS[5:]
-O_STOP = OUTPUTS.term("stop")
+FINISH = kernel.finish_columns(OUTPUTS)
 OUT_DIM = OUTPUTS.width
 
 # SimpleCar-v0's parameters (kernel.T_*), then these.
@@ -94,9 +92,11 @@ def _transition_row(cars, act, p, obs, out, i):
     # Like progress, potential-based (Φ = −w·d − w_s·h): the optimal policies stay as they are.
     stop = p[T_STOP_W] * (h_prev - _slowness(v, d, p))
     k = i * OUT_DIM
-    kernel.base_terms(out, k, COLUMNS, d_prev, d, a_f, a_t, success, out_of_bounds, p)
-    out[k + O_STOP] = stop
-    kernel.finish_row(out, k, FINISH, d, force, torque, success, out_of_bounds)
+    progress, time, control, bonus, penalty = kernel.base_terms(
+        d_prev, d, a_f, a_t, success, out_of_bounds, p
+    )
+    terms = (progress, stop, time, control, bonus, penalty)  # OUTPUTS' order
+    kernel.finish_row(out, k, FINISH, terms, d, force, torque, success, out_of_bounds)
 
 
 # The two drivers every task repeats: see simplecar_env.kernel's docstring for why.

@@ -114,7 +114,6 @@ OUTPUTS = OutputSchema(
     terminal=("is_success", "out_of_bounds"),
     reset=("distance", "is_success"),
 )
-O_GOAL = OUTPUTS.term("goal")
 FINISH = kernel.finish_columns(OUTPUTS)
 OUT_DIM = OUTPUTS.width
 
@@ -258,8 +257,7 @@ def _transition_row(cars, act, p, obs, out, obs_dim, size, i):
     gv = obs[gk + 2] if size == 3 else np.float32(0.0)
     d, success, out_of_bounds, reward = _judge(obs[k], obs[k + 1], av, obs[gk], obs[gk + 1], gv, p)
     m = i * OUT_DIM
-    out[m + O_GOAL] = reward
-    kernel.finish_row(out, m, FINISH, d, force, torque, success, out_of_bounds)
+    kernel.finish_row(out, m, FINISH, (reward,), d, force, torque, success, out_of_bounds)
 
 
 # The two drivers every task repeats: see simplecar_env.kernel's docstring for why.

@@ -8,10 +8,10 @@ its pieces:
 - :func:`advance` moves car ``i`` by :func:`simplecar_env.dynamics.integrate` (nothing else
   moves a car) and returns its clipped action and new state;
 - :func:`observe_base` writes the eight observation entries every task starts with;
-- :func:`base_terms` writes the five reward terms every reach-like task shares into the
-  task's own columns (:func:`base_columns` finds them by name in its schema);
-- :func:`finish_row` writes the reward, the schema's sum of the term columns in declared
-  order, and the values and flags every task reports.
+- :func:`base_terms` computes the five reward terms every reach-like task shares;
+- :func:`finish_row` writes a car's reward terms (all of them, in its schema's declared
+  order: term k is column k), the reward as their sum in that order, and the values and
+  flags every task reports (:func:`finish_columns` finds their columns by name).
 
 So no kernel sums its terms by hand: the reward follows from the :class:`OutputSchema`
 declaration (:mod:`simplecar_env.schema` lays the terms out first, contiguously).
@@ -62,7 +62,6 @@ __all__ = [
     "OBS_DIM",
     "advance",
     "base_bounds",
-    "base_columns",
     "base_terms",
     "car_task",
     "checked",
@@ -200,18 +199,6 @@ def distance_reset(column: int) -> Callable[[np.ndarray, np.ndarray, Any], None]
     return reset_outputs
 
 
-def base_columns(outputs: OutputSchema) -> tuple[int, ...]:
-    """The columns of the entries every reach-like task writes, found by name in ``outputs``.
-
-    In order: the terms progress, time, control, success and out_of_bounds (what
-    :func:`base_terms` writes), then the reward, the values distance, force, torque and the
-    flags is_success, out_of_bounds (what :func:`finish_row` writes). A task's kernel reads
-    them as a module-level tuple, which numba compiles as constants.
-    """
-    terms = tuple(map(outputs.term, ("progress", "time", "control", "success", "out_of_bounds")))
-    return (*terms, *finish_columns(outputs))
-
-
 def finish_columns(outputs: OutputSchema) -> tuple[int, ...]:
     """What :func:`finish_row` writes: the reward, distance, force, torque, is_success and
     out_of_bounds columns of ``outputs``; the reward must follow the terms (the schema's
@@ -342,34 +329,40 @@ def checked(action, cars):
 
 
 @numba.njit(cache=True, inline="always")
-def base_terms(out, j, columns, d_prev, d, a_f, a_t, success, out_of_bounds, p):
-    """The five shared reward terms into ``out[j + columns[k]]`` (:func:`base_columns`' order).
+def base_terms(d_prev, d, a_f, a_t, success, out_of_bounds, p):
+    """The five reward terms every reach-like task shares, as values, in this order:
 
-    progress = progress_weight · (d_prev − d): potential-based shaping with Φ = −w·d, which
-    rewards closing the distance without changing which policies are optimal (Ng, Harada &
-    Russell 1999); time = −time_penalty; control = −control_weight · ‖u‖²; success =
-    +success_bonus on success; out_of_bounds = −out_of_bounds_penalty on leaving.
+    ``(progress, time, control, success, out_of_bounds)``: progress = progress_weight ·
+    (d_prev − d), potential-based shaping with Φ = −w·d, which rewards closing the distance
+    without changing which policies are optimal (Ng, Harada & Russell 1999); time =
+    −time_penalty; control = −control_weight · ‖u‖²; success = +success_bonus on success;
+    out_of_bounds = −out_of_bounds_penalty on leaving.
     """
-    out[j + columns[0]] = p[T_PROGRESS_W] * (d_prev - d)
-    out[j + columns[1]] = -p[T_TIME_PENALTY]
-    out[j + columns[2]] = -p[T_CONTROL_W] * (a_f * a_f + a_t * a_t)
-    out[j + columns[3]] = p[T_SUCCESS_BONUS] if success else 0.0
-    out[j + columns[4]] = -p[T_OUT_PENALTY] if out_of_bounds else 0.0
+    return (
+        p[T_PROGRESS_W] * (d_prev - d),
+        -p[T_TIME_PENALTY],
+        -p[T_CONTROL_W] * (a_f * a_f + a_t * a_t),
+        p[T_SUCCESS_BONUS] if success else 0.0,
+        -p[T_OUT_PENALTY] if out_of_bounds else 0.0,
+    )
 
 
 @numba.njit(cache=True, inline="always")
-def finish_row(out, j, columns, d, force, torque, success, out_of_bounds):
-    """The reward and the shared values and flags of a car's row ``out[j:]``, after its terms.
+def finish_row(out, j, columns, terms, d, force, torque, success, out_of_bounds):
+    """Car row ``out[j:]``: its reward terms, the reward, the shared values and flags.
 
-    ``columns`` is :func:`finish_columns`' (the last six of :func:`base_columns`'). The reward
-    is the sum of the term columns ``[0, reward)`` in declared order, left to right from the
-    first (``t0 + t1 + …``): the schema's declaration, never a hand-written sum.
+    ``terms`` holds every reward term of the row in its schema's declared order: term k goes
+    to column k, and the reward is their sum in that order, left to right from the first
+    (``t0 + t1 + …``), never a hand-written sum. ``columns`` is :func:`finish_columns`'
+    (the reward's column first, which is the number of terms). The values stay in registers
+    until they are stored: a sum read back from ``out`` measured ~5 % slower per car.
     """
-    reward = columns[0]
-    total = out[j]
-    for k in range(1, reward):
-        total += out[j + k]
-    out[j + reward] = total
+    total = terms[0]
+    out[j] = total
+    for k in range(1, len(terms)):
+        out[j + k] = terms[k]
+        total += terms[k]
+    out[j + columns[0]] = total
     out[j + columns[1]] = d
     out[j + columns[2]] = force
     out[j + columns[3]] = torque

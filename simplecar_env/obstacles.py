@@ -132,9 +132,7 @@ OUTPUTS = OutputSchema(
     terminal=("is_success", "out_of_bounds", "collision"),
     reset=("distance", "is_success"),
 )
-COLUMNS = kernel.base_columns(OUTPUTS)
-FINISH = COLUMNS[5:]
-O_COLLISION_PENALTY = OUTPUTS.term("collision")
+FINISH = kernel.finish_columns(OUTPUTS)
 O_COLLISION = OUTPUTS.flag("collision")
 OUT_DIM = OUTPUTS.width
 
@@ -152,9 +150,12 @@ def _transition_row(cars, act, p, obs, out, obs_dim, buffers, i):
     out_of_bounds = (not success) and (abs(x) > arena or abs(y) > arena)
     collision = (not success) and touching
     j = i * OUT_DIM
-    kernel.base_terms(out, j, COLUMNS, d_prev, d, a_f, a_t, success, out_of_bounds, p)
-    out[j + O_COLLISION_PENALTY] = -p[sensing.T_COLLISION_PENALTY] if collision else 0.0
-    kernel.finish_row(out, j, FINISH, d, force, torque, success, out_of_bounds)
+    progress, time, control, bonus, penalty = kernel.base_terms(
+        d_prev, d, a_f, a_t, success, out_of_bounds, p
+    )
+    crash = -p[sensing.T_COLLISION_PENALTY] if collision else 0.0
+    terms = (progress, time, control, bonus, penalty, crash)  # OUTPUTS' order
+    kernel.finish_row(out, j, FINISH, terms, d, force, torque, success, out_of_bounds)
     out[j + O_COLLISION] = 1.0 if collision else 0.0
 
 

@@ -38,8 +38,7 @@ OUTPUTS = OutputSchema(
 REWARD_TERMS = OUTPUTS.terms.names
 OUT_DIM = OUTPUTS.width
 # The kernel's columns (numba reads module-level tuples as compile-time constants).
-COLUMNS = kernel.base_columns(OUTPUTS)
-FINISH = COLUMNS[5:]
+FINISH = kernel.finish_columns(OUTPUTS)
 
 
 def pack_params(config: EnvConfig) -> np.ndarray:
@@ -61,8 +60,8 @@ def _transition_row(cars, act, p, obs, out, i):
     success = d <= p[kernel.T_GOAL_RADIUS]
     out_of_bounds = (not success) and (abs(x) > arena or abs(y) > arena)
     j = i * OUT_DIM
-    kernel.base_terms(out, j, COLUMNS, d_prev, d, a_f, a_t, success, out_of_bounds, p)
-    kernel.finish_row(out, j, FINISH, d, force, torque, success, out_of_bounds)
+    terms = kernel.base_terms(d_prev, d, a_f, a_t, success, out_of_bounds, p)  # OUTPUTS' order
+    kernel.finish_row(out, j, FINISH, terms, d, force, torque, success, out_of_bounds)
 
 
 # The two drivers every task repeats: see simplecar_env.kernel's docstring for why.

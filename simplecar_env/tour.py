@@ -90,9 +90,7 @@ OUTPUTS = OutputSchema(
     terminal=("is_success", "out_of_bounds"),
     reset=("distance", "is_success", "waypoint"),
 )
-COLUMNS = kernel.base_columns(OUTPUTS)
-FINISH = COLUMNS[5:]
-O_WAYPOINT_BONUS = OUTPUTS.term("waypoint")
+FINISH = kernel.finish_columns(OUTPUTS)
 O_REACHED = OUTPUTS.flag("reached_waypoint")
 O_WAYPOINT = OUTPUTS.count("waypoint")
 OUT_DIM = OUTPUTS.width
@@ -163,7 +161,9 @@ def _transition_row(cars, act, p, obs, out, i):
     j = i * OUT_DIM
     # Progress is measured to the target the step began with; a reached waypoint's bonus
     # stands in for the jump in distance when the next one becomes the target.
-    kernel.base_terms(out, j, COLUMNS, d_prev, d, a_f, a_t, success, out_of_bounds, p)
+    progress, time, control, bonus, penalty = kernel.base_terms(
+        d_prev, d, a_f, a_t, success, out_of_bounds, p
+    )
     waypoint = 0.0
     if reached and k < last:
         waypoint = p[T_WAYPOINT_BONUS]
@@ -173,8 +173,8 @@ def _transition_row(cars, act, p, obs, out, i):
         cars[i, GY] = cars[i, W0 + 2 * k + 1]
         d = kernel.target_distance(cars, i)
     _observe_tour(cars, i, x, y, c, s, v, w, p, obs)
-    out[j + O_WAYPOINT_BONUS] = waypoint
-    kernel.finish_row(out, j, FINISH, d, force, torque, success, out_of_bounds)
+    terms = (progress, time, control, waypoint, bonus, penalty)  # OUTPUTS' order
+    kernel.finish_row(out, j, FINISH, terms, d, force, torque, success, out_of_bounds)
     out[j + O_REACHED] = 1.0 if reached else 0.0
     out[j + O_WAYPOINT] = k
 
