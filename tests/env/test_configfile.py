@@ -154,7 +154,7 @@ def test_errors_stay_short_whatever_the_file_holds(tmp_path):
         {"env": str(long_tag)},  # the parser's message quotes the tag
         {"env": "y" * 5000},  # a path too long for the file system
     ]
-    from agents.compare.config import CompareConfig
+    from agents.evaluation.compare.config import CompareConfig
 
     for case in cases:
         with pytest.raises(ValueError) as info:

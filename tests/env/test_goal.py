@@ -41,7 +41,7 @@ def _row(obs, reward, terminated, truncated, info):
 
 def _drive_to_goal(obs):
     """The note's law (Arrive's tuned gains) on the Box part of the observation: it arrives."""
-    from agents.controller import make_controller
+    from agents.suite import make_controller
 
     return make_controller("tuned", "SimpleCarArrive-v0").act(obs["observation"])
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from agents.ppo.vec_env import SimpleCarVecEnv
+from agents.sb3.vec_env import SimpleCarVecEnv
 from simplecar_env import SimpleCarEnv
 from simplecar_env.reach import OUTPUTS, REWARD_TERMS
 from simplecar_env.schema import Field, OutputSchema

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import yaml
 
-from agents.controller import Gains
-from agents.ppo.config import TrainConfig
+from agents.policies.gains import Gains
+from agents.sb3.config import TrainConfig
 from simplecar_env import CarParams, EnvConfig
 from simplecar_env.validate import MAX_ECHO, echo, flag, integer, number
 

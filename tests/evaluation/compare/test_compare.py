@@ -315,8 +315,9 @@ def test_policy_and_paired_metrics_on_known_numbers():
 @pytest.mark.slow
 def test_python_dash_m_runs_a_comparison(tmp_path):
     proc = subprocess.run(
-        [sys.executable, "-m", "agents.compare", "--episodes", "5", "--policy", "controller:tuned",
-         "--policy", "controller:oscillating", "--no-gif", "--no-plots", "--out", "out"],
+        [sys.executable, "-m", "agents.evaluation.compare", "--episodes", "5",
+         "--policy", "controller:tuned", "--policy", "controller:oscillating",
+         "--no-gif", "--no-plots", "--out", "out"],
         capture_output=True, text=True, cwd=tmp_path, timeout=300,
         env={**os.environ, "PYTHONPATH": str(ROOT)},
     )  # fmt: skip
