@@ -24,6 +24,7 @@ import numpy as np  # noqa: E402
 
 import simplecar_env  # noqa: E402, F401
 from simplecar_env.dynamics import CarParams, step  # noqa: E402
+from simplecar_env.tasks import ENV_ID, TASKS  # noqa: E402
 
 
 def best_rates(runs: list[Callable[[], int]], repeats: int) -> list[float]:
@@ -188,14 +189,15 @@ def main() -> None:
                 "bare dynamics.step N=4096",
                 bare_dynamics(n, steps),
             )
-    # The task suite: each task's vector env at N = 4096 (rays included), target >= 0.5x.
+    # The task suite: each other Box task's vector env at N = 4096 (rays included), as the
+    # registry lists them, target >= 0.5x SimpleCar-v0's.
     steps = max(4, (2_000_000 // 4096) // k)
-    for task in ("SimpleCarArrive-v0", "SimpleCarTour-v0", "SimpleCarObstacles-v0"):
+    for task in (env_id for env_id in TASKS if env_id != ENV_ID):
         compare(
             f"{task.removeprefix('SimpleCar')} vector env N=4096",
             vector_env(task, 4096, steps, "vector_entry_point"),
-            "SimpleCar-v0 vector env N=4096",
-            vector_env("SimpleCar-v0", 4096, steps, "vector_entry_point"),
+            f"{ENV_ID} vector env N=4096",
+            vector_env(ENV_ID, 4096, steps, "vector_entry_point"),
         )
     compare(
         "SimpleCar vector env N=16",

@@ -188,7 +188,7 @@ def test_the_config_stays_frozen_and_round_trips_through_yaml(tmp_path):
     )
 
 
-@pytest.mark.parametrize("env_id", ["SimpleCar-v0", "SimpleCarObstacles-v0", "SimpleCarGoal-v0"])
+@pytest.mark.parametrize("env_id", list(ALL_TASKS))
 def test_checkers_pass_with_everything_on(env_id):
     from gymnasium.utils.env_checker import check_env
     from stable_baselines3.common.env_checker import check_env as sb3_check_env
