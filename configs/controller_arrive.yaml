@@ -6,8 +6,9 @@
 # With v_d = ‖p_d − p‖ the approach along the line to the goal is ẍ + k_v1·ẋ + k_v1·x = 0, a
 # second-order loop with ζ = √k_v1 / 2: SimpleCar-v0's k_v1 = 1.125 (ζ = 0.53) overshoots and
 # comes back, 6.40 s on average. k_v1 = 3 /s (ζ = 0.87) is the best of the grid search
-# `python -m agents.tune_law --task SimpleCarArrive-v0` on seeds 10000..10999 (k_v1 in
-# 0.3..6, k_p in 25..400, ζ in 0.7..1); the heading gains barely matter, as on SimpleCar-v0.
+# `python -m agents.experiments.tune_law --task SimpleCarArrive-v0` on seeds 10000..10999
+# (k_v1 in 0.3..6, k_p in 25..400, ζ in 0.7..1); the heading gains barely matter, as on
+# SimpleCar-v0.
 # Measured with agents.evaluate.evaluate(controller, 1000, seed=0, task="SimpleCarArrive-v0"):
 #   critically_damped 100 % success, mean time to goal 3.891 s
 #   underdamped       100 %, 3.956 s

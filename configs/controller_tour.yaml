@@ -5,8 +5,8 @@
 #
 # v_d = ‖p_d − p‖ slows the car towards every waypoint; a slow speed loop, k_v1 = 0.75 /s, keeps
 # more speed through them and is the best of the grid search
-# `python -m agents.tune_law --task SimpleCarTour-v0` on seeds 10000..10299 (k_v1 in 0.3..6,
-# k_p in 25..400, ζ in 0.7..1).
+# `python -m agents.experiments.tune_law --task SimpleCarTour-v0` on seeds 10000..10299
+# (k_v1 in 0.3..6, k_p in 25..400, ζ in 0.7..1).
 # Measured with agents.evaluate.evaluate(controller, 1000, seed=0, task="SimpleCarTour-v0"):
 #   critically_damped 100 % success, mean time to goal 13.796 s
 #   underdamped       99.6 %, 14.220 s

@@ -42,7 +42,7 @@ ACTION_DIM = 2
 
 # Upper limits of the CarParams fields. With EnvConfig's arena limit they keep every observation
 # bound of the env finite and resolved to 1/8 cm or better in float32; 1e6 is generous enough for
-# the unsaturated torque and turn rate of agents.response's linear panel.
+# the unsaturated torque and turn rate of agents.evaluation.response's linear panel.
 CAR_LIMITS = {
     "mass": 1e6,  # [kg]
     "inertia": 1e6,  # [kg·cm²]

@@ -20,8 +20,8 @@ episode is bit for bit what it was before they existed):
   the first k steps of an episode apply zero force and torque. ``info["force"]`` and
   ``info["torque"]`` (and the control cost) are those of the applied action.
 
-The law (:mod:`agents.controller`) keeps the nominal car of its own config: that is the
-mismatch under study, and :func:`agents.controller.analyze` predicts its effect.
+The law (:mod:`agents.policies.law`) keeps the nominal car of its own config: that is the
+mismatch under study, and :func:`agents.policies.analysis.analyze` predicts its effect.
 """
 
 from __future__ import annotations

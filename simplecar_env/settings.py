@@ -17,7 +17,7 @@ The field's metadata (a :class:`Setting`) drives everything that used to repeat 
 - **docs**: :func:`limits_table` renders the markdown limits table of a spec docstring;
 - **YAML**: :func:`yaml_text` writes a config file whose every key is commented
   ``# help [unit]; bounds``; ``configs/env.yaml`` is generated (``python -m
-  simplecar_env.config``) and a test holds the shipped file equal to it.
+  agents.shipped``) and a test holds the shipped file equal to it.
 
 A numeric bound is checked; a string bound (``lt="min_goal_distance"``) names another field
 or an expression of them: it is shown, and the class checks it itself in ``__post_init__``

@@ -104,7 +104,7 @@ class Task:
     - ``scene(row, config) -> dict``: what the renderer draws beyond the car and its target
       (``waypoints``, ``current``, ``obstacles``, ``car_radius``, ``rays``).
     - ``mirror(config) -> (permutation, signs)``: the observation under the car's front/back
-      symmetry, ``obs[..., permutation] * signs`` (see :mod:`agents.ppo.networks`).
+      symmetry, ``obs[..., permutation] * signs`` (see :mod:`agents.sb3.networks`).
     - ``route(cars) -> (N,)``: the length of the episode's route at its start [cm], through
       every target's centre (default: the straight line to the goal).
 

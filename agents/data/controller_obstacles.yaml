@@ -6,7 +6,8 @@
 #   f = m·k_v1·(v_d − v)          k_v1 [1/s]: speed loop, time constant 1/k_v1
 #   τ = I·(k_p·e − k_v2·ω)        k_p [1/s²]: ω_n = √k_p;  k_v2 [1/s]: ζ = k_v2 / (2√k_p)
 #
-# The best of the grid search `python -m agents.tune_law --task SimpleCarObstacles-v0` on seeds
+# The best of the grid search
+# `python -m agents.experiments.tune_law --task SimpleCarObstacles-v0` on seeds
 # 10000..10299: first the gains (k_v1 in 0.3..6, k_p in 25..400, ζ in 0.7..1), then the field
 # (repulsion 0.5..2.5, influence 40..120 cm, brake 0.5..2 /s). The field, not the gains, sets
 # the pace: the brake, the speed allowed per cm of clearance ahead, caps v_d.

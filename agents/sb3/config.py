@@ -322,7 +322,7 @@ class TrainConfig(ConfigFile):
         # one under way for up to limit - 1 steps, the finished one before it (up to limit
         # steps) survives only if a car's rows hold both: with one row fewer, every car can
         # be left with no finished episode at once, and sampling raises mid-run
-        # ("Unable to sample before the end of the first episode"; tests/ppo/
+        # ("Unable to sample before the end of the first episode"; tests/sb3/
         # test_her_buffer_bound.py trains at the bound and crashes a row below it). A run
         # that never wraps its buffer drops nothing, so that bound is only a wrapping run's,
         # checked where a run starts (:meth:`check_trainable`: a model's manifest of a run
