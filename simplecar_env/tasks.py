@@ -19,8 +19,9 @@ so a policy of the base task drives it from ``obs["observation"]``.
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping, Sequence
 from types import ModuleType
-from typing import Any
+from typing import Any, overload
 
 import gymnasium as gym
 from gymnasium.vector import VectorEnv
@@ -47,13 +48,52 @@ __all__ = [
 # The suite's tasks, in the order every table lists them: a new task is one entry here.
 SUITE = (reach.TASK, arrive.TASK, tour.TASK, obstacles.TASK, goal.TASK, goal.ARRIVE_TASK)
 
+
+class TaskIds(Sequence[str]):
+    """The ids of a task table as a tuple-like sequence that is always current: a module that
+    imported :data:`TASK_IDS` before a task registered (``from … import TASK_IDS``) sees it
+    too. ``tuple(TASK_IDS)`` is a snapshot; it compares equal to a tuple or list of the ids."""
+
+    def __init__(self, table: Mapping[str, Task]) -> None:
+        self._table = table
+
+    @overload
+    def __getitem__(self, index: int) -> str: ...
+    @overload
+    def __getitem__(self, index: slice) -> tuple[str, ...]: ...
+    def __getitem__(self, index: int | slice) -> str | tuple[str, ...]:
+        return tuple(self._table)[index]
+
+    def __len__(self) -> int:
+        return len(self._table)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(tuple(self._table))
+
+    def __contains__(self, env_id: object) -> bool:
+        try:
+            return env_id in self._table
+        except TypeError:  # unhashable: no env id, as for a tuple
+            return False
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, (tuple, list, TaskIds)):
+            return tuple(self) == tuple(other)
+        return NotImplemented
+
+    __hash__ = None  # type: ignore[assignment]  # it changes as tasks register
+
+    def __repr__(self) -> str:
+        return repr(tuple(self))
+
+
 ENV_ID = reach.TASK.env_id  # SimpleCar-v0, the default everywhere
 ALL_TASKS: dict[str, Task] = {}  # every registered task, Box then goal-conditioned
 TASKS: dict[str, Task] = {}  # the Box tasks
 GOAL_TASKS: dict[str, Task] = {}  # the goal-conditioned tasks (Dict observations, for HER)
 GOAL_BASE: dict[str, str] = {}  # goal task -> the Box task it is the goal form of
-TASK_IDS: tuple[str, ...] = ()  # the Box tasks' ids
-TRAIN_TASK_IDS: tuple[str, ...] = ()  # what train and compare take: every task
+TASK_IDS = TaskIds(TASKS)  # the Box tasks' ids, always current
+TRAIN_TASK_IDS = TaskIds(ALL_TASKS)  # what train and compare take: every task
 
 
 def register_task(task: Task) -> Task:
@@ -67,27 +107,40 @@ def register_task(task: Task) -> Task:
     recognise an env by its class's direct bases only. A goal-conditioned task (a
     ``dict_observation``) gets :class:`~simplecar_env.goal_envs.GoalTaskEnv`'s Dict observations and
     ``compute_reward``. Gymnasium truncates at the config class's ``max_episode_steps``.
-    :data:`TASK_IDS` and :data:`TRAIN_TASK_IDS` are rebuilt (read them off the module after
-    registering; a name imported earlier keeps the old tuple), the dicts are updated in place.
-    Returns ``task``; ``ValueError`` if its id or class names are taken.
+    The tables are updated in place, so every name bound to them, :data:`TASK_IDS` and
+    :data:`TRAIN_TASK_IDS` included, sees the new task.
+
+    Call it at the bottom of the task's own module, as Gymnasium's ``register`` is called:
+    then ``gym.make("my_task:My-v0")`` imports and registers it in any process (a subprocess
+    vector env's workers, an unpickling process), and importing the module twice is harmless.
+    Returns ``task``; registering the same task again does nothing. ``ValueError`` if another
+    task has its id or class names, or Gymnasium has its id from another entry point.
     """
+    if ALL_TASKS.get(task.env_id) is task:
+        return task
     if task.env_id in ALL_TASKS:
-        raise ValueError(f"task {task.env_id!r} is registered already")
+        raise ValueError(f"task {task.env_id!r} is registered already, by another Task")
     names = (f"{task.class_name}Env", f"{task.class_name}VectorEnv")
     for module, name in zip((env, vector), names, strict=True):
         if name in vars(module):
             raise ValueError(f"{module.__name__}.{name} exists already; rename task {task!r}")
+    entry_point = f"{env.__name__}:{names[0]}"
+    theirs = gym.registry.get(task.env_id)
+    if theirs is not None and theirs.entry_point != entry_point:
+        raise ValueError(
+            f"{task.env_id!r} is registered with Gymnasium already, by {theirs.entry_point!r}"
+        )
     goal_conditioned = bool(task.dict_observation)
     env_base = goal_envs.GoalTaskEnv if goal_conditioned else env.TaskEnv
     vector_base = goal_envs.GoalTaskVectorEnv if goal_conditioned else vector.TaskVectorEnv
     vector_doc = f"``num_envs`` independent {task.env_id} episodes, batched (see TaskVectorEnv)."
-    env_class = _bind(env, names[0], (env_base, gym.Env), task, task.spec, batched=False)
+    _bind(env, names[0], (env_base, gym.Env), task, task.spec, batched=False)
     vector_class = _bind(vector, names[1], (vector_base, VectorEnv), task, vector_doc, batched=True)
     vector.VECTOR_ENVS[task.env_id] = vector_class
-    if task.env_id not in gym.registry:
+    if theirs is None:
         gym.register(
             id=task.env_id,
-            entry_point=f"{env.__name__}:{env_class.__name__}",
+            entry_point=entry_point,
             vector_entry_point=f"{vector.__name__}:{vector_class.__name__}",
             max_episode_steps=task.config_class().max_episode_steps,
         )
@@ -123,13 +176,11 @@ def _bind(
 
 
 def _derive_tables() -> None:
-    global TASK_IDS, TRAIN_TASK_IDS
-    # Box tasks first, then goal-conditioned, each in registration order.
+    # Box tasks first, then goal-conditioned, each in registration order; in place, so that
+    # every name bound to these tables (and TASK_IDS, TRAIN_TASK_IDS over them) stays current.
     ordered = {**TASKS, **GOAL_TASKS}
     ALL_TASKS.clear()
     ALL_TASKS.update(ordered)
-    TASK_IDS = tuple(TASKS)
-    TRAIN_TASK_IDS = tuple(ALL_TASKS)
 
 
 def task_of(env_id: str) -> Task:

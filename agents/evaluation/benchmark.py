@@ -95,7 +95,7 @@ class BenchmarkConfig:
 
     @property
     def task_ids(self) -> tuple[str, ...]:
-        return self.tasks or TASK_IDS
+        return self.tasks or tuple(TASK_IDS)
 
     def compare_config(self, task: str) -> CompareConfig:
         """The compare run of ``task``: its tuned law as the reference, then its shipped PPO

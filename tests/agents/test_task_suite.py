@@ -15,7 +15,7 @@ from agents.evaluation.specs import parse_policy_spec
 from agents.policies.gains import Gains
 from agents.policies.law import ProportionalDampingController
 from agents.policies.potential import Avoidance, PotentialFieldController
-from agents.suite import law_entry, load_presets, make_controller, shipped_dir
+from agents.suite import law_entry, load_presets, make_controller, shipped_dir, suite_entry
 from simplecar_env.arrive import ArriveConfig
 from simplecar_env.obstacles import ObstaclesConfig
 from simplecar_env.tasks import TASK_IDS, task_of
@@ -96,16 +96,24 @@ def test_least_steps_count_the_envs_own_euler_steps():
 def test_lower_bounds_lie_below_what_the_law_drives(task):
     cfg = task_of(task).config_class()
     result = evaluate(make_controller("tuned", task), 100, seed=0, task=task)
-    bound = np.array(lower_bounds(task, cfg, result)["per_episode"])
+    bounds = lower_bounds(task, cfg, result)
+    if suite_entry(task).lower_bound is None:  # a task whose suite entry names no bound
+        assert bounds is None
+        return
+    bound = np.array(bounds["per_episode"])
     assert np.all(bound[result.success] <= result.time[result.success] + 1e-9)
     assert np.all(bound > 0.0)
 
 
 def test_specs_and_models_belong_to_their_task(tiny_ppo):
     for task in TASK_IDS:
+        assert parse_policy_spec("controller", task).task == task
+        if shipped_dir("ppo", task) is None:  # no model ships: `ppo` alone names none
+            with pytest.raises(ValueError, match="no PPO model ships"):
+                parse_policy_spec("ppo", task)
+            continue
         spec = parse_policy_spec("ppo", task)
         assert spec.shipped and Path(spec.target) == shipped_dir("ppo", task)
-        assert parse_policy_spec("controller", task).task == task
     # A model trained on SimpleCar-v0 is refused where another task is compared.
     spec = parse_policy_spec(f"ppo:{tiny_ppo}", "SimpleCarTour-v0")
     with pytest.raises(ValueError, match="trained on SimpleCar-v0, not SimpleCarTour-v0"):
@@ -128,7 +136,8 @@ def test_benchmark_writes_every_tasks_compare_summary_and_the_table(tmp_path):
         specs = list(summary["policies"])
         assert specs[0] == "controller:tuned"
         assert saved["time_ratio"][task]["controller:tuned"] == 1.0
-        assert saved["lower_bounds"][task]["time_to_goal_s"]["mean"] > 0
+        if suite_entry(task).lower_bound is not None:  # a task's entry may name none
+            assert saved["lower_bounds"][task]["time_to_goal_s"]["mean"] > 0
     table = (out / "benchmark.md").read_text()
     for task in TASK_IDS:
         assert f"| {task} | tuned |" in table

@@ -3,8 +3,10 @@ this builds a throwaway one that way, in a module of its own, and holds it to wh
 of the suite is held to (both env checkers silent, the native vector env equal to the sync
 one), then unregisters it."""
 
+import dataclasses
 import importlib
 import re
+import subprocess
 import sys
 import warnings
 from pathlib import Path
@@ -13,11 +15,18 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from helpers import assert_identical
+from reward_terms_check import SHARED, check_shared_terms
 
 import simplecar_env.env
 import simplecar_env.tasks
 import simplecar_env.vector
-from simplecar_env.tasks import ALL_TASKS, register_task, unregister_task
+from simplecar_env.tasks import (
+    ALL_TASKS,
+    TASK_IDS,
+    TRAIN_TASK_IDS,
+    register_task,
+    unregister_task,
+)
 
 # The recipe, as the docs give it: docs/make_your_own_task.md's first python block.
 DOC = Path(__file__).resolve().parents[2] / "docs" / "make_your_own_task.md"
@@ -28,8 +37,7 @@ MODULE = re.search(r"```python\n(.*?)```", DOC.read_text(), re.S).group(1)
 def throwaway(tmp_path, monkeypatch):
     (tmp_path / "throwaway_task.py").write_text(MODULE)
     monkeypatch.syspath_prepend(str(tmp_path))
-    module = importlib.import_module("throwaway_task")
-    register_task(module.TASK)  # the one registration line
+    module = importlib.import_module("throwaway_task")  # its last line registers it
     try:
         yield module.TASK
     finally:
@@ -37,12 +45,20 @@ def throwaway(tmp_path, monkeypatch):
         sys.modules.pop("throwaway_task", None)
 
 
+def test_the_recipe_registers_its_task_in_one_line():
+    lines = [line for line in MODULE.splitlines() if "register_task" in line]
+    assert lines == [
+        "from simplecar_env.tasks import register_task",
+        "register_task(TASK)  # the one registration line",
+    ]
+
+
 def test_a_registered_task_is_an_env_with_both_checkers_silent(throwaway, monkeypatch):
     from gymnasium.utils.env_checker import check_env
     from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
     assert ALL_TASKS["Throwaway-v0"] is throwaway
-    assert "Throwaway-v0" in simplecar_env.tasks.TASK_IDS  # the tuples are rebuilt
+    assert "Throwaway-v0" in TASK_IDS  # imported before it registered, and current
     env = gym.make("Throwaway-v0")
     assert type(env.unwrapped) is simplecar_env.env.ThrowawayEnv
     assert type(env.unwrapped).__doc__ == throwaway.spec
@@ -74,9 +90,37 @@ def test_a_registered_task_s_vector_env_equals_the_sync_vector_env(throwaway):
 def test_unregistering_leaves_no_trace(throwaway):
     unregister_task("Throwaway-v0")
     assert "Throwaway-v0" not in ALL_TASKS and "Throwaway-v0" not in gym.registry
-    assert "Throwaway-v0" not in simplecar_env.tasks.TRAIN_TASK_IDS
+    assert "Throwaway-v0" not in TRAIN_TASK_IDS
     assert not hasattr(simplecar_env.env, "ThrowawayEnv")
     assert not hasattr(simplecar_env.vector, "ThrowawayVectorEnv")
     register_task(throwaway)  # the fixture unregisters it again
-    with pytest.raises(ValueError, match="registered already"):
-        register_task(throwaway)
+    assert register_task(throwaway) is throwaway  # the same task again: nothing to do
+    with pytest.raises(ValueError, match="registered already, by another Task"):
+        register_task(dataclasses.replace(throwaway))
+
+
+def test_a_registered_task_reports_each_shared_term_under_its_name(throwaway):
+    assert check_shared_terms("Throwaway-v0") == list(SHARED)
+
+
+def test_gym_make_imports_the_task_module_in_a_fresh_process(throwaway, tmp_path):
+    code = (
+        "import gymnasium as gym; env = gym.make('throwaway_task:Throwaway-v0'); "
+        "env.reset(seed=0); print(type(env.unwrapped).__name__)"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.split() == ["ThrowawayEnv"]
+
+
+def test_the_agents_see_a_task_registered_after_they_were_imported(throwaway):
+    from agents.evaluation.benchmark import BenchmarkConfig
+    from agents.evaluation.robustness import RobustnessConfig
+    from agents.experiments.tune import TuneConfig
+
+    assert RobustnessConfig(task="Throwaway-v0").task == "Throwaway-v0"
+    tune = TuneConfig(policy="controller", study="s", task="Throwaway-v0", storage="sqlite:///x.db")
+    assert tune.task == "Throwaway-v0"
+    assert "Throwaway-v0" in BenchmarkConfig().task_ids
