@@ -53,3 +53,12 @@ def test_the_controller_and_the_evaluator_import_no_torch(module):
         [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True
     )
     assert done.stdout.split() == ["False", "False"]
+
+
+def test_the_package_reports_the_version_pyproject_declares():
+    import tomllib
+
+    import simplecar_env
+
+    declared = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
+    assert simplecar_env.__version__ == declared

@@ -303,7 +303,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--resume",
         type=Path,
         metavar="RUN_DIR",
-        help="continue RUN_DIR from its newest checkpoint (only --total-timesteps may change)",
+        help="continue RUN_DIR from its newest checkpoint (only "
+        + ", ".join("--" + name.replace("_", "-") for name in RESUME_MAY_CHANGE)
+        + " may change)",
     )
     parser.add_argument(
         "--set",
