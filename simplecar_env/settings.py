@@ -26,7 +26,7 @@ redeclares a field with a plain default (``max_episode_steps: int = 800``) keeps
 class's declaration: only the default changes.
 
 Messages name a field ``<label><name>``; the label is the class's ``_field_label`` if it sets
-one (``"ppo."``, ``""``), else ``<_config_name or class name>.``, as ``validate.check`` did;
+one (``"ppo."``, ``""``), else ``<_config_name or class name>.``, as 0.3's ``validate.check`` did;
 ``_field_label = "--"`` names a field by its flag (``--n-trials``, a command's own flags).
 """
 

@@ -1,7 +1,7 @@
 """One home for checking config fields: numbers, ints, flags and choices.
 
-Every config dataclass of the project checks its fields with these from ``__post_init__``, so a
-field is refused the same way everywhere, with a message that names it:
+Every declared setting (:mod:`simplecar_env.settings`) is checked with one of these, so a field
+is refused the same way everywhere, with a message that names it:
 
 - numbers are Python or numpy numbers alike (``np.float32(30.0)`` is ``30.0``); bools are
   refused (``True`` is an ``int`` to Python, never a mass), and so are NaN and infinity;
@@ -11,8 +11,6 @@ field is refused the same way everywhere, with a message that names it:
   inertias: 1 / 5e-324 is inf);
 - a value echoed in a message is cut to :data:`MAX_ECHO` characters, so a huge or
   self-referencing input cannot blow up the error itself.
-
-:func:`check` applies one of them to a frozen dataclass's field in place.
 """
 
 from __future__ import annotations
@@ -21,12 +19,12 @@ import math
 import numbers
 import reprlib
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
-__all__ = ["MAX_ECHO", "check", "choice", "echo", "flag", "integer", "number"]
+__all__ = ["MAX_ECHO", "choice", "echo", "flag", "integer", "number"]
 
 MAX_ECHO = 200  # characters of an offending value shown in an error message
 
@@ -160,13 +158,3 @@ def _plain(x: float) -> str:
     if x.is_integer() and abs(x) < 1e16:
         return str(int(x))
     return f"{x:g}"
-
-
-def check(obj: Any, name: str, kind: Callable[..., Any], *, label: str = "", **bounds: Any) -> Any:
-    """Check field ``name`` of the (frozen) dataclass ``obj`` with ``kind`` and store the result.
-
-    ``label`` names it in messages (default ``ClassName.field``). Returns the checked value.
-    """
-    value = kind(label or f"{type(obj).__name__}.{name}", getattr(obj, name), **bounds)
-    object.__setattr__(obj, name, value)
-    return value
