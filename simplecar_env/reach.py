@@ -20,14 +20,6 @@ from simplecar_env.task import GX, GY
 
 __all__ = ["OUTPUTS", "REWARD_TERMS", "SPEC", "TASK", "pack_params"]
 
-# The names agents/ reads from here (the base observation's indices), kept where they were.
-OBSERVATION = kernel.OBSERVATION
-OBS_DIM = kernel.OBS_DIM
-OBS_NAMES = kernel.OBS_NAMES
-OBS_X, OBS_Y, OBS_COS, OBS_SIN = kernel.OBS_X, kernel.OBS_Y, kernel.OBS_COS, kernel.OBS_SIN
-OBS_V, OBS_OMEGA = kernel.OBS_V, kernel.OBS_OMEGA
-OBS_GOAL_DX, OBS_GOAL_DY = kernel.OBS_GOAL_DX, kernel.OBS_GOAL_DY
-
 OUTPUTS = OutputSchema(
     terms=(kernel.PROGRESS, kernel.TIME, kernel.CONTROL, kernel.SUCCESS, kernel.LEAVING),
     values=kernel.VALUES,
@@ -52,7 +44,7 @@ def _transition_row(cars, act, p, obs, out, i):
     gy = cars[i, GY]
     d_prev = kernel.target_distance(cars, i)
     a_f, a_t, force, torque, x, y, v, w, c, s = kernel.advance(cars, act, p, i)
-    kernel.observe_base(x, y, c, s, v, w, gx, gy, obs, i * OBS_DIM)
+    kernel.observe_base(x, y, c, s, v, w, gx, gy, obs, i * kernel.OBS_DIM)
     dx = gx - x
     dy = gy - y
     d = math.sqrt(dx * dx + dy * dy)

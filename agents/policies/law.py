@@ -38,7 +38,7 @@ from agents.evaluate import Policy
 from agents.policies.analysis import LoopAnalysis, analyze
 from agents.policies.gains import PRESETS_FILE, Gains, pick_preset, read_presets
 from simplecar_env.config import EnvConfigLike, resolve_config
-from simplecar_env.reach import OBS_DIM, OBS_GOAL_DX, OBS_GOAL_DY, OBS_OMEGA, OBS_V
+from simplecar_env.kernel import OBS_DIM, OBS_GOAL_DX, OBS_GOAL_DY, OBS_OMEGA, OBS_V
 
 __all__ = ["ProportionalDampingController", "heading_error", "wrap_angle"]
 

@@ -11,8 +11,8 @@ from agents.policies.gains import PRESETS_DIR, Gains
 from agents.policies.law import ProportionalDampingController, _as_obs
 from simplecar_env.config import EnvConfigLike, resolve_config
 from simplecar_env.configfile import ConfigFile
+from simplecar_env.kernel import OBS_DIM, OBS_GOAL_DX, OBS_GOAL_DY
 from simplecar_env.obstacles import ObstaclesConfig
-from simplecar_env.reach import OBS_DIM, OBS_GOAL_DX, OBS_GOAL_DY
 from simplecar_env.settings import setting
 
 __all__ = ["Avoidance", "PotentialFieldController"]

@@ -41,35 +41,23 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs
 from stable_baselines3.sac.policies import SACPolicy
 
+from simplecar_env.config import EnvConfig
 from simplecar_env.dynamics import ACTION_DIM, FORCE
-from simplecar_env.reach import (
-    OBS_COS,
-    OBS_DIM,
-    OBS_GOAL_DX,
-    OBS_GOAL_DY,
-    OBS_SIN,
-    OBS_V,
-)
+from simplecar_env.kernel import OBS_COS, OBS_DIM, OBS_GOAL_DX, OBS_SIN, base_mirror, mirror_signs
 
-# The components S and A negate.
-MIRRORED_OBS = (OBS_COS, OBS_SIN, OBS_V, OBS_GOAL_DX, OBS_GOAL_DY)
+# The components A negates (S's are the kit's: kernel.MIRRORED_OBS and each task's mirror).
 MIRRORED_ACTION = (FORCE,)
 
 
-def _sign_mask(size: int, negated: tuple[int, ...]) -> np.ndarray:
-    mask = np.ones(size, dtype=np.float32)
-    mask[list(negated)] = -1.0
-    return mask
-
-
 def mirror_observation(obs: np.ndarray) -> np.ndarray:
-    """S: the same situation seen by the car turned round (numpy, any leading axes)."""
-    return obs * _sign_mask(OBS_DIM, MIRRORED_OBS)
+    """S on SimpleCar-v0's observation: the same situation seen by the car turned round
+    (numpy, any leading axes). A task's own S is its :attr:`~simplecar_env.task.Task.mirror`."""
+    return obs * mirror_signs(OBS_DIM)
 
 
 def mirror_action(action: np.ndarray) -> np.ndarray:
     """A: the action that does in the mirrored situation what ``action`` does here."""
-    return action * _sign_mask(ACTION_DIM, MIRRORED_ACTION)
+    return action * mirror_signs(ACTION_DIM, MIRRORED_ACTION)
 
 
 class ScaledObservation(BaseFeaturesExtractor):
@@ -126,7 +114,7 @@ class MirrorPolicy(ScaledMlpPolicy):
         :attr:`~simplecar_env.task.Task.mirror`, ``obs[..., permutation] * signs``); default
         SimpleCar-v0's, for its (8,) observation."""
         if mirror is None:
-            perm, signs = np.arange(OBS_DIM), _sign_mask(OBS_DIM, MIRRORED_OBS)
+            perm, signs = base_mirror(EnvConfig())
         else:
             perm = np.asarray(mirror["permutation"], dtype=np.int64)
             signs = np.asarray(mirror["signs"], dtype=np.float32)
@@ -148,7 +136,7 @@ class MirrorPolicy(ScaledMlpPolicy):
         self.register_buffer("_obs_sign", th.as_tensor(signs))
         # Not in the state dict: it follows from the task, and files before it lack it.
         self.register_buffer("_obs_perm", th.as_tensor(perm), persistent=False)
-        self.register_buffer("_act_sign", th.as_tensor(_sign_mask(ACTION_DIM, MIRRORED_ACTION)))
+        self.register_buffer("_act_sign", th.as_tensor(mirror_signs(ACTION_DIM, MIRRORED_ACTION)))
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         # SB3's policy.save/load rebuild the policy from these: the task's mirror with them.

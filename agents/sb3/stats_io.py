@@ -84,7 +84,7 @@ def load_stats(path: str | os.PathLike[str], obs_dim: int | None = None) -> dict
 
     ``obs_dim``: the observation size they must have (default: SimpleCar-v0's).
     """
-    from simplecar_env.reach import OBS_DIM
+    from simplecar_env.kernel import OBS_DIM
 
     if obs_dim is None:
         obs_dim = OBS_DIM

@@ -13,6 +13,7 @@ from helpers import assert_identical
 import simplecar_env  # noqa: F401
 from simplecar_env import EnvConfig
 from simplecar_env.dynamics import V
+from simplecar_env.kernel import OBS_NAMES
 from simplecar_env.randomize import CAR_FIELDS, FrozenMapping, Randomization
 from simplecar_env.tasks import ALL_TASKS
 
@@ -88,7 +89,7 @@ def test_noise_changes_what_the_policy_sees_and_nothing_else():
     clean = gym.make("SimpleCar-v0", max_episode_steps=1000)
     noisy = gym.make("SimpleCar-v0", observation_noise=NOISE, max_episode_steps=1000)
     space = noisy.observation_space
-    names = simplecar_env.reach.OBS_NAMES
+    names = OBS_NAMES
     rng = np.random.default_rng(0)
     errors = []
     for seed in range(40):
