@@ -13,12 +13,25 @@
 
 :func:`install` (run by ``import agents``) puts a finder in front of :data:`sys.meta_path`
 that answers an old name with the module of its new one: the *same* module object, so a
-class unpickled by either path is one class. ``python -m OLD`` runs the new module's code as
-``__main__``. :data:`OLD_PATHS` is the whole table. An old module whose names moved to
-several new ones (``agents.controller``, ``agents.ppo.rl_zoo``) is answered by a module made
-here of their names, rl-zoo's ``hyperparams`` mappings merged; ``python -m`` of it runs the
-last one named. Nothing here imports the new modules until an old name is asked for, so
-this module stands on the ground floor of agents/.
+class unpickled by either path is one class. The module stays its new self: its
+``__spec__`` and ``__loader__`` are its own (so ``importlib.reload`` and
+``importlib.resources.files`` work on it, by either name). ``python -m OLD`` runs the new
+module's code as ``__main__``. :data:`OLD_PATHS` is the whole table. Nothing here imports the
+new modules until an old name is asked for, so this module stands on the ground floor of
+agents/.
+
+What is answered, and what is not:
+
+- only *modules* are: an old module name finds a module. A name that moved between modules
+  or was renamed is not found under its old spelling, e.g. ``agents.specs.SHIPPED_MODEL_DIRS``,
+  ``agents.controller.PRESETS_FILES``, or 0.3's kit names in ``simplecar_env.reach``
+  (``OBS_DIM``, ``OBS_GOAL_DX``, …: now :mod:`simplecar_env.kernel`'s);
+- an old module whose names moved to several new ones (``agents.controller``,
+  ``agents.ppo.rl_zoo``) is answered by a module made here of their public names, rl-zoo's
+  ``hyperparams`` mappings merged; ``python -m`` of it runs the last one named. Such a module
+  is a *snapshot*: it holds the same objects, but ``mock.patch("agents.controller.X")``
+  replaces its copy of the name only, never the function the real module's code calls (patch
+  the new module's name instead).
 """
 
 from __future__ import annotations
@@ -73,9 +86,9 @@ def current_path(name: str) -> str:
     return name
 
 
-def _merged(name: str, targets: tuple[str, ...]) -> ModuleType:
-    """A module ``name`` holding the public names of ``targets``; ``hyperparams`` merged."""
-    module = ModuleType(name, f"{name} of 0.3: its names are now in {', '.join(targets)}")
+def _merge(module: ModuleType, targets: tuple[str, ...]) -> None:
+    """Fill ``module`` with the public names of ``targets``; ``hyperparams`` merged."""
+    module.__doc__ = f"{module.__name__} of 0.3: its names are now in {', '.join(targets)}"
     hyperparams: dict[str, object] = {}
     for target in targets:
         real = importlib.import_module(target)
@@ -84,11 +97,15 @@ def _merged(name: str, targets: tuple[str, ...]) -> ModuleType:
         hyperparams.update(getattr(real, "hyperparams", {}))
     if hyperparams:
         module.hyperparams = hyperparams  # type: ignore[attr-defined]
-    return module
 
 
 class _OldPaths(importlib.abc.MetaPathFinder, importlib.abc.Loader):
     """Finds an old module name as its new module (see the module docstring)."""
+
+    def __init__(self) -> None:
+        # old name -> the new module's own __spec__, from create_module until exec_module
+        # puts it back: between them the import system sets __spec__ to the old name's
+        self._own: dict[str, importlib.machinery.ModuleSpec | None] = {}
 
     def find_spec(
         self, fullname: str, path: Sequence[str] | None = None, target: ModuleType | None = None
@@ -110,13 +127,27 @@ class _OldPaths(importlib.abc.MetaPathFinder, importlib.abc.Loader):
             spec.submodule_search_locations = list(real.submodule_search_locations or ())
         return spec
 
-    def create_module(self, spec: importlib.machinery.ModuleSpec) -> ModuleType:
+    def create_module(self, spec: importlib.machinery.ModuleSpec) -> ModuleType | None:
         if isinstance(spec.loader_state, tuple):
-            return _merged(spec.name, spec.loader_state)
-        return importlib.import_module(spec.loader_state)  # the new module, as it is
+            return None  # a plain module, filled by exec_module
+        module = importlib.import_module(spec.loader_state)  # the new module, as it is
+        self._own[spec.name] = module.__spec__
+        return module
 
     def exec_module(self, module: ModuleType) -> None:
-        """Nothing: the new module ran when it was imported."""
+        """A merged module: its names (again, on a reload). A new module ran when it was
+        imported: it only gets its own ``__spec__`` and ``__loader__`` back."""
+        spec = module.__spec__
+        if spec is None or spec.loader is not self:
+            return
+        if isinstance(spec.loader_state, tuple):
+            _merge(module, spec.loader_state)
+            return
+        own = self._own.pop(spec.name, None)
+        if own is not None:
+            module.__spec__ = own
+            if getattr(module, "__loader__", None) is self:  # never so today: kept if set
+                module.__loader__ = own.loader
 
     def get_code(self, fullname: str) -> CodeType | None:
         """The new module's code: what ``python -m OLD`` runs as ``__main__``."""

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agents.compat import OLD_PATHS, current_path
+from agents.compat import _FINDER, OLD_PATHS, current_path
 from agents.suite import SHIPPED_MODEL_DIR, SUITE
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -36,6 +36,8 @@ def test_each_old_module_is_its_new_module(old):
     new = OLD_PATHS[old]
     if isinstance(new, str):
         assert module is importlib.import_module(new)
+        assert module.__spec__.name == new  # it stays its new self: its own spec and loader
+        assert module.__spec__.loader is not _FINDER and module.__loader__ is not _FINDER
         return
     for target in new:  # its names went to several modules: it holds each one's
         real = importlib.import_module(target)
@@ -65,6 +67,43 @@ def test_old_names_inside_old_packages_are_the_same_objects():
     assert PotentialFieldController is potential.PotentialFieldController
     assert critical_ratios is analysis.critical_ratios
     assert type(make_controller("tuned", "SimpleCarObstacles-v0")) is PotentialFieldController
+
+
+AFTER_AN_OLD_NAME = """
+import importlib, importlib.resources, sys
+import agents.ppo.networks  # the old name first, in a fresh process
+import agents.sb3.networks as networks
+from agents import compat, suite
+
+assert networks.__spec__.name == "agents.sb3.networks", networks.__spec__.name
+assert sys.modules["agents.sb3"].__spec__.name == "agents.sb3"  # the package too
+assert networks.__spec__.loader is not compat._FINDER
+assert networks.__loader__ is networks.__spec__.loader
+networks.ScaledObservation = None
+assert importlib.reload(networks) is networks
+assert networks.ScaledObservation is not None, "reload did not run the module's code"
+assert sys.modules["agents.ppo.networks"] is networks
+files = {path.name for path in importlib.resources.files("agents.sb3").iterdir()}
+assert {"__init__.py", "networks.py"} <= files, files
+merged = importlib.import_module("agents.controller")
+merged.make_controller = None
+assert importlib.reload(merged).make_controller is suite.make_controller  # refilled
+print("ok")
+"""
+
+
+def test_a_new_module_reached_by_an_old_name_keeps_its_spec_reloads_and_has_resources():
+    done = run("-c", AFTER_AN_OLD_NAME)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip() == "ok"
+
+
+def test_only_modules_are_answered_not_names_that_moved_between_modules():
+    # names renamed or moved to another module are not found under the old spelling
+    assert not hasattr(importlib.import_module("agents.specs"), "SHIPPED_MODEL_DIRS")
+    assert not hasattr(importlib.import_module("agents.controller"), "PRESETS_FILES")
+    with pytest.raises(ImportError):
+        from simplecar_env.reach import OBS_DIM  # noqa: F401  # 0.3's kit: simplecar_env.kernel
 
 
 def test_current_path_spells_a_class_the_new_way():
