@@ -92,6 +92,7 @@ print("ok")
 """
 
 
+@pytest.mark.slow  # a fresh process that imports torch: ~3 s
 def test_a_new_module_reached_by_an_old_name_keeps_its_spec_reloads_and_has_resources():
     done = run("-c", AFTER_AN_OLD_NAME)
     assert done.returncode == 0, done.stderr[-2000:]
