@@ -2,4 +2,5 @@
 
 from agents.rl_zoo.scripts import main
 
-main()
+if __name__ == "__main__":  # importing it (pdoc, a module scan) runs nothing
+    main()

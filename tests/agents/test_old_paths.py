@@ -190,3 +190,13 @@ def test_python_dash_m_agents_ppo_rl_zoo_runs_rl_zoo_scripts():
     for module in ("agents.ppo.rl_zoo", "agents.rl_zoo"):
         done = run("-m", module)  # no SCRIPT: its usage line (the new spelling)
         assert done.returncode == 1 and "usage: python -m agents.rl_zoo SCRIPT" in done.stderr
+
+
+@pytest.mark.parametrize(
+    "path", sorted(ROOT.glob("agents/**/__main__.py")), ids=lambda p: p.parent.name
+)
+def test_importing_a_main_module_runs_nothing(path, monkeypatch):
+    """What ``python -m`` (old name or new) runs sits under a main guard: pdoc, a module scan."""
+    monkeypatch.setattr(sys, "argv", ["scan", "--help"])  # what would run, were it unguarded
+    name = ".".join(path.relative_to(ROOT).with_suffix("").parts)
+    importlib.import_module(name)  # no SystemExit, no usage line

@@ -4,4 +4,5 @@ import sys
 
 from agents.cli import main
 
-raise SystemExit(main(["compare", *sys.argv[1:]]))
+if __name__ == "__main__":  # importing it (pdoc, a module scan) runs nothing
+    raise SystemExit(main(["compare", *sys.argv[1:]]))
