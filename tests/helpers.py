@@ -12,6 +12,18 @@ from pathlib import Path
 import numpy as np
 
 
+def at_rest_obs(goal, config=None):
+    """SimpleCar-v0's first observation with the car at rest at the origin, facing +x, and
+    the goal at ``goal`` (``config``: the env's, default EnvConfig())."""
+    import gymnasium as gym
+
+    import simplecar_env  # noqa: F401  (registers SimpleCar-v0)
+
+    env = gym.make("SimpleCar-v0", config=config)
+    obs, _ = env.reset(options={"start": [0, 0, 0, 0, 0], "goal": goal})
+    return obs
+
+
 def assert_identical(got, want, path="info"):
     """Equal in structure, key order, types, dtypes, shapes and bits (so -0.0 is not 0.0)."""
     assert type(got) is type(want), (path, type(got), type(want))

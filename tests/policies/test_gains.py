@@ -3,7 +3,6 @@
 import math
 from pathlib import Path
 
-import gymnasium as gym
 import pytest
 
 import simplecar_env  # noqa: F401  (registers SimpleCar-v0)
@@ -15,12 +14,6 @@ PRESETS = ("critically_damped", "underdamped", "oscillating", "tuned")
 GAINS = Gains(k_v1=2.0, k_p=3.0, k_v2=4.0)
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-def at_rest_obs(goal, config=None):
-    env = gym.make("SimpleCar-v0", config=config)
-    obs, _ = env.reset(options={"start": [0, 0, 0, 0, 0], "goal": goal})
-    return obs
 
 
 # -- gains and presets ------------------------------------------------------------------

@@ -6,6 +6,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+from helpers import at_rest_obs
 
 import simplecar_env  # noqa: F401  (registers SimpleCar-v0)
 from agents.evaluate import evaluate
@@ -18,12 +19,6 @@ PRESETS = ("critically_damped", "underdamped", "oscillating", "tuned")
 GAINS = Gains(k_v1=2.0, k_p=3.0, k_v2=4.0)
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-def at_rest_obs(goal, config=None):
-    env = gym.make("SimpleCar-v0", config=config)
-    obs, _ = env.reset(options={"start": [0, 0, 0, 0, 0], "goal": goal})
-    return obs
 
 
 # -- the law ----------------------------------------------------------------------------

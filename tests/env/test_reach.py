@@ -1,3 +1,11 @@
+"""SimpleCar-v0's own behaviour (simplecar_env/reach.py): its registration, determinism, rewards,
+reset options, actions, config and starts.
+
+What every task promises, SimpleCar-v0 included (both checkers silent, bounds, terms that add
+up, seeds, pickles, the vector env), is tests/env/test_tasks.py's, walked over the registry;
+this file keeps only what is SimpleCar-v0's or asserts more than that walk does.
+"""
+
 import math
 import pickle
 import warnings
@@ -22,23 +30,13 @@ def test_registration_both_ways():
     assert env.spec.max_episode_steps == EnvConfig().max_episode_steps
 
 
-@pytest.mark.parametrize("mode", [None, "rgb_array", "human"])
-def test_gymnasium_check_env_has_no_warnings(mode):
+def test_gymnasium_check_env_has_no_warnings_without_a_render_mode():
+    # test_tasks.py checks both checkers with each render mode; this is the env without one.
     from gymnasium.utils.env_checker import check_env
 
-    # Through make, so the spec is there and check_env renders every declared mode.
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        check_env(make(render_mode=mode).unwrapped, skip_render_check=False)
-    assert [str(w.message) for w in caught] == []
-
-
-def test_sb3_check_env_has_no_warnings():
-    from stable_baselines3.common.env_checker import check_env
-
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        check_env(SimpleCarEnv(), warn=True)
+        check_env(make(render_mode=None).unwrapped, skip_render_check=False)
     assert [str(w.message) for w in caught] == []
 
 
