@@ -122,8 +122,7 @@ def zoo_command(kind: str) -> list[str]:
     """The README's rl-zoo line for ``kind``: train, enjoy, record_video or optimize."""
     for line in recipe("rl-baselines3-zoo", "bash").splitlines():
         words = shlex.split(line)
-        old_or_new = ("agents.ppo.rl_zoo", "agents.rl_zoo")  # python -m agents.rl_zoo SCRIPT
-        script = words[3] if words[2] in old_or_new else words[2].split(".")[-1]
+        script = words[3] if words[2] == "agents.rl_zoo" else words[2].split(".")[-1]
         if ("optimize" if "-optimize" in words else script) == kind:
             return python(line)
     raise AssertionError(f"the README gives no rl-zoo {kind} command")
