@@ -52,7 +52,13 @@ def finish(*procs: subprocess.Popen[str], timeout: float = 240) -> None:
 
 
 def trials(storage: str, study: str) -> list[object]:
-    return optuna.load_study(study_name=study, storage=open_storage(storage)).trials
+    opened = open_storage(storage)
+    try:
+        return optuna.load_study(study_name=study, storage=opened).trials
+    finally:  # an RDB storage's pooled connections, closed now rather than in a later test's GC
+        engine = getattr(opened, "engine", None)
+        if engine is not None:
+            engine.dispose()
 
 
 def assert_complete_without_duplicates(storage: str, study: str, n: int, workers: int) -> None:
