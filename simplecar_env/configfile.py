@@ -30,9 +30,9 @@ import re
 from collections.abc import Mapping
 from dataclasses import asdict, fields
 from pathlib import Path
-from typing import Any, ClassVar, TypeVar
+from typing import Any, ClassVar, TypeVar, cast
 
-from simplecar_env.settings import check_settings
+from simplecar_env.settings import check_settings, declared, flag_name
 from simplecar_env.validate import MAX_ECHO, echo
 
 T = TypeVar("T", bound="ConfigFile")
@@ -272,7 +272,8 @@ class ConfigFile:
         """Build from a mapping; unknown (and, if required, missing) keys are refused."""
         given = sorted(set(cls._cli_only) & set(data)) if isinstance(data, Mapping) else []
         if given:
-            flags = ", ".join("--" + name.replace("_", "-") for name in given)
+            specs = {f.name: s for f, s in declared(cast(type, cls))}
+            flags = ", ".join(flag_name(name, specs[name]) for name in given)
             raise ValueError(
                 f"{cls._config_name or cls.__name__}: {given} can only be set on the command "
                 f"line ({flags}), never in a file"

@@ -72,7 +72,7 @@ from agents.sb3.run import (
     run_lock,
 )
 from agents.sb3.stats_io import new_vec_normalize, save_stats
-from simplecar_env.settings import declared
+from simplecar_env.settings import declared, flag_name
 
 EVAL_SEED = 1_000_000  # evaluation episode k during training uses seed EVAL_SEED + k
 TRAIN_SEED_OFFSET = 2_000_000  # training seeds are this plus a 32-bit mix (see _seeds)
@@ -285,6 +285,13 @@ def _require_libraries(algo: str) -> None:
 _SECTIONS = {"ppo": PPOConfig, "sac": SACConfig, "her": HerConfig, "policy": PolicyConfig}
 
 
+def _flag(key: str) -> str:
+    """The flag of TrainConfig's setting ``key``, a section's dotted one (``ppo.gamma``) too."""
+    section, _, name = key.rpartition(".")
+    spec = {f.name: s for f, s in declared(_SECTIONS[section] if section else TrainConfig)}
+    return flag_name(name, spec[name], f"{section}." if section else "")
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--config", type=Path, help="TrainConfig YAML (default: the built-in tuned config)"
@@ -304,7 +311,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=Path,
         metavar="RUN_DIR",
         help="continue RUN_DIR from its newest checkpoint (only "
-        + ", ".join("--" + name.replace("_", "-") for name in RESUME_MAY_CHANGE)
+        + ", ".join(map(_flag, RESUME_MAY_CHANGE))
         + " may change)",
     )
     parser.add_argument(
@@ -373,13 +380,13 @@ def prepare(args: argparse.Namespace) -> tuple[TrainConfig, Path, bool]:
             flag
             for flag, value in (
                 ("--config", args.config),
-                *(("--" + key.replace("_", "-"), True) for key in own),
+                *((_flag(key), True) for key in own),
                 ("--her", args.her),
                 ("--run-dir", args.run_dir),
                 ("--set", args.overrides or None),
             )
             if value is not None
-        ] + ["--" + key.replace("_", "-") for key in _section_flags(args)]
+        ] + [_flag(key) for key in _section_flags(args)]
         if clash:
             raise ValueError(f"--resume continues a run as configured; drop {', '.join(clash)}")
         run_dir = args.resume
