@@ -5,7 +5,7 @@
 ``configs/tqc_her.yaml`` the same with ``algo: tqc``; each key is commented with its setting's
 help, unit and bounds (:func:`simplecar_env.settings.yaml_text`), so a file cannot drift from
 the code. ``configs/env.yaml`` is simplecar_env's (:func:`simplecar_env.config.shipped_configs`);
-:func:`write_shipped_configs` writes both sets. The controller presets
+:func:`write_shipped_configs` writes all five, atomically. The controller presets
 (``configs/controller*.yaml``, ``agents/data/``) and the task recipes (``configs/ppo_<task>.yaml``,
 ``ppo_robust.yaml``: what trained a shipped model) are data, not copies of defaults, and are
 written by hand. Regenerate with ``python -m agents.shipped``; a test holds every shipped file
@@ -17,10 +17,11 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from agents.atomic import write_text
 from agents.evaluation.compare.config import CompareConfig
 from agents.sb3.config import TrainConfig, sac_her_config
 from simplecar_env import config as env_configs
-from simplecar_env.settings import write_configs, yaml_text
+from simplecar_env.settings import yaml_text
 
 __all__ = ["shipped_configs", "write_shipped_configs"]
 
@@ -62,8 +63,9 @@ critics (rl-zoo's choice for parking-v0). Every key is a TrainConfig field
 
 
 def shipped_configs() -> dict[str, str]:
-    """``{name under configs/: text}`` of the agents' config files written from the code."""
+    """``{name under configs/: text}`` of every config file written from the code."""
     return {
+        **env_configs.shipped_configs(),
         "ppo.yaml": yaml_text(TrainConfig(), header=PPO_HEADER),
         "compare.yaml": yaml_text(CompareConfig(), header=COMPARE_HEADER),
         "sac_her.yaml": yaml_text(sac_her_config(), header=SAC_HER_HEADER),
@@ -74,8 +76,12 @@ def shipped_configs() -> dict[str, str]:
 
 
 def write_shipped_configs(folder: str | os.PathLike[str] = "configs") -> list[Path]:
-    """Regenerate these and simplecar_env's shipped configs in ``folder`` (``configs/``)."""
-    return env_configs.write_shipped_configs(folder) + write_configs(folder, shipped_configs())
+    """Regenerate :func:`shipped_configs` in ``folder`` (the repository's ``configs/``)."""
+    paths = []
+    for name, text in shipped_configs().items():
+        paths.append(Path(folder) / name)
+        write_text(paths[-1], text)
+    return paths
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 # SimpleCar-v0 constants; every key is an EnvConfig / CarParams field (unknown keys are refused).
 # Load with gym.make("SimpleCar-v0", config="configs/env.yaml") or EnvConfig.from_yaml(path).
-# Written by simplecar_env.config.write_shipped_configs from the settings' declarations: edit
-# those, not this file (a test holds the two equal).
+# Written by `python -m agents.shipped` from the settings' declarations: edit those, not this
+# file (a test holds the two equal).
 car:                        # the car's physics (simplecar_env.dynamics)
   mass: 1.0                 # m [kg]; (0, 1e6]
   inertia: 1.0              # I about z [kg·cm²]; (0, 1e6]

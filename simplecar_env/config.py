@@ -11,13 +11,12 @@ import math
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 from simplecar_env.configfile import ConfigFile
 from simplecar_env.dynamics import CarParams
 from simplecar_env.randomize import MAX_ACTION_DELAY, FrozenMapping, Randomization, check_noise
-from simplecar_env.settings import section, setting, write_configs, yaml_text
+from simplecar_env.settings import section, setting, yaml_text
 from simplecar_env.validate import echo
 
 __all__ = [
@@ -26,7 +25,6 @@ __all__ = [
     "env_reference",
     "resolve_config",
     "shipped_configs",
-    "write_shipped_configs",
 ]
 
 # Upper limits. The arena's keeps every observation bound finite and resolved to 1/8 cm or
@@ -224,15 +222,10 @@ def env_reference(
 ENV_YAML_HEADER = """\
 SimpleCar-v0 constants; every key is an EnvConfig / CarParams field (unknown keys are refused).
 Load with gym.make("SimpleCar-v0", config="configs/env.yaml") or EnvConfig.from_yaml(path).
-Written by simplecar_env.config.write_shipped_configs from the settings' declarations: edit
-those, not this file (a test holds the two equal)."""
+Written by `python -m agents.shipped` from the settings' declarations: edit those, not this
+file (a test holds the two equal)."""
 
 
 def shipped_configs() -> dict[str, str]:
     """``{name under configs/: text}`` of the config files generated from these declarations."""
     return {"env.yaml": yaml_text(EnvConfig(), header=ENV_YAML_HEADER)}
-
-
-def write_shipped_configs(folder: str | os.PathLike[str] = "configs") -> list[Path]:
-    """Regenerate :func:`shipped_configs` in ``folder`` (the repository's ``configs/``)."""
-    return write_configs(folder, shipped_configs())

@@ -33,12 +33,10 @@ one (``"ppo."``, ``""``), else ``<_config_name or class name>.``, as 0.3's ``val
 from __future__ import annotations
 
 import functools
-import os
 import sys
 import textwrap
 from collections.abc import Callable, Iterator
 from dataclasses import MISSING, Field, dataclass, field, fields, is_dataclass
-from pathlib import Path
 from typing import Any
 
 from simplecar_env.validate import choice, flag, integer, number
@@ -54,7 +52,6 @@ __all__ = [
     "section",
     "setting",
     "show",
-    "write_configs",
     "yaml_text",
 ]
 
@@ -344,13 +341,3 @@ def _yaml_lines(
             lines.append(key)
         if nested is not None:
             _yaml_lines(nested, value, indent + "  ", lines, width, column)
-
-
-def write_configs(folder: str | os.PathLike[str], configs: dict[str, str]) -> list[Path]:
-    """Write ``{file name: text}`` into ``folder`` (the generated ``configs/*.yaml``)."""
-    written = []
-    for name, text in configs.items():
-        path = Path(folder) / name
-        path.write_text(text, encoding="utf-8")
-        written.append(path)
-    return written

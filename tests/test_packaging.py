@@ -23,7 +23,7 @@ def test_the_user_facing_presets_equal_the_packaged_ones():
 
 
 def test_the_configs_that_spell_out_the_codes_are_what_the_declarations_write():
-    for name, text in shipped_configs().items():  # ppo, compare, sac_her, tqc_her
+    for name, text in shipped_configs().items():  # env, ppo, compare, sac_her, tqc_her
         assert (ROOT / "configs" / name).read_text() == text, (
             f"configs/{name} is generated: run python -m agents.shipped"
         )

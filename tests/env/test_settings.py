@@ -36,8 +36,7 @@ class Child(Toy):
 def test_the_shipped_configs_are_what_the_declarations_write():
     for name, text in shipped_configs().items():
         assert (ROOT / "configs" / name).read_text() == text, (
-            f"configs/{name} is generated: run python -c 'from simplecar_env.config import "
-            "write_shipped_configs as w; w()'"
+            f"configs/{name} is generated: run python -m agents.shipped"
         )
     assert EnvConfig.from_yaml(ROOT / "configs" / "env.yaml") == EnvConfig()
 
