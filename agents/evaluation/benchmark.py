@@ -180,7 +180,7 @@ def benchmark(
         tasks[task] = run.summary
         law = run.runs[0].result
         ratios[task] = {pr.spec.spec: time_ratio(pr.result, law) for pr in run.runs}
-        bound = lower_bounds(task, cfg.env_config(), run.runs[0].result)
+        bound = lower_bounds(task, run.plan.env_config, law)
         if bound is not None:
             bounds[task] = bound
         seconds[task] = time.perf_counter() - clock
