@@ -1,4 +1,4 @@
-"""The Arrive task (SimpleCarArrive-v0): reach the goal and stop there, the note's own task.
+"""The Arrive task (SimpleCarArrive-v0): reach the goal and stop there, the model's own task.
 
 The same car, observation, starts and reset options as SimpleCar-v0 (:mod:`simplecar_env.reach`);
 success needs the car inside the goal circle *and* slow: |v| <= ``stop_speed``. A second
@@ -124,7 +124,7 @@ SPEC = (
     ## Description
     The car, arena, starts, action and observation of SimpleCar-v0
     (:class:`~simplecar_env.env.SimpleCarEnv`, whose docstring has the tables); only the goal
-    condition and the reward differ. The 2D steering note's control law is built for this
+    condition and the reward differ. The model's control law is built for this
     task: its desired speed ``v_d = ‖p_d − p‖`` falls to zero at the goal.
 
     ## Action space

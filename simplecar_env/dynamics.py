@@ -1,7 +1,7 @@
 """Rigid-disk "simple car" dynamics: the one copy of the physics.
 
-Source: ``shared/seed/2d-steering-model.md`` (the 2D steering note). A disk in the XY plane
-turns about z and always moves along its own x axis. The note integrates with explicit Euler
+The model is the documentation's "The model" page (``docs/model.md``). A disk in the XY
+plane turns about z and always moves along its own x axis. It is integrated with explicit Euler
 in the body frame and then maps the body-frame displacement to the world:
 
     x_B   = v · dt                     (displacement from the *old* speed)
@@ -11,7 +11,7 @@ in the body frame and then maps the body-frame displacement to the world:
     p    ← p + R_z(θ_new) · [x_B, 0]   (rotated by the *new* heading)
 
 After the update (never before) the speed and turn rate saturate at ``max_speed`` and
-``max_turn_rate``, and θ is wrapped to [-π, π). Neither touches the note's worked example.
+``max_turn_rate``, and θ is wrapped to [-π, π). Neither touches the model's worked example.
 
 Everything here is pure: no RNG, no pygame, no state. :func:`integrate` is the scalar core,
 compiled with numba so it costs nanoseconds per car; :func:`step` is the batched public
@@ -111,7 +111,7 @@ class CarParams(ConfigFile):
 
 @numba.njit(cache=True, inline="always")
 def integrate(x, y, theta, v, omega, force, torque, p):
-    """One explicit-Euler step of one car, in the seed note's order.
+    """One explicit-Euler step of one car, in the model's order.
 
     Returns ``(x, y, θ, v, ω, cos θ, sin θ)``; the new heading's cosine and sine are handed
     back because every caller needs them next (observation, rendering).
@@ -121,7 +121,7 @@ def integrate(x, y, theta, v, omega, force, torque, p):
     v = v + force * p[P_INV_MASS] * dt
     theta = theta + omega * dt
     omega = omega + torque * p[P_INV_INERTIA] * dt
-    # Saturation after the update, so the note's worked example is untouched.
+    # Saturation after the update, so the model's worked example is untouched.
     vmax = p[P_MAX_SPEED]
     wmax = p[P_MAX_TURN_RATE]
     v = min(max(v, -vmax), vmax)

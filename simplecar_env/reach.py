@@ -86,9 +86,9 @@ SPEC = (
     r"""Drive a rigid disk that always moves along its own heading to a goal point.
 
     ## Description
-    The "simple car" of the 2D steering note (``shared/seed/2d-steering-model.md``): a disk
+    The "simple car" of the documentation's "The model" page (``docs/model.md``): a disk
     of mass ``m`` and inertia ``I`` in the XY plane, pushed by a force ``f`` along its
-    heading and turned by a torque ``τ`` about z, integrated with the note's explicit Euler
+    heading and turned by a torque ``τ`` about z, integrated with the model's explicit Euler
     scheme (see :mod:`simplecar_env.dynamics`). The task is to reach a goal point.
 
     ## Action space

@@ -1,6 +1,6 @@
 """``simplecar response``: the control law's heading step response for each gain preset.
 
-The note's three sketches (critically damped, under-damped, pure oscillation), computed. The
+The model's three regimes (critically damped, under-damped, pure oscillation), computed. The
 car starts at rest at the origin heading θ = 0, with the goal fixed at bearing θ_d; the force
 is held at 0 so v stays 0 and only the heading loop acts:
 

@@ -2,7 +2,7 @@
 
 | module      | what it holds                                                               |
 |-------------|-----------------------------------------------------------------------------|
-| `law`       | ProportionalDampingController: the 2D steering note's law (the reach law)    |
+| `law`       | ProportionalDampingController: the model's law (the reach law)              |
 | `potential` | PotentialFieldController: the law bent around obstacles by the rays (Khatib) |
 | `gains`     | Gains, the preset names, a presets file read and checked                    |
 | `analysis`  | the loops under explicit Euler: poles, stability bounds, critical car ratios |

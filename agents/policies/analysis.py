@@ -2,7 +2,7 @@
 
 The law (:mod:`agents.policies.law`) makes two linear loops, heading (ω_n = √k_p,
 ζ = k_v2 / (2√k_p)) and speed (time constant 1/k_v1). Explicit Euler at step dt (what the env
-integrates, in the note's order) turns the heading loop into
+integrates, in the model's order) turns the heading loop into
 ``[θ, ω] ← [[1, dt], [−k_p dt, 1 − k_v2 dt]] [θ, ω] + ...``, with characteristic polynomial
 ``λ² − (2 − k_v2 dt) λ + (1 − k_v2 dt + k_p dt²)``:
 

@@ -40,14 +40,14 @@ UNDERDAMPED = "underdamped"
 OSCILLATING = "oscillating"
 TUNED = "tuned"  # the best of this law on training seeds: PPO is measured against it
 DEFAULT_PRESET = CRITICALLY_DAMPED
-REGIMES = (CRITICALLY_DAMPED, UNDERDAMPED, OSCILLATING)  # the note's three sketches
+REGIMES = (CRITICALLY_DAMPED, UNDERDAMPED, OSCILLATING)  # the model's three regimes
 
 
 @dataclass(frozen=True)
 class Gains(ConfigFile):
     """Gains of the law, per unit mass and inertia (the law multiplies by m and I).
 
-    ``k_v1`` > 0 and ``k_p`` > 0, ``k_v2`` >= 0 (the note's pure oscillation; the other two
+    ``k_v1`` > 0 and ``k_p`` > 0, ``k_v2`` >= 0 (the model's pure oscillation; the other two
     must act), all finite; bad values raise ``ValueError`` naming the field.
     """
 

@@ -1,7 +1,7 @@
-"""The 2D steering note's proportional-damping control law: the baseline PPO is measured against.
+"""The proportional-damping control law of the model: the baseline PPO is measured against.
 
-Source: ``shared/seed/2d-steering-model.md`` ("How can we use forces & torques to control the
-vehicle?"). Two decoupled spring-damper loops, force for speed and torque for heading:
+Derived on the documentation's "The model" page (``docs/model.md``, "The control law"). Two
+decoupled spring-damper loops, force for speed and torque for heading:
 
     f = m · k_v1 · (v_d − v)                       speed loop: track the desired speed v_d
     τ = I · (k_p · wrap(θ_d − θ) − k_v2 · ω)       heading loop: a spring to θ_d with drag
@@ -9,8 +9,8 @@ vehicle?"). Two decoupled spring-damper loops, force for speed and torque for he
 Both are computed from the SimpleCar-v0 observation alone (no access to the env's state):
 
 - ``v_d = ‖p_d − p‖ = hypot(dx_B, dy_B)``, the distance to the goal in cm read as cm/s (the
-  note's choice). It is not capped by default: the dynamics saturate |v| at ``max_speed``
-  anyway, and the note's worked example (f = 353.55·m·k_v1) needs the raw value.
+  model's choice). It is not capped by default: the dynamics saturate |v| at ``max_speed``
+  anyway, and the model page's worked example (f = 353.55·m·k_v1) needs the raw value.
   ``cap_desired_speed=True`` caps it at ``max_speed``.
 - ``wrap(θ_d − θ) = atan2(dy_B, dx_B)``. The observation's goal offset is
   ``(dx_B, dy_B) = R_z(θ)ᵀ (p_d − p)``, the world offset turned by −θ, so its angle is the
@@ -18,7 +18,7 @@ Both are computed from the SimpleCar-v0 observation alone (no access to the env'
   [−π, π], and −π is mapped to π, giving (−π, π]: the car always turns the short way.
 
 The heading loop from rest with v held at 0 is ``θ̈ = k_p (θ_d − θ) − k_v2 θ̇``, a mass-spring-
-damper with natural frequency ω_n = √k_p and damping ratio ζ = k_v2 / (2√k_p): the note's
+damper with natural frequency ω_n = √k_p and damping ratio ζ = k_v2 / (2√k_p): the model's
 three sketches are ζ = 1 (critically damped, k_v2 = 2√k_p), 0 < ζ < 1 (under-damped) and
 ζ = 0 (pure oscillation, k_v2 = 0). The speed loop is first order, ``v̇ = k_v1 (v_d − v)``,
 with time constant 1/k_v1.
@@ -68,7 +68,7 @@ def _as_obs(obs: Any) -> np.ndarray:
 
 
 class ProportionalDampingController(Policy):
-    r"""The note's proportional-damping law as a policy for SimpleCar-v0.
+    r"""The model's proportional-damping law as a policy for SimpleCar-v0.
 
     ## Law (per step, from the observation alone)
 
@@ -86,7 +86,7 @@ class ProportionalDampingController(Policy):
     - ``config``: the env's :class:`~simplecar_env.config.EnvConfig` (or mapping, YAML path;
       default ``EnvConfig()``); the law reads m, I, max_force, max_torque and max_speed from
       its car.
-    - ``cap_desired_speed``: cap v_d at ``max_speed`` (default False, the note's law).
+    - ``cap_desired_speed``: cap v_d at ``max_speed`` (default False, the model's law).
 
     ## Methods
     - :meth:`forces`: the raw physical (f, τ), unclipped, shape ``(..., 2)``.

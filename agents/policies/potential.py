@@ -35,7 +35,7 @@ class Avoidance(ConfigFile):
 
 
 class PotentialFieldController(ProportionalDampingController):
-    """The note's law for SimpleCarObstacles-v0, its θ_d and v_d bent by :class:`Avoidance`.
+    """The model's law for SimpleCarObstacles-v0, its θ_d and v_d bent by :class:`Avoidance`.
 
     The rest is the law as :class:`ProportionalDampingController` has it, with the same
     gains. It is a local method: where the field and the goal's pull cancel (an obstacle
