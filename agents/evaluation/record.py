@@ -29,7 +29,13 @@ from typing import Any
 import numpy as np
 
 from agents.atomic import atomic_open, atomic_path
-from agents.evaluation.specs import PolicySpec, inference_threads, parse_policy_spec, unique_labels
+from agents.evaluation.specs import (
+    PolicySpec,
+    inference_threads,
+    kinds_help,
+    parse_policy_spec,
+    unique_labels,
+)
 from agents.options import (
     check_output_path,
     check_seed_range,
@@ -303,12 +309,14 @@ class RecordConfig:
     """One ``simplecar record`` run; every field is a flag."""
 
     policy: str = option(
-        help="policy to record: controller[:PRESET] or ppo[:PATH] (ppo alone: the shipped model)",
+        help=f"policy to record: {kinds_help()}",
         metavar="SPEC",
     )
     task: str = option(ENV_ID, f"the env id to record: {', '.join(TASK_IDS)}")
     side_by_side: str | None = option(
-        None, "a second policy, driven on the same seeds and shown to the right", metavar="SPEC2"
+        None,
+        "a second policy (the same specs), driven on the same seeds and shown to the right",
+        metavar="SPEC2",
     )
     episodes: int = option(3, "episodes back to back; episode k is reset(seed=SEED + k)", ge=1)
     seed: int = option(

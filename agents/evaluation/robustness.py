@@ -42,6 +42,7 @@ from agents.evaluation.specs import (
     PPO,
     PolicySpec,
     inference_threads,
+    kinds_help,
     parse_policy_spec,
     unique_labels,
 )
@@ -141,8 +142,8 @@ class RobustnessConfig(ConfigFile):
     task: str = option(ENV_ID, f"the env id: {', '.join(TASK_IDS)}")
     policies: tuple[str, ...] = option(
         (),
-        "a policy spec (as compare's), repeatable (none: the tuned law, the shipped PPO and "
-        "the task's robust PPO where one ships)",
+        f"a policy spec, repeatable: {kinds_help()}; none given: the tuned law, the shipped "
+        "PPO and the task's robust PPO where one ships",
         flag="--policy",
         metavar="SPEC",
     )

@@ -56,9 +56,11 @@ __all__ = [
     "TQC",
     "PolicySpec",
     "inference_threads",
+    "kinds_help",
     "named_models",
     "parse_policy_spec",
     "shared_config",
+    "spec_forms",
     "unique_labels",
 ]
 
@@ -69,6 +71,23 @@ TQC = "tqc"
 LEARNED = (PPO, SAC, TQC)  # the kinds that load a model file (TrainConfig.algo)
 KINDS = (CONTROLLER, *LEARNED)
 LABELS = {PPO: "PPO", SAC: "SAC", TQC: "TQC"}
+# What follows ``kind:`` in a spec, per kind; a kind not named here takes a model PATH. Every
+# command's --policy help and the parser's error list the kinds from KINDS through
+# :func:`spec_forms`, so a kind added to KINDS (and here) shows up in all of them.
+TARGETS = {CONTROLLER: "PRESET"}
+
+
+def spec_forms(kinds: Sequence[str] | None = None) -> str:
+    """The spec forms of ``kinds`` (default every kind), for help texts and errors:
+    ``controller[:PRESET], ppo[:PATH], sac[:PATH], tqc[:PATH]``."""
+    return ", ".join(f"{kind}[:{TARGETS.get(kind, 'PATH')}]" for kind in kinds or KINDS)
+
+
+def kinds_help() -> str:
+    """What a --policy flag's help says of its specs: every kind, and a kind alone."""
+    return f"{spec_forms()}; a kind alone is its default preset or the task's shipped model"
+
+
 # The shipped models, their folders and labels, are each task's agents.suite entry's.
 
 
@@ -260,8 +279,9 @@ def shared_config(config: EnvConfig, task: Any) -> EnvConfig:
 
 
 def parse_policy_spec(text: str, task: str = ENV_ID) -> PolicySpec:
-    """Parse ``controller[:NAME]``, ``ppo[:PATH]``, ``sac[:PATH]`` or ``tqc[:PATH]`` for
-    ``task``; bad specs raise ``ValueError``.
+    """Parse a spec of one of :data:`KINDS` (:func:`spec_forms`: ``controller[:NAME]``,
+    ``ppo[:PATH]``, ``sac[:PATH]``, ``tqc[:PATH]``) for ``task``; bad specs raise
+    ``ValueError``.
 
     The error names the valid kinds, or the valid presets for an unknown preset name. A preset
     is the task's (its own tuned gains), ``ppo`` or ``sac`` alone the task's shipped model.
@@ -272,7 +292,7 @@ def parse_policy_spec(text: str, task: str = ENV_ID) -> PolicySpec:
     kind, sep, target = text.strip().partition(":")
     kind = kind.strip().lower()
     target = target.strip()
-    valid = "valid specs: controller[:PRESET], ppo[:PATH], sac[:PATH], tqc[:PATH]"
+    valid = f"valid specs: {spec_forms()}"
     if kind not in KINDS:
         raise ValueError(f"unknown policy kind {echo(kind)} in {echo(text)}; {valid}")
     if sep and not target:

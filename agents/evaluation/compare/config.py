@@ -23,6 +23,7 @@ from agents.evaluation.specs import (
     LABELS,
     LEARNED,
     PolicySpec,
+    kinds_help,
     parse_policy_spec,
     unique_labels,
 )
@@ -98,14 +99,15 @@ class CompareConfig(ConfigFile):
     )
     policies: tuple[str, ...] = option(
         (),
-        "a policy spec, controller[:PRESET], ppo[:PATH], sac[:PATH] or tqc[:PATH], repeatable "
-        "(none: every law preset and the shipped models, `ppo` and where one ships `sac`)",
+        f"a policy spec, repeatable: {kinds_help()}; none given: every law preset and the "
+        "shipped models, `ppo` and where one ships `sac`",
         flag="--policy",
         metavar="SPEC",
     )
     baseline: str = option(
         DEFAULT_BASELINE,
-        f"reference of the paired time comparison ({TUNED_SPEC} is added when in the set)",
+        f"reference of the paired time comparison, a policy spec as --policy's ({TUNED_SPEC} "
+        "is added when in the set)",
         metavar="SPEC",
     )
     out: str = option("results", "output folder", metavar="DIR")
