@@ -1,6 +1,7 @@
 # `simplecar compare` settings (agents/evaluation/compare/config.py: CompareConfig). These are the
-# defaults; `simplecar compare --config configs/compare.yaml` equals `simplecar compare`, and flags
-# (every key is also a flag: --episodes, --policy, --no-gif, ...) override.
+# defaults: `simplecar compare --config FILE` with this file equals `simplecar compare`, and flags
+# (every key is also a flag: --episodes, --policy, --no-gif, ...) override. A copy to edit:
+# simplecar configs compare > my.yaml.
 # Unknown keys are refused. --trust-pickle is a flag only: no file can switch it on.
 # Written by agents.shipped from the settings' declarations: edit those, not this file (a test
 # holds the two equal).
@@ -10,10 +11,12 @@ task: SimpleCar-v0
 episodes: 1000              # episodes per policy; episode k is reset(seed=SEED + k); >= 1
 # the first episode's seed, at most 2**63 - EPISODES (PPO training evaluates on other seeds); >= 0
 seed: 0
-# a policy spec, controller[:PRESET], ppo[:PATH], sac[:PATH] or tqc[:PATH], repeatable (none: every
-# law preset and the shipped models, `ppo` and where one ships `sac`)
+# a policy spec, repeatable: controller[:PRESET], ppo[:PATH], sac[:PATH], tqc[:PATH]; a kind alone
+# is its default preset or the task's shipped model; none given: every law preset and the shipped
+# models, `ppo` and where one ships `sac`
 policies: []
-# reference of the paired time comparison (controller:tuned is added when in the set)
+# reference of the paired time comparison, a policy spec as --policy's (controller:tuned is added
+# when in the set)
 baseline: controller:critically_damped
 out: results                # output folder
 env: null                   # EnvConfig YAML (in a YAML config: a path, a mapping or null)

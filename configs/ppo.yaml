@@ -1,7 +1,8 @@
-# simplecar train --config configs/ppo.yaml: PPO on SimpleCar-v0, tuned for fast, time-optimal
-# driving; these are the built-in defaults. Every key is a TrainConfig field (agents/sb3/config.py),
+# simplecar train --config ppo: PPO on SimpleCar-v0, tuned for fast, time-optimal driving;
+# these are the built-in defaults. Every key is a TrainConfig field (agents/sb3/config.py),
 # unknown keys are refused. YAML 1.1: write 3.0e-4, not 3e-4 (a string). Flags override: --seed,
 # --total-timesteps, --n-envs, --ppo.learning-rate ... (every key but env), --set KEY=VALUE.
+# A copy to edit: simplecar configs ppo > my.yaml, then --config my.yaml.
 # Written by agents.shipped from the settings' declarations: edit those, not this file (a test
 # holds the two equal).
 # seeds python, numpy, torch and both envs; same seed, same run; [0, 4294967295]

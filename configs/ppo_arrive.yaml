@@ -1,6 +1,6 @@
-# simplecar train --config configs/ppo_arrive.yaml: PPO on SimpleCarArrive-v0 (reach the goal and
-# stop). The same hyperparameters as configs/ppo.yaml, which documents each key; the task and
-# the budget differ. Flags override: --seed, --total-timesteps, --n-envs, --set KEY=VALUE.
+# simplecar train --config ppo_arrive: PPO on SimpleCarArrive-v0 (reach the goal and stop).
+# The same hyperparameters as ppo.yaml (simplecar configs ppo), which documents each key; the
+# task and the budget differ. Flags override: --seed, --total-timesteps, --n-envs, --set KEY=VALUE.
 seed: 0
 task: SimpleCarArrive-v0
 total_timesteps: 1000000  # [timesteps] over all cars

@@ -1,7 +1,7 @@
-# simplecar train --config configs/ppo_obstacles.yaml: PPO on SimpleCarObstacles-v0 (disk
-# obstacles, 16 range rays). configs/ppo.yaml documents every key; this differs in task, budget
-# (4M steps) and a 128 × 128 network; obs_scale covers the first 8 entries, the rays ([0, 1])
-# are divided by their bound. Flags override: --seed, --total-timesteps, --n-envs, --set.
+# simplecar train --config ppo_obstacles: PPO on SimpleCarObstacles-v0 (disk obstacles, 16
+# range rays). ppo.yaml (simplecar configs ppo) documents every key; this differs in task,
+# budget (4M steps) and a 128 × 128 network; obs_scale covers the first 8 entries, the rays
+# ([0, 1]) are divided by their bound. Flags override: --seed, --total-timesteps, --n-envs, --set.
 seed: 0
 task: SimpleCarObstacles-v0
 total_timesteps: 4000000  # [timesteps] over all cars

@@ -1,7 +1,7 @@
 # PPO for SimpleCarArrive-v0 trained on randomized cars: the shipped `ppo:robust`
-# (agents/pretrained/robust/), `simplecar train --config configs/ppo_robust.yaml`.
+# (agents/pretrained/robust/), `simplecar train --config ppo_robust`.
 #
-# Arrive's config (configs/ppo_arrive.yaml) with each episode's mass and inertia drawn
+# Arrive's config (simplecar configs ppo_arrive) with each episode's mass and inertia drawn
 # log-uniformly from [0.4, 2.5]× nominal (simplecar_env.randomize); the observation is
 # unchanged, so the policy never sees the car it drives. Why Arrive: on SimpleCar-v0 the
 # nominal PPO already reaches every goal in every cell of the {0.5, 1, 2}² grid, while on

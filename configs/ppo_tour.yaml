@@ -1,7 +1,7 @@
-# simplecar train --config configs/ppo_tour.yaml: PPO on SimpleCarTour-v0 (K waypoints in order).
-# configs/ppo.yaml documents every key; this differs in task, budget (4M steps), gamma 0.995
-# (a tour lasts ~260 steps), a 128 × 128 network, and obs_scale's three extra entries (next
-# waypoint dx, dy; waypoints left). 15.0 s at 1.5M steps with ppo.yaml's values, 12.85 s here.
+# simplecar train --config ppo_tour: PPO on SimpleCarTour-v0 (K waypoints in order). ppo.yaml
+# (simplecar configs ppo) documents every key; this differs in task, budget (4M steps), gamma
+# 0.995 (a tour lasts ~260 steps), a 128 × 128 network, and obs_scale's three extra entries
+# (next waypoint dx, dy; waypoints left). 15.0 s at 1.5M steps with ppo.yaml's values, 12.85 s here.
 seed: 0
 task: SimpleCarTour-v0
 total_timesteps: 4000000  # [timesteps] over all cars

@@ -1,5 +1,5 @@
-# simplecar train --config configs/sac_her.yaml: SAC + Hindsight Experience Replay on
-# SimpleCarGoal-v0, sparse reward (-1 a step until the goal). What trained the shipped model in
+# simplecar train --config sac_her: SAC + Hindsight Experience Replay on SimpleCarGoal-v0,
+# sparse reward (-1 a step until the goal). What trained the shipped model in
 # agents/pretrained/goal/: one car (one gradient step per env step), a buffer that holds the whole
 # run, a 256 × 256 relu network whose GoalFeatures recompute (dx, dy) from the relabelled goals.
 # Every key is a TrainConfig field (agents/sb3/config.py: sac_her_config()); unknown keys are

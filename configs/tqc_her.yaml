@@ -1,7 +1,7 @@
-# simplecar train --config configs/tqc_her.yaml: TQC (sb3-contrib) + Hindsight Experience
-# Replay on SimpleCarGoal-v0, sparse reward: configs/sac_her.yaml with TQC's truncated quantile
-# critics (rl-zoo's choice for parking-v0). Every key is a TrainConfig field
-# (agents/sb3/config.py); unknown keys are refused. Flags override: --seed, --total-timesteps,
+# simplecar train --config tqc_her: TQC (sb3-contrib) + Hindsight Experience Replay on
+# SimpleCarGoal-v0, sparse reward: sac_her.yaml with TQC's truncated quantile critics (rl-zoo's
+# choice for parking-v0). Every key is a TrainConfig field (agents/sb3/config.py); unknown keys
+# are refused. Flags override: --seed, --total-timesteps,
 # --set KEY=VALUE (--set her.enabled=false: TQC without HER).
 # Written by agents.shipped from the settings' declarations: edit those, not this file (a test
 # holds the two equal).
