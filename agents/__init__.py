@@ -14,6 +14,27 @@
 Each layer imports only those below it. ``compat`` keeps the 0.3 import paths working.
 """
 
+from typing import Any
+
 from agents.compat import install
 
 install()
+
+__all__ = ["load_policy"]
+
+
+def load_policy(spec: str = "controller", task: str = "SimpleCar-v0", **load_options: Any) -> Any:
+    """The policy a spec names, with SB3's ``predict``: the one loader the commands use.
+
+    ``spec`` is what ``--policy`` takes (``controller[:PRESET]`` for the control law, ``ppo``
+    for the task's shipped PPO, ``ppo:PATH``, ``sac``, ``tqc:PATH`` …; see
+    :func:`agents.evaluation.specs.parse_policy_spec`); ``task`` the env id it drives. A bad
+    spec raises ``ValueError`` naming the valid ones; ``load_options`` go to
+    :meth:`~agents.evaluation.specs.PolicySpec.load` (``config``, ``trust_pickle``).
+
+    >>> policy = load_policy("controller:tuned")
+    >>> action, _ = policy.predict(observation)  # doctest: +SKIP
+    """
+    from agents.evaluation.specs import parse_policy_spec  # imports torch only for a model
+
+    return parse_policy_spec(spec, task).load(**load_options)

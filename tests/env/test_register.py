@@ -28,8 +28,8 @@ from simplecar_env.tasks import (
     unregister_task,
 )
 
-# The recipe, as the docs give it: docs/make_your_own_task.md's first python block.
-DOC = Path(__file__).resolve().parents[2] / "docs" / "make_your_own_task.md"
+# The recipe, as the docs give it: docs/tutorials/make_your_own_task.md's first python block.
+DOC = Path(__file__).resolve().parents[2] / "docs" / "tutorials" / "make_your_own_task.md"
 MODULE = re.search(r"```python\n(.*?)```", DOC.read_text(), re.S).group(1)
 
 

@@ -1,4 +1,4 @@
-"""The README's "Using other libraries" recipes, run as written from a temporary folder.
+"""docs/interop.md's recipes ("Using other libraries"), run as written from a temporary folder.
 
 rl-zoo's, Tianshou's and skrl's recipes run wherever the dev extra is installed, and under
 ``CI=true`` their skip is a failure (tests/ci_skips.py). sbx's (the ``interop`` extra: jax is
@@ -23,23 +23,22 @@ from ci_skips import NOT_IN_CI
 from helpers import extra_distributions, require_installed
 
 ROOT = Path(__file__).resolve().parents[2]
-README = (ROOT / "README.md").read_text()
+INTEROP = (ROOT / "docs" / "interop.md").read_text()
 ENV_ID = "SimpleCar-v0"
 # One torch thread: on the 2-core machine a second one only adds contention.
 ENV = {**os.environ, "SDL_VIDEODRIVER": "dummy", "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
 
 
 def section() -> str:
-    match = re.search(r"^## Using other libraries\n(.*?)(?=^## )", README, re.S | re.M)
-    assert match, 'README.md has no "## Using other libraries" section'
-    return match.group(1)
+    assert INTEROP.startswith("# Using other libraries\n"), "docs/interop.md lost its title"
+    return INTEROP
 
 
 def recipe(label: str, lang: str) -> str:
     """The first ```lang block after the paragraph that starts with **label**."""
     pattern = rf"^\*\*{re.escape(label)}\*\*.*?^```{lang}\n(.*?)^```"
     match = re.search(pattern, section(), re.S | re.M)
-    assert match, f"no {lang} block after **{label}** in the README's section"
+    assert match, f"no {lang} block after **{label}** in docs/interop.md"
     return match.group(1)
 
 
@@ -50,7 +49,7 @@ def run(args: list[str], cwd: Path, timeout: int = 300) -> subprocess.CompletedP
 
 
 def python(command: str) -> list[str]:
-    """A README command line, run by this interpreter."""
+    """A docs command line, run by this interpreter."""
     args = shlex.split(command)
     assert args[0] == "python", command
     return [sys.executable, *args[1:]]
@@ -119,13 +118,13 @@ def test_gymnasium_record_video_and_sb3_vec_video_recorder_write_videos(tmp_path
 
 
 def zoo_command(kind: str) -> list[str]:
-    """The README's rl-zoo line for ``kind``: train, enjoy, record_video or optimize."""
+    """docs/interop.md's rl-zoo line for ``kind``: train, enjoy, record_video or optimize."""
     for line in recipe("rl-baselines3-zoo", "bash").splitlines():
         words = shlex.split(line)
         script = words[3] if words[2] == "agents.rl_zoo" else words[2].split(".")[-1]
         if ("optimize" if "-optimize" in words else script) == kind:
             return python(line)
-    raise AssertionError(f"the README gives no rl-zoo {kind} command")
+    raise AssertionError(f"docs/interop.md gives no rl-zoo {kind} command")
 
 
 def test_the_zoo_module_is_light_and_a_trial_collects_at_most_32k_steps():
@@ -148,7 +147,7 @@ def test_the_zoo_module_is_light_and_a_trial_collects_at_most_32k_steps():
 @pytest.mark.slow
 def test_rl_zoo_train_enjoy_and_record_video_run_from_any_folder(tmp_path):
     require_installed("rl_zoo3")  # not imported here: it patches Gymnasium's TimeLimit
-    # Two rollouts of 8 × 64, no evaluation: the README's command, short.
+    # Two rollouts of 8 × 64, no evaluation: the docs' command, short.
     run([*zoo_command("train"), "-n", "1024", "--seed", "0", "--eval-freq", "-1",
          "--hyperparams", "n_steps:64"], tmp_path)  # fmt: skip
     run_dir = tmp_path / "logs" / "ppo" / f"{ENV_ID}_1"
@@ -209,14 +208,14 @@ def test_rl_zoo_optimize_runs_a_trial_from_the_zoo_entry(tmp_path):
     ],
 )
 def test_library_snippet_runs_as_written(label, module, extra, check, tmp_path):
-    requires_module(module, f"pip install -e '.[{extra}]' to run its README recipe",
+    requires_module(module, f"pip install -e '.[{extra}]' to run its docs recipe",
                     dev=extra == "dev")  # fmt: skip
     done = run([sys.executable, "-c", recipe(label, "python")], tmp_path)
     assert check(tmp_path, done.stdout), done.stdout[-2000:]
 
 
 # ---------------------------------------------------------------------------------------
-# CleanRL: its script, the README's edits
+# CleanRL: its script, the docs' edits
 
 
 def edits(diff: str) -> list[tuple[str, str]]:
@@ -242,7 +241,7 @@ def test_cleanrl_ppo_continuous_action_runs_with_the_readme_edits(tmp_path):
                     dev=False)  # fmt: skip
     source = Path(script).read_text()
     command = re.search(r"`(python ppo_continuous_action\.py [^`]+)`", section())
-    assert command, "the README gives no command for the edited script"
+    assert command, "docs/interop.md gives no command for the edited script"
     args = [*python(command.group(1)), "--total-timesteps", "2048", "--num-envs", "2",
             "--num-steps", "512", "--no-cuda"]  # fmt: skip
     (tmp_path / "ppo_continuous_action.py").write_text(source)
