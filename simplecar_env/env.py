@@ -167,6 +167,20 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
         t = self._elapsed_steps * self.config.car.dt
         return self._renderer.draw_row(self.task, self._cars[0], self._out, t)
 
+    def get_keys_to_action(self) -> dict[tuple[int, ...], np.ndarray]:
+        """The arrow keys' actions, for ``gymnasium.utils.play.play`` (which finds this
+        method itself) and ``simplecar play``: held pygame key codes, sorted → float32 action.
+
+        Up: full force forward; down: full force backward (brakes, then reverses); left /
+        right: full torque to turn left / right on the screen (u_τ = +1 / -1); combinations
+        add, opposite keys cancel. No key: pass ``noop=np.zeros(2, np.float32)``
+        (:func:`simplecar_env.rendering.noop_action`), as ``play``'s default 0 is no action
+        here. ``play`` needs ``render_mode="rgb_array"``; pygame is imported here.
+        """
+        from simplecar_env.rendering import keys_to_action
+
+        return keys_to_action()
+
     def close(self) -> None:
         if self._renderer is not None:
             self._renderer.close()
