@@ -188,7 +188,8 @@ def command(
     """A subcommand's ``add_arguments`` and ``run`` (:mod:`agents.cli`) for ``work(config)``.
 
     The flags are ``cls``'s settings; ``config_file`` adds ``--config YAML``, a file of ``cls``
-    that the flags override; ``with_command`` passes ``work`` the command line as typed
+    (or the name of a shipped config of the command, :func:`agents.configs.resolve`) that the
+    flags override; ``with_command`` passes ``work`` the command line as typed
     (``command=``, for the ``command.txt`` it writes).
     """
 
@@ -196,13 +197,18 @@ def command(
         if config_file:
             parser.add_argument(
                 "--config", metavar="YAML", default=None,
-                help=f"a {cls.__name__} YAML; flags override it",
+                help=f"a {cls.__name__} YAML, or a shipped config's name (simplecar configs); "
+                "flags override it",
             )  # fmt: skip
         add_options(parser, cls)
 
     def run(args: argparse.Namespace) -> int:
         flags = given(args, cls)
         path = getattr(args, "config", None) if config_file else None
+        if path:  # a file, or a shipped config of this command (agents.configs.resolve)
+            from agents.configs import resolve
+
+            path = resolve(path, getattr(args, "command", None) or cls.__name__)
         config = replace(cls.from_yaml(path), **flags) if path else cls(**flags)  # type: ignore[attr-defined]
         if with_command:
             work(config, command=getattr(args, "command_line", None) or shlex.join(sys.argv))

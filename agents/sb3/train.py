@@ -1,13 +1,15 @@
 """``simplecar train``: PPO, SAC or TQC (SB3) on the native vector env, into a run folder.
 
-    simplecar train --config configs/ppo.yaml [--seed N] [--total-timesteps N] [--n-envs N]
+    simplecar train --config ppo [--seed N] [--total-timesteps N] [--n-envs N]
                     [--task ID] [--algo ppo|sac|tqc] [--her]
                     [--run-dir DIR] [--set KEY=VALUE ...] [--no-progress-bar]
-    simplecar train --config configs/sac_her.yaml      (SAC + HER on SimpleCarGoal-v0)
+    simplecar train --config sac_her                (SAC + HER on SimpleCarGoal-v0)
+    simplecar train --config my.yaml                (a file: simplecar configs ppo > my.yaml)
     simplecar train --resume RUN_DIR [--total-timesteps N]
     python -m agents.sb3.train ...                  (the same)
 
-The config is a :class:`~agents.sb3.config.TrainConfig` from YAML; flags override it
+The config is a :class:`~agents.sb3.config.TrainConfig` from YAML, a file or a shipped
+config by name (:mod:`agents.configs`: an existing path wins); flags override it
 (``--her`` is ``--set her.enabled=true``). SAC and TQC checkpoints carry their replay buffer
 as data (:mod:`agents.sb3.buffer_io`), so a resumed off-policy run goes on with what it had
 collected. The training env is :class:`~agents.sb3.vec_env.SimpleCarVecEnv` in ``VecMonitor``, then
@@ -41,6 +43,7 @@ from typing import Any
 import numpy as np
 
 from agents.atomic import write_text
+from agents.configs import resolve
 from agents.extras import require
 from agents.layouts import (
     COMMAND_FILE,
@@ -294,7 +297,10 @@ def _flag(key: str) -> str:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "--config", type=Path, help="TrainConfig YAML (default: the built-in tuned config)"
+        "--config",
+        metavar="YAML",
+        help="a TrainConfig YAML, or a shipped config's name: ppo_arrive, sac_her ... "
+        "(simplecar configs lists them; default: the built-in tuned config)",
     )
     add_options(parser, TrainConfig)
     parser.add_argument(
@@ -396,7 +402,12 @@ def prepare(args: argparse.Namespace) -> tuple[TrainConfig, Path, bool]:
         # Refuses early what cannot go on; train() plans again under the lock, where it counts.
         plan_resume(run_dir, cfg, trust_pickle=args.trust_pickle)
         return cfg, run_dir, True
-    base = TrainConfig.from_yaml(args.config) if args.config is not None else TrainConfig()
+    # --config: a file, or a shipped train config by name (agents.configs.resolve)
+    base = (
+        TrainConfig.from_yaml(resolve(args.config, "train"))
+        if args.config is not None
+        else TrainConfig()
+    )
     cfg = base.override(updates).resolved()
     run_dir = args.run_dir if args.run_dir is not None else default_run_dir(cfg.seed)
     check_fresh(run_dir)
