@@ -37,7 +37,8 @@ HEADING = (255, 255, 255)
 HUD_BOX = (255, 255, 255)
 HUD_EDGE = (190, 185, 174)
 GHOST = (148, 103, 189)  # simplecar play's ghost car, drawn translucent
-GHOST_ALPHA = 140  # [0, 255] of the ghost's disk; its trail at half that
+GHOST_ALPHA = 140  # [0, 255] opacity of the ghost's disk
+GHOST_TRAIL_ALPHA = 110  # and of its trail
 BAND = (40, 40, 40)  # simplecar play's status band under the view (record's band colours)
 BAND_TEXT = (240, 240, 240)
 TRAIL = (214, 39, 40)
@@ -335,7 +336,7 @@ class Renderer:
         if not self.trail or self.trail[-1] != cpx:
             self.trail.append(cpx)
         if len(self.trail) > 1:
-            pg.draw.lines(layer, (*GHOST, GHOST_ALPHA // 2), False, list(self.trail), 2)
+            pg.draw.lines(layer, (*GHOST, GHOST_TRAIL_ALPHA), False, list(self.trail), 2)
         ghost = (*GHOST, GHOST_ALPHA)
         edge = (*(c // 2 for c in GHOST), GHOST_ALPHA)
         self._draw_car(layer, cpx, float(state[THETA]), car_radius, ghost, edge, (*HEADING, 200))
