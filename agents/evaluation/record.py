@@ -44,6 +44,7 @@ from agents.options import (
     pickle_option,
     probe_folder,
 )
+from agents.outputs import check_file_fresh, overwrite_option
 from simplecar_env.config import EnvConfig, env_reference, resolve_config
 from simplecar_env.settings import check_settings
 from simplecar_env.tasks import ENV_ID, TASK_IDS, task_of
@@ -327,6 +328,7 @@ class RecordConfig:
     out: str = option("results/run.mp4", "output file: .mp4 (H.264) or .gif", metavar="FILE")
     env: str | None = option(None, "EnvConfig YAML (default: the task's)", metavar="YAML")
     trust_pickle: bool = pickle_option()
+    overwrite: bool = overwrite_option()
     specs: tuple[PolicySpec, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -354,6 +356,7 @@ class RecordConfig:
 
 def record(config: RecordConfig, *, verbose: bool = True) -> list[list[EpisodeOutcome]]:
     """Render ``config``'s episodes to ``config.out``; returns every episode's outcomes."""
+    check_file_fresh(config.out, overwrite=config.overwrite)  # an earlier video: kept
     env_config = config.env_config()
     for spec in config.specs:  # both checked before either is loaded (or torch imported)
         spec.check(env_config, trust_pickle=config.trust_pickle)

@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from agents.options import add_options, check_output_path, given, option, probe_folder
+from agents.outputs import check_file_fresh, overwrite_option
 from agents.plotting import preset_color, preset_label, save_figure
 from agents.policies.analysis import analyze
 from agents.policies.gains import REGIMES, Gains
@@ -177,6 +178,7 @@ class ResponseArgs:
     )
     dt: float = option(5e-4, "integration step of the linear panel", unit="s", gt=0.0)
     presets: tuple[str, ...] = option(REGIMES, "presets to plot", metavar="NAME", many=True)
+    overwrite: bool = overwrite_option()
 
     _field_label = ""  # messages name a field bare: "dt must be > 0"
 
@@ -300,6 +302,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     opts = ResponseArgs(**given(args, ResponseArgs))
+    check_file_fresh(opts.out, overwrite=opts.overwrite)  # an earlier run's figure: kept
     probe_folder("out", Path(opts.out).parent)  # a folder we cannot write fails before the work
     linear, env = compute_responses(opts)
     path = plot_step_responses(linear, env, opts.out, opts.dt)

@@ -54,6 +54,7 @@ from agents.options import (
     pickle_option,
     probe_folder,
 )
+from agents.outputs import check_folder_fresh, overwrite_option
 from agents.policies.analysis import analyze, critical_ratios
 from agents.policies.gains import TUNED
 from agents.provenance import provenance_line, versions
@@ -70,6 +71,8 @@ ROBUSTNESS_JSON = "robustness.json"
 ROBUSTNESS_MD = "robustness.md"
 CONFIG_YAML = "config.yaml"
 COMMAND_TXT = "command.txt"
+HEATMAPS = "heatmap_*.png"
+OUTPUT_FILES = (ROBUSTNESS_JSON, ROBUSTNESS_MD, CONFIG_YAML, COMMAND_TXT)  # and the HEATMAPS
 DEFAULT_GRID = ("mass=0.5,1,2", "inertia=0.5,1,2")
 MAX_GRID_FACTORS = 2  # a heatmap's two axes
 # A factor as written in a grid: ASCII digits, an optional fraction and exponent.
@@ -164,9 +167,10 @@ class RobustnessConfig(ConfigFile):
     )  # fmt: skip
     plots: bool = option(True, "write a heatmap PNG per policy", kind=flag)
     trust_pickle: bool = pickle_option()
+    overwrite: bool = overwrite_option()
 
     _file_kind = "robustness config"
-    _cli_only = ("trust_pickle",)
+    _cli_only = ("trust_pickle", "overwrite")
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "task", task_of(self.task).env_id)
@@ -286,6 +290,7 @@ def robustness(
         require(("matplotlib",))
     out = Path(config.out)
     check_out_folder(out, "RobustnessConfig.out")
+    check_folder_fresh(out, OUTPUT_FILES, overwrite=config.overwrite, patterns=(HEATMAPS,))
     nominal = config.env_config()
     specs = config.policy_specs()
     # Every model checked (from its manifest, at once), then loaded, and only then is the

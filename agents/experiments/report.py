@@ -43,12 +43,14 @@ from agents.experiments.estimators import (
 )
 from agents.experiments.storage import default_storage, open_storage, storage_label
 from agents.options import check_output_path, command, option
+from agents.outputs import check_folder_fresh, overwrite_option
 from simplecar_env.configfile import ConfigFile
 
 __all__ = ["ReportConfig", "estimates", "report", "run_table"]
 
 REPORT_FORMAT = "simplecar-report/2"  # 2: "studies" (each with its storage)
 TAUS = np.linspace(0.5, 1.5, 41)
+OUTPUT_FILES = ("report.json", "report.md", "report.png")
 
 
 @dataclass(frozen=True)
@@ -66,8 +68,10 @@ class ReportConfig(ConfigFile):
     out: str = option("results/report", "output folder", metavar="DIR")
     reps: int = option(2000, "bootstrap resamples per interval", ge=10, le=1_000_000)
     seed: int = option(0, "the bootstrap's RNG seed: same runs, same intervals", ge=0, le=2**32 - 1)
+    overwrite: bool = overwrite_option()
 
     _file_kind = "report config"
+    _cli_only = ("overwrite",)
     _field_label = "--"  # messages name a field by its flag
 
     def __post_init__(self) -> None:
@@ -176,6 +180,7 @@ def load_table(cfg: ReportConfig) -> dict[str, dict[str, np.ndarray]]:
 
 def report(cfg: ReportConfig, say: Any = print) -> dict[str, Any]:
     """Write the report of ``cfg.studies`` into ``cfg.out``; returns what ``report.json`` holds."""
+    check_folder_fresh(cfg.out, OUTPUT_FILES, overwrite=cfg.overwrite)  # before any study is read
     table = load_table(cfg)
     tasks: dict[str, Any] = {}
     for task, t in table.items():

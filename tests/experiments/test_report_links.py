@@ -41,8 +41,10 @@ def test_a_link_planted_in_the_output_folder_is_never_written_through(tmp_path):
     for name, victim in planted.items():
         victim.write_text("precious\n")
         (out / name).symlink_to(victim)
-    report(ReportConfig(studies=("t",), storages=(str(storage),), out=str(out), reps=50),
-           say=lambda _: None)  # fmt: skip
+    with pytest.raises(ValueError, match="already holds an earlier run's output"):
+        report(ReportConfig(studies=("t",), storages=(str(storage),), out=str(out), reps=50))
+    report(ReportConfig(studies=("t",), storages=(str(storage),), out=str(out), reps=50,
+                        overwrite=True), say=lambda _: None)  # fmt: skip
     for victim in planted.values():
         assert victim.read_bytes() == b"precious\n", victim
     for name in ("report.png", "report.json", "report.md"):

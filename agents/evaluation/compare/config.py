@@ -39,6 +39,7 @@ from agents.layouts import (  # a results folder's names: the layout module owns
     is_run_folder,
 )
 from agents.options import check_output_path, check_seed_range, option, pickle_option
+from agents.outputs import check_folder_fresh, overwrite_option
 from agents.policies.gains import DEFAULT_PRESET, TUNED
 from agents.suite import load_presets, shipped_dir
 from simplecar_env.config import EnvConfig, env_reference, resolve_config
@@ -52,6 +53,7 @@ __all__ = [
     "TUNED_SPEC",
     "CompareConfig",
     "ComparePlan",
+    "check_fresh",
     "check_out_folder",
     "default_policies",
     "output_files",
@@ -76,6 +78,11 @@ def check_out_folder(out: str | os.PathLike[str], label: str = "CompareConfig.ou
             "the comparison there would replace the run's config.yaml and command.txt, so "
             "it could no longer resume: choose another folder"
         )
+
+
+def check_fresh(out: str | os.PathLike[str], *, overwrite: bool) -> None:
+    """Refuse a folder that holds an earlier comparison's files, unless ``overwrite``."""
+    check_folder_fresh(out, ALL_FILES, overwrite=overwrite)
 
 
 def default_policies(task: str = ENV_ID) -> tuple[str, ...]:
@@ -127,9 +134,10 @@ class CompareConfig(ConfigFile):
         stats.BOOTSTRAP_SEED, "the bootstrap's RNG seed: same data, same intervals", ge=0
     )
     trust_pickle: bool = pickle_option()
+    overwrite: bool = overwrite_option()
 
     _file_kind = "compare config"
-    _cli_only = ("trust_pickle",)
+    _cli_only = ("trust_pickle", "overwrite")
 
     def __post_init__(self) -> None:
         task_of(self.task)  # ValueError naming the valid ids
@@ -196,6 +204,11 @@ class CompareConfig(ConfigFile):
         return replace(self, env=env.to_dict(), policies=tuple(specs))
 
 
+# Every file a comparison may write: a folder holding any of them holds an earlier run.
+ALL_FILES = (SUMMARY_JSON, SUMMARY_MD, EPISODES_NPZ, CONFIG_YAML, COMMAND_TXT, TRAJECTORIES_PNG,
+             TIME_TO_GOAL_PNG, COMPARE_GIF)  # fmt: skip
+
+
 def output_files(config: CompareConfig) -> list[str]:
     """The files a run of ``config`` writes into its folder."""
     files = [SUMMARY_JSON, SUMMARY_MD, EPISODES_NPZ, CONFIG_YAML, COMMAND_TXT]
@@ -235,6 +248,7 @@ def resolve(config: CompareConfig, say: Callable[[str], None] | None = None) -> 
     env_config = config.env_config()
     out = Path(config.out)
     check_out_folder(out)  # again: the folder may have changed since the config was made
+    check_fresh(out, overwrite=config.overwrite)  # a second run never writes over the first
     baseline = config.spec(config.baseline).spec
     specs: list[PolicySpec] = []
     notes: list[str] = []
