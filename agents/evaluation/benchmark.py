@@ -30,8 +30,8 @@ import numpy as np
 
 from agents.atomic import write_text
 from agents.evaluate import EvalResult
-from agents.evaluation.compare.config import CompareConfig, check_out_folder
-from agents.evaluation.compare.report import json_safe
+from agents.evaluation.compare.config import CompareConfig, check_fresh, check_out_folder
+from agents.evaluation.compare.report import Cell, json_safe, rich_tables
 from agents.evaluation.specs import CONTROLLER, PPO, parse_policy_spec
 from agents.options import (
     check_seed_range,
@@ -40,6 +40,7 @@ from agents.options import (
     pickle_option,
     probe_folder,
 )
+from agents.outputs import check_folder_fresh, overwrite_option
 from agents.policies.gains import TUNED
 from agents.provenance import versions
 from agents.suite import shipped_dir, suite_entry
@@ -71,6 +72,7 @@ class BenchmarkConfig:
     out: str = option("results/benchmark", "output folder", metavar="DIR")
     plots: bool = option(True, "write each task's trajectories.png and time_to_goal.png", kind=flag)
     trust_pickle: bool = pickle_option()
+    overwrite: bool = overwrite_option()
 
     def __post_init__(self) -> None:
         check_settings(self)  # every declared setting, in declaration order
@@ -113,6 +115,7 @@ class BenchmarkConfig:
             plots=self.plots,
             gif=False,
             trust_pickle=self.trust_pickle,
+            overwrite=self.overwrite,
         )
 
 
@@ -157,6 +160,10 @@ def benchmark(
     # Every task's compare config first: each checks its output folder, so that one a train
     # run owns, say, refuses the benchmark before any task has run.
     configs = {task: config.compare_config(task) for task in config.task_ids}
+    # An earlier benchmark's files, or any task's comparison, are refused before any task runs.
+    check_folder_fresh(out, (BENCHMARK_JSON, BENCHMARK_MD), overwrite=config.overwrite)
+    for cfg in configs.values():
+        check_fresh(cfg.out, overwrite=config.overwrite)
     # And every task's models, from their manifests: a damaged shipped model of the last task
     # refuses the benchmark before the first runs, and before its folder is created.
     for cfg in configs.values():
@@ -202,6 +209,8 @@ def benchmark(
     text = json.dumps(json_safe(data), indent=2, ensure_ascii=False, allow_nan=False)
     write_text(out / BENCHMARK_JSON, text + "\n")
     write_text(out / BENCHMARK_MD, markdown(data))
+    if echo_ is not None:
+        print_table(data)
     say(f"wrote {BENCHMARK_JSON}, {BENCHMARK_MD} and a folder per task to {shorten(out)}")
     return data
 
@@ -252,6 +261,55 @@ def markdown(data: dict[str, Any]) -> str:
     if data.get("notes"):
         lines += ["", *(f"- {note}" for note in data["notes"])]
     return "\n".join(lines) + "\n"
+
+
+def table_rows(data: dict[str, Any], task: str) -> tuple[list[str], list[list[Cell]]]:
+    """``task``'s rows of the table: a policy each, its success and time with their intervals."""
+    header = ["policy", "success", "time to goal [s]", "time vs law"]
+    rows = []
+    for spec, entry in data["tasks"][task]["policies"].items():
+        s, t = entry["success"], entry["time_to_goal_s"]
+        rows.append(
+            [
+                (entry.get("label", spec), ""),
+                (f"{100 * s['rate']:.1f} %", f"[{100 * s['ci'][0]:.1f}, {100 * s['ci'][1]:.1f}]"),
+                (_fmt(t["mean"]), f"[{_fmt(t['mean_ci'][0])}, {_fmt(t['mean_ci'][1])}]"),
+                (_fmt(data["time_ratio"][task].get(spec), 3), ""),
+            ]
+        )
+    return header, rows
+
+
+def print_table(data: dict[str, Any], console: Any = None) -> None:
+    """The benchmark on stdout (or ``console``): a table per task, its lower bound in its
+    title, each fitting the console's width; the Markdown without rich."""
+    try:
+        from rich.console import Console
+    except ImportError:
+        print(markdown(data))
+        return
+    if console is None:
+        piped = not sys.stdout.isatty() and "COLUMNS" not in os.environ
+        console = Console(width=120 if piped else None)  # as compare's tables
+    config = data["config"]
+    console.print(
+        f"simplecar benchmark: {config['episodes']:,} episodes per task and policy, seed "
+        f"{config['seed']}",
+        style="bold",
+    )
+    for task in data["tasks"]:
+        bound = data["lower_bounds"].get(task)
+        title = task
+        if bound:
+            title += f", the mean time's lower bound {_fmt(bound['time_to_goal_s']['mean'])} s"
+        for table in rich_tables(title, *table_rows(data, task), console.width):
+            console.print(table)
+    console.print(
+        "95 % intervals in brackets (Wilson for success, bootstrap otherwise); time over "
+        "successes; time vs law: the mean time over the episodes both reach, relative to the "
+        "tuned law's.",
+        style="dim",
+    )
 
 
 add_arguments, run = command(BenchmarkConfig, benchmark, with_command=True)

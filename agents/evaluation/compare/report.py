@@ -30,7 +30,15 @@ from agents.evaluation.compare.metrics import (
 from agents.layouts import COMMAND_TXT, CONFIG_YAML, EPISODES_NPZ, SUMMARY_JSON, SUMMARY_MD
 from agents.provenance import versions
 
-__all__ = ["bearing_rows", "markdown", "print_tables", "summarize", "table_rows", "write_tables"]
+__all__ = [
+    "bearing_rows",
+    "markdown",
+    "print_tables",
+    "rich_tables",
+    "summarize",
+    "table_rows",
+    "write_tables",
+]
 
 SUMMARY_FORMAT = "simplecar-compare/1"
 
@@ -251,42 +259,103 @@ def markdown(summary: Mapping[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def print_tables(summary: Mapping[str, Any]) -> None:
-    """The tables on stdout, with rich if it is installed (else the Markdown)."""
+def print_tables(summary: Mapping[str, Any], console: Any = None) -> None:
+    """The tables on stdout (or ``console``), with rich if it is installed (else the
+    Markdown); every table fits the console's width (:func:`rich_tables`)."""
     try:
-        from rich import box
         from rich.console import Console
-        from rich.table import Table
-        from rich.text import Text
     except ImportError:
         print(markdown(summary))
         return
-    # Piped output has no width; give the tables room rather than rich's 80 columns.
-    piped = not sys.stdout.isatty() and "COLUMNS" not in os.environ
-    console = Console(width=120 if piped else None)
+    if console is None:
+        # Piped output has no width; give the tables room rather than rich's 80 columns.
+        piped = not sys.stdout.isatty() and "COLUMNS" not in os.environ
+        console = Console(width=120 if piped else None)
+    p = summary["parameters"]
+    title = f"simplecar compare: {p['episodes']} episodes, seed {p['seed']}"
+    for table in rich_tables(title, *table_rows(summary, paired=False), console.width):
+        console.print(table)
+    console.print(_caption(summary).replace("`", ""), style="dim")
+    for ref in p["paired_references"]:
+        header, rows = bearing_rows(summary, ref)
+        if rows:
+            for table in rich_tables(None, header, rows, console.width):
+                console.print(table)
 
-    def show(title: str | None, header: list[str], rows: list[list[Cell]]) -> None:
-        table = Table(title=title, box=box.SIMPLE_HEAD, title_justify="left", title_style="bold")
-        for i, name in enumerate(header):
-            table.add_column(name, justify="left" if i == 0 else "right", no_wrap=i == 0)
+
+def _extent(texts: Sequence[str]) -> tuple[int, int]:
+    """(longest word, longest line) of ``texts``, in terminal cells."""
+    from rich.cells import cell_len
+
+    words = [cell_len(w) for t in texts for w in t.split()]
+    lines = [cell_len(line) for t in texts for line in t.split("\n")]
+    return max(words, default=1), max(lines, default=1)
+
+
+def rich_tables(
+    title: str | None, header: Sequence[str], rows: Sequence[Sequence[Cell]], width: int
+) -> list[Any]:
+    """``header`` and ``rows`` as rich tables no wider than ``width``, no cell cut short.
+
+    rich alone squeezes a table into the console by cutting cells short ("0.64…"). Here a
+    column is as wide as its widest value or interval, its header wrapping between words;
+    the columns that do not fit beside the first (the policy) go to a next table, which
+    starts with the first column again (the title only on the first). A column too wide for
+    the console even alone wraps between words, and a word wider than it is folded.
+    """
+    from rich import box
+    from rich.table import Table
+    from rich.text import Text
+
+    pad = 2  # a column's padding, one cell each side
+    body = [
+        _extent([f"{r[i][0]}\n{r[i][1]}" if r[i][1] else r[i][0] for r in rows])
+        for i in range(len(header))
+    ]
+    head = [_extent([name]) for name in header]
+    # The width a column asks for: its widest line of values, and its header's longest word.
+    want = [max(b[1], h[0]) for b, h in zip(body, head, strict=True)]
+
+    def total(cols: Sequence[int], widths: Sequence[int]) -> int:
+        return sum(w + pad for w in widths) + len(cols) + 1  # and the edges, the separators
+
+    groups: list[list[int]] = []
+    for i in range(1, len(header)):
+        if groups and total([0, *groups[-1], i], [want[c] for c in (0, *groups[-1], i)]) <= width:
+            groups[-1].append(i)
+        else:
+            groups.append([i])
+    tables = []
+    for k, group in enumerate(groups or [[]]):
+        cols = [0, *group]
+        widths = {i: want[i] for i in cols}
+        if total(cols, list(widths.values())) > width:  # too wide alone: wrap between words
+            widths = {i: max(body[i][0], head[i][0]) for i in cols}
+        spare = width - total(cols, list(widths.values()))
+        for i in cols:  # what is left lets a header wrap less, the first first
+            grow = max(0, min(spare, head[i][1] - widths[i]))
+            widths[i] += grow
+            spare -= grow
+        table = Table(
+            title=title if k == 0 else None, box=box.SIMPLE_HEAD, title_justify="left",
+            title_style="bold",
+        )  # fmt: skip
+        for i in cols:
+            table.add_column(
+                Text(header[i]), justify="left" if i == 0 else "right", width=widths[i],
+                overflow="fold",  # a word wider than the console is folded, never cut short
+            )  # fmt: skip
         for row in rows:
             cells = [Text(row[0][0], style="bold")]
-            for value, detail in row[1:]:
+            for i in group:
+                value, detail = row[i]
                 text = Text(value)
                 if detail:
                     text.append("\n" + detail, style="dim")
                 cells.append(text)
             table.add_row(*cells)
-        console.print(table)
-
-    p = summary["parameters"]
-    title = f"simplecar compare: {p['episodes']} episodes, seed {p['seed']}"
-    show(title, *table_rows(summary, paired=False))
-    console.print(_caption(summary).replace("`", ""), style="dim")
-    for ref in p["paired_references"]:
-        header, rows = bearing_rows(summary, ref)
-        if rows:
-            show(None, header, rows)
+        tables.append(table)
+    return tables
 
 
 def write_tables(
