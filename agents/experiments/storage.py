@@ -34,7 +34,7 @@ import random
 import re
 import stat
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -407,34 +407,50 @@ def claim(storage: Any, trial_id: int) -> bool:
         return False
 
 
-def run_claimed(study: Any, trial_id: int, objective: Callable[[Any], float]) -> None:
+def run_claimed(
+    study: Any,
+    trial_id: int,
+    objective: Callable[[Any], float],
+    callbacks: Sequence[Callable[[Any, Any], None]] = (),
+) -> None:
     """Run the claimed trial ``trial_id`` with its heartbeat, as ``optimize`` runs one: its
-    value, PRUNED on ``TrialPruned``, FAIL (and the error raised) on anything else."""
+    value, PRUNED on ``TrialPruned``, FAIL (and the error raised) on anything else; then
+    each of ``callbacks`` with the study and the finished trial, as ``optimize`` calls them."""
     import optuna
     from optuna.storages._heartbeat import get_heartbeat_thread
     from optuna.trial import TrialState
 
     trial = optuna.Trial(study, trial_id)
-    with get_heartbeat_thread(trial_id, study._storage):
-        try:
-            value = objective(trial)
-        except optuna.TrialPruned:
-            study.tell(trial, state=TrialState.PRUNED)
-            return
-        except BaseException:
-            study.tell(trial, state=TrialState.FAIL)
-            raise
-    study.tell(trial, value)
+    try:
+        with get_heartbeat_thread(trial_id, study._storage):
+            try:
+                value = objective(trial)
+            except optuna.TrialPruned:
+                study.tell(trial, state=TrialState.PRUNED)
+                return
+            except BaseException:
+                study.tell(trial, state=TrialState.FAIL)
+                raise
+        study.tell(trial, value)
+    finally:
+        if callbacks and study._storage.get_trial(trial_id).state.is_finished():
+            frozen = study._storage.get_trial(trial_id)
+            for callback in callbacks:
+                callback(study, frozen)
 
 
-def run_waiting(study: Any, objective: Callable[[Any], float]) -> bool:
+def run_waiting(
+    study: Any,
+    objective: Callable[[Any], float],
+    callbacks: Sequence[Callable[[Any, Any], None]] = (),
+) -> bool:
     """Claim and run one waiting trial (a queued cell, a dead worker's retry); False if there
     was none left to claim. Never samples a new trial, unlike ``optimize``."""
     from optuna.trial import TrialState
 
     for frozen in study.get_trials(deepcopy=False, states=(TrialState.WAITING,)):
         if claim(study._storage, frozen._trial_id):
-            run_claimed(study, frozen._trial_id, objective)
+            run_claimed(study, frozen._trial_id, objective, callbacks)
             return True
     return False
 
@@ -457,8 +473,15 @@ def claim_identity(study: Any, identity: dict[str, Any], what: str) -> None:
         )
 
 
-def drain(study: Any, objective: Callable[[Any], float], interval: float, deadline: float) -> None:
-    """Run the study's waiting trials until none is waiting or running, failing stale ones.
+def drain(
+    study: Any,
+    objective: Callable[[Any], float],
+    interval: float,
+    deadline: float,
+    callbacks: Sequence[Callable[[Any, Any], None]] = (),
+) -> None:
+    """Run the study's waiting trials until none is waiting or running, failing stale ones
+    (``callbacks`` as ``optimize``'s, after each trial this worker runs).
 
     What a worker does last: the retries of dead workers' trials are claimed from the queue
     and run, and the running trials of live workers are waited for (until ``deadline``, a
@@ -469,7 +492,7 @@ def drain(study: Any, objective: Callable[[Any], float], interval: float, deadli
 
     while time.monotonic() < deadline:
         fail_stale_trials(study)
-        if run_waiting(study, objective):
+        if run_waiting(study, objective, callbacks):
             continue
         if not study.get_trials(deepcopy=False, states=(TrialState.RUNNING, TrialState.WAITING)):
             return

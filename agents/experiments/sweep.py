@@ -31,7 +31,7 @@ import argparse
 import math
 import re
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -43,6 +43,7 @@ from agents.experiments.storage import (
 )
 from agents.experiments.study import (
     STUDY_NAME,
+    Progress,
     StudyWorker,
     check_heartbeat,
     grace_option,
@@ -251,7 +252,12 @@ def sweep(cfg: SweepConfig, say: Any = print) -> Any:
     def objective(trial: Any) -> float:
         return cell_objective(cfg, trial)
 
-    run_cells(study, cfg, objective)
+    total = len(cfg.cells)
+    progress = Progress(
+        study, total, lambda s: total - len(unfinished(s, cfg)), _best_cell, say,
+        skip=lambda trial: bool(trial.user_attrs.get("duplicate")),
+    )  # fmt: skip
+    run_cells(study, cfg, objective, callbacks=[progress])
     left = unfinished(study, cfg)
     done = len(cfg.cells) - len(left)
     if left:
@@ -264,9 +270,26 @@ def sweep(cfg: SweepConfig, say: Any = print) -> Any:
     return study
 
 
-def run_cells(study: Any, cfg: SweepConfig, objective: Callable[[Any], float]) -> None:
-    """What one worker runs: every cell without a finished run, each trial by ``objective``,
-    until no cell is waiting or running.
+def _best_cell(study: Any) -> str | None:
+    """The finished cell of the lowest objective, as the progress lines show it."""
+    from optuna.trial import TrialState
+
+    trials = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+    if not trials:
+        return None
+    best = min(trials, key=lambda t: t.value)
+    task, seed = _cell(best) or ("?", "?")
+    return f"{best.value:.4f} s ({task} seed {seed})"
+
+
+def run_cells(
+    study: Any,
+    cfg: SweepConfig,
+    objective: Callable[[Any], float],
+    callbacks: Sequence[Callable[[Any, Any], None]] = (),
+) -> None:
+    """What one worker runs: every cell without a finished run, each trial by ``objective``
+    (then ``callbacks``, as Optuna's), until no cell is waiting or running.
 
     A cell whose run raised is run once per launch, by the worker that queued it: one that
     raised in another worker is left for the next rerun, not run again by every worker that
@@ -278,13 +301,13 @@ def run_cells(study: Any, cfg: SweepConfig, objective: Callable[[Any], float]) -
     # cell it held and may not retry is queued now, not left for the next rerun.
     fail_stale_trials(study)
     queued = _queue_missing(study, cfg)
-    drain(study, objective, cfg.heartbeat_interval, math.inf)
+    drain(study, objective, cfg.heartbeat_interval, math.inf, callbacks)
     # A cell that was running when this worker started (a worker killed within the grace
     # period) may since have been failed as stale by this worker, its retries spent: queued
     # now, once, like the others. Only such a cell: one whose run raised stays failed.
     died = _died_last(study, failed_as_stale(study))
     if _queue_missing(study, cfg, skip=queued, only=died):
-        drain(study, objective, cfg.heartbeat_interval, math.inf)
+        drain(study, objective, cfg.heartbeat_interval, math.inf, callbacks)
 
 
 def _died_last(study: Any, stale: set[int]) -> set[tuple[str, int] | None]:

@@ -65,6 +65,7 @@ from agents.experiments.storage import (
 )
 from agents.experiments.study import (
     STUDY_NAME,
+    Progress,
     StudyWorker,
     check_heartbeat,
     grace_option,
@@ -323,6 +324,16 @@ def _finished(study: Any) -> int:
     return len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE, TrialState.PRUNED)))
 
 
+def _best(study: Any) -> str | None:
+    """The best trial so far, as the progress lines show it; None before the first."""
+    from optuna.trial import TrialState
+
+    if not study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
+        return None
+    best = study.best_trial
+    return f"{best.value:.4f} s (trial {best.number})"
+
+
 def open_study(cfg: TuneConfig) -> Any:
     """The study (created, or joined if the identity matches), TPE and the median pruner."""
     import optuna
@@ -389,9 +400,11 @@ def tune(cfg: TuneConfig, say: Any = print) -> Any:
 
     deadline = time.monotonic() + (cfg.timeout if cfg.timeout is not None else math.inf)
     done = MaxTrialsCallback(cfg.n_trials, states=(TrialState.COMPLETE, TrialState.PRUNED))
+    progress = Progress(study, cfg.n_trials, _finished, _best, say)
     if _finished(study) < cfg.n_trials:
-        study.optimize(objective, timeout=cfg.timeout, callbacks=[done], catch=())
-    drain(study, objective, cfg.heartbeat_interval, deadline)  # retries; no dead trial left
+        study.optimize(objective, timeout=cfg.timeout, callbacks=[done, progress], catch=())
+    # The retries of dead workers' trials; no dead trial left.
+    drain(study, objective, cfg.heartbeat_interval, deadline, callbacks=[progress])
     best = export_best(study, cfg)
     if best is not None:
         say(f"study {cfg.study}: {_finished(study)} trials finished; best trial "
