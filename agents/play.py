@@ -21,8 +21,10 @@ the ghost's, and the keys. Each finished episode prints one line::
     seed 0: you: success at 3.45 s | ghost (PPO): success at 2.60 s
 
 The env steps ``--fps`` times a second (default its ``render_fps``, 1/dt: real time). Any
-task with a Box action plays, the goal-conditioned ones included. Headless (tests), the
-event source and a tick limit are :func:`play`'s keywords.
+task with a Box action plays, the goal-conditioned ones included. The window is play's own:
+the env renders ``rgb_array`` frames (the picture ``human`` mode shows) and play adds the
+ghost and the band. Headless (tests), the event source and a tick limit are :func:`play`'s
+keywords.
 """
 
 from __future__ import annotations
