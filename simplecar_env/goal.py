@@ -9,7 +9,7 @@ goals alone, ``compute_reward(achieved_goal, desired_goal, info)``, batched over
 | env id                  | achieved_goal         | desired_goal           | success        |
 +=========================+=======================+========================+================+
 | SimpleCarGoal-v0        | (x, y) [cm]           | (gx, gy)               | ‖a − g‖ ≤ R    |
-| SimpleCarArriveGoal-v0  | (x, y, v) [cm, cm/s]  | (gx, gy, 0)            | and |a_v − g_v| |
+| SimpleCarArriveGoal-v0  | (x, y, v) [cm, cm/s]  | (gx, gy, 0)            | and the speed  |
 |                         |                       |                        | ≤ stop_speed   |
 +-------------------------+-----------------------+------------------------+----------------+
 

@@ -141,7 +141,14 @@ def test_index_renders(site, browser):
     assert browser.title.startswith("SimpleCar"), browser.title
     assert _headings(browser, "h1") == ["SimpleCar"]
     captions = {c.text for c in browser.find_elements(By.CSS_SELECTOR, ".caption-text")}
-    for section in ("Getting started", "The model", "Environments", "Guides", "Reference"):
+    for section in (
+        "Getting started",
+        "Environments",
+        "Guides",
+        "Tutorials",
+        "Results",
+        "Reference",
+    ):
         assert any(section.lower() == c.lower() for c in captions), (section, captions)
     assert _broken_images(browser) == []
 
