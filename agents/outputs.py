@@ -9,7 +9,9 @@ that holds other files only (yours, or another command's) is no earlier run of t
 
 The ``overwrite`` field of each command's config is :func:`overwrite_option`; it is a
 command-line-only setting (``_cli_only``), so a config file someone sent can never switch it
-on, and a run's written ``config.yaml`` never carries it into the next.
+on, and a run's written ``config.yaml`` never carries it into the next. With it, the run
+replaces the earlier one: :func:`remove_stale` removes the earlier run's files this run does
+not write again (a ``compare.gif`` that a ``--no-gif`` run would leave beside new results).
 """
 
 from __future__ import annotations
@@ -23,7 +25,13 @@ from agents.options import option
 from simplecar_env.configfile import shorten
 from simplecar_env.validate import flag
 
-__all__ = ["check_file_fresh", "check_folder_fresh", "earlier_outputs", "overwrite_option"]
+__all__ = [
+    "check_file_fresh",
+    "check_folder_fresh",
+    "earlier_outputs",
+    "overwrite_option",
+    "remove_stale",
+]
 
 SHOWN = 3  # names a refusal lists before "…"
 
@@ -97,3 +105,22 @@ def check_file_fresh(path: str | os.PathLike[str], *, overwrite: bool) -> None:
             f"{shorten(path)} already exists (an earlier run's output): pass --overwrite to "
             "replace it, or --out another file"
         )
+
+
+def remove_stale(
+    folder: str | os.PathLike[str],
+    names: Iterable[str],
+    keep: Iterable[str],
+    patterns: Iterable[str] = (),
+) -> list[str]:
+    """Remove the files of ``names`` (and ``patterns``) in ``folder`` that are not in
+    ``keep`` (what this run writes): an earlier run's outputs that would otherwise stay
+    beside the new ones as if they were of this run. Returns the names removed."""
+    folder = Path(folder)
+    kept = set(keep)
+    removed = []
+    for name in earlier_outputs(folder, names, patterns):
+        if name not in kept:
+            (folder / name).unlink(missing_ok=True)
+            removed.append(name)
+    return removed

@@ -28,6 +28,9 @@ def main() -> int:
     parser.add_argument("--episodes", type=int, default=None, help="default: CompareConfig's")
     parser.add_argument("--policy", action="append", default=None, metavar="SPEC")
     parser.add_argument("--out", default=None, help="output folder (default: a temp folder)")
+    parser.add_argument(
+        "--overwrite", action="store_true", help="replace an earlier run's files in --out"
+    )
     args = parser.parse_args()
 
     from dataclasses import replace
@@ -40,7 +43,7 @@ def main() -> int:
 
     imported = time.perf_counter() - T0
     with tempfile.TemporaryDirectory() as tmp:
-        config = CompareConfig(out=args.out or tmp)
+        config = CompareConfig(out=args.out or tmp, overwrite=args.overwrite)
         if args.episodes is not None:
             config = replace(config, episodes=args.episodes)
         if args.policy:

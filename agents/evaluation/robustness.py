@@ -54,7 +54,7 @@ from agents.options import (
     pickle_option,
     probe_folder,
 )
-from agents.outputs import check_folder_fresh, overwrite_option
+from agents.outputs import check_folder_fresh, overwrite_option, remove_stale
 from agents.policies.analysis import analyze, critical_ratios
 from agents.policies.gains import TUNED
 from agents.provenance import provenance_line, versions
@@ -350,6 +350,9 @@ def robustness(
                 name = name.replace(".png", "_.png")
             entry["heatmap"] = name
             names.append(name)
+    if config.overwrite:  # the earlier grid's heatmaps of policies not in this one go with it
+        written = [*files, *(entry["heatmap"] for entry in described if "heatmap" in entry)]
+        remove_stale(out, OUTPUT_FILES, keep=written, patterns=(HEATMAPS,))
     text = json.dumps(json_safe(data), indent=2, ensure_ascii=False, allow_nan=False)
     write_text(out / ROBUSTNESS_JSON, text + "\n")
     write_text(out / ROBUSTNESS_MD, markdown(data))

@@ -48,6 +48,7 @@ from simplecar_env.tasks import ENV_ID, TRAIN_TASK_IDS, task_of
 from simplecar_env.validate import echo, flag
 
 __all__ = [
+    "ALL_FILES",
     "DEFAULT_BASELINE",
     "MAX_PANELS",
     "TUNED_SPEC",

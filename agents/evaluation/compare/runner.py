@@ -12,12 +12,13 @@ from typing import Any
 import numpy as np
 
 from agents.evaluate import evaluate
-from agents.evaluation.compare.config import CompareConfig, ComparePlan, resolve
+from agents.evaluation.compare.config import ALL_FILES, CompareConfig, ComparePlan, resolve
 from agents.evaluation.compare.metrics import PolicyRun, pick_showcase
 from agents.evaluation.specs import PolicySpec, inference_threads, shared_config
 from agents.extras import require
 from agents.layouts import COMPARE_GIF, TIME_TO_GOAL_PNG, TRAJECTORIES_PNG
 from agents.options import probe_folder
+from agents.outputs import remove_stale
 
 __all__ = ["CompareRun", "compare"]
 
@@ -100,6 +101,8 @@ def compare(
     lap("statistics")
 
     out.mkdir(parents=True, exist_ok=True)
+    if config.overwrite:  # the earlier run's figures this one does not draw go with it
+        remove_stale(out, ALL_FILES, keep=plan.files)
     report.write_tables(plan, summary, runs, command)
     lap("write")
     if show_table:
