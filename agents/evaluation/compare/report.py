@@ -329,8 +329,14 @@ def rich_tables(
     for k, group in enumerate(groups or [[]]):
         cols = [0, *group]
         widths = {i: want[i] for i in cols}
-        if total(cols, list(widths.values())) > width:  # too wide alone: wrap between words
-            widths = {i: max(body[i][0], head[i][0]) for i in cols}
+        words = {i: max(body[i][0], head[i][0]) for i in cols}  # narrower folds a word
+        while total(cols, list(widths.values())) > width:  # too wide even alone
+            # The widest column gives, between its words while it can, then (a word wider
+            # than the console: a long model name) folded; the others keep their values whole.
+            widest = max(cols, key=lambda i: (widths[i], widths[i] > words[i]))
+            if widths[widest] == 1:
+                break
+            widths[widest] -= 1
         spare = width - total(cols, list(widths.values()))
         for i in cols:  # what is left lets a header wrap less, the first first
             grow = max(0, min(spare, head[i][1] - widths[i]))
