@@ -4,6 +4,7 @@ folder: a cell whose workers died more often than Optuna retries it is not lost 
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -210,7 +211,12 @@ def test_a_cell_killed_past_its_retries_is_resumed_from_its_checkpoint_by_a_reru
 
     said = []
     study = sweep(cfg, say=said.append)  # the rerun, moments after the kill
-    assert said == ["study rerun: 1 of 1 runs done"]
+    assert said[-1] == "study rerun: 1 of 1 runs done"
+    # One progress line, of the one cell this worker ran: done, the best its score.
+    assert len(said) == 2 and re.fullmatch(
+        r"trial \d+ complete in [\d.]+ s: 1/1 done, best [\d.]+ s \(SimpleCar-v0 seed 0\), done",
+        said[0],
+    ), said
     trials = study.get_trials()
     assert [t.state for t in trials] == [TrialState.FAIL] * (MAX_RETRY + 1) + [
         TrialState.COMPLETE
