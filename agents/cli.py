@@ -131,7 +131,6 @@ class CommandParser(argparse.ArgumentParser):
         """argparse's message for ``extras``, with the nearest flag to the first unknown one."""
         message = f"unrecognized arguments: {' '.join(extras)}"
         flags = {f[2:]: f for a in self._actions for f in a.option_strings if f.startswith("--")}
-        flags.pop("help", None)
         for arg in extras:
             if arg.startswith("--"):
                 near = _nearest(arg.partition("=")[0][2:], list(flags))
