@@ -5,7 +5,8 @@ versions than the README's main command does; a user's ``simplecar report`` once
 pandas 3 while every test passed. So this builds a fresh virtual environment the way the main
 command does — ``torch==2.13.0`` first, then the package with the main command's extras and
 nothing dev-only — from a wheel of this checkout, and runs every subcommand there, from a
-folder outside the checkout (a wheel user has no ``configs/``).
+folder outside the checkout (a wheel user has no ``configs/``: the shipped configs go by name,
+``simplecar configs`` and ``--config ppo_arrive``).
 
 It installs from the package index (pip's cache makes the second time fast), so it needs
 what the README's commands need; it is slow (about two minutes of install) and runs in CI.
@@ -129,11 +130,25 @@ TINY = ["--set", "ppo.n_steps=64", "--set", "ppo.batch_size=256", "--set", "ppo.
         "--set", "eval_freq=1024", "--set", "checkpoint_freq=1024"]  # fmt: skip
 
 
+def test_the_shipped_configs_go_by_name(user_env):
+    """A wheel has no configs/ folder: its configs are listed and printed by name (and
+    test_train_tune_sweep_report trains one, --config ppo_arrive)."""
+    rows = [line.split()[0] for line in _run(user_env, "configs").stdout.splitlines()[1:]
+            if line[:1].strip()]  # fmt: skip
+    assert {"ppo_arrive", "ppo_robust", "sac_her", "compare", "env", "rl_zoo/ppo"} <= set(rows)
+    text = _run(user_env, "configs", "ppo_arrive").stdout
+    assert text == (ROOT / "agents" / "data" / "ppo_arrive.yaml").read_text()
+
+
 def test_train_tune_sweep_report(user_env):
     work = user_env[2]
-    _run(user_env, "train", "--total-timesteps", "1024", "--n-envs", "8", "--no-progress-bar",
-         "--run-dir", "runs/ppo", *TINY)  # fmt: skip
+    # A shipped model's recipe, by name: the packaged config (the wheel has no configs/).
+    out = _run(user_env, "train", "--config", "ppo_arrive", "--total-timesteps", "1024",
+               "--n-envs", "8", "--no-progress-bar", "--run-dir", "runs/ppo", *TINY,
+               "--set", "n_eval_episodes=8").stdout  # fmt: skip
+    assert "SimpleCarArrive-v0" in out
     assert (work / "runs" / "ppo" / "model.zip").is_file()
+    assert "task: SimpleCarArrive-v0" in (work / "runs" / "ppo" / "config.yaml").read_text()
     _run(user_env, "tune", "--policy", "controller", "--study", "law", "--n-trials", "3",
          "--episodes", "10", "--storage", "law.journal", "--root", "studies")  # fmt: skip
     _run(user_env, "sweep", "--study", "seeds", "--task", "SimpleCar-v0", "--seeds", "0-1",
