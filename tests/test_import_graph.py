@@ -80,12 +80,13 @@ FLOORS = [
     ("simplecar_env",),
     ("agents.compat",),  # the 0.3 paths: a finder that imports the new modules by name only
     ("agents.evaluate", "agents.bounds", "agents.options", "agents.atomic", "agents.archives",
-     "agents.provenance", "agents.extras", "agents.layouts", "agents.cli"),
+     "agents.provenance", "agents.extras", "agents.layouts", "agents.cli", "agents.configs",
+     "agents.outputs"),
     ("agents.policies",),
     ("agents.plotting", "agents.suite"),
     ("agents.sb3",),
     ("agents.rl_zoo",),
-    ("agents.evaluation",),
+    ("agents.evaluation", "agents.play"),  # play: a policy's ghost beside the player
     ("agents.experiments",),
     ("agents",),  # the package: it installs the finder
 ]  # fmt: skip

@@ -4,7 +4,6 @@ that fit 80 columns, and a second run that never silently writes over the first.
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import re
 from importlib.metadata import version
@@ -18,13 +17,7 @@ from agents.evaluation.compare import CompareConfig
 FAST = ["--policy", "controller", "--no-plots", "--no-gif"]
 
 
-def _available(name: str) -> bool:
-    """Whether ``name``'s module exists yet (configs and play are being written beside this)."""
-    return importlib.util.find_spec(SUBCOMMAND_MODULES[name]) is not None
-
-
-SUBCOMMAND_MODULES = {name: module for name, (module, _, _) in cli.SUBCOMMANDS.items()}
-READY = [name for name in cli.SUBCOMMANDS if _available(name)]  # TODO: drop once both land
+COMMANDS = list(cli.SUBCOMMANDS)
 
 
 @pytest.fixture
@@ -114,7 +107,7 @@ def test_an_unknown_command_suggests_the_nearest(capsys):
     assert "unknown command 'xyzzy'." in err and "did you mean" not in err
 
 
-@pytest.mark.parametrize("name", READY)
+@pytest.mark.parametrize("name", COMMANDS)
 def test_no_parser_takes_abbreviations_and_every_help_works(name, capsys):
     parser = cli.build_parser(name)
     assert parser.allow_abbrev is False
