@@ -174,7 +174,10 @@ class ResponseArgs:
     theta_d: float = option(1.0, "the fixed desired heading", unit="rad")
     duration: float = option(3.0, "simulated time", unit="s")
     config: Path | None = option(
-        None, "a controller YAML holding the presets (default: the shipped presets)", metavar="YAML"
+        None,
+        "a controller YAML holding the presets, or a shipped one by name (controller_arrive); "
+        "default: the shipped presets",
+        metavar="YAML",
     )
     dt: float = option(5e-4, "integration step of the linear panel", unit="s", gt=0.0)
     presets: tuple[str, ...] = option(REGIMES, "presets to plot", metavar="NAME", many=True)
@@ -184,6 +187,10 @@ class ResponseArgs:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "theta_d", _check_theta_d(self.theta_d))
+        if self.config is not None:  # a shipped presets file's name, or a path
+            from agents.configs import resolve
+
+            object.__setattr__(self, "config", resolve(self.config, "presets"))
         check_settings(self)  # every declared setting (dt), in declaration order
         _check_duration(self.duration, self.dt)
         _check_duration(self.duration, EnvConfig().car.dt)

@@ -114,8 +114,10 @@ class TuneConfig(StudyWorker, ConfigFile):
         None, "the TPE sampler's seed (leave unset with several workers)", kind=integer, ge=0,
         le=2**32 - 1, optional=True,
     )  # fmt: skip
-    config: str | None = option(None, "PPO: the base TrainConfig YAML (default: the built-in)",
-                                metavar="YAML")  # fmt: skip
+    config: str | None = option(
+        None, "PPO: the base TrainConfig YAML, or a shipped one by name (ppo_arrive); "
+        "default: the built-in", metavar="YAML",
+    )  # fmt: skip
     overrides: tuple[str, ...] = option(
         (),
         "PPO: a fixed setting of every trial, KEY=VALUE as simplecar train's --set, "
@@ -156,9 +158,12 @@ class TuneConfig(StudyWorker, ConfigFile):
 
     def base_train_config(self) -> Any:
         """PPO: the TrainConfig every trial starts from (the task's, the --set values)."""
+        from agents.configs import resolve  # a shipped train config's name, or a path
         from agents.sb3.config import TrainConfig
 
-        base = TrainConfig.from_yaml(self.config) if self.config else TrainConfig()
+        base = (
+            TrainConfig.from_yaml(resolve(self.config, "train")) if self.config else TrainConfig()
+        )
         settings = {"task": self.task, "total_timesteps": 200_000, "eval_freq": 50_000,
                     "n_eval_episodes": self.episodes, "progress_bar": False}  # fmt: skip
         return base.override({**settings, **self.fixed})

@@ -197,3 +197,22 @@ def test_the_suite_lists_the_train_configs_the_catalogue_names():
             named[Path(path).stem] = task
             assert (ROOT / path).read_text() == (DATA / Path(path).name).read_text()
     assert named == {name: SHIPPED[name].task for name in TRAIN}
+
+
+def test_compare_tune_and_response_take_a_shipped_name():
+    from agents.evaluation.response import ResponseArgs
+    from agents.experiments.tune import TuneConfig
+
+    args = argparse.Namespace(config="compare")
+    assert config_from_args(args) == CompareConfig.from_yaml(SHIPPED["compare"].path)
+    task = "SimpleCarArrive-v0"
+    tune = TuneConfig(
+        policy="ppo", study="s", task=task, config="ppo_arrive", overrides=("seed=3",)
+    )
+    base, recipe = tune.base_train_config(), TrainConfig.from_yaml(SHIPPED["ppo_arrive"].path)
+    assert base.task == task and base.seed == 3 and base.ppo == recipe.ppo
+    assert ResponseArgs(config="controller_arrive").config == SHIPPED["controller_arrive"].path
+    with pytest.raises(ValueError, match="the shipped ppo is simplecar train's, not a presets"):
+        ResponseArgs(config="ppo")
+    with pytest.raises(ValueError, match="--config ppo_nope: no such file.*ppo_arrive"):
+        TuneConfig(policy="ppo", study="s", config="ppo_nope")

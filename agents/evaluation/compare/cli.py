@@ -17,14 +17,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--config",
         metavar="YAML",
         default=None,
-        help="a CompareConfig YAML (e.g. configs/compare.yaml); flags override it",
+        help="a CompareConfig YAML, or the shipped one by name (compare); flags override it",
     )
     add_options(parser, CompareConfig)
 
 
 def config_from_args(args: argparse.Namespace) -> CompareConfig:
     """The :class:`CompareConfig` of parsed flags: ``--config`` (or defaults), then flags."""
-    base = CompareConfig.from_yaml(args.config) if args.config else CompareConfig()
+    from agents.configs import resolve  # a shipped name (compare) or a path
+
+    base = (
+        CompareConfig.from_yaml(resolve(args.config, "compare")) if args.config else CompareConfig()
+    )
     return replace(base, **given(args, CompareConfig))
 
 
