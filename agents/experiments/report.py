@@ -13,7 +13,8 @@ precipice", the estimators of their ``rliable``, computed by
   stratified-bootstrap intervals (runs resampled within each task);
 - the **probability that PPO beats the tuned law**, P(score_PPO > score_law) (ties count
   half), with its interval;
-- **performance profiles**: the fraction of runs whose score exceeds τ, for τ from 0.5 to 1.5;
+- **performance profiles**: the fraction of runs whose score exceeds τ, for τ over every score
+  (at least 0.5 to 1.5, wider where a run scores outside);
 - ``report.json``, ``report.md`` and ``report.png``.
 
 **The score** is the speed against the tuned law on the same test episodes, the failures
@@ -49,7 +50,6 @@ from simplecar_env.configfile import ConfigFile
 __all__ = ["ReportConfig", "estimates", "report", "run_table"]
 
 REPORT_FORMAT = "simplecar-report/2"  # 2: "studies" (each with its storage)
-TAUS = np.linspace(0.5, 1.5, 41)
 OUTPUT_FILES = ("report.json", "report.md", "report.png")
 
 
@@ -208,7 +208,6 @@ def report(cfg: ReportConfig, say: Any = print) -> dict[str, Any]:
     n = min(len(t["seed"]) for t in table.values())
     matrix = np.stack([t["score"][:n] for t in table.values()], axis=1)
     overall = estimates(matrix, cfg.reps, cfg.seed)
-    profile = [float(np.mean(matrix > tau)) for tau in TAUS]
     data = {
         "format": REPORT_FORMAT,
         "study": " + ".join(cfg.studies),
@@ -224,7 +223,7 @@ def report(cfg: ReportConfig, say: Any = print) -> dict[str, Any]:
         },  # fmt: skip
         "tasks": tasks,
         "all_tasks": {"runs_per_task": n, "score": overall},
-        "performance_profile": {"tau": TAUS.tolist(), "fraction_above": profile},
+        "performance_profile": performance_profile(matrix),
     }
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -278,6 +277,23 @@ def _markdown(data: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def performance_profile(scores: np.ndarray, points: int = 101) -> dict[str, list[float]]:
+    """The fraction of ``scores`` above τ, for τ from below the lowest to above the highest.
+
+    The τ axis spans at least 0.5–1.5 (law = 1) and widens to hold every finite score, so a
+    run scoring 0.08, or 3, is on the curve rather than off the plot: the fraction is 1 at
+    the first τ and 0 at the last.
+    """
+    finite = scores[np.isfinite(scores)]
+    lo = min(0.5, float(finite.min())) if finite.size else 0.5
+    hi = max(1.5, float(finite.max())) if finite.size else 1.5
+    pad = 0.02 * (hi - lo)
+    taus = np.linspace(max(0.0, lo - pad), hi + pad, points)
+    if lo - pad <= 0.0 < lo:  # τ = 0 would count only the runs above 0: start just below lo
+        taus = np.linspace(lo / 2, hi + pad, points)
+    return {"tau": taus.tolist(), "fraction_above": [float(np.mean(scores > t)) for t in taus]}
+
+
 def _figure(data: dict[str, Any], table: dict[str, Any], path: Path) -> None:
     from matplotlib.figure import Figure
 
@@ -300,6 +316,7 @@ def _figure(data: dict[str, Any], table: dict[str, Any], path: Path) -> None:
     right.plot(prof["tau"], prof["fraction_above"], color="#d62728", lw=2, label="PPO")
     right.axvline(1.0, color="#1f77b4", lw=1.5, label="tuned law")
     right.set(xlabel="score τ", ylabel="fraction of runs with score > τ", ylim=(-0.02, 1.02),
+              xlim=(prof["tau"][0], prof["tau"][-1]),
               title="performance profile, all tasks")  # fmt: skip
     right.grid(alpha=0.3)
     right.legend()
