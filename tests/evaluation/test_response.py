@@ -143,7 +143,7 @@ def test_cli_writes_the_png_atomically(tmp_path, capsys):
     [
         (["--presets", "nope"], "unknown controller preset 'nope'; available"),
         (["--theta-d", "4"], "theta_d"),
-        (["--config", "missing.yaml"], "not found"),
+        (["--config", "missing.yaml"], "--config missing.yaml: no such file, nor a shipped config"),
     ],
 )
 def test_cli_reports_bad_input(tmp_path, capsys, extra, message):
