@@ -7,7 +7,7 @@ contributor without, say, PostgreSQL still gets a useful run.
 
 The one way to skip under CI is to say so: a reason holding :data:`NOT_IN_CI` names
 something the test command deliberately does not install (the ``interop`` extra's sbx, a CleanRL
-script), and the README lists those recipes as not run by CI.
+script), and docs/interop.md lists those recipes as not run by CI.
 
 Registered by ``tests/conftest.py``; ``tests/test_ci_skips.py`` runs a session through it.
 """

@@ -152,7 +152,7 @@ class SACConfig(ConfigFile):
     """SAC and TQC hyperparameters: ``SAC(...)`` / ``TQC(...)`` arguments of the same name.
 
     The defaults are ``configs/sac_her.yaml``'s, measured on SimpleCarGoal-v0 with HER (the
-    README's ablation); ``n_quantiles``, ``top_quantiles_to_drop_per_net`` and ``n_critics``
+    docs' HER ablation); ``n_quantiles``, ``top_quantiles_to_drop_per_net`` and ``n_critics``
     are TQC's (``n_critics`` is SAC's too).
     """
 

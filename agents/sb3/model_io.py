@@ -92,7 +92,7 @@ def untrusted(path: Path, what: str) -> UntrustedFileError:
     return UntrustedFileError(
         f"{path}: {what}; loading it would unpickle it, which runs any code stored in the "
         f"file. If you made this file yourself, pass {TRUST_FLAG} to load it anyway "
-        "(see the README's Security section)"
+        "(see the docs' Security page, docs/security.md)"
     )
 
 

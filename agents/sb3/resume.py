@@ -1,6 +1,6 @@
 """Where a run goes on from: every way a run folder can be found, and what to do with each.
 
-A run killed at any moment must continue (the README promises SIGKILL-safe resume), so
+A run killed at any moment must continue (the training guide promises SIGKILL-safe resume), so
 :func:`plan_resume` reads the folder as it is and decides, before anything is written:
 
 - finished (its ``model.zip`` reached ``total_timesteps``): refuse, asking for a larger

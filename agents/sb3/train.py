@@ -21,7 +21,7 @@ frozen. The run folder's layout is in :mod:`agents.sb3.run`.
 Seeds. The same config and seed give the same parameters, bit for bit, on the same machine
 and library versions (CPU, fixed torch threads). Three seed blocks are kept disjoint so that
 nothing trained or selected on is ever tested on: ``agents.evaluate.evaluate(..., seed=0)``
-tests on episodes 0–999, the README's unseen block is 100 000–100 999, evaluations during
+tests on episodes 0–999, the docs' unseen block is 100 000–100 999, evaluations during
 training use :data:`EVAL_SEED` + k, and training cars start from :data:`TRAIN_SEED_OFFSET`
 plus a seed mixed from the run's seed and the timestep it (re)starts at.
 """
