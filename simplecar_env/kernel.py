@@ -254,7 +254,7 @@ KERNEL_DTYPES = (np.dtype(np.float32), np.dtype(np.float64))
 def kernel_actions(actions: Any, label: str = "action") -> np.ndarray:
     """``actions`` as an array the kernels take; the slow path, after the fast dtype test.
 
-    Floats of any precision and byte order and ints (the environment guide promises lists and ints) become
+    Floats of any precision and byte order and ints (docs/guide/environment.md promises them) become
     float64. Everything numpy would otherwise coerce silently is refused with a ``ValueError``
     naming the dtype: bools (a mask or a flag, never a force), complex numbers, strings even
     when numeric, datetimes, timedeltas and objects. Shapes are the caller's to check.

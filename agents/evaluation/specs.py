@@ -188,7 +188,7 @@ class PolicySpec:
         """The policy, with SB3's ``predict``. A missing model raises FileNotFoundError.
 
         A model is loaded as data only; ``trust_pickle`` also accepts the pickled PPO files
-        of older versions, which run code when loaded (see the docs' Security page, docs/security.md).
+        of older versions, which run code when loaded (docs/security.md).
         A model of a goal task's Box task drives it through :class:`~agents.evaluate.OnGoalTask`.
         Everything :meth:`check` refuses is refused before torch is imported.
         """
