@@ -30,7 +30,7 @@ __all__ = [
     "step",
     "task_of",
 ]
-__version__ = "0.4.0"
+__version__ = "0.5.0"
 
 
 def make_env(  # noqa: ANN201
