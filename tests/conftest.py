@@ -55,3 +55,21 @@ def tiny_ppo(tmp_path_factory):
     save_model(model, folder / "model.zip", cfg)
     save_stats(env, folder / "vecnormalize.npz")
     return folder
+
+
+@pytest.fixture
+def no_work(monkeypatch):
+    """Every command's real work fails loudly: a refusal must come before it."""
+
+    def work(*args, **kwargs):
+        raise AssertionError("the command started its work before refusing its input")
+
+    import agents.evaluation.compare.runner
+    import agents.evaluation.record
+    import agents.evaluation.response
+    import agents.evaluation.robustness
+
+    monkeypatch.setattr(agents.evaluation.compare.runner, "evaluate", work)
+    monkeypatch.setattr(agents.evaluation.robustness, "evaluate", work)
+    monkeypatch.setattr(agents.evaluation.record, "Recorder", work)
+    monkeypatch.setattr(agents.evaluation.response, "compute_responses", work)

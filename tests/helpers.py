@@ -234,3 +234,15 @@ def plant_payload(model: Path, marker: Path, *, keep_manifest: bool) -> None:
     with zipfile.ZipFile(model, "w") as archive:
         for name, content in entries.items():
             archive.writestr(name, content)
+
+
+def run_error(capsys, *argv):
+    """Run ``simplecar argv``; assert exit 2 and one ``simplecar CMD: error:`` line; return it."""
+    from agents import cli
+
+    code = cli.main(list(argv))
+    err = capsys.readouterr().err
+    assert code == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"simplecar {argv[0]}: error: "), err
+    return lines[0]

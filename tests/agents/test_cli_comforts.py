@@ -20,24 +20,6 @@ FAST = ["--policy", "controller", "--no-plots", "--no-gif"]
 COMMANDS = list(cli.SUBCOMMANDS)
 
 
-@pytest.fixture
-def no_work(monkeypatch):
-    """Every command's work fails loudly: a refusal must come before it."""
-
-    def work(*args, **kwargs):
-        raise AssertionError("the command started its work before refusing")
-
-    import agents.evaluation.compare.runner
-    import agents.evaluation.record
-    import agents.evaluation.response
-    import agents.evaluation.robustness
-
-    monkeypatch.setattr(agents.evaluation.compare.runner, "evaluate", work)
-    monkeypatch.setattr(agents.evaluation.robustness, "evaluate", work)
-    monkeypatch.setattr(agents.evaluation.record, "Recorder", work)
-    monkeypatch.setattr(agents.evaluation.response, "compute_responses", work)
-
-
 def _usage_error(capsys, argv):
     """Run ``argv``, expect argparse's exit 2; return stderr."""
     with pytest.raises(SystemExit) as exc:

@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import run_error
 
 from agents import cli
 from agents.evaluation.compare import CompareConfig
@@ -13,32 +14,6 @@ from agents.layouts import RUN_MARKER
 from agents.options import MAX_SEED
 
 FAST = ["--policy", "controller", "--no-plots", "--no-gif"]
-
-
-@pytest.fixture
-def no_work(monkeypatch):
-    """Make every command's real work fail loudly: an error must come before it."""
-
-    def work(*args, **kwargs):
-        raise AssertionError("the command started its work before refusing its input")
-
-    import agents.evaluation.compare.runner
-    import agents.evaluation.record
-    import agents.evaluation.response
-
-    monkeypatch.setattr(agents.evaluation.compare.runner, "evaluate", work)
-    monkeypatch.setattr(agents.evaluation.record, "Recorder", work)
-    monkeypatch.setattr(agents.evaluation.response, "compute_responses", work)
-
-
-def run_error(capsys, *argv):
-    """Run ``simplecar argv``; assert exit 2 and one ``simplecar CMD: error:`` line; return it."""
-    code = cli.main(list(argv))
-    err = capsys.readouterr().err
-    assert code == 2, err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith(f"simplecar {argv[0]}: error: "), err
-    return lines[0]
 
 
 @pytest.fixture

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from helpers import ROOT
+from helpers import ROOT, run_error
 
 from agents import cli
 from agents.configs import KINDS, SHIPPED, resolve
@@ -41,16 +41,6 @@ def run_ok(capsys, *argv):
     out, err = capsys.readouterr()
     assert code == 0, err
     return out
-
-
-def run_error(capsys, *argv):
-    """Run ``simplecar argv``; assert exit 2 and one ``simplecar CMD: error:`` line; return it."""
-    code = cli.main(list(argv))
-    err = capsys.readouterr().err
-    assert code == 2, err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith(f"simplecar {argv[0]}: error: "), err
-    return lines[0]
 
 
 def train_args(*argv):
