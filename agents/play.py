@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.evaluation.specs import PolicySpec, inference_threads, parse_policy_spec
+from agents.evaluation.specs import PolicySpec, inference_threads, kinds_help, parse_policy_spec
 from agents.options import check_seed_range, command, option, pickle_option
 from simplecar_env.config import EnvConfig, env_reference, resolve_config
 from simplecar_env.settings import check_settings
@@ -64,8 +64,7 @@ class PlayConfig:
     task: str = option(ENV_ID, f"the env id to drive: {', '.join(TRAIN_TASK_IDS)}")
     policy: str | None = option(
         None,
-        "a ghost policy driving its own env from the same seed: controller[:PRESET], "
-        "ppo[:PATH], sac[:PATH] or tqc[:PATH]",
+        f"a ghost policy driving its own env from the same seed: {kinds_help()}",
         metavar="SPEC",
     )
     seed: int = option(0, "the first episode's seed (the N key goes on to the next one)", ge=0)

@@ -114,12 +114,24 @@ def test_the_commands_being_written_are_registered_and_never_imported_eagerly():
 # -- every policy kind in the help ----------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", ["compare", "record", "robustness"])
-def test_every_policy_help_lists_every_kind(name):
+def _policy_flag(name):
     parser = cli.build_parser(name)
     sub = next(a for a in parser._actions if a.dest == "command").choices[name]
-    policy = next(a for a in sub._actions if "--policy" in a.option_strings)
-    text = " ".join(policy.help.split())
+    return next((a for a in sub._actions if "--policy" in a.option_strings), None)
+
+
+# Every command whose --policy takes a policy spec; tune's chooses what to tune (law or PPO).
+SPEC_COMMANDS = ["compare", "record", "robustness", "play"]
+
+
+def test_the_commands_taking_a_spec_are_all_listed():
+    taking = [n for n in cli.SUBCOMMANDS if n != "tune" and _policy_flag(n) is not None]
+    assert sorted(taking) == sorted(SPEC_COMMANDS)
+
+
+@pytest.mark.parametrize("name", SPEC_COMMANDS)
+def test_every_policy_help_lists_every_kind(name):
+    text = " ".join(_policy_flag(name).help.split())
     assert specs.spec_forms() in text
     for kind in specs.KINDS:
         assert f"{kind}[:" in text, (name, kind)
