@@ -51,7 +51,8 @@ COMPARE_HEADER = f"""\
 defaults: `simplecar compare --config FILE` with this file equals `simplecar compare`, and flags
 (every key is also a flag: --episodes, --policy, --no-gif, ...) override. A copy to edit:
 simplecar configs compare > my.yaml.
-Unknown keys are refused. --trust-pickle is a flag only: no file can switch it on.
+Unknown keys are refused. --trust-pickle and --overwrite are flags only: no file can switch
+them on.
 {_WRITTEN}"""
 
 SAC_HER_HEADER = f"""\

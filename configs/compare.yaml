@@ -2,7 +2,8 @@
 # defaults: `simplecar compare --config FILE` with this file equals `simplecar compare`, and flags
 # (every key is also a flag: --episodes, --policy, --no-gif, ...) override. A copy to edit:
 # simplecar configs compare > my.yaml.
-# Unknown keys are refused. --trust-pickle is a flag only: no file can switch it on.
+# Unknown keys are refused. --trust-pickle and --overwrite are flags only: no file can switch
+# them on.
 # Written by agents.shipped from the settings' declarations: edit those, not this file (a test
 # holds the two equal).
 # the env id to compare on: SimpleCar-v0, SimpleCarArrive-v0, SimpleCarTour-v0,

@@ -1,8 +1,8 @@
 # Gains of the proportional-damping control law (agents/policies/law.py) for
 # SimpleCarObstacles-v0, where it runs as agents.policies.potential.PotentialFieldController:
-# the note's law with θ_d and v_d bent by a repulsive field from the range readings (Khatib
-# 1986; Avoidance's defaults, repulsion 1.5, influence 60 cm, brake 1 /s). The same preset
-# names and meaning as controller.yaml.
+# the control law (docs/model.md) with θ_d and v_d bent by a repulsive field from the range
+# readings (Khatib 1986; Avoidance's defaults, repulsion 1.5, influence 60 cm, brake 1 /s).
+# The same preset names and meaning as controller.yaml.
 #   f = m·k_v1·(v_d − v)          k_v1 [1/s]: speed loop, time constant 1/k_v1
 #   τ = I·(k_p·e − k_v2·ω)        k_p [1/s²]: ω_n = √k_p;  k_v2 [1/s]: ζ = k_v2 / (2√k_p)
 #
