@@ -89,9 +89,9 @@ def version() -> str:
     try:
         return dist_version("simplecar")
     except PackageNotFoundError:  # run from a source tree that was never installed
-        # The package is imported already (this module is in it); no import here, which
-        # would tie the ground floor to the package above it.
-        return str(getattr(sys.modules.get("agents"), "__version__", "unknown"))
+        import simplecar_env  # the floor below: its __version__ is the project's
+
+        return simplecar_env.__version__
 
 
 def _nearest(word: str, choices: Sequence[str]) -> str | None:

@@ -144,7 +144,7 @@ def resolve(value: str | Path, kind: str, *, flag: str = "--config") -> Path:
     else ``ValueError``, one line naming the missing file and ``kind``'s shipped names.
     """
     text = str(value)
-    if text and Path(text).exists():
+    if text and Path(text).is_file():  # a folder named like a shipped config is no file
         return Path(text)
     own = [name for name, entry in SHIPPED.items() if entry.kind == kind]
     entry = SHIPPED.get(_name(text))

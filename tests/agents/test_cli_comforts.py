@@ -49,6 +49,18 @@ def test_version_prints_the_installed_distributions_version(capsys):
     assert re.fullmatch(r"simplecar \d+\.\d+\.\d+\S*", out)
 
 
+def test_an_uninstalled_source_tree_reports_the_packages_own_version(monkeypatch):
+    import importlib.metadata
+
+    import simplecar_env
+
+    def missing(name):
+        raise importlib.metadata.PackageNotFoundError(name)
+
+    monkeypatch.setattr(importlib.metadata, "version", missing)
+    assert cli.version() == simplecar_env.__version__ == version("simplecar")
+
+
 # -- typos and abbreviations ----------------------------------------------------------------
 
 

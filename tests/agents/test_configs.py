@@ -206,3 +206,9 @@ def test_compare_tune_and_response_take_a_shipped_name():
         ResponseArgs(config="ppo")
     with pytest.raises(ValueError, match="--config ppo_nope: no such file.*ppo_arrive"):
         TuneConfig(policy="ppo", study="s", config="ppo_nope")
+
+
+def test_a_folder_named_like_a_shipped_config_does_not_shadow_it(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "ppo_arrive").mkdir()
+    assert resolve("ppo_arrive", "train") == SHIPPED["ppo_arrive"].path
