@@ -111,7 +111,7 @@ def _password(storage: str) -> str | None:
 
 
 def storage_label(storage: str) -> str:
-    """``storage`` for messages and the README: an RDB URL without its password.
+    """``storage`` for messages and the written report: an RDB URL without its password.
 
     Masked by text, never by parsing: a URL that does not parse is exactly the one a message
     echoes, and its password must not show either. A ``password=`` in the query goes too.
