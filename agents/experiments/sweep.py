@@ -6,7 +6,7 @@
 Each cell trains the task's shipped config (``agents/pretrained/…/config.yaml``, what trained
 the shipped model) with the cell's seed into an ordinary run folder,
 ``runs/studies/<study>/<task>-seed<k>/``, then evaluates the final model on the test episodes
-(seeds 0 … ``--episodes`` − 1, the README's) and records its success rate, mean time to goal
+(seeds 0 … ``--episodes`` − 1, the benchmark's) and records its success rate, mean time to goal
 and the tune objective (:func:`~agents.experiments.tune.penalised_time`) beside the tuned
 law's on the same episodes. ``simplecar report`` reads them.
 
@@ -253,11 +253,17 @@ def sweep(cfg: SweepConfig, say: Any = print) -> Any:
         return cell_objective(cfg, trial)
 
     total = len(cfg.cells)
+    just_finished: list[Any] = [None]  # the trial whose progress line is being written
+
+    def remember(_study: Any, trial: Any) -> None:
+        just_finished[0] = trial
+
     progress = Progress(
-        study, total, lambda s: total - len(unfinished(s, cfg)), _best_cell, say,
+        study, total, lambda s: total - len(unfinished(s, cfg)),
+        lambda s: _best_cell(s, just_finished[0]), say,
         skip=lambda trial: bool(trial.user_attrs.get("duplicate")),
     )  # fmt: skip
-    run_cells(study, cfg, objective, callbacks=[progress])
+    run_cells(study, cfg, objective, callbacks=[remember, progress])
     left = unfinished(study, cfg)
     done = len(cfg.cells) - len(left)
     if left:
@@ -270,15 +276,26 @@ def sweep(cfg: SweepConfig, say: Any = print) -> Any:
     return study
 
 
-def _best_cell(study: Any) -> str | None:
-    """The finished cell of the lowest objective, as the progress lines show it."""
+def _best_cell(study: Any, trial: Any) -> str | None:
+    """The finished cell of the lowest objective on ``trial``'s task, as the progress line
+    after ``trial`` shows it (None before that task has one, or for a trial of no cell).
+
+    The best is the task's own: times to goal of different tasks do not compare (a
+    SimpleCarTour-v0 cell's ~12.9 s never beats a SimpleCar-v0 cell's ~2.6 s, so a best over
+    the grid would always name the easiest task).
+    """
     from optuna.trial import TrialState
 
-    trials = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+    cell = _cell(trial) if trial is not None else None
+    if cell is None:
+        return None
+    task = cell[0]
+    trials = [t for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+              if (_cell(t) or ("",))[0] == task]  # fmt: skip
     if not trials:
         return None
     best = min(trials, key=lambda t: t.value)
-    task, seed = _cell(best) or ("?", "?")
+    _, seed = _cell(best) or ("?", "?")
     return f"{best.value:.4f} s ({task} seed {seed})"
 
 
