@@ -5,13 +5,15 @@ On ``builder-inited`` it writes, into the source folder (both folders are git-ig
 - ``envs/<env id>.md`` for every registered env id (:data:`simplecar_env.tasks.ALL_TASKS`),
   from its env class's docstring, as Gymnasium generates its env pages: the docstring's
   sections (``## Description``, ``## Action space`` …), its RST-isms made MyST (double
-  backticks to single, ``:class:`` roles to ``{py:class}``), then the id's registration as a
+  backticks to single, ``:class:`` roles to ``{py:class}``, a docs page named as code,
+  ``docs/model.md``, to a link to it), then the id's registration as a
   real ``gym.make`` instance shows it and a "Make it" snippet; and ``envs/index.md``, one table
   of every id with its spaces and summary, and the frames of the tasks that have one
   (``frame.png`` for SimpleCar-v0, ``frame_<task>.png`` for SimpleCar<Task>-v0);
 - ``_generated/cli.md``, the body of ``cli.md``: ``simplecar --help`` and each subcommand's
   ``--help`` (:data:`agents.cli.SUBCOMMANDS`), from :func:`agents.cli.build_parser`. A
-  subcommand whose module does not import is left out, and the build log says so.
+  subcommand whose module does not import is left out, and the build log warns (so a ``-W``
+  build fails).
 
 A file is rewritten only when its text changes (through a temporary file and a rename, so a
 concurrent build never reads half a page); a page of an id no longer registered is removed.
@@ -42,14 +44,19 @@ _PY_ROLE = re.compile(
     r":(?:py:)?(class|mod|func|meth|attr|data|const|exc|obj):`([^`]+)`"
 )  # fmt: skip
 _DOUBLE_BACKTICKS = re.compile(r"``([^`]+?)``")
+# a docs page named as code, ``docs/model.md`` (or `docs/model.md`, #anchor optional)
+_DOCS_PAGE = re.compile(r"(?<!`)(``?)docs/([\w./-]+?\.md)(#[\w-]+)?\1(?!`)")
+DOCS_DIR = Path(__file__).resolve().parents[1]  # the source folder the pages are written into
 
 
 # -- docstrings to MyST ------------------------------------------------------------------------
 
 
-def docstring_to_myst(doc: str) -> str:
+def docstring_to_myst(doc: str, page_dir: str = ENVS_DIR) -> str:
     """A docstring (RST-flavoured Markdown) as MyST: dedented, ``x`` as `x`, roles as
-    ``{py:class}`` roles, and an RST literal block (a paragraph ending ``::``) as a fence."""
+    ``{py:class}`` roles, an RST literal block (a paragraph ending ``::``) as a fence, and a
+    docs page named as code (``docs/model.md``) as a link to it, relative to the page the
+    text goes on (in ``page_dir`` of the source folder): ``[The model](../model.md)``."""
     lines = inspect.cleandoc(doc).splitlines()
     out: list[str] = []
     i = 0
@@ -60,11 +67,12 @@ def docstring_to_myst(doc: str) -> str:
             if body:
                 head = line.rstrip()[:-2].rstrip()
                 if head:
-                    out.append(_inline(head + (":" if not head.endswith(":") else "")))
+                    head += ":" if not head.endswith(":") else ""
+                    out.append(_inline(head, page_dir))
                 out += ["", "```python", *textwrap.dedent("\n".join(body)).splitlines(), "```"]
                 i = j
                 continue
-        out.append(_inline(line))
+        out.append(_inline(line, page_dir))
         i += 1
     return "\n".join(out).strip() + "\n"
 
@@ -84,9 +92,23 @@ def _indented_block(lines: list[str], start: int) -> tuple[list[str], int]:
     return body, j
 
 
-def _inline(line: str) -> str:
+def _inline(line: str, page_dir: str = ENVS_DIR) -> str:
+    line = _DOCS_PAGE.sub(lambda m: _docs_link(m, page_dir), line)
     line = _DOUBLE_BACKTICKS.sub(r"`\1`", line)
     return _PY_ROLE.sub(r"{py:\1}`\2`", line)
+
+
+def _docs_link(match: re.Match[str], page_dir: str) -> str:
+    """``docs/X.md`` as a link from ``page_dir`` to the page, titled by its first heading; a
+    page that is not there stays code, and the build log warns (so -W fails the build)."""
+    page = DOCS_DIR / match[2]
+    if not page.is_file():
+        logger.warning(f"simplecar_envs: a docstring names docs/{match[2]}, which is not there")
+        return match[0]
+    title = next((ln[2:].strip() for ln in page.read_text().splitlines() if ln.startswith("# ")),
+                 match[2])  # fmt: skip
+    target = os.path.relpath(page, DOCS_DIR / page_dir).replace(os.sep, "/")
+    return f"[{title}]({target}{match[3] or ''})"
 
 
 # -- spaces ------------------------------------------------------------------------------------
@@ -322,7 +344,10 @@ def cli_reference() -> str:
             try:
                 parser = cli.build_parser(name)
             except ImportError as exc:  # a subcommand whose module is not there yet
-                logger.info(f"simplecar_envs: `simplecar {name}` left out of the CLI page: {exc}")
+                # a warning, not info: -W fails the build rather than ship a page without it
+                logger.warning(
+                    f"simplecar_envs: `simplecar {name}` left out of the CLI page: {exc}"
+                )
                 continue
             lines += [
                 f"## simplecar {name}",
