@@ -33,8 +33,9 @@ def blocks(page: Path) -> list[tuple[str, str]]:
     return out
 
 
-def run_page(page: Path, folder: Path, timeout: float = 600) -> str:
-    env = dict(os.environ, SDL_VIDEODRIVER="dummy", MPLBACKEND="Agg")
+def run_page(page: Path, folder: Path, timeout: float = 600, **env_vars: str) -> str:
+    """Run ``page``'s blocks in ``folder`` (``env_vars`` added to the environment); the log."""
+    env = dict(os.environ, SDL_VIDEODRIVER="dummy", MPLBACKEND="Agg", **env_vars)
     # The venv's scripts first, so `simplecar` is this interpreter's.
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
     log = []
