@@ -196,7 +196,7 @@ def command(
     def add_arguments(parser: argparse.ArgumentParser) -> None:
         if config_file:
             parser.add_argument(
-                "--config", metavar="YAML", default=None,
+                "--config", metavar="NAME|YAML", default=None,
                 help=f"a {cls.__name__} YAML, or a shipped config's name (simplecar configs); "
                 "flags override it",
             )  # fmt: skip

@@ -57,7 +57,7 @@ def earlier_outputs(
             return []
         found = {name for name in names if (folder / name).exists() or (folder / name).is_symlink()}
         for pattern in patterns:
-            found.update(p.name for p in folder.glob(pattern))
+            found.update(p.name for p in folder.glob(pattern) if p.is_file() or p.is_symlink())
     except OSError:  # unreadable: check_output_path names what is wrong with it
         return []
     return sorted(found)
@@ -120,7 +120,8 @@ def remove_stale(
     kept = set(keep)
     removed = []
     for name in earlier_outputs(folder, names, patterns):
-        if name not in kept:
-            (folder / name).unlink(missing_ok=True)
+        path = folder / name
+        if name not in kept and not (path.is_dir() and not path.is_symlink()):  # files only
+            path.unlink(missing_ok=True)
             removed.append(name)
     return removed

@@ -107,14 +107,23 @@ def noop_action() -> np.ndarray:
     return np.zeros(ACTION_DIM, dtype=np.float32)
 
 
+def _num(value: float, spec: str) -> str:
+    """``value`` formatted by ``spec``, with no minus sign on a value that rounds to zero."""
+    text = format(value, spec)
+    return format(0.0, spec) if float(text) == 0.0 else text
+
+
 def _readout(size: int, t: float, v: float, omega: float, force: float, torque: float) -> str:
     if size >= 400:
         return (
-            f"t {t:5.2f} s   v {v:7.1f} cm/s   \u03c9 {omega:5.2f} rad/s   "
-            f"f {force:6.1f}   \u03c4 {torque:5.1f}"
+            f"t {t:5.2f} s   v {_num(v, '7.1f')} cm/s   \u03c9 {_num(omega, '5.2f')} rad/s   "
+            f"f {_num(force, '6.1f')}   \u03c4 {_num(torque, '5.1f')}"
         )
     # small frames (GIFs, thumbnails): the same readout without units
-    return f"t {t:4.1f}  v {v:4.0f}  \u03c9 {omega:5.2f}  f {force:4.0f}  \u03c4 {torque:4.0f}"
+    return (
+        f"t {t:4.1f}  v {_num(v, '4.0f')}  \u03c9 {_num(omega, '5.2f')}  "
+        f"f {_num(force, '4.0f')}  \u03c4 {_num(torque, '4.0f')}"
+    )
 
 
 @lru_cache(maxsize=64)

@@ -177,7 +177,7 @@ class ResponseArgs:
         None,
         "a controller YAML holding the presets, or a shipped one by name (controller_arrive); "
         "default: the shipped presets",
-        metavar="YAML",
+        metavar="NAME|YAML",
     )
     dt: float = option(5e-4, "integration step of the linear panel", unit="s", gt=0.0)
     presets: tuple[str, ...] = option(REGIMES, "presets to plot", metavar="NAME", many=True)

@@ -116,7 +116,7 @@ class TuneConfig(StudyWorker, ConfigFile):
     )  # fmt: skip
     config: str | None = option(
         None, "PPO: the base TrainConfig YAML, or a shipped one by name (ppo_arrive); "
-        "default: the built-in", metavar="YAML",
+        "default: the built-in", metavar="NAME|YAML",
     )  # fmt: skip
     overrides: tuple[str, ...] = option(
         (),

@@ -298,7 +298,7 @@ def _flag(key: str) -> str:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--config",
-        metavar="YAML",
+        metavar="NAME|YAML",
         help="a TrainConfig YAML, or a shipped config's name: ppo_arrive, sac_her ... "
         "(simplecar configs lists them; default: the built-in tuned config)",
     )

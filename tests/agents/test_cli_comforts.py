@@ -331,3 +331,14 @@ def test_benchmark_prints_its_table_and_refuses_a_second_run(tmp_path, capsys):
     line = _one_line(capsys, argv)
     assert f"{out}/ already holds an earlier run's output (benchmark.json, benchmark.md)" in line
     assert cli.main([*argv, "--overwrite"]) == 0
+
+
+def test_overwrite_removes_only_files_of_the_commands_own_names(tmp_path):
+    from agents.outputs import remove_stale
+
+    (tmp_path / "heatmap_old.png").write_bytes(b"old")
+    (tmp_path / "heatmap_dir.png").mkdir()  # a folder matching the pattern is left alone
+    (tmp_path / "notes.txt").write_text("mine")
+    removed = remove_stale(tmp_path, ["robustness.json"], keep=[], patterns=["heatmap_*.png"])
+    assert removed == ["heatmap_old.png"]
+    assert (tmp_path / "heatmap_dir.png").is_dir() and (tmp_path / "notes.txt").exists()

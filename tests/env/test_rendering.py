@@ -214,3 +214,13 @@ def test_gymnasium_play_drives_the_env_with_its_key_map(auto):
     turned = np.unwrap(s[12:21, 2])
     assert np.all(np.diff(turned) >= 0) and turned[-1] > turned[0]  # θ grew: a left turn
     assert s[22, 3] == s[25, 3] > 0  # up released: no force, the speed holds
+
+
+@pytest.mark.parametrize("size", [320, 600])
+def test_the_readout_shows_no_negative_zero(size):
+    from simplecar_env.rendering import _readout
+
+    text = _readout(size, 1.3, -0.01, -0.001, -0.04, -0.04)
+    assert "-0" not in text.replace("-0.", "")  # a "-0" that rounds from a tiny negative
+    assert "-" not in text
+    assert "-12" in _readout(size, 1.3, -12.0, 0.0, 0.0, 0.0)  # a real negative keeps its sign

@@ -15,7 +15,7 @@ __all__ = ["add_arguments", "config_from_args", "run"]
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--config",
-        metavar="YAML",
+        metavar="NAME|YAML",
         default=None,
         help="a CompareConfig YAML, or the shipped one by name (compare); flags override it",
     )
