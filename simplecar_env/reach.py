@@ -86,7 +86,7 @@ SPEC = (
     r"""Drive a rigid disk that always moves along its own heading to a goal point.
 
     ## Description
-    The "simple car" of the documentation's "The model" page (``docs/model.md``): a disk
+    The "simple car" that ``docs/model.md`` derives: a disk
     of mass ``m`` and inertia ``I`` in the XY plane, pushed by a force ``f`` along its
     heading and turned by a torque ``τ`` about z, integrated with the model's explicit Euler
     scheme (see :mod:`simplecar_env.dynamics`). The task is to reach a goal point.

@@ -58,3 +58,19 @@ def test_the_readme_is_short_and_its_links_lead_somewhere():
     assert set(anchors) <= headings, set(anchors) - headings
     for text in ("shared/seed", "the note", "the brief", "the issue"):
         assert text not in README, text
+
+
+def test_no_page_refers_to_what_a_user_cannot_read():
+    """The docs, the shipped configs and the env docstrings speak to a user: no development
+    notes ("the brief", "the issue"), no files outside the repository (shared/seed)."""
+    import simplecar_env  # noqa: F401  (registers the tasks)
+    from simplecar_env.tasks import ALL_TASKS, task_of
+
+    texts = {p: p.read_text() for p in (ROOT / "docs").rglob("*.md") if "_build" not in p.parts}
+    texts.update({p: p.read_text() for p in (ROOT / "agents" / "data").rglob("*.y*ml")})
+    texts.update({env_id: task_of(env_id).spec for env_id in ALL_TASKS})
+    texts[ROOT / "README.md"] = README
+    for where, text in texts.items():
+        low = text.lower()
+        for phrase in ("shared/seed", "the brief", "the issue", "the note", "this session"):
+            assert phrase not in low, f"{where}: {phrase!r}"
