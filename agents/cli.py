@@ -48,7 +48,7 @@ SUBCOMMANDS: dict[str, tuple[str, str, tuple[str, ...]]] = {
     ),
     "record": (
         "agents.evaluation.record",
-        "render policy rollouts to MP4",
+        "render policy rollouts to MP4 or GIF",
         ("pygame", "imageio_ffmpeg"),
     ),
     "benchmark": (
@@ -145,7 +145,10 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
         prog="simplecar",
         description="SimpleCar's tools: the control law's step responses, training (PPO, "
         "SAC, TQC), the law-vs-learned comparison, rollout videos, the task-suite benchmark, "
-        "Optuna experiments (tune, sweep, report) and the robustness grid.",
+        "Optuna experiments (tune, sweep, report), the robustness grid, the shipped configs "
+        "and driving the car yourself (play).",
+        epilog="simplecar COMMAND --help lists a command's flags, with units and limits. New "
+        "here? simplecar compare --episodes 200 --out first-run, then simplecar play.",
         allow_abbrev=False,
     )
     parser.add_argument("--version", action="version", version=f"simplecar {version()}")
