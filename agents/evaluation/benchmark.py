@@ -31,7 +31,7 @@ import numpy as np
 from agents.atomic import write_text
 from agents.evaluate import EvalResult
 from agents.evaluation.compare.config import CompareConfig, check_fresh, check_out_folder
-from agents.evaluation.compare.report import Cell, json_safe, rich_tables
+from agents.evaluation.compare.report import Cell, console_for_tables, json_safe, rich_tables
 from agents.evaluation.specs import CONTROLLER, PPO, parse_policy_spec
 from agents.options import (
     check_seed_range,
@@ -284,13 +284,10 @@ def print_table(data: dict[str, Any], console: Any = None) -> None:
     """The benchmark on stdout (or ``console``): a table per task, its lower bound in its
     title, each fitting the console's width; the Markdown without rich."""
     try:
-        from rich.console import Console
+        console = console or console_for_tables()
     except ImportError:
         print(markdown(data))
         return
-    if console is None:
-        piped = not sys.stdout.isatty() and "COLUMNS" not in os.environ
-        console = Console(width=120 if piped else None)  # as compare's tables
     config = data["config"]
     console.print(
         f"simplecar benchmark: {config['episodes']:,} episodes per task and policy, seed "

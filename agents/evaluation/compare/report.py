@@ -259,18 +259,23 @@ def markdown(summary: Mapping[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def console_for_tables() -> Any:
+    """A rich Console as wide as the terminal; piped output, which has no width, gets 120
+    columns (``COLUMNS`` sets it) rather than rich's 80."""
+    from rich.console import Console
+
+    piped = not sys.stdout.isatty() and "COLUMNS" not in os.environ
+    return Console(width=120 if piped else None)
+
+
 def print_tables(summary: Mapping[str, Any], console: Any = None) -> None:
     """The tables on stdout (or ``console``), with rich if it is installed (else the
     Markdown); every table fits the console's width (:func:`rich_tables`)."""
     try:
-        from rich.console import Console
+        console = console or console_for_tables()
     except ImportError:
         print(markdown(summary))
         return
-    if console is None:
-        # Piped output has no width; give the tables room rather than rich's 80 columns.
-        piped = not sys.stdout.isatty() and "COLUMNS" not in os.environ
-        console = Console(width=120 if piped else None)
     p = summary["parameters"]
     title = f"simplecar compare: {p['episodes']} episodes, seed {p['seed']}"
     for table in rich_tables(title, *table_rows(summary, paired=False), console.width):
