@@ -51,7 +51,9 @@ exclude_patterns = [
 ]
 
 # -- MyST --------------------------------------------------------------------------------------
-myst_enable_extensions = ["colon_fence", "dollarmath", "deflist", "fieldlist"]
+# No dollarmath: MathJax would be fetched from a CDN when a page is viewed, and the site must
+# read offline; the equations are Unicode text.
+myst_enable_extensions = ["colon_fence", "deflist", "fieldlist"]
 myst_heading_anchors = 3  # [text](page.md#a-heading) links, as GitHub renders them
 
 # -- autodoc -----------------------------------------------------------------------------------

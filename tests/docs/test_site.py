@@ -93,6 +93,16 @@ def _headings(driver, tag: str) -> list[str]:
     return [h.text.replace("¶", "").strip() for h in article.find_elements(By.TAG_NAME, tag)]
 
 
+def _remote_resources(driver) -> list[str]:
+    """What the page loads from the network (scripts, stylesheets, images, frames): nothing,
+    so the site reads offline (no CDN MathJax, no web fonts)."""
+    return driver.execute_script(
+        "return Array.from(document.querySelectorAll("
+        "'script[src], link[rel=stylesheet], img, iframe'))"
+        ".map(e => e.src || e.href).filter(u => !u.startsWith('file:'));"
+    )
+
+
 def _broken_images(driver) -> list[str]:
     """The page's images that did not render: each scrolled to (none is left lazy), then
     waited for until it is complete."""
@@ -151,6 +161,7 @@ def test_index_renders(site, browser):
     ):
         assert any(section.lower() == c.lower() for c in captions), (section, captions)
     assert _broken_images(browser) == []
+    assert _remote_resources(browser) == []
 
 
 def test_env_page_renders_and_links_resolve(site, browser):
@@ -164,6 +175,7 @@ def test_env_page_renders_and_links_resolve(site, browser):
     assert [h for h in sections if h in ENV_SECTIONS] == ENV_SECTIONS, sections
     assert 'gym.make("SimpleCar-v0")' in browser.find_element(By.TAG_NAME, "article").text
     assert _broken_images(browser) == []
+    assert _remote_resources(browser) == []
 
     ids = set(
         browser.execute_script("return Array.from(document.querySelectorAll('[id]'), e => e.id);")
@@ -179,3 +191,14 @@ def test_env_page_renders_and_links_resolve(site, browser):
             assert unquote(parts.fragment) in ids, (
                 f"{page.name} links to a missing #{parts.fragment}"
             )
+
+
+def test_the_model_page_reads_offline(site, browser):
+    from selenium.webdriver.common.by import By
+
+    _open(browser, site / "model.html")
+    assert _headings(browser, "h1") == ["The model"]
+    text = browser.find_element(By.TAG_NAME, "article").text
+    assert "p = (0, 0) + 10·(cos 40°, sin 40°) = (7.66, 6.43)" in text
+    assert "f = 353.55·m·k_v1" in text and "$" not in text  # no TeX left to a CDN's MathJax
+    assert _broken_images(browser) == [] and _remote_resources(browser) == []
