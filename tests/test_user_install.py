@@ -100,6 +100,11 @@ def test_the_install_has_no_dev_packages_and_runs_outside_the_checkout(user_env)
     assert str(simplecar.parents[1]) in where  # the wheel in the venv, not this checkout
     assert dev == [""], dev  # nothing the test command's .[dev] adds
     assert _run(user_env, "--help").stdout.count("simplecar") >= 1
+    import tomllib  # 3.11+, as tests/test_packaging.py reads it
+
+    declared = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
+    assert _run(user_env, "--version").stdout.strip() == f"simplecar {declared}"
+    assert "--policy SPEC" in _run(user_env, "play", "--help").stdout  # play imports from a wheel
 
 
 def test_compare_response_record(user_env):
