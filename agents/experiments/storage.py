@@ -433,8 +433,8 @@ def run_claimed(
                 raise
         study.tell(trial, value)
     finally:
-        if callbacks and study._storage.get_trial(trial_id).state.is_finished():
-            frozen = study._storage.get_trial(trial_id)
+        frozen = study._storage.get_trial(trial_id) if callbacks else None
+        if frozen is not None and frozen.state.is_finished():
             for callback in callbacks:
                 callback(study, frozen)
 

@@ -111,9 +111,9 @@ class Progress:
     ``trial 7 complete in 12.3 s: 8/20 done, best 10.1234 s (trial 3), ETA 2 min 10 s``.
     ``done`` counts the whole study (every worker's), out of ``total``; the ETA is the work
     left at the pace the study has finished trials since this worker started, so N workers
-    sharing a study see their common pace. ``count(study)`` is the number done, ``best(study)``
-    the best so far as text (None before the first). A trial ``skip(trial)`` says is no work
-    (a sweep's duplicate cell) gets no line.
+    sharing a study see their common pace. ``count(study)`` is the number done, ``best(study,
+    trial)`` the best so far as text, as of the trial just finished (None before the first).
+    A trial ``skip(trial)`` says is no work (a sweep's duplicate cell) gets no line.
     """
 
     def __init__(
@@ -121,7 +121,7 @@ class Progress:
         study: Any,
         total: int,
         count: Callable[[Any], int],
-        best: Callable[[Any], str | None],
+        best: Callable[[Any, Any], str | None],
         say: Callable[[str], None] = print,
         skip: Callable[[Any], bool] = lambda _: False,
     ) -> None:
@@ -145,7 +145,7 @@ class Progress:
         state = trial.state.name.lower()  # complete, pruned, fail
         took = trial.duration.total_seconds() if trial.duration is not None else math.nan
         done = self.count(study)
-        best = self.best(study)
+        best = self.best(study, trial)
         parts = [f"{min(done, self.total)}/{self.total} done"]
         parts += [f"best {best}"] if best is not None else []
         parts.append(self.eta(done))

@@ -253,17 +253,11 @@ def sweep(cfg: SweepConfig, say: Any = print) -> Any:
         return cell_objective(cfg, trial)
 
     total = len(cfg.cells)
-    just_finished: list[Any] = [None]  # the trial whose progress line is being written
-
-    def remember(_study: Any, trial: Any) -> None:
-        just_finished[0] = trial
-
     progress = Progress(
-        study, total, lambda s: total - len(unfinished(s, cfg)),
-        lambda s: _best_cell(s, just_finished[0]), say,
+        study, total, lambda s: total - len(unfinished(s, cfg)), _best_cell, say,
         skip=lambda trial: bool(trial.user_attrs.get("duplicate")),
     )  # fmt: skip
-    run_cells(study, cfg, objective, callbacks=[remember, progress])
+    run_cells(study, cfg, objective, callbacks=[progress])
     left = unfinished(study, cfg)
     done = len(cfg.cells) - len(left)
     if left:

@@ -329,8 +329,9 @@ def _finished(study: Any) -> int:
     return len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE, TrialState.PRUNED)))
 
 
-def _best(study: Any) -> str | None:
-    """The best trial so far, as the progress lines show it; None before the first."""
+def _best(study: Any, _trial: Any) -> str | None:
+    """The best trial so far, as the progress lines show it (any task's trial compares with
+    any other: a tune study has one task); None before the first."""
     from optuna.trial import TrialState
 
     if not study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):

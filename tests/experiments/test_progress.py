@@ -45,7 +45,7 @@ def test_the_eta_is_the_work_left_at_the_pace_so_far(monkeypatch):
     clock = iter([100.0, 160.0])  # the worker starts at 100 s; 60 s later, 2 trials are done
     monkeypatch.setattr(study_module.time, "monotonic", lambda: next(clock))
     done = [0]
-    progress = Progress(None, 10, lambda _: done[0], lambda _: None, say=lambda _: None)
+    progress = Progress(None, 10, lambda _: done[0], lambda *_: None, say=lambda _: None)
     done[0] = 2
     assert progress.eta(2) == "ETA 4 min 00 s"  # 8 trials left at 30 s each
     assert progress.eta(10) == "done"
@@ -58,7 +58,7 @@ def test_drain_calls_back_after_each_trial_it_runs_and_a_skipped_one_says_nothin
     seen: list[tuple[int, str]] = []
     lines: list[str] = []
     progress = Progress(study, 2, lambda s: len(s.trials) - len(s.get_trials(states=(
-        optuna.trial.TrialState.WAITING,))), lambda _: None, say=lines.append,
+        optuna.trial.TrialState.WAITING,))), lambda *_: None, say=lines.append,
         skip=lambda t: t.params["x"] == 2.0)  # fmt: skip
 
     def objective(trial):
