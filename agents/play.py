@@ -313,11 +313,7 @@ def _band(you: _Driver, ghost: _Driver | None) -> list[str]:
     return lines
 
 
-def _play(config: PlayConfig) -> PlayResult:
-    return play(config)
-
-
-add_arguments, run = command(PlayConfig, _play)
+add_arguments, run = command(PlayConfig, play)
 
 
 if __name__ == "__main__":
