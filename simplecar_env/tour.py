@@ -37,6 +37,10 @@ from simplecar_env.task import GX, GY, View
 __all__ = ["OUTPUTS", "SPEC", "TASK", "TourConfig", "waypoints"]
 
 MAX_WAYPOINTS = 64
+# The most waypoints a tour can have after its first: a cap that does not depend on
+# num_waypoints, so a config is valid or not by itself (a lookahead past the tour's end only
+# repeats its last waypoint).
+MAX_LOOKAHEAD = MAX_WAYPOINTS - 1
 TK = GY + 1  # the current waypoint's index k, a whole float
 W0 = TK + 1  # waypoint j is (row[W0 + 2j], row[W0 + 2j + 1])
 
@@ -53,20 +57,44 @@ class TourConfig(EnvConfig):
         2.0, "paid on reaching each waypoint but the last", unit="reward", ge=0.0,
         le=MAX_REWARD_WEIGHT,
     )  # fmt: skip
+    lookahead: int = setting(
+        1, "waypoints after the current one the observation shows (past the last: the last)",
+        ge=1, le=MAX_LOOKAHEAD,
+    )  # fmt: skip
 
 
+# The observation: the base entries, then `lookahead` (dx, dy) pairs, then waypoints_left.
+# These indices are the first pair's, and waypoints_left's at the default lookahead 1
+# (:func:`left_index` in general).
 OBS_NEXT_DX, OBS_NEXT_DY, OBS_LEFT = range(kernel.OBS_DIM, kernel.OBS_DIM + 3)
-OBSERVATION_TOUR = FieldList(
-    (
-        *kernel.OBSERVATION,
-        Field(
-            "next_dx_body", "cm", "the waypoint after the current one, + ahead (the last: itself)"
-        ),
-        Field("next_dy_body", "cm", "the waypoint after the current one, + left"),
-        Field("waypoints_left", "", "waypoints not yet reached, the current one included"),
+LEFT = Field("waypoints_left", "", "waypoints not yet reached, the current one included")
+
+
+def lookahead_fields(n: int) -> tuple[Field, Field]:
+    """The (dx, dy) fields of the n-th waypoint after the current one (n >= 1): the first
+    keeps its lookahead-1 names, ``next_dx_body`` and ``next_dy_body``; the n-th is
+    ``next<n>_dx_body`` and ``next<n>_dy_body``."""
+    if n == 1:
+        which, past, name = "the waypoint after the current one", "the last: itself", "next"
+    else:
+        which, name = f"the waypoint {n} after the current one", f"next{n}"
+        past = "past the last waypoint: the last"
+    return (
+        Field(f"{name}_dx_body", "cm", f"{which}, + ahead ({past})"),
+        Field(f"{name}_dy_body", "cm", f"{which}, + left"),
     )
-)
-TOUR_OBS_DIM = len(OBSERVATION_TOUR)
+
+
+def observation(config: TourConfig) -> FieldList:
+    """The base entries, ``lookahead`` waypoint offsets, then ``waypoints_left``."""
+    ahead = [f for n in range(1, config.lookahead + 1) for f in lookahead_fields(n)]
+    return FieldList((*kernel.OBSERVATION, *ahead, LEFT))
+
+
+def left_index(config: TourConfig) -> int:
+    """``waypoints_left``'s index in the observation: its last entry, 8 + 2·lookahead."""
+    return kernel.OBS_DIM + 2 * config.lookahead
+
 
 OUTPUTS = OutputSchema(
     terms=(
@@ -96,8 +124,8 @@ O_WAYPOINT = OUTPUTS.count("waypoint")
 OUT_DIM = OUTPUTS.width
 
 # SimpleCar-v0's parameters (kernel.T_*), then these.
-TOUR_PARAMS = (*kernel.BASE_PARAMS, "waypoint_bonus", "num_waypoints")
-T_WAYPOINT_BONUS, T_K = range(kernel.BASE_PARAM_DIM, kernel.BASE_PARAM_DIM + 2)
+TOUR_PARAMS = (*kernel.BASE_PARAMS, "waypoint_bonus", "num_waypoints", "lookahead")
+T_WAYPOINT_BONUS, T_K, T_LOOKAHEAD = range(kernel.BASE_PARAM_DIM, kernel.BASE_PARAM_DIM + 3)
 
 
 def pack_params(config: TourConfig) -> np.ndarray:
@@ -115,7 +143,8 @@ def waypoints(cars: np.ndarray) -> np.ndarray:
 
 
 def observation_bounds(config: TourConfig) -> tuple[np.ndarray, np.ndarray]:
-    high = kernel.base_bounds(config) + [config.goal_offset_bound] * 2 + [config.num_waypoints]
+    ahead = [config.goal_offset_bound] * (2 * config.lookahead)
+    high = kernel.base_bounds(config) + ahead + [config.num_waypoints]
     # waypoints_left is in [1, K]; the low bound 0 keeps the Box non-degenerate at K = 1.
     low = [-b for b in high[:-1]] + [0.0]
     return np.array(low, dtype=np.float32), np.array(high, dtype=np.float32)
@@ -125,19 +154,22 @@ def observation_bounds(config: TourConfig) -> tuple[np.ndarray, np.ndarray]:
 def _observe_tour(cars, i, x, y, c, s, v, w, p, obs):
     k = int(cars[i, TK])
     last = int(p[T_K]) - 1
-    j = i * TOUR_OBS_DIM
+    ahead = int(p[T_LOOKAHEAD])
+    left = kernel.OBS_DIM + 2 * ahead  # waypoints_left, the last entry
+    j = i * (left + 1)
     kernel.observe_base(x, y, c, s, v, w, cars[i, GX], cars[i, GY], obs, j)
-    nk = min(k + 1, last)
-    dx = cars[i, W0 + 2 * nk] - x
-    dy = cars[i, W0 + 2 * nk + 1] - y
-    obs[j + OBS_NEXT_DX] = c * dx + s * dy
-    obs[j + OBS_NEXT_DY] = -s * dx + c * dy
-    obs[j + OBS_LEFT] = last + 1 - k
+    for n in range(ahead):  # the waypoints after the current one; past the last, the last
+        nk = min(k + 1 + n, last)
+        dx = cars[i, W0 + 2 * nk] - x
+        dy = cars[i, W0 + 2 * nk + 1] - y
+        obs[j + OBS_NEXT_DX + 2 * n] = c * dx + s * dy
+        obs[j + OBS_NEXT_DY + 2 * n] = -s * dx + c * dy
+    obs[j + left] = last + 1 - k
 
 
 @numba.njit(cache=True)
 def observe_rows(cars, rows, obs, p):
-    """The observations of cars ``rows`` into ``obs`` (N, 11)."""
+    """The observations of cars ``rows`` into ``obs`` (N, 8 + 2·lookahead + 1)."""
     flat = obs.reshape(-1)
     for i in rows:
         th = cars[i, 2]
@@ -234,8 +266,11 @@ def sample(rng: np.random.Generator, config: TourConfig, parsed: Any) -> np.ndar
 
 
 def mirror(config: TourConfig) -> tuple[np.ndarray, np.ndarray]:
-    negated = (*kernel.MIRRORED_OBS, OBS_NEXT_DX, OBS_NEXT_DY)
-    return np.arange(TOUR_OBS_DIM), kernel.mirror_signs(TOUR_OBS_DIM, negated)
+    """S for this task: every waypoint offset in the car's frame changes sign, as the goal's
+    does (the car turned round sees each point at (−dx, −dy)); waypoints_left does not."""
+    size = left_index(config) + 1
+    negated = (*kernel.MIRRORED_OBS, *range(OBS_NEXT_DX, left_index(config)))
+    return np.arange(size), kernel.mirror_signs(size, negated)
 
 
 def route(cars: np.ndarray) -> np.ndarray:
@@ -264,17 +299,26 @@ SPEC = (
     ``Box(-1, 1, (2,), float32)``: u = [f / max_force, τ / max_torque], as SimpleCar-v0.
 
     ## Observation space
-    ``Box(low, high, (11,), float32)``: SimpleCar-v0's eight entries, with the goal offset
-    (entries 6, 7) that of the current waypoint, then:
+    ``Box(low, high, (8 + 2k + 1,), float32)``, k = ``lookahead`` (default 1: 11 entries):
+    SimpleCar-v0's eight entries, with the goal offset (entries 6, 7) that of the current
+    waypoint, then k waypoint offsets and the waypoints left:
 
-    | idx | observation          | bound (defaults)          | unit |
-    |-----|----------------------|---------------------------|------|
-    | 8   | next waypoint dx     | √2·(2L + v_max·dt) (1428) | cm   |
-    | 9   | next waypoint dy     | √2·(2L + v_max·dt) (1428) | cm   |
-    | 10  | waypoints left       | [1, K] (5); the Box: [0, K] |    |
+    | idx        | observation                          | bound (defaults)            | unit |
+    |------------|--------------------------------------|-----------------------------|------|
+    | 8 + 2(n−1) | n-th waypoint after the current, dx  | √2·(2L + v_max·dt) (1428)   | cm   |
+    | 9 + 2(n−1) | n-th waypoint after the current, dy  | √2·(2L + v_max·dt) (1428)   | cm   |
+    | 8 + 2k     | waypoints left                       | [1, K] (5); the Box: [0, K] |      |
 
-    (8, 9) is the waypoint after the current one in the car's frame (+dx ahead, +dy left);
-    at the last waypoint, the last one itself. Waypoints left counts the current one.
+    for n = 1 … k: the n-th waypoint after the current one in the car's frame (+dx ahead,
+    +dy left), past the last waypoint the last one itself (at the last waypoint every pair
+    is it). ``lookahead`` sets k, from 1 to 63 whatever K is; the default 1 is the earlier
+    observation exactly: (8, 9) the next waypoint, 10 the waypoints left. The pairs are
+    named ``next_dx_body``, ``next_dy_body`` (n = 1), then ``next2_dx_body``,
+    ``next2_dy_body`` and so on; ``waypoints_left`` counts the current one. The front/back
+    mirror negates every pair, as it does the goal offset. A ``policy.obs_scale`` written
+    for lookahead 1 keeps its meaning under any k: its entries go with that layout's fields
+    by name (``simplecar train``'s ``TrainConfig.obs_divisors``), and each pair it does not
+    name is divided by its bound.
 
     ## Rewards
     ``reward = progress + time + control + waypoint + success + out_of_bounds``, each term
@@ -314,7 +358,7 @@ SPEC = (
     returns ``distance``, ``is_success`` (False) and ``waypoint`` (0).
 
     ## Version history
-    - v0: initial release.
+    - v0: initial release; ``lookahead`` (default 1, the observation unchanged) added.
     """
 )
 
@@ -324,7 +368,7 @@ TASK = kernel.car_task(
     OUTPUTS,
     pack_params,
     (transition, transition_parallel),
-    observation=lambda config: OBSERVATION_TOUR,
+    observation=observation,
     observation_bounds=observation_bounds,
     row_dim=row_dim,
     observe_rows=observe_rows,

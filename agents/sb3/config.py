@@ -405,10 +405,24 @@ class TrainConfig(ConfigFile):
     def obs_divisors(self) -> list[float]:
         """What the policy divides each observation entry by, without VecNormalize.
 
-        For a goal task, those of the flat observation: its ``observation`` part first."""
-        bounds = self.task_spec.observation_bounds(self.env_config())[1].astype(float).tolist()
+        For a goal task, those of the flat observation: its ``observation`` part first.
+
+        ``obs_scale`` entry i divides the field that is entry i of the task's observation
+        under its default settings, wherever the run's settings put it; a field it does not
+        name goes by its bound. So a recipe stays right when a setting lengthens the
+        observation in the middle (SimpleCarTour-v0's ``lookahead`` adds waypoint pairs
+        before ``waypoints_left``: ppo_tour.yaml's 11 divisors keep 5.0 for it). An
+        ``obs_scale`` longer than that default observation is read against the run's own.
+        For every other setting the two layouts agree, entry for entry, and this is the
+        positional reading."""
+        config = self.env_config()
+        task = self.task_spec
+        bounds = task.observation_bounds(config)[1].astype(float).tolist()
         given = list(self.policy.obs_scale or ())
-        return given + bounds[len(given) :]
+        names = task.observation(config).names
+        default = task.observation(task.config_class()).names
+        by_name = dict(zip(default if len(given) <= len(default) else names, given, strict=False))
+        return [by_name.get(name, bound) for name, bound in zip(names, bounds, strict=True)]
 
     @property
     def rollout_size(self) -> int:
