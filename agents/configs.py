@@ -46,8 +46,14 @@ class ShippedConfig:
 
     file: str
     kind: str
-    task: str
+    task: str  # an rl-zoo file's first entry's
     about: str
+    more_tasks: tuple[str, ...] = ()  # an rl-zoo file's other entries' (one per env id)
+
+    @property
+    def tasks(self) -> tuple[str, ...]:
+        """Every task the file is for: an rl-zoo file holds an entry for each."""
+        return (self.task, *self.more_tasks)
 
     @property
     def path(self) -> Path:
@@ -75,8 +81,19 @@ _PRESETS = {
     "controller_tour": "SimpleCarTour-v0",
     "controller_obstacles": "SimpleCarObstacles-v0",
 }
-_RL_ZOO = {"ppo": ("SimpleCar-v0", "ppo"), "sac": ("SimpleCarGoal-v0", "sac_her"),
-           "tqc": ("SimpleCarGoal-v0", "tqc_her")}  # fmt: skip
+# rl-zoo file -> the train configs it holds, each its task's entry (agents.rl_zoo.entries
+# writes them from the suite; a test holds the two equal)
+_RL_ZOO = {
+    "ppo": ("ppo", "ppo_arrive", "ppo_tour", "ppo_obstacles"),
+    "ppo_robust": ("ppo_robust",),
+    "sac": ("sac_her",),
+    "tqc": ("tqc_her",),
+}
+
+
+def _and(names: tuple[str, ...]) -> str:
+    return names[0] if len(names) == 1 else f"{', '.join(names[:-1])} and {names[-1]}"
+
 
 # name -> the shipped config, in the listing's order (a command's own first)
 SHIPPED: dict[str, ShippedConfig] = {
@@ -100,11 +117,13 @@ SHIPPED: dict[str, ShippedConfig] = {
         for name, task in _PRESETS.items()
     },
     **{
-        f"rl_zoo/{algo}": ShippedConfig(
-            f"rl_zoo/{algo}.yml", "rl-zoo", task,
-            f"{recipe} in rl-baselines3-zoo's terms (--conf-file FILE)",
+        f"rl_zoo/{file}": ShippedConfig(
+            f"rl_zoo/{file}.yml", "rl-zoo", _TRAIN[recipes[0]][0],
+            f"{_and(recipes)} in rl-baselines3-zoo's terms"
+            f"{', an entry per task' if len(recipes) > 1 else ''} (--conf-file FILE)",
+            tuple(_TRAIN[name][0] for name in recipes[1:]),
         )
-        for algo, (task, recipe) in _RL_ZOO.items()
+        for file, recipes in _RL_ZOO.items()
     },
 }  # fmt: skip
 

@@ -11,11 +11,14 @@ Five are written from the code (:func:`shipped_configs`): ``ppo.yaml`` is ``Trai
 each key is commented with its setting's help, unit and bounds
 (:func:`simplecar_env.settings.yaml_text`), so a file cannot drift from the code.
 ``env.yaml`` is simplecar_env's (:func:`simplecar_env.config.shipped_configs`). The controller
-presets (``controller*.yaml``), the task recipes (``ppo_<task>.yaml``, ``ppo_robust.yaml``:
-what trained a shipped model) and the rl-zoo entries (``rl_zoo/*.yml``, checked against
-:mod:`agents.rl_zoo`) are data, not copies of defaults, and are written by hand in
-``agents/data/``. ``python -m agents.shipped`` regenerates the five there, atomically, then
-copies every shipped file into ``configs/``; a test holds every file equal to what this writes.
+presets (``controller*.yaml``) and the task recipes (``ppo_<task>.yaml``, ``ppo_robust.yaml``:
+what trained a shipped model) are data, not copies of defaults, and are written by hand in
+``agents/data/``. The rl-zoo entries (``rl_zoo/*.yml``) are every task's train configs in
+rl-zoo's terms, written from the train configs in ``agents/data/``
+(:func:`agents.rl_zoo.entries.yaml_files`, the same entries the :mod:`agents.rl_zoo` modules
+serve). ``python -m agents.shipped`` regenerates the five there, atomically, then the rl-zoo
+entries from them, then copies every shipped file into ``configs/``; a test holds every file
+equal to what this writes.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from pathlib import Path
 from agents.atomic import write_text
 from agents.configs import DATA_DIR, SHIPPED
 from agents.evaluation.compare.config import CompareConfig
+from agents.rl_zoo.entries import yaml_files
 from agents.sb3.config import TrainConfig, sac_her_config
 from simplecar_env import config as env_configs
 from simplecar_env.settings import yaml_text
@@ -75,7 +79,13 @@ are refused. Flags override: --seed, --total-timesteps,
 
 
 def shipped_configs() -> dict[str, str]:
-    """``{file under agents/data/ (and configs/): text}`` of every config written from the code."""
+    """``{file under agents/data/ (and configs/): text}`` of every config written from the code:
+    the train configs' and the others', then rl-zoo's entries (from the train configs that
+    ``agents/data/`` holds)."""
+    return {**_from_declarations(), **yaml_files()}
+
+
+def _from_declarations() -> dict[str, str]:
     return {
         **env_configs.shipped_configs(),
         "ppo.yaml": yaml_text(TrainConfig(), header=PPO_HEADER),
@@ -88,11 +98,16 @@ def shipped_configs() -> dict[str, str]:
 
 
 def write_shipped_configs(folder: str | os.PathLike[str] = DATA_DIR) -> list[Path]:
-    """Regenerate :func:`shipped_configs` in ``folder`` (the package's ``agents/data/``)."""
+    """Regenerate :func:`shipped_configs` in ``folder`` (the package's ``agents/data/``).
+
+    The rl-zoo entries are read from the train configs in ``agents/data/``, so they are
+    computed after the generated ones are written there."""
     paths = []
-    for name, text in shipped_configs().items():
-        paths.append(Path(folder) / name)
-        write_text(paths[-1], text)
+    for texts in (_from_declarations, yaml_files):
+        for name, text in texts().items():
+            paths.append(Path(folder) / name)
+            paths[-1].parent.mkdir(parents=True, exist_ok=True)
+            write_text(paths[-1], text)
     return paths
 
 

@@ -34,7 +34,8 @@ def test_configs_is_a_copy_of_the_packaged_configs_and_holds_every_one():
 
 def test_the_configs_that_spell_out_the_codes_are_what_the_declarations_write():
     data = ROOT / "agents" / "data"
-    for name, text in shipped_configs().items():  # env, ppo, compare, sac_her, tqc_her
+    # env, ppo, compare, sac_her, tqc_her, and rl_zoo/*.yml from the train configs
+    for name, text in shipped_configs().items():
         assert (data / name).read_text() == text, (
             f"agents/data/{name} is generated: run python -m agents.shipped"
         )
@@ -47,7 +48,8 @@ def test_the_configs_that_spell_out_the_codes_are_what_the_declarations_write():
 
 def test_the_writer_regenerates_the_source_and_copies_it(tmp_path):
     written = write_shipped_configs(tmp_path / "data")
-    assert sorted(p.name for p in written) == sorted(shipped_configs())
+    names = [p.relative_to(tmp_path / "data").as_posix() for p in written]
+    assert sorted(names) == sorted(shipped_configs())  # rl-zoo's entries among them
     copies = copy_user_configs(tmp_path / "configs")  # from the package's agents/data/
     assert len(copies) == len(SHIPPED) and (tmp_path / "configs" / "rl_zoo" / "sac.yml").is_file()
     for path in copies:

@@ -177,7 +177,7 @@ def test_every_shipped_config_loads_in_the_command_it_belongs_to(name):
         assert load_presets(entry.path, task=entry.task) == load_presets(task=entry.task)
     else:
         assert entry.kind == "rl-zoo"
-        assert list(yaml.safe_load(entry.path.read_text())) == [entry.task]
+        assert list(yaml.safe_load(entry.path.read_text())) == list(entry.tasks)
 
 
 def test_the_suite_lists_the_train_configs_the_catalogue_names():

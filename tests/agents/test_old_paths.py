@@ -166,7 +166,8 @@ def test_the_old_rl_zoo_conf_files_serve_the_same_entries():
 
     old = importlib.import_module("agents.ppo.rl_zoo").hyperparams
     assert old == {**ppo.hyperparams, **sac.hyperparams}
-    assert list(old) == ["SimpleCar-v0", "SimpleCarGoal-v0"]  # as 0.3 served them
+    # 0.3's two entries among them (PPO's other tasks' came since)
+    assert {"SimpleCar-v0", "SimpleCarGoal-v0"} <= set(old)
     assert importlib.import_module("agents.ppo.rl_zoo_tqc").hyperparams == tqc.hyperparams
 
 

@@ -126,14 +126,11 @@ def test_the_shipped_model_of_each_task_meets_its_targets(task):
 
 def test_an_odd_ray_count_needs_mirror_off_and_resume_refuses_another_task(tmp_path):
     from agents import cli
-    from agents.rl_zoo.export import rl_zoo_hyperparams
 
     base = TrainConfig.from_yaml(ROOT / "configs" / "ppo_obstacles.yaml")
     with pytest.raises(ValueError, match=r"even num_rays.*policy.mirror: false"):
         base.override({"env": {"num_rays": 7}})
     assert base.override({"env": {"num_rays": 7}, "policy.mirror": False}).task_spec
-    with pytest.raises(ValueError, match="task must be it"):
-        rl_zoo_hyperparams(base)
     code = cli.main(["train", "--resume", str(tmp_path), "--task", "SimpleCar-v0"])
     assert code == 2
 

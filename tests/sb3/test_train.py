@@ -12,13 +12,12 @@ import signal
 import subprocess
 import sys
 import time
-import zipfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
-from helpers import assert_seeded_episodes, require_installed
+from helpers import assert_seeded_episodes
 
 from agents import cli
 from agents.atomic import atomic_open
@@ -188,9 +187,9 @@ def test_rl_zoo_config_is_the_builtin_default_in_rl_zoos_terms():
     from agents.rl_zoo.ppo import hyperparams
 
     entry = yaml.safe_load(RL_ZOO_YML.read_text())
-    # the file to edit is the module rl-zoo imports
-    assert entry == {"SimpleCar-v0": hyperparams["SimpleCar-v0"]}
-    assert list(hyperparams) == ["SimpleCar-v0"]  # SAC's and TQC's: agents.rl_zoo.sac, .tqc
+    # the file to edit is the module rl-zoo imports; its other tasks' entries, and SAC's and
+    # TQC's: tests/sb3/test_rl_zoo_entries.py
+    assert entry == hyperparams and list(hyperparams)[0] == "SimpleCar-v0"
     zoo, config = entry["SimpleCar-v0"], TrainConfig()  # what configs/ppo.yaml is written from
     ours = rl_zoo_hyperparams(config)
     # Only how the rollout is cut differs (fewer envs, for -optimize; see the file's comments):
@@ -441,30 +440,6 @@ def test_sigkill_loses_at_most_one_checkpoint_interval(tmp_path):
     steps = [c.timesteps for c in list_checkpoints(run)]
     assert steps[-3:] == [newest, newest + interval, target]
     assert not list(run.rglob("*.tmp"))
-
-
-@pytest.mark.slow
-def test_rl_zoo_trains_the_zoo_config(tmp_path):
-    require_installed("rl_zoo3")  # not imported here: it patches Gymnasium's TimeLimit
-    # The YAML copy, passed by path from outside the checkout: one rollout of 8 × 64.
-    command = [
-        sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "SimpleCar-v0",
-        "--gym-packages", "simplecar_env", "--conf-file", str(RL_ZOO_YML),
-        "-n", "512", "--seed", "0", "--log-folder", "logs", "--eval-freq", "-1",
-        "--hyperparams", "n_steps:64",
-    ]  # fmt: skip
-    env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    done = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True,
-                          timeout=300)  # fmt: skip
-    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
-    assert "Using 8 environments" in done.stdout
-    (model,) = tmp_path.glob("logs/ppo/SimpleCar-v0_*/SimpleCar-v0.zip")
-    assert zipfile.is_zipfile(model)
-    from stable_baselines3 import PPO
-
-    from agents.sb3.networks import MirrorPolicy
-
-    assert isinstance(PPO.load(model, device="cpu").policy, MirrorPolicy)
 
 
 # ---------------------------------------------------------------------------------------

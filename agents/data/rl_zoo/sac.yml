@@ -1,11 +1,16 @@
-# rl-baselines3-zoo hyperparameters for SimpleCarGoal-v0: configs/sac_her.yaml in rl-zoo's terms, HER
-# included. The same entry ships as the module agents.rl_zoo.sac (computed from TrainConfig; a
-# test keeps this file equal to it), which works from any folder; this file is the copy to edit:
+# rl-baselines3-zoo's SAC + HER hyperparameters, an entry per task: configs/sac_her.yaml in rl-zoo's
+# terms. Written by `python -m agents.shipped` from the TrainConfigs (agents/rl_zoo/entries.py); the
+# module agents.rl_zoo.sac serves the same entries from any folder (a test holds the two equal), and
+# this file is the copy to edit.
+#
+# Each entry's command (--conf-file path/to/this/sac.yml takes this file):
+# SimpleCarGoal-v0 (configs/sac_her.yaml, simplecar configs sac_her):
 #   python -m rl_zoo3.train --algo sac --env SimpleCarGoal-v0 --gym-packages simplecar_env \
-#       --conf-file agents.rl_zoo.sac          # or --conf-file path/to/this/sac.yml
+#       --conf-file agents.rl_zoo.sac
+#
 # rl-zoo steps a DummyVecEnv of single envs and evaluates on its own seeds; the policy is the
-# project's GoalSACPolicy (GoalFeatures: the goal offset recomputed from the relabelled goals).
-# The strings are evaluated by rl-zoo.
+# project's GoalSACPolicy (GoalFeatures: the goal offset recomputed from the relabelled goals). The
+# strings are evaluated by rl-zoo.
 SimpleCarGoal-v0:
   n_envs: 1
   n_timesteps: 100000.0
