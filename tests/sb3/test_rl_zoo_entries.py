@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import importlib
 import os
+import re
 import shlex
 import subprocess
 import sys
@@ -60,6 +61,18 @@ def test_each_file_is_its_module_and_the_catalogue_names_its_tasks(file):
         assert flag in (module.__doc__ or ""), (file, task)
     on_file = {name for name, entry in SHIPPED.items() if entry.kind == "rl-zoo"}
     assert on_file == {f"rl_zoo/{name}" for name in conf_files()}
+
+
+def test_the_docs_table_gives_every_entry_its_command():
+    interop = (ROOT / "docs" / "interop.md").read_text()
+    rows = re.findall(r"^\| `([\w-]+)` \| (\w+) \| `(\w+)` \| `(.+)` \|$", interop, re.M)
+    assert rows, "docs/interop.md lost its rl-zoo table"
+    want = [
+        (task, entry.config.algo, entry.source, shlex.join(train_command(file, task)))
+        for file, task in ENTRIES
+        for entry in [conf_files()[file][task]]
+    ]
+    assert sorted(rows) == sorted(want)
 
 
 @pytest.mark.parametrize(("file", "task"), ENTRIES)
