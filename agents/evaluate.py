@@ -19,7 +19,14 @@ from simplecar_env.tasks import ENV_ID, task_of
 from simplecar_env.validate import integer
 from simplecar_env.vector import vector_env_class
 
-__all__ = ["EvalResult", "OnGoalTask", "Policy", "evaluate", "mean_time_to_goal"]
+__all__ = [
+    "EvalResult",
+    "OnGoalTask",
+    "Policy",
+    "attach_env",
+    "evaluate",
+    "mean_time_to_goal",
+]
 
 
 class Policy(Protocol):
@@ -77,6 +84,15 @@ class OnGoalTask(Policy):
 
     def __repr__(self) -> str:
         return f"OnGoalTask({self.base!r})"
+
+
+def attach_env(policy: Any, env: Any) -> None:
+    """Hand ``env`` (just reset) to a privileged policy, one with ``attach(env)``: the
+    planner (:class:`~agents.policies.mpc.Planner`) reads the cars' true state from it. Every
+    driver of policies (the evaluator, ``record``, ``play``) calls this after each reset."""
+    attach = getattr(policy, "attach", None)
+    if attach is not None:
+        attach(env)
 
 
 def mean_time_to_goal(time: Any, success: Any) -> float:
@@ -178,6 +194,7 @@ def _evaluate_batch(
 ) -> dict[str, np.ndarray]:
     env = vector_env_class(task)(n, max_episode_steps=limit, config=cfg)
     obs, info = env.reset(seed=seed)
+    attach_env(policy, env)
     starts, goals = env.states, env.goals
     route = env.task.route(env._cars)
     layouts = env._cars[:, goals.shape[1] + starts.shape[1] :].copy()  # the task's columns

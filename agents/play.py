@@ -36,6 +36,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.evaluate import attach_env
 from agents.evaluation.specs import PolicySpec, inference_threads, kinds_help, parse_policy_spec
 from agents.options import check_seed_range, command, option, pickle_option
 from simplecar_env.config import EnvConfig, env_reference, resolve_config
@@ -137,6 +138,8 @@ class _Driver:
 
     def reset(self, seed: int) -> None:
         self.obs, _ = self.env.reset(seed=seed)
+        if self.policy is not None:
+            attach_env(self.policy, self.env)
         self.state, self.steps, self.end = None, 0, None
 
     def step(self, action: np.ndarray | None = None) -> None:

@@ -28,6 +28,14 @@ from agents import bounds
 from agents.evaluate import EvalResult, OnGoalTask
 from agents.policies.gains import PRESETS_DIR, Gains, pick_preset, read_presets
 from agents.policies.law import ProportionalDampingController
+from agents.policies.mpc import (
+    Planner,
+    SceneFn,
+    obstacles_scene,
+    reach_scene,
+    read_planner_presets,
+    tour_scene,
+)
 from agents.policies.potential import PotentialFieldController
 from simplecar_env.config import EnvConfigLike, resolve_config
 from simplecar_env.tasks import ENV_ID, base_task, task_of
@@ -41,6 +49,7 @@ __all__ = [
     "load_gains",
     "load_presets",
     "make_controller",
+    "make_planner",
     "named_models",
     "shipped_dir",
     "shipped_label",
@@ -70,6 +79,8 @@ class SuiteEntry:
     named: Mapping[tuple[str, str], tuple[Path, str]] = field(default_factory=dict)
     lower_bound: LowerBound | None = None  # the benchmark's bound on the time to goal
     train_configs: tuple[str, ...] = ()  # the task's configs/*.yaml for ``simplecar train``
+    # What the planner (``mpc``) reads of an episode from the car rows: targets, obstacles.
+    planner_scene: SceneFn = reach_scene
 
     @property
     def presets_file(self) -> str:
@@ -95,12 +106,14 @@ SUITE: dict[str, SuiteEntry] = {
         models={"ppo": SHIPPED_MODEL_DIR / "tour"},
         lower_bound=bounds.polyline,
         train_configs=("configs/ppo_tour.yaml",),
+        planner_scene=tour_scene,
     ),
     "SimpleCarObstacles-v0": SuiteEntry(
         law=PotentialFieldController,
         models={"ppo": SHIPPED_MODEL_DIR / "obstacles"},
         lower_bound=bounds.straight_line,  # obstacles ignored too
         train_configs=("configs/ppo_obstacles.yaml",),
+        planner_scene=obstacles_scene,
     ),
     "SimpleCarGoal-v0": SuiteEntry(
         models={"sac": SHIPPED_MODEL_DIR / "goal"},
@@ -172,3 +185,18 @@ def make_controller(
     if task_of(task).dict_observation:  # a goal task: its Box task's law, on that observation
         return OnGoalTask(law)  # type: ignore[return-value]  # it drives like the law
     return law
+
+
+def make_planner(
+    name: str, task: str = ENV_ID, path: str | os.PathLike[str] | None = None
+) -> Planner:
+    """The planner with preset ``name`` of a planner presets file (default the shipped
+    ``agents/data/planner.yaml``), reading ``task``'s episodes as its suite entry says (a goal
+    task: its Box task's, driving from that observation)."""
+    presets = read_planner_presets(path)
+    if name not in presets:
+        raise ValueError(f"unknown planner preset {name!r}; available: {sorted(presets)}")
+    planner = Planner(presets[name], law_entry(task).planner_scene, name)
+    if task_of(task).dict_observation:
+        return OnGoalTask(planner)  # type: ignore[return-value]  # it drives like the planner
+    return planner

@@ -16,7 +16,7 @@ import gymnasium as gym
 import numpy as np
 
 from simplecar_env import kernel
-from simplecar_env.config import EnvConfigLike, resolve_config
+from simplecar_env.config import EnvConfig, EnvConfigLike, resolve_config
 from simplecar_env.dynamics import ACTION_DIM, STATE_DIM
 from simplecar_env.kernel import KERNEL_DTYPES
 from simplecar_env.randomize import Mismatch
@@ -196,6 +196,12 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
     def goal(self) -> np.ndarray:
         """The current target (gx, gy) [cm], a copy."""
         return self._goal[0].copy()
+
+    def planner_view(self) -> tuple[np.ndarray, np.ndarray, EnvConfig]:
+        """Everything the env knows of its car, for a privileged planner: the car row (1,
+        row_dim) (state, target, the task's columns), the kernels' parameter row (1, P) (the
+        car's constants, a randomized car's own) and the config; copies."""
+        return self._cars.copy(), self._params.copy(), self.config
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()

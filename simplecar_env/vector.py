@@ -20,7 +20,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from simplecar_env import kernel, vector_infos
-from simplecar_env.config import MAX_EPISODE_STEPS, EnvConfigLike, resolve_config
+from simplecar_env.config import MAX_EPISODE_STEPS, EnvConfig, EnvConfigLike, resolve_config
 from simplecar_env.dynamics import ACTION_DIM, PARALLEL_MIN_CARS, STATE_DIM
 from simplecar_env.kernel import KERNEL_DTYPES
 from simplecar_env.randomize import Mismatch
@@ -478,6 +478,12 @@ class TaskVectorEnv(VectorEnv):
     def goals(self) -> np.ndarray:
         """The current targets (N, 2) [cm], a copy: each car's goal, a tour's waypoint."""
         return self._goal.copy()
+
+    def planner_view(self) -> tuple[np.ndarray, np.ndarray, EnvConfig]:
+        """Everything the env knows of its cars, for a privileged planner: the car rows (N,
+        row_dim) (state, target, the task's columns), the kernels' parameter rows (N, P) (the
+        car's constants, a randomized car's own) and the config; copies."""
+        return self._cars.copy(), self._params.copy(), self.config
 
 
 # The native vector env class of each registered task, by env id (register_task fills it).

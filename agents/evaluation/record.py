@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from agents.atomic import atomic_open, atomic_path
+from agents.evaluate import attach_env
 from agents.evaluation.specs import (
     PolicySpec,
     inference_threads,
@@ -133,8 +134,9 @@ class Recorder:
         n = len(self.envs)
         obs: list[np.ndarray] = []
         frames: list[np.ndarray] = []
-        for env in self.envs:
+        for env, policy in zip(self.envs, self.policies, strict=True):
             o, _ = env.reset(seed=seed)  # the renderer drops the last episode's trail here
+            attach_env(policy, env)
             obs.append(o)
             frames.append(env.render())
         states: list[Any] = [None] * n

@@ -15,6 +15,10 @@
 |                    | ``agents/pretrained/goal/``                                      |
 | ``ppo:robust``     | the shipped PPO of SimpleCarArrive-v0 trained on randomized cars |
 |                    | (``configs/ppo_robust.yaml``), ``agents/pretrained/robust/``     |
+| ``mpc:NAME``       | the sampling planner with preset NAME of ``agents/data/planner.yaml`` |
+|                    | (``mpc`` alone: ``default``; ``mpc:FILE.yaml[:NAME]`` a file's);  |
+|                    | privileged: it reads the car, goal, waypoints and obstacles from  |
+|                    | the env (:mod:`agents.policies.mpc`)                              |
 
 On a goal-conditioned task (SimpleCarGoal-v0, SimpleCarArriveGoal-v0) a preset and ``ppo``
 are those of its Box task (:data:`~simplecar_env.tasks.GOAL_BASE`), driving from
@@ -41,7 +45,8 @@ from agents import suite
 from agents.evaluate import OnGoalTask
 from agents.layouts import MODEL_FILE
 from agents.policies.gains import DEFAULT_PRESET
-from agents.suite import load_presets, make_controller, shipped_dir
+from agents.policies.mpc import DEFAULT_PLANNER_PRESET, read_planner_presets
+from agents.suite import load_presets, make_controller, make_planner, shipped_dir
 from simplecar_env.config import EnvConfig
 from simplecar_env.tasks import ENV_ID, GOAL_BASE, task_of
 from simplecar_env.validate import echo
@@ -51,6 +56,7 @@ __all__ = [
     "DEFAULT_PRESET",
     "KINDS",
     "LEARNED",
+    "MPC",
     "PPO",
     "SAC",
     "TQC",
@@ -68,13 +74,14 @@ CONTROLLER = "controller"
 PPO = "ppo"
 SAC = "sac"
 TQC = "tqc"
+MPC = "mpc"  # the planner: privileged, it plans in the env (agents.policies.mpc)
 LEARNED = (PPO, SAC, TQC)  # the kinds that load a model file (TrainConfig.algo)
-KINDS = (CONTROLLER, *LEARNED)
-LABELS = {PPO: "PPO", SAC: "SAC", TQC: "TQC"}
+KINDS = (CONTROLLER, *LEARNED, MPC)
+LABELS = {PPO: "PPO", SAC: "SAC", TQC: "TQC", MPC: "MPC"}
 # What follows ``kind:`` in a spec, per kind; a kind not named here takes a model PATH. Every
 # command's --policy help and the parser's error list the kinds from KINDS through
 # :func:`spec_forms`, so a kind added to KINDS (and here) shows up in all of them.
-TARGETS = {CONTROLLER: "PRESET"}
+TARGETS = {CONTROLLER: "PRESET", MPC: "PRESET"}
 
 
 def spec_forms(kinds: Sequence[str] | None = None) -> str:
@@ -100,9 +107,9 @@ def named_models(task: str) -> list[tuple[str, str]]:
 class PolicySpec:
     """A parsed policy spec: what to load, and the name it goes by in tables and plots."""
 
-    kind: str  # "controller", "ppo", "sac" or "tqc"
-    target: str  # the preset name, or the model path as given
-    label: str  # display name: the preset name, "PPO", or "PPO (folder)" (SAC, TQC alike)
+    kind: str  # "controller", "ppo", "sac", "tqc" or "mpc"
+    target: str  # the preset name (a file's: FILE:NAME), or the model path as given
+    label: str  # display name: the preset name, "PPO", "PPO (folder)" (SAC, TQC alike), "MPC"
     task: str = ENV_ID  # the env id it drives
 
     @property
@@ -197,6 +204,11 @@ class PolicySpec:
             if file is not None:
                 return make_controller(str(name), self.task, config, path=file)
             return make_controller(self.target, self.task, config)
+        if self.kind == MPC:
+            file, name = _preset_file(self.target)
+            if file is not None:
+                return make_planner(str(name), self.task, path=file)
+            return make_planner(self.target, self.task)
         self.check(config, trust_pickle=trust_pickle)
         from agents.sb3.inference import PPOPolicy
 
@@ -297,6 +309,8 @@ def parse_policy_spec(text: str, task: str = ENV_ID) -> PolicySpec:
         raise ValueError(f"unknown policy kind {echo(kind)} in {echo(text)}; {valid}")
     if sep and not target:
         raise ValueError(f"policy spec {echo(text)} has nothing after ':'; {valid}")
+    if kind == MPC:
+        return _planner_spec(text, target, task)
     if kind == CONTROLLER:
         file, name = _preset_file(target)
         if file is not None:
@@ -343,6 +357,31 @@ def parse_policy_spec(text: str, task: str = ENV_ID) -> PolicySpec:
             )
         return PolicySpec(kind, str(folder), label, task)
     return PolicySpec(kind, target, f"{LABELS[kind]} ({_short_name(target)})", task)
+
+
+def _planner_spec(text: str, target: str, task: str) -> PolicySpec:
+    """``mpc[:NAME]`` or ``mpc:FILE.yaml[:NAME]``: a planner preset, checked by name."""
+    file, name = _preset_file(target)
+    presets = list(read_planner_presets(file))  # a missing or bad file: named here
+    if file is not None and name is None and len(presets) != 1:
+        raise ValueError(
+            f"{echo(text)}: {file} holds {len(presets)} planner presets; name one, "
+            f"mpc:{file}:NAME, NAME one of {', '.join(presets)}"
+        )
+    if file is None:
+        name = target or DEFAULT_PLANNER_PRESET
+    elif name is None:
+        name = presets[0]
+    if name not in presets:
+        where = file or "the shipped planner presets"
+        raise ValueError(
+            f"unknown planner preset {echo(name)} in {echo(text)} ({where}); "
+            f"presets: {', '.join(presets)}"
+        )
+    if file is not None:
+        return PolicySpec(MPC, f"{file}:{name}", f"MPC {name} ({Path(file).name})", task)
+    label = LABELS[MPC] if name == DEFAULT_PLANNER_PRESET else f"MPC ({name})"
+    return PolicySpec(MPC, name, label, task)
 
 
 PRESET_SUFFIXES = (".yaml", ".yml")

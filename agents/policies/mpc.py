@@ -1,0 +1,517 @@
+"""A model-predictive planner: the privileged reference the law and the learned drivers are
+measured against.
+
+Sampling-based MPC in the MPPI form (Williams et al. 2017). At every step, for every car at
+once, it rolls ``samples`` candidate action sequences of ``horizon`` steps out through the
+env's own physics (:func:`simplecar_env.dynamics.integrate`, the function every task's kernel
+steps its cars with), scores each by the time it would take to finish (:func:`time_to_go`
+after the horizon) plus penalties for touching an obstacle or leaving the arena, and moves its
+plan towards the softmin-weighted mean of the candidates, ``iterations`` times. It applies the
+plan's first action and keeps the rest, shifted by a step, as the next step's starting plan.
+
+**It is privileged, and says so.** Unlike the law and PPO, which see only the observation, it
+reads each car's true state, its car's constants (a randomized car's own), its goal or
+waypoints and the obstacle layout from the env (:meth:`Planner.attach`). It does not model
+action delays or observation noise (it does not read observations at all). So it answers "how
+fast can this car do this task?", not "what can be learned from the sensors?".
+
+Everything is deterministic: the candidates' noise is a counter-based stream
+(:func:`~simplecar_env.splitmix.splitmix_uniform`) keyed by the episode's start and the step,
+so an episode plans the same whichever batch it runs in, on any number of threads.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from importlib import resources
+from typing import Any
+
+import numba
+import numpy as np
+
+from agents.evaluate import Policy
+from simplecar_env.configfile import ConfigFile, parse_yaml, read_yaml
+from simplecar_env.dynamics import (
+    OMEGA,
+    P_DT,
+    P_INV_INERTIA,
+    P_INV_MASS,
+    P_MAX_FORCE,
+    P_MAX_SPEED,
+    P_MAX_TORQUE,
+    P_MAX_TURN_RATE,
+    THETA,
+    V,
+    X,
+    Y,
+    integrate,
+)
+from simplecar_env.settings import setting
+from simplecar_env.splitmix import splitmix_uniform
+from simplecar_env.task import GX, GY
+from simplecar_env.validate import echo
+
+__all__ = [
+    "DEFAULT_PLANNER_PRESET",
+    "PLANNER_PRESETS_FILE",
+    "Planner",
+    "PlannerSettings",
+    "Scene",
+    "read_planner_presets",
+    "reach_scene",
+    "time_to_go",
+]
+
+PLANNER_PRESETS_FILE = "agents/data/planner.yaml"
+DEFAULT_PLANNER_PRESET = "default"
+MAX_HORIZON = 400
+MAX_SAMPLES = 4096
+MAX_ITERATIONS = 16
+
+
+@dataclass(frozen=True)
+class PlannerSettings(ConfigFile):
+    """One planner preset: the search (horizon, samples, iterations, noise, temperature) and
+    the costs it minimises, in seconds (a candidate's cost is the time it predicts to finish).
+    """
+
+    horizon: int = setting(30, "steps each candidate looks ahead", unit="steps", ge=1,
+                           le=MAX_HORIZON)  # fmt: skip
+    samples: int = setting(128, "candidate sequences per car per iteration", ge=2,
+                           le=MAX_SAMPLES)  # fmt: skip
+    iterations: int = setting(2, "sample-and-update rounds per step", ge=1, le=MAX_ITERATIONS)
+    noise: float = setting(
+        0.5, "standard deviation of the candidates around the plan, of the normalised action",
+        gt=0.0, le=10.0,
+    )  # fmt: skip
+    smoothing: float = setting(
+        0.8, "the noise's correlation from step to step (AR(1) coefficient; 0: white)",
+        ge=0.0, lt=1.0,
+    )  # fmt: skip
+    temperature: float = setting(
+        0.02, "MPPI's λ: candidates weigh exp(−(cost − best) / λ)", unit="s", gt=0.0, le=1e3
+    )
+    collision_cost: float = setting(
+        100.0, "added for touching an obstacle (the candidate ends there)", unit="s", ge=0.0,
+        le=1e6,
+    )  # fmt: skip
+    out_of_bounds_cost: float = setting(
+        100.0, "added for leaving the arena (the candidate ends there)", unit="s", ge=0.0,
+        le=1e6,
+    )  # fmt: skip
+    heading_weight: float = setting(
+        1.0, "weight of the time to turn towards the target in the cost to go", ge=0.0, le=1e3
+    )
+    control_weight: float = setting(
+        0.0, "cost of ‖u‖² per second of the plan", unit="s", ge=0.0, le=1e3
+    )
+
+    @property
+    def rollouts(self) -> int:
+        """Car steps simulated per car per decision: samples · horizon · iterations."""
+        return self.samples * self.horizon * self.iterations
+
+
+def read_planner_presets(path: str | os.PathLike[str] | None = None) -> dict[str, PlannerSettings]:
+    """Every preset of a planner YAML file (default: the shipped ``agents/data/planner.yaml``),
+    by name; each preset's unknown keys and bad values are refused, naming the preset."""
+    if path is None:
+        source = PLANNER_PRESETS_FILE
+        text = resources.files("agents").joinpath(source.removeprefix("agents/")).read_text()
+        data = parse_yaml(text, source)
+    else:
+        source = str(path)
+        data = read_yaml(path, "planner presets file")
+    if not isinstance(data, Mapping) or not data:
+        raise ValueError(
+            f"{source}: expected a mapping of preset name -> planner settings, got {echo(data)}"
+        )
+    presets = {}
+    for name, values in data.items():
+        try:
+            presets[str(name)] = PlannerSettings.from_dict(values)
+        except ValueError as exc:
+            raise ValueError(f"{source}: planner preset {echo(name)}: {exc}") from None
+    return presets
+
+
+@dataclass(frozen=True)
+class Scene:
+    """What the planner knows of each of N cars' episodes beyond the car: batched arrays.
+
+    ``targets`` (N, K, 2) are visited in order from ``current`` (N,) (K = 1: the goal);
+    success is within ``goal_radius`` of the last with |v| ≤ ``stop_speed`` (inf: any speed);
+    ``obstacles`` (N, M, 3) are disks (x, y, r), r = 0 none, touched within ``car_radius``.
+    """
+
+    targets: np.ndarray
+    current: np.ndarray
+    goal_radius: float
+    arena: float
+    stop_speed: float = math.inf
+    obstacles: np.ndarray | None = None
+    car_radius: float = 0.0
+
+
+# A task's scene from its car rows and config: agents.suite's entry names it per task.
+SceneFn = Callable[[np.ndarray, Any], Scene]
+
+
+def reach_scene(rows: np.ndarray, config: Any) -> Scene:
+    """A one-goal task's scene: the target (gx, gy); a stop speed if the config has one
+    (SimpleCarArrive-v0 and its goal form)."""
+    return Scene(
+        targets=np.ascontiguousarray(rows[:, None, GX : GY + 1]),
+        current=np.zeros(len(rows), dtype=np.int64),
+        goal_radius=float(config.goal_radius),
+        arena=float(config.arena_half_size),
+        stop_speed=float(getattr(config, "stop_speed", math.inf)),
+    )
+
+
+def tour_scene(rows: np.ndarray, config: Any) -> Scene:
+    """SimpleCarTour-v0's scene: its waypoints, from the current one on."""
+    from simplecar_env import tour
+
+    return Scene(
+        targets=np.ascontiguousarray(tour.waypoints(rows)),
+        current=rows[:, tour.TK].astype(np.int64),
+        goal_radius=float(config.goal_radius),
+        arena=float(config.arena_half_size),
+    )
+
+
+def obstacles_scene(rows: np.ndarray, config: Any) -> Scene:
+    """SimpleCarObstacles-v0's scene: the goal and the obstacle layout."""
+    from simplecar_env.obstacles import obstacle_rows
+
+    return Scene(
+        targets=np.ascontiguousarray(rows[:, None, GX : GY + 1]),
+        current=np.zeros(len(rows), dtype=np.int64),
+        goal_radius=float(config.goal_radius),
+        arena=float(config.arena_half_size),
+        obstacles=np.ascontiguousarray(obstacle_rows(rows)),
+        car_radius=float(config.car_radius),
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# Compiled search: one car per thread, every candidate of that car in a loop.
+
+
+@numba.njit(cache=True, inline="always")
+def time_to_go(distance, v0, accel, v_max, stop_speed):
+    """A lower-bound-like estimate of the time [s] to drive ``distance`` [cm] in a straight
+    line from speed ``v0``: full force to ``v_max`` (and, with a finite ``stop_speed``, full
+    brake to it by the end). Turning is the heading term's; an overshoot that cannot be
+    braked in time costs the time to brake and drive back."""
+    t = 0.0
+    if v0 < 0.0:  # stop first, having gone the wrong way
+        t += -v0 / accel
+        distance += v0 * v0 / (2.0 * accel)
+        v0 = 0.0
+    v0 = min(v0, v_max)
+    if stop_speed >= v_max:
+        peak = min(v_max, math.sqrt(v0 * v0 + 2.0 * accel * distance))
+        if peak <= 0.0:
+            return t
+        run_up = (peak * peak - v0 * v0) / (2.0 * accel)
+        return t + (peak - v0) / accel + max(distance - run_up, 0.0) / peak
+    braking = (v0 * v0 - stop_speed * stop_speed) / (2.0 * accel)
+    if v0 > stop_speed and braking > distance:
+        return t + (v0 - stop_speed) / accel + 2.0 * (braking - distance) / v_max
+    peak = min(v_max, math.sqrt((2.0 * accel * distance + v0 * v0 + stop_speed**2) / 2.0))
+    peak = max(peak, v0, 1e-9)
+    run_up = (peak * peak - v0 * v0) / (2.0 * accel)
+    run_down = max(peak * peak - stop_speed * stop_speed, 0.0) / (2.0 * accel)
+    cruise = max(distance - run_up - run_down, 0.0) / peak
+    return t + (peak - v0) / accel + max(peak - stop_speed, 0.0) / accel + cruise
+
+
+@numba.njit(cache=True, inline="always")
+def _normal_pair(key):
+    """(next key, two standard normals) by Box-Muller from two SplitMix64 uniforms."""
+    key, u1 = splitmix_uniform(key)
+    key, u2 = splitmix_uniform(key)
+    radius = math.sqrt(-2.0 * math.log(1.0 - u1))  # 1 − u1 in (0, 1]: log is finite
+    return key, radius * math.cos(2.0 * math.pi * u2), radius * math.sin(2.0 * math.pi * u2)
+
+
+@numba.njit(cache=True, inline="always")
+def _cost_to_go(x, y, theta, v, k, targets, legs, goal_r, stop_v, p, heading_weight):
+    """The terminal cost: :func:`time_to_go` over the rest of the route from target k, plus
+    the time to turn to face target k (or to put it behind) at the full turn rate, weighted."""
+    gx = targets[k, 0]
+    gy = targets[k, 1]
+    dx = gx - x
+    dy = gy - y
+    d = math.sqrt(dx * dx + dy * dy)
+    c = math.cos(theta)
+    s = math.sin(theta)
+    along = c * dx + s * dy
+    error = math.atan2(-s * dx + c * dy, along)
+    route = max(d - goal_r, 0.0) + legs[k]
+    accel = p[P_MAX_FORCE] * p[P_INV_MASS]
+    toward = v * along / d if d > 0.0 else v
+    # The car drives either way along its axis: the turn to make is to face the target or
+    # to put it straight behind, whichever is less.
+    turn = min(abs(error), math.pi - abs(error))
+    go = time_to_go(route, toward, accel, p[P_MAX_SPEED], stop_v)
+    return go + heading_weight * turn / p[P_MAX_TURN_RATE]
+
+
+@numba.njit(cache=True, inline="always")
+def _prior(x, y, theta, v, omega, gx, gy, goal_r, stop_v, p):
+    """The feedback the candidates are residuals on (normalised force, torque): drive at full
+    force towards the target, forwards or backwards whichever faces it more, braking on the
+    curve v = √(2·a·d + stop²) where the task wants a stop; turn on the curve
+    ω = √(2·α·|e|) (the fastest turn that can still stop on the heading)."""
+    dx = gx - x
+    dy = gy - y
+    c = math.cos(theta)
+    s = math.sin(theta)
+    along = c * dx + s * dy
+    error = math.atan2(-s * dx + c * dy, along)
+    accel = p[P_MAX_FORCE] * p[P_INV_MASS]
+    alpha = p[P_MAX_TORQUE] * p[P_INV_INERTIA]
+    dt = p[P_DT]
+    d = max(math.sqrt(dx * dx + dy * dy) - 0.5 * goal_r, 0.0)
+    # Forwards or backwards: whichever the straight-line time and the turn say is sooner
+    # from the speed the car has (a fast car turns round rather than stops and reverses).
+    behind = error - math.copysign(math.pi, error)
+    v_max = p[P_MAX_SPEED]
+    w_max = p[P_MAX_TURN_RATE]
+    forwards = time_to_go(d, v, accel, v_max, stop_v) + abs(error) / w_max
+    backwards = time_to_go(d, -v, accel, v_max, stop_v) + abs(behind) / w_max
+    direction = 1.0
+    if backwards < forwards:
+        direction = -1.0
+        error = behind
+    want = v_max
+    if stop_v < want:
+        want = min(want, math.sqrt(2.0 * accel * d + stop_v * stop_v))
+    force = (direction * want - v) / (accel * dt)
+    turn = math.copysign(min(p[P_MAX_TURN_RATE], math.sqrt(2.0 * alpha * abs(error))), error)
+    torque = (turn - omega) / (alpha * dt)
+    return min(max(force, -1.0), 1.0), min(max(torque, -1.0), 1.0)
+
+
+@numba.njit(cache=True, inline="always")
+def _rollout(state, plan, noise, key, sample, p, targets, legs, k0, goal_r, stop_v, arena,
+             obstacles, car_r, settings, candidate):  # fmt: skip
+    """One candidate: ``plan`` plus noise (none for sample 0) clipped into ``candidate``,
+    driven from ``state``; returns (key, cost [s])."""
+    horizon = plan.shape[0]
+    dt = p[P_DT]
+    x, y, th, v, w = state[X], state[Y], state[THETA], state[V], state[OMEGA]
+    k = k0
+    last = targets.shape[0] - 1
+    control_w = settings[4]
+    beta = settings[6]
+    fresh = math.sqrt(1.0 - beta * beta)
+    cost = 0.0
+    n1 = 0.0
+    n2 = 0.0
+    for h in range(horizon):
+        if sample > 0:
+            key, e1, e2 = _normal_pair(key)
+            if h == 0:
+                n1, n2 = e1, e2
+            else:
+                n1 = beta * n1 + fresh * e1
+                n2 = beta * n2 + fresh * e2
+        r_f = min(max(plan[h, 0] + noise * n1, -2.0), 2.0)
+        r_t = min(max(plan[h, 1] + noise * n2, -2.0), 2.0)
+        candidate[h, 0] = r_f
+        candidate[h, 1] = r_t
+        b_f, b_t = _prior(x, y, th, v, w, targets[k, 0], targets[k, 1], goal_r, stop_v, p)
+        a_f = min(max(b_f + r_f, -1.0), 1.0)
+        a_t = min(max(b_t + r_t, -1.0), 1.0)
+        x, y, th, v, w, _, _ = integrate(
+            x, y, th, v, w, a_f * p[P_MAX_FORCE], a_t * p[P_MAX_TORQUE], p
+        )
+        cost += dt * (1.0 + control_w * (a_f * a_f + a_t * a_t))
+        dx = targets[k, 0] - x
+        dy = targets[k, 1] - y
+        reached = dx * dx + dy * dy <= goal_r * goal_r
+        if reached and k == last and abs(v) <= stop_v:
+            for rest in range(h + 1, horizon):  # what follows the finish is never applied
+                candidate[rest, 0] = plan[rest, 0]
+                candidate[rest, 1] = plan[rest, 1]
+            return key, cost
+        if reached and k < last:
+            k += 1
+        touching = False
+        for m in range(obstacles.shape[0]):
+            r = obstacles[m, 2]
+            qx = obstacles[m, 0] - x
+            qy = obstacles[m, 1] - y
+            touching |= (r > 0.0) & (qx * qx + qy * qy < (r + car_r) * (r + car_r))
+        if touching or abs(x) > arena or abs(y) > arena:
+            penalty = settings[2] if touching else settings[3]
+            for rest in range(h + 1, horizon):
+                candidate[rest, 0] = plan[rest, 0]
+                candidate[rest, 1] = plan[rest, 1]
+            return key, cost + penalty + (horizon - h - 1) * dt
+    return key, cost + _cost_to_go(x, y, th, v, k, targets, legs, goal_r, stop_v, p, settings[5])
+
+
+@numba.njit(cache=True, inline="always")
+def _plan_car(i, states, params, targets, legs, current, goal_r, stop_v, arena, obstacles,
+              car_r, plans, keys, settings, samples, iterations, first):  # fmt: skip
+    horizon = plans.shape[1]
+    noise = settings[0]
+    temperature = settings[1]
+    candidates = np.empty((samples, horizon, 2))
+    costs = np.empty(samples)
+    plan = plans[i]
+    key = keys[i]
+    for _ in range(iterations):
+        for s in range(samples):
+            key, costs[s] = _rollout(
+                states[i], plan, noise, key, s, params[i], targets[i], legs[i], current[i],
+                goal_r, stop_v, arena, obstacles[i], car_r, settings, candidates[s],
+            )  # fmt: skip
+        best = costs.min()
+        total = 0.0
+        for s in range(samples):
+            costs[s] = math.exp(-(costs[s] - best) / temperature)
+            total += costs[s]
+        for h in range(horizon):
+            a_f = 0.0
+            a_t = 0.0
+            for s in range(samples):
+                a_f += costs[s] * candidates[s, h, 0]
+                a_t += costs[s] * candidates[s, h, 1]
+            plan[h, 0] = a_f / total
+            plan[h, 1] = a_t / total
+    x, y, th, v, w = states[i, X], states[i, Y], states[i, THETA], states[i, V], states[i, OMEGA]
+    k = current[i]
+    b_f, b_t = _prior(x, y, th, v, w, targets[i, k, 0], targets[i, k, 1], goal_r, stop_v,
+                      params[i])  # fmt: skip
+    first[i, 0] = min(max(b_f + plan[0, 0], -1.0), 1.0)
+    first[i, 1] = min(max(b_t + plan[0, 1], -1.0), 1.0)
+    for h in range(horizon - 1):  # warm start: the rest of the plan, a step on
+        plan[h, 0] = plan[h + 1, 0]
+        plan[h, 1] = plan[h + 1, 1]
+    keys[i] = key
+
+
+@numba.njit(cache=True, parallel=True)
+def _plan(states, params, targets, legs, current, goal_r, stop_v, arena, obstacles, car_r,
+          plans, keys, settings, samples, iterations, first):  # fmt: skip
+    for i in numba.prange(states.shape[0]):
+        _plan_car(i, states, params, targets, legs, current, goal_r, stop_v, arena, obstacles,
+                  car_r, plans, keys, settings, samples, iterations, first)  # fmt: skip
+
+
+def _legs(targets: np.ndarray) -> np.ndarray:
+    """(N, K): the route from target k's centre through every later target, each leg
+    ``legs[:, k] = Σ_{j>k} ‖t_j − t_{j−1}‖``."""
+    step = np.linalg.norm(np.diff(targets, axis=1), axis=2)  # (N, K − 1)
+    tail = np.cumsum(step[:, ::-1], axis=1)[:, ::-1]
+    return np.ascontiguousarray(np.concatenate([tail, np.zeros((len(targets), 1))], axis=1))
+
+
+class Planner(Policy):
+    """Sampling MPC (MPPI) over the env's own physics; privileged: see the module docstring.
+
+    ``Planner(settings, scene)`` plans with one :class:`PlannerSettings`; ``scene`` reads the
+    task's targets and obstacles from its car rows (:data:`SceneFn`, default a one-goal
+    task's). Before it drives, :meth:`attach` it to the env (the evaluator, ``record`` and
+    ``play`` do); :meth:`predict` then plans for the env's cars as they are, and ignores the
+    observation except for its batch size.
+    """
+
+    privileged = True
+
+    def __init__(self, settings: PlannerSettings, scene: SceneFn = reach_scene,
+                 name: str = DEFAULT_PLANNER_PRESET) -> None:  # fmt: skip
+        if not isinstance(settings, PlannerSettings):
+            raise ValueError(f"settings must be PlannerSettings, got {settings!r}")
+        self.settings = settings
+        self.scene = scene
+        self.name = name
+        self._env: Any = None
+        self._plans = np.zeros((0, settings.horizon, 2))
+        self._keys = np.zeros(0, dtype=np.uint64)
+        s = settings
+        self._numbers = np.array(
+            [s.noise, s.temperature, s.collision_cost, s.out_of_bounds_cost, s.control_weight,
+             s.heading_weight, s.smoothing]
+        )  # fmt: skip
+
+    def attach(self, env: Any) -> None:
+        """Drive ``env``'s cars (a task's env or vector env, unwrapped or not): read their
+        rows and parameters at every :meth:`predict`."""
+        env = getattr(env, "unwrapped", env)
+        if not hasattr(env, "planner_view"):
+            raise ValueError(
+                f"the planner needs a simplecar env to plan in (it reads the cars' true "
+                f"state), got {type(env).__name__}"
+            )
+        self._env = env
+        self._plans = np.zeros((0, self.settings.horizon, 2))
+
+    def predict(
+        self,
+        observation: Any,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        if self._env is None:
+            raise RuntimeError(
+                "Planner.predict before attach(env): the planner is privileged and plans "
+                "in the env itself; call planner.attach(env) after env.reset()"
+            )
+        rows, params, config = self._env.planner_view()
+        n = len(rows)
+        if self._plans.shape[0] != n:
+            self._plans = np.zeros((n, self.settings.horizon, 2))
+            self._keys = np.zeros(n, dtype=np.uint64)
+            episode_start = np.ones(n, dtype=bool)
+        fresh = np.ones(n, dtype=bool) if episode_start is None else np.asarray(episode_start)
+        fresh = np.broadcast_to(fresh, (n,)).astype(bool)
+        if fresh.any():
+            self._plans[fresh] = 0.0
+            self._keys[fresh] = _episode_keys(rows[fresh])
+        scene = self.scene(rows, config)
+        obstacles = scene.obstacles
+        if obstacles is None:
+            obstacles = np.zeros((n, 0, 3))
+        first = np.empty((n, 2))
+        s = self.settings
+        _plan(
+            np.ascontiguousarray(rows[:, : GX]), np.ascontiguousarray(params),
+            scene.targets, _legs(scene.targets), scene.current, scene.goal_radius,
+            scene.stop_speed, scene.arena, obstacles, scene.car_radius, self._plans,
+            self._keys, self._numbers, s.samples, s.iterations, first,
+        )  # fmt: skip
+        action = first.astype(np.float32)
+        single = np.ndim(observation) == 1 if not isinstance(observation, dict) else False
+        return (action[0] if single and n == 1 else action), None
+
+    def act(self, observation: Any, deterministic: bool = True) -> np.ndarray:
+        return self.predict(observation, deterministic=deterministic)[0]
+
+    def __repr__(self) -> str:
+        s = self.settings
+        return (
+            f"Planner({self.name}: horizon={s.horizon}, samples={s.samples}, "
+            f"iterations={s.iterations})"
+        )
+
+
+def _episode_keys(rows: np.ndarray) -> np.ndarray:
+    """A noise key per episode from its car row at the start: the same episode draws the same
+    candidates in any batch, at any position."""
+    bits = np.ascontiguousarray(rows).view(np.uint64)
+    key = np.full(len(rows), 0x243F6A8885A308D3, dtype=np.uint64)
+    with np.errstate(over="ignore"):
+        for j in range(bits.shape[1]):
+            key = (key ^ bits[:, j]) * np.uint64(0x100000001B3)
+    return key
