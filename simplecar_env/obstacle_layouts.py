@@ -11,7 +11,8 @@ is its own, seeded from the car's PCG64.
 the walls, by more than the car's diameter plus ``clearance``: the car's centre may then be
 anywhere in the arena outside the obstacles grown by ``car_radius``, a square minus disjoint
 disks none of which touches its border, which is connected. The start and the goal keep
-``car_radius + clearance`` from every obstacle, so both lie in it.
+``car_radius + clearance`` from every obstacle, so both lie in it. An episode with fewer
+obstacles (``min_obstacles``) places a prefix of the same sequence, so all of this holds.
 """
 
 from __future__ import annotations
@@ -38,11 +39,36 @@ from simplecar_env.starts import (
 from simplecar_env.task import GX, GY
 from simplecar_env.validate import echo
 
-__all__ = ["parse_options", "sample", "sample_rows", "straight_line_blocked"]
+__all__ = [
+    "least_obstacles",
+    "obstacle_count",
+    "parse_options",
+    "sample",
+    "sample_rows",
+    "straight_line_blocked",
+]
 
 PLACE_TRIES = 16  # tries per obstacle before it is left out
 START_DRAWS = 1000  # starts drawn against obstacles given as a reset option
 _LAYOUT_SALT = np.uint64(0xD1B54A32D192ED03)  # the obstacles' stream: seed ^ this
+_COUNT_SALT = np.uint64(0x8CB92BA72F3D8DD7)  # the obstacle count's (min_obstacles): seed ^ this
+
+
+@numba.njit(cache=True, inline="always")
+def obstacle_count(seed, least, most):
+    """An episode's obstacle count, uniform over the integers [least, most], from its seed.
+
+    Its own stream (seed ^ :data:`_COUNT_SALT`), one draw: the start, the goal and the
+    obstacles' streams are the ones an episode of ``most`` obstacles draws, so an episode
+    of count c is the episode that ``num_obstacles = c`` gives for the same seed (its first
+    c obstacles, the same start and goal). ``least == most`` draws nothing. The floor of
+    u·n with u's 53 bits is uniform to within 2⁻⁵³ per count.
+    """
+    if least >= most:
+        return most
+    n = most - least + 1
+    _, u = splitmix_uniform(seed ^ _COUNT_SALT)
+    return least + min(int(u * n), n - 1)
 
 
 @numba.njit(cache=True)
@@ -81,8 +107,12 @@ def _draw_starts(seeds, rows, inner, min_goal, tries):
 
 
 @numba.njit(cache=True)
-def _place_rows(seeds, rows, r_min, r_max, arena, gap, keep):
+def _place_rows(seeds, rows, r_min, r_max, arena, gap, keep, least):
     """Each row's obstacles (columns O0 …) around its start and goal, from its seed.
+
+    A row has M slots (``num_obstacles``); it places :func:`obstacle_count`'s number of
+    obstacles, between ``least`` (``min_obstacles``; M: all of them) and M, and leaves the
+    other slots empty.
 
     Obstacle 0 first tries to sit across the straight line start→goal (a quarter to three
     quarters along it, its centre off the line by at most 0.75 r), so that the line is
@@ -91,8 +121,9 @@ def _place_rows(seeds, rows, r_min, r_max, arena, gap, keep):
     ``keep`` (car_radius + clearance) plus its radius from the start and the goal; an
     obstacle with no such try in :data:`PLACE_TRIES` is left out (zeros).
     """
-    m_count = (rows.shape[1] - O0) // 3
+    slots = (rows.shape[1] - O0) // 3
     for j in range(rows.shape[0]):
+        m_count = obstacle_count(seeds[j], least, slots)
         state = seeds[j] ^ _LAYOUT_SALT
         sx, sy, gx, gy = rows[j, 0], rows[j, 1], rows[j, GX], rows[j, GY]
         length = math.hypot(gx - sx, gy - sy)
@@ -146,7 +177,9 @@ def parse_options(options: Mapping[str, Any] | None, config: Any) -> tuple[Any, 
     """``start``, ``goal`` and/or ``obstacles`` (at most M rows of x, y, r), checked.
 
     Returns (start, goal, obstacles); the obstacles padded to M rows with zeros. A start
-    that touches a given obstacle is refused.
+    that touches a given obstacle is refused. Any number of rows from 0 to M is taken,
+    whatever ``min_obstacles``: that bounds the counts of drawn layouts, and a given layout
+    is the caller's, as its free path is.
     """
     options = check_option_keys(options, ("goal", "obstacles", "start"))
     start = goal = obstacles = None
@@ -221,8 +254,15 @@ def sample_rows(rngs: Sequence[np.random.Generator], config: Any, parsed: Any) -
     _place_rows(
         seeds, rows, config.obstacle_radius_min, config.obstacle_radius_max,
         config.arena_half_size, config.wall_gap, config.car_radius + config.clearance,
+        least_obstacles(config),
     )  # fmt: skip
     return rows
+
+
+def least_obstacles(config: Any) -> int:
+    """The fewest obstacles an episode draws: ``min_obstacles``, or M when it is None."""
+    least = config.min_obstacles
+    return config.num_obstacles if least is None else least
 
 
 def sample(rng: np.random.Generator, config: Any, parsed: Any) -> np.ndarray:

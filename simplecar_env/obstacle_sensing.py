@@ -4,7 +4,8 @@ A car row holds, after the state and the goal, the M obstacles::
 
     x, y, θ, v, ω | gx, gy | o0x, o0y, o0r, …, o(M−1)x, o(M−1)y, o(M−1)r
 
-(a row with r = 0 holds no obstacle). The parameter row is SimpleCar-v0's
+(a row with r = 0 holds no obstacle: one that found no place, a slot past the episode's count
+under ``min_obstacles``, the padding of given obstacles). The parameter row is SimpleCar-v0's
 (:mod:`simplecar_env.kernel`'s ``T_*``), then the task's, then the R rays' directions.
 :func:`observe_obstacles` writes the base observation and the R range readings of one car and
 tells whether it touches an obstacle; :mod:`simplecar_env.obstacles` steps the cars with it.
@@ -148,7 +149,13 @@ def observe_obstacles(cars, i, x, y, c, s, v, w, p, obs, obs_dim, scratch):
     touching = False
     car_r = p[T_CAR_RADIUS]
     # The obstacles within reach, listed without a branch (a 50/50 branch per obstacle,
-    # mispredicted half the time, cost more than the rays of the ones that remain).
+    # mispredicted half the time, cost more than the rays of the ones that remain). An empty
+    # slot (r = 0) is inert: `real` keeps it out of the touch test and out of the list, so
+    # no ray and no collision ever sees it. Inert slots rather than a per-row count: the row
+    # keeps one layout, M slots of (x, y, r), whatever an episode's count (min_obstacles),
+    # which the views, the evaluator's layouts and the reset options read as they are; and
+    # an empty slot costs this loop about a nanosecond a step (4096 cars, M = 8, all empty:
+    # 104 ns a car-step against 94 for M = 0, measured).
     near = 0
     row = cars[i, O0:]  # a view: indexing it compiles tighter than cars[i, O0 + …]
     for m in range(int(p[T_M])):

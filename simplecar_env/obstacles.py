@@ -26,6 +26,7 @@ from simplecar_env.obstacle_sensing import observe_rows, obstacle_rows, pack_par
 from simplecar_env.schema import Field, FieldList, OutputSchema
 from simplecar_env.settings import limits_table, setting
 from simplecar_env.task import View
+from simplecar_env.validate import integer
 
 __all__ = [
     "OUTPUTS",
@@ -47,6 +48,10 @@ class ObstaclesConfig(EnvConfig):
     min_goal_distance: float = 300.0  # the declarations of these two are EnvConfig's
     max_episode_steps: int = 600  # 30 s
     num_obstacles: int = setting(8, "M disk obstacles per episode", ge=0, le=MAX_OBSTACLES)
+    min_obstacles: int | None = setting(
+        None, "each episode draws its obstacle count uniform in [min_obstacles, M] "
+        "(null: M in every episode)", kind=integer, optional=True, ge=0, le="num_obstacles",
+    )  # fmt: skip
     obstacle_radius_min: float = setting(30.0, "radii are uniform in [min, max]", unit="cm", gt=0.0)
     obstacle_radius_max: float = setting(
         60.0, "radii are uniform in [min, max]", unit="cm", gt=0.0, note=">= obstacle_radius_min"
@@ -70,6 +75,11 @@ class ObstaclesConfig(EnvConfig):
 
     def __post_init__(self) -> None:
         super().__post_init__()  # every setting, in declaration order
+        if self.min_obstacles is not None and self.min_obstacles > self.num_obstacles:
+            raise ValueError(
+                f"ObstaclesConfig.min_obstacles ({self.min_obstacles}) must be <= "
+                f"num_obstacles ({self.num_obstacles})"
+            )
         if self.obstacle_radius_max < self.obstacle_radius_min:
             raise ValueError(
                 f"ObstaclesConfig.obstacle_radius_max ({self.obstacle_radius_max:g}) must be "
@@ -219,9 +229,12 @@ SPEC = (
     ## Description
     SimpleCar-v0's car, arena and action (:class:`~simplecar_env.env.SimpleCarEnv` has the
     tables), now a disk of radius ``car_radius`` (15 cm), and M static disk obstacles
-    (``num_obstacles``, default 8, radii uniform in [30, 60] cm). Touching an obstacle ends
-    the episode with a penalty. ``env.unwrapped.obstacles`` is the (M, 3) array of
-    (x, y, r); a row with r = 0 is an obstacle left out (see Starting state).
+    (``num_obstacles``, default 8, radii uniform in [30, 60] cm); with ``min_obstacles``
+    set, each episode has a count of its own, uniform over [min_obstacles, M]. Touching an
+    obstacle ends the episode with a penalty. ``env.unwrapped.obstacles`` is the (M, 3)
+    array of (x, y, r), whatever the episode's count: a row with r = 0 is no obstacle (one
+    left out, a slot past the episode's count; see Starting state), which neither the rays
+    nor the collision test see. The real obstacles are ``obstacles[obstacles[:, 2] > 0]``.
 
     A collision-free path always exists for sampled layouts: obstacles keep more than
     ``2·car_radius + clearance`` (40 cm) from each other and from the walls, so the free
@@ -249,19 +262,25 @@ SPEC = (
 
     ## Starting state
     SimpleCar-v0's start and goal, with ``min_goal_distance`` 300 cm. Then the obstacles:
-    the first tries to sit across the straight line start→goal (a quarter to three quarters
-    along it), the others uniform; each is drawn until it keeps clear of the walls, the
-    obstacles before it, the start and the goal (``car_radius + clearance`` plus its radius),
-    at most 16 times, and is left out (r = 0) if no try fits. A reset takes one 64-bit draw
-    of the env's generator, which seeds the episode's own SplitMix64 stream for the start,
-    the goal and the obstacles (compiled, for every car of a vector env at once). With the
+    M of them, or with ``min_obstacles`` a count c uniform over the integers
+    [min_obstacles, M] (the slots past c left empty). The first tries to sit across the
+    straight line start→goal (a quarter to three quarters along it), the others uniform;
+    each is drawn until it keeps clear of the walls, the obstacles before it, the start and
+    the goal (``car_radius + clearance`` plus its radius), at most 16 times, and is left out
+    (r = 0) if no try fits. A reset takes one 64-bit draw of the env's generator, which
+    seeds the episode's own SplitMix64 streams for the start, the goal, the count and the
+    obstacles (compiled, for every car of a vector env at once). The count has a stream of
+    its own, so the rest is drawn as with M obstacles: an episode of count c is, for the
+    same seed, the episode that ``num_obstacles = c`` gives (its start, goal and c
+    obstacles), and the default (``min_obstacles`` null) draws no count at all. Fewer
+    obstacles keep the free path (the rules above hold for any subset of them). With the
     defaults the straight line is blocked in every episode of seeds 0–999
     (:func:`~simplecar_env.obstacles.straight_line_blocked`).
     ``reset(options={"start": ..., "goal": ..., "obstacles": [[x, y, r], ...]})`` sets any of
-    them exactly: at most M obstacle rows (padded with empty ones); a start touching one is
-    refused; a start or goal not given is drawn clear of them (1,000 tries, else the reset is
-    refused and changes nothing). A given layout may have no free path: that is the
-    caller's choice.
+    them exactly: 0 to M obstacle rows (padded with empty ones), whatever ``min_obstacles``,
+    which governs drawn layouts only; a start touching one is refused; a start or goal not
+    given is drawn clear of them (1,000 tries, else the reset is refused and changes
+    nothing). A given layout may have no free path: that is the caller's choice.
 
     ## Episode end
     - terminated, success: distance ≤ ``goal_radius`` (20 cm);
@@ -282,7 +301,7 @@ SPEC = (
     ``collision``, ``reward_terms``; ``reset`` returns ``distance`` and ``is_success``.
 
     ## Version history
-    - v0: initial release.
+    - v0: initial release; ``min_obstacles`` (default null, the episodes unchanged) added.
     """
 )
 
@@ -313,8 +332,10 @@ TASK = kernel.car_task(
         View(
             "obstacles",
             obstacle_rows,
-            "The obstacles (M, 3): x, y, radius [cm], a copy; a radius-0 row is no obstacle.",
-            vector_doc="Every car's obstacles (N, M, 3): x, y, radius [cm], a copy.",
+            "The obstacles (M, 3): x, y, radius [cm], a copy; a radius-0 row is no obstacle "
+            "(an empty slot: M rows whatever the episode's count).",
+            vector_doc="Every car's obstacles (N, M, 3): x, y, radius [cm], a copy; radius-0 "
+            "rows are empty slots.",
         ),
     ),
 )
