@@ -195,6 +195,8 @@ def _evaluate_batch(
     env = vector_env_class(task)(n, max_episode_steps=limit, config=cfg)
     obs, info = env.reset(seed=seed)
     attach_env(policy, env)
+    # A policy that can skip cars (the planner) drives only those still in their episode.
+    drive_only = getattr(policy, "drive_only", None)
     starts, goals = env.states, env.goals
     route = env.task.route(env._cars)
     layouts = env._cars[:, goals.shape[1] + starts.shape[1] :].copy()  # the task's columns
@@ -236,6 +238,8 @@ def _evaluate_batch(
             positions.append(np.where(active[:, None], pos, np.nan))
         prev = pos
         active &= ~(terminated | truncated)
+        if drive_only is not None:
+            drive_only(active)
     result = {
         "success": success,
         "out_of_bounds": out,

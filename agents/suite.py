@@ -29,6 +29,7 @@ from agents.evaluate import EvalResult, OnGoalTask
 from agents.policies.gains import PRESETS_DIR, Gains, pick_preset, read_presets
 from agents.policies.law import ProportionalDampingController
 from agents.policies.mpc import (
+    DEFAULT_PLANNER_PRESET,
     Planner,
     SceneFn,
     obstacles_scene,
@@ -79,8 +80,10 @@ class SuiteEntry:
     named: Mapping[tuple[str, str], tuple[Path, str]] = field(default_factory=dict)
     lower_bound: LowerBound | None = None  # the benchmark's bound on the time to goal
     train_configs: tuple[str, ...] = ()  # the task's configs/*.yaml for ``simplecar train``
-    # What the planner (``mpc``) reads of an episode from the car rows: targets, obstacles.
+    # What the planner (``mpc``) reads of an episode from the car rows (targets, obstacles),
+    # and its preset in agents/data/planner.yaml that ``mpc`` alone means on this task.
     planner_scene: SceneFn = reach_scene
+    planner_preset: str = DEFAULT_PLANNER_PRESET
 
     @property
     def presets_file(self) -> str:
@@ -107,6 +110,7 @@ SUITE: dict[str, SuiteEntry] = {
         lower_bound=bounds.polyline,
         train_configs=("configs/ppo_tour.yaml",),
         planner_scene=tour_scene,
+        planner_preset="long",  # a tour's turns need the longer look ahead
     ),
     "SimpleCarObstacles-v0": SuiteEntry(
         law=PotentialFieldController,

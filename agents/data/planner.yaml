@@ -17,3 +17,9 @@ default:
   horizon: 30
   samples: 128
   iterations: 2
+
+long:  # SimpleCarTour-v0's (agents/suite.py): a tour's turns need the longer look ahead
+  horizon: 50
+  samples: 128
+  iterations: 1
+  heading_weight: 0.3

@@ -1,9 +1,12 @@
-"""``simplecar benchmark``: every task × {its best law preset, its shipped PPO}, one table.
+"""``simplecar benchmark``: every task × {its best law preset, its shipped PPO, the planner},
+one table.
 
 Each task runs ``simplecar compare`` on the same seeded episodes (episode k is
-``reset(seed=SEED + k)``) with the task's ``controller:tuned`` as the reference and its shipped
-model (``ppo``), into ``OUT/<env id>/`` (summary.json, summary.md, episodes.npz,
-trajectories.png, …). Then, the way rl-baselines3-zoo's ``benchmark.md`` collects its runs:
+``reset(seed=SEED + k)``) with the task's ``controller:tuned`` as the reference, its shipped
+model (``ppo``) and the planner (``mpc``, privileged: :mod:`agents.policies.mpc`), into
+``OUT/<env id>/`` (summary.json, summary.md, episodes.npz, trajectories.png, …). Every
+policy's time is given relative to the law's and to the planner's, each on the episodes both
+reach. Then, the way rl-baselines3-zoo's ``benchmark.md`` collects its runs:
 
 - ``benchmark.json``: ``{"tasks": {"<env id>": <that task's summary.json>}, "lower_bounds":
   {"<env id>": {...}}, "config": ..., "versions": ...}``;
@@ -32,7 +35,7 @@ from agents.atomic import write_text
 from agents.evaluate import EvalResult
 from agents.evaluation.compare.config import CompareConfig, check_fresh, check_out_folder
 from agents.evaluation.compare.report import Cell, console_for_tables, json_safe, rich_tables
-from agents.evaluation.specs import CONTROLLER, PPO, parse_policy_spec
+from agents.evaluation.specs import CONTROLLER, MPC, PPO, parse_policy_spec
 from agents.options import (
     check_seed_range,
     command,
@@ -71,6 +74,10 @@ class BenchmarkConfig:
     )  # fmt: skip
     out: str = option("results/benchmark", "output folder", metavar="DIR")
     plots: bool = option(True, "write each task's trajectories.png and time_to_goal.png", kind=flag)
+    planner: bool = option(
+        True, "also drive each task with the planner (mpc, privileged): its row, and every "
+        "policy's time vs it", kind=flag,
+    )  # fmt: skip
     trust_pickle: bool = pickle_option()
     overwrite: bool = overwrite_option()
 
@@ -105,6 +112,8 @@ class BenchmarkConfig:
         policies = [LAW]
         if shipped_dir(PPO, task) is not None and parse_policy_spec(PPO, task).exists():
             policies.append(PPO)
+        if self.planner:
+            policies.append(MPC)
         return CompareConfig(
             task=task,
             episodes=self.episodes,
@@ -155,6 +164,7 @@ def benchmark(
     tasks: dict[str, Any] = {}
     bounds: dict[str, Any] = {}
     ratios: dict[str, dict[str, float]] = {}
+    gaps: dict[str, dict[str, float]] = {}  # time vs the planner's
     seconds: dict[str, float] = {}
     notes: list[str] = []
     # Every task's compare config first: each checks its output folder, so that one a train
@@ -187,6 +197,9 @@ def benchmark(
         tasks[task] = run.summary
         law = run.runs[0].result
         ratios[task] = {pr.spec.spec: time_ratio(pr.result, law) for pr in run.runs}
+        planned = next((pr.result for pr in run.runs if pr.spec.kind == MPC), None)
+        if planned is not None:
+            gaps[task] = {pr.spec.spec: time_ratio(pr.result, planned) for pr in run.runs}
         bound = lower_bounds(task, run.plan.env_config, law)
         if bound is not None:
             bounds[task] = bound
@@ -196,11 +209,13 @@ def benchmark(
         "tasks": tasks,
         "lower_bounds": bounds,
         "time_ratio": ratios,
+        "time_vs_planner": gaps,
         "config": {
             "episodes": config.episodes,
             "seed": config.seed,
             "tasks": list(config.task_ids),
             "law": LAW,
+            "planner": config.planner,
         },
         "seconds": seconds,
         "notes": notes,
@@ -229,9 +244,24 @@ def _fmt(x: Any, digits: int = 2) -> str:
     )
 
 
+PLANNER_NOTE = (
+    "MPC is the sampling planner (`mpc`): privileged, it knows the car, the goal or "
+    "waypoints and the obstacles, and plans in the env's own physics; the law and PPO see "
+    "only the observation."
+)
+
+
+def _gaps(data: dict[str, Any], task: str) -> dict[str, float] | None:
+    """Each policy's time vs the planner's on ``task``; None where the planner did not run
+    (``--no-planner``, or a benchmark.json of a version without it)."""
+    return data.get("time_vs_planner", {}).get(task)
+
+
 def markdown(data: dict[str, Any]) -> str:
     """``benchmark.md``: a row per task and policy, the lower bound beside them."""
     episodes = data["config"]["episodes"]
+    planner = any(_gaps(data, task) for task in data["tasks"])
+    vs_planner = " time vs MPC |" if planner else ""
     lines = [
         "# simplecar benchmark",
         "",
@@ -239,21 +269,26 @@ def markdown(data: dict[str, Any]) -> str:
         f"`reset(seed={data['config']['seed']} + k)`), "
         "deterministic; 95 % intervals in brackets (Wilson for success, bootstrap otherwise). "
         'Time is over successful episodes; "time vs law" is the mean time over the episodes '
-        "both reach, relative to the tuned law's.",
+        "both reach, relative to the tuned law's"
+        + (', "time vs MPC" the same relative to the planner\'s.' if planner else ".")
+        + (f" {PLANNER_NOTE}" if planner else ""),
         "",
-        "| task | policy | success | mean time to goal [s] | time vs law | lower bound [s] |",
-        "| --- | --- | --: | --: | --: | --: |",
+        f"| task | policy | success | mean time to goal [s] | time vs law |{vs_planner} "
+        "lower bound [s] |",
+        "| --- | --- | --: | --: | --: |" + (" --: |" if planner else "") + " --: |",
     ]
     for task, summary in data["tasks"].items():
         bound = data["lower_bounds"].get(task)
+        gaps = _gaps(data, task) or {}
         for i, (spec, entry) in enumerate(summary["policies"].items()):
             s, t = entry["success"], entry["time_to_goal_s"]
             ratio = _fmt(data["time_ratio"][task].get(spec), 3)
+            gap = f" {_fmt(gaps.get(spec), 3)} |" if planner else ""
             name = entry.get("label", spec)
             lines.append(
                 f"| {task if i == 0 else ''} | {name} | {100 * s['rate']:.1f} % "
                 f"[{100 * s['ci'][0]:.1f}, {100 * s['ci'][1]:.1f}] | {_fmt(t['mean'])} "
-                f"[{_fmt(t['mean_ci'][0])}, {_fmt(t['mean_ci'][1])}] | {ratio} | "
+                f"[{_fmt(t['mean_ci'][0])}, {_fmt(t['mean_ci'][1])}] | {ratio} |{gap} "
                 f"{_fmt(bound['time_to_goal_s']['mean']) if bound and i == 0 else ''} |"
             )
     lines += ["", "Lower bounds:", ""]
@@ -264,19 +299,24 @@ def markdown(data: dict[str, Any]) -> str:
 
 
 def table_rows(data: dict[str, Any], task: str) -> tuple[list[str], list[list[Cell]]]:
-    """``task``'s rows of the table: a policy each, its success and time with their intervals."""
+    """``task``'s rows of the table: a policy each, its success and time with their intervals,
+    its time vs the law's and (where the planner ran) vs the planner's."""
+    gaps = _gaps(data, task)
     header = ["policy", "success", "time to goal [s]", "time vs law"]
+    if gaps:
+        header.append("vs MPC")
     rows = []
     for spec, entry in data["tasks"][task]["policies"].items():
         s, t = entry["success"], entry["time_to_goal_s"]
-        rows.append(
-            [
-                (entry.get("label", spec), ""),
-                (f"{100 * s['rate']:.1f} %", f"[{100 * s['ci'][0]:.1f}, {100 * s['ci'][1]:.1f}]"),
-                (_fmt(t["mean"]), f"[{_fmt(t['mean_ci'][0])}, {_fmt(t['mean_ci'][1])}]"),
-                (_fmt(data["time_ratio"][task].get(spec), 3), ""),
-            ]
-        )
+        row: list[Cell] = [
+            (entry.get("label", spec), ""),
+            (f"{100 * s['rate']:.1f} %", f"[{100 * s['ci'][0]:.1f}, {100 * s['ci'][1]:.1f}]"),
+            (_fmt(t["mean"]), f"[{_fmt(t['mean_ci'][0])}, {_fmt(t['mean_ci'][1])}]"),
+            (_fmt(data["time_ratio"][task].get(spec), 3), ""),
+        ]
+        if gaps:
+            row.append((_fmt(gaps.get(spec), 3), ""))
+        rows.append(row)
     return header, rows
 
 
@@ -304,7 +344,8 @@ def print_table(data: dict[str, Any], console: Any = None) -> None:
     console.print(
         "95 % intervals in brackets (Wilson for success, bootstrap otherwise); time over "
         "successes; time vs law: the mean time over the episodes both reach, relative to the "
-        "tuned law's.",
+        "tuned law's (vs MPC: to the planner's)."
+        + (f" {PLANNER_NOTE}" if any(_gaps(data, task) for task in data["tasks"]) else ""),
         style="dim",
     )
 

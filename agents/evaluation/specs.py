@@ -16,7 +16,8 @@
 | ``ppo:robust``     | the shipped PPO of SimpleCarArrive-v0 trained on randomized cars |
 |                    | (``configs/ppo_robust.yaml``), ``agents/pretrained/robust/``     |
 | ``mpc:NAME``       | the sampling planner with preset NAME of ``agents/data/planner.yaml`` |
-|                    | (``mpc`` alone: ``default``; ``mpc:FILE.yaml[:NAME]`` a file's);  |
+|                    | (``mpc`` alone: the task's preset, ``default`` but on Tour ``long``; |
+|                    | ``mpc:FILE.yaml[:NAME]`` a file's);                               |
 |                    | privileged: it reads the car, goal, waypoints and obstacles from  |
 |                    | the env (:mod:`agents.policies.mpc`)                              |
 
@@ -45,7 +46,7 @@ from agents import suite
 from agents.evaluate import OnGoalTask
 from agents.layouts import MODEL_FILE
 from agents.policies.gains import DEFAULT_PRESET
-from agents.policies.mpc import DEFAULT_PLANNER_PRESET, read_planner_presets
+from agents.policies.mpc import read_planner_presets
 from agents.suite import load_presets, make_controller, make_planner, shipped_dir
 from simplecar_env.config import EnvConfig
 from simplecar_env.tasks import ENV_ID, GOAL_BASE, task_of
@@ -368,8 +369,9 @@ def _planner_spec(text: str, target: str, task: str) -> PolicySpec:
             f"{echo(text)}: {file} holds {len(presets)} planner presets; name one, "
             f"mpc:{file}:NAME, NAME one of {', '.join(presets)}"
         )
+    own = suite.law_entry(task).planner_preset  # what ``mpc`` alone means on this task
     if file is None:
-        name = target or DEFAULT_PLANNER_PRESET
+        name = target or own
     elif name is None:
         name = presets[0]
     if name not in presets:
@@ -380,7 +382,7 @@ def _planner_spec(text: str, target: str, task: str) -> PolicySpec:
         )
     if file is not None:
         return PolicySpec(MPC, f"{file}:{name}", f"MPC {name} ({Path(file).name})", task)
-    label = LABELS[MPC] if name == DEFAULT_PLANNER_PRESET else f"MPC ({name})"
+    label = LABELS[MPC] if name == own else f"MPC ({name})"
     return PolicySpec(MPC, name, label, task)
 
 

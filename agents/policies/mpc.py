@@ -231,13 +231,16 @@ def time_to_go(distance, v0, accel, v_max, stop_speed):
     return t + (peak - v0) / accel + max(peak - stop_speed, 0.0) / accel + cruise
 
 
+_SQRT12 = math.sqrt(12.0)
+
+
 @numba.njit(cache=True, inline="always")
-def _normal_pair(key):
-    """(next key, two standard normals) by Box-Muller from two SplitMix64 uniforms."""
+def _noise_pair(key):
+    """(next key, two independent draws of mean 0 and variance 1): uniforms, scaled. MPPI
+    needs only the spread; a uniform costs a fifth of a Box-Muller normal (no log, no sine)."""
     key, u1 = splitmix_uniform(key)
     key, u2 = splitmix_uniform(key)
-    radius = math.sqrt(-2.0 * math.log(1.0 - u1))  # 1 − u1 in (0, 1]: log is finite
-    return key, radius * math.cos(2.0 * math.pi * u2), radius * math.sin(2.0 * math.pi * u2)
+    return key, _SQRT12 * (u1 - 0.5), _SQRT12 * (u2 - 0.5)
 
 
 @numba.njit(cache=True, inline="always")
@@ -264,34 +267,30 @@ def _cost_to_go(x, y, theta, v, k, targets, legs, goal_r, stop_v, p, heading_wei
 
 
 @numba.njit(cache=True, inline="always")
-def _prior(x, y, theta, v, omega, gx, gy, goal_r, stop_v, p):
+def _prior(x, y, c, s, v, omega, gx, gy, goal_r, stop_v, p):
     """The feedback the candidates are residuals on (normalised force, torque): drive at full
     force towards the target, forwards or backwards whichever faces it more, braking on the
     curve v = √(2·a·d + stop²) where the task wants a stop; turn on the curve
     ω = √(2·α·|e|) (the fastest turn that can still stop on the heading)."""
     dx = gx - x
     dy = gy - y
-    c = math.cos(theta)
-    s = math.sin(theta)
     along = c * dx + s * dy
     error = math.atan2(-s * dx + c * dy, along)
     accel = p[P_MAX_FORCE] * p[P_INV_MASS]
     alpha = p[P_MAX_TORQUE] * p[P_INV_INERTIA]
     dt = p[P_DT]
-    d = max(math.sqrt(dx * dx + dy * dy) - 0.5 * goal_r, 0.0)
-    # Forwards or backwards: whichever the straight-line time and the turn say is sooner
-    # from the speed the car has (a fast car turns round rather than stops and reverses).
+    # Forwards or backwards, whichever is sooner from the speed the car has: driving at v
+    # towards a far target, the run up from v to full speed costs (v_max − v)² / (2·a·v_max)
+    # over the cruise, so going the other way costs 2·v / a more, against the turn it saves
+    # (a fast car turns round rather than stops and reverses).
     behind = error - math.copysign(math.pi, error)
-    v_max = p[P_MAX_SPEED]
-    w_max = p[P_MAX_TURN_RATE]
-    forwards = time_to_go(d, v, accel, v_max, stop_v) + abs(error) / w_max
-    backwards = time_to_go(d, -v, accel, v_max, stop_v) + abs(behind) / w_max
     direction = 1.0
-    if backwards < forwards:
+    if (abs(error) - abs(behind)) / p[P_MAX_TURN_RATE] > 2.0 * v / accel:
         direction = -1.0
         error = behind
-    want = v_max
+    want = p[P_MAX_SPEED]
     if stop_v < want:
+        d = max(math.sqrt(dx * dx + dy * dy) - 0.5 * goal_r, 0.0)
         want = min(want, math.sqrt(2.0 * accel * d + stop_v * stop_v))
     force = (direction * want - v) / (accel * dt)
     turn = math.copysign(min(p[P_MAX_TURN_RATE], math.sqrt(2.0 * alpha * abs(error))), error)
@@ -307,6 +306,8 @@ def _rollout(state, plan, noise, key, sample, p, targets, legs, k0, goal_r, stop
     horizon = plan.shape[0]
     dt = p[P_DT]
     x, y, th, v, w = state[X], state[Y], state[THETA], state[V], state[OMEGA]
+    c = math.cos(th)
+    s = math.sin(th)
     k = k0
     last = targets.shape[0] - 1
     control_w = settings[4]
@@ -317,7 +318,7 @@ def _rollout(state, plan, noise, key, sample, p, targets, legs, k0, goal_r, stop
     n2 = 0.0
     for h in range(horizon):
         if sample > 0:
-            key, e1, e2 = _normal_pair(key)
+            key, e1, e2 = _noise_pair(key)
             if h == 0:
                 n1, n2 = e1, e2
             else:
@@ -327,10 +328,10 @@ def _rollout(state, plan, noise, key, sample, p, targets, legs, k0, goal_r, stop
         r_t = min(max(plan[h, 1] + noise * n2, -2.0), 2.0)
         candidate[h, 0] = r_f
         candidate[h, 1] = r_t
-        b_f, b_t = _prior(x, y, th, v, w, targets[k, 0], targets[k, 1], goal_r, stop_v, p)
+        b_f, b_t = _prior(x, y, c, s, v, w, targets[k, 0], targets[k, 1], goal_r, stop_v, p)
         a_f = min(max(b_f + r_f, -1.0), 1.0)
         a_t = min(max(b_t + r_t, -1.0), 1.0)
-        x, y, th, v, w, _, _ = integrate(
+        x, y, th, v, w, c, s = integrate(
             x, y, th, v, w, a_f * p[P_MAX_FORCE], a_t * p[P_MAX_TORQUE], p
         )
         cost += dt * (1.0 + control_w * (a_f * a_f + a_t * a_t))
@@ -390,8 +391,8 @@ def _plan_car(i, states, params, targets, legs, current, goal_r, stop_v, arena, 
             plan[h, 1] = a_t / total
     x, y, th, v, w = states[i, X], states[i, Y], states[i, THETA], states[i, V], states[i, OMEGA]
     k = current[i]
-    b_f, b_t = _prior(x, y, th, v, w, targets[i, k, 0], targets[i, k, 1], goal_r, stop_v,
-                      params[i])  # fmt: skip
+    b_f, b_t = _prior(x, y, math.cos(th), math.sin(th), v, w, targets[i, k, 0], targets[i, k, 1],
+                      goal_r, stop_v, params[i])  # fmt: skip
     first[i, 0] = min(max(b_f + plan[0, 0], -1.0), 1.0)
     first[i, 1] = min(max(b_t + plan[0, 1], -1.0), 1.0)
     for h in range(horizon - 1):  # warm start: the rest of the plan, a step on
@@ -402,8 +403,12 @@ def _plan_car(i, states, params, targets, legs, current, goal_r, stop_v, arena, 
 
 @numba.njit(cache=True, parallel=True)
 def _plan(states, params, targets, legs, current, goal_r, stop_v, arena, obstacles, car_r,
-          plans, keys, settings, samples, iterations, first):  # fmt: skip
+          plans, keys, settings, samples, iterations, active, first):  # fmt: skip
     for i in numba.prange(states.shape[0]):
+        if not active[i]:
+            first[i, 0] = 0.0
+            first[i, 1] = 0.0
+            continue
         _plan_car(i, states, params, targets, legs, current, goal_r, stop_v, arena, obstacles,
                   car_r, plans, keys, settings, samples, iterations, first)  # fmt: skip
 
@@ -436,6 +441,7 @@ class Planner(Policy):
         self.scene = scene
         self.name = name
         self._env: Any = None
+        self._driving: np.ndarray | None = None
         self._plans = np.zeros((0, settings.horizon, 2))
         self._keys = np.zeros(0, dtype=np.uint64)
         s = settings
@@ -455,6 +461,7 @@ class Planner(Policy):
             )
         self._env = env
         self._plans = np.zeros((0, self.settings.horizon, 2))
+        self._driving = None
 
     def predict(
         self,
@@ -489,11 +496,22 @@ class Planner(Policy):
             np.ascontiguousarray(rows[:, : GX]), np.ascontiguousarray(params),
             scene.targets, _legs(scene.targets), scene.current, scene.goal_radius,
             scene.stop_speed, scene.arena, obstacles, scene.car_radius, self._plans,
-            self._keys, self._numbers, s.samples, s.iterations, first,
+            self._keys, self._numbers, s.samples, s.iterations, self._active(n), first,
         )  # fmt: skip
         action = first.astype(np.float32)
         single = np.ndim(observation) == 1 if not isinstance(observation, dict) else False
         return (action[0] if single and n == 1 else action), None
+
+    def drive_only(self, active: np.ndarray) -> None:
+        """Plan from now on only for the cars where ``active`` is True (the others get a zero
+        action): the evaluator's cars that have finished their one episode cost nothing."""
+        self._driving = np.array(active, dtype=bool)
+
+    def _active(self, n: int) -> np.ndarray:
+        driving = self._driving
+        if driving is None or driving.shape != (n,):
+            return np.ones(n, dtype=bool)
+        return driving
 
     def act(self, observation: Any, deterministic: bool = True) -> np.ndarray:
         return self.predict(observation, deterministic=deterministic)[0]

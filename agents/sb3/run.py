@@ -218,8 +218,12 @@ _SECTIONS: dict[type, dict[str, type]] = {
 # or model of version 0.1 trained SimpleCar-v0, the only task there was.
 ADDED_KEYS: dict[type, frozenset[str]] = {
     TrainConfig: frozenset({"task", "algo", "sac", "her"}),
-    # Model mismatch (0.3): every task's config, so keyed by the base class.
-    EnvConfig: frozenset({"randomize", "observation_noise", "action_delay"}),
+    # Model mismatch (0.3): every task's config, so keyed by the base class; so are a task's
+    # own later settings (0.6: SimpleCarTour-v0's lookahead, SimpleCarObstacles-v0's
+    # min_obstacles), whose defaults are the observation and layouts before them.
+    EnvConfig: frozenset(
+        {"randomize", "observation_noise", "action_delay", "lookahead", "min_obstacles"}
+    ),
 }
 
 
