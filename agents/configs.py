@@ -36,6 +36,7 @@ KINDS: dict[str, tuple[str, str]] = {
     "compare": ("compare", "simplecar compare's"),
     "env": ("--env", "an env config (a copy of it is an --env FILE or a train config's env)"),
     "presets": ("--policy", "a presets file (a copy is --policy controller:FILE.yaml:NAME)"),
+    "planner": ("--policy", "the planner's presets file (a copy is --policy mpc:FILE.yaml:NAME)"),
     "rl-zoo": ("rl_zoo3", "rl-baselines3-zoo's hyperparameters (--conf-file FILE)"),
 }
 
@@ -116,6 +117,11 @@ SHIPPED: dict[str, ShippedConfig] = {
         )
         for name, task in _PRESETS.items()
     },
+    "planner": ShippedConfig(
+        "planner.yaml", "planner", "SimpleCar-v0",
+        "the planner's presets (mpc, every task); a copy is --policy mpc:FILE.yaml:NAME",
+        ("SimpleCarArrive-v0", "SimpleCarTour-v0", "SimpleCarObstacles-v0"),
+    ),
     **{
         f"rl_zoo/{file}": ShippedConfig(
             f"rl_zoo/{file}.yml", "rl-zoo", _TRAIN[recipes[0]][0],

@@ -12,9 +12,9 @@ task: SimpleCar-v0
 episodes: 1000              # episodes per policy; episode k is reset(seed=SEED + k); >= 1
 # the first episode's seed, at most 2**63 - EPISODES (PPO training evaluates on other seeds); >= 0
 seed: 0
-# a policy spec, repeatable: controller[:PRESET], ppo[:PATH], sac[:PATH], tqc[:PATH]; a kind alone
-# is its default preset or the task's shipped model; none given: every law preset and the shipped
-# models, `ppo` and where one ships `sac`
+# a policy spec, repeatable: controller[:PRESET], ppo[:PATH], sac[:PATH], tqc[:PATH], mpc[:PRESET];
+# a kind alone is its default preset or the task's shipped model; none given: every law preset and
+# the shipped models, `ppo` and where one ships `sac`
 policies: []
 # reference of the paired time comparison, a policy spec as --policy's (controller:tuned is added
 # when in the set)

@@ -183,11 +183,11 @@ def benchmark(
     for task, cfg in configs.items():
         if PPO not in cfg.policies:
             if shipped_dir(PPO, task) is None:  # its suite entry names none
-                note = f"note: {task} has no shipped PPO model; its row is the law's alone"
+                note = f"note: {task} has no shipped PPO model; it has no PPO row"
             else:
                 model = parse_policy_spec(PPO, task).model_file
                 note = (
-                    f"note: {task} has no shipped PPO model at {model}; its row is the law's alone"
+                    f"note: {task} has no shipped PPO model at {model}; it has no PPO row"
                 )
             notes.append(note)
             say(note)

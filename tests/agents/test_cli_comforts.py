@@ -150,10 +150,10 @@ def test_every_policy_help_lists_every_kind(name):
 
 
 def test_the_kinds_are_listed_from_the_parsers_own_list(monkeypatch):
-    monkeypatch.setattr(specs, "KINDS", (*specs.KINDS, "mpc"))
-    assert specs.spec_forms().endswith(", mpc[:PATH]")
-    assert "mpc[:PATH]" in specs.kinds_help()
-    with pytest.raises(ValueError, match=r"valid specs: controller\[:PRESET\], .*mpc\[:PATH\]"):
+    monkeypatch.setattr(specs, "KINDS", (*specs.KINDS, "cem"))
+    assert specs.spec_forms().endswith(", mpc[:PRESET], cem[:PATH]")
+    assert "cem[:PATH]" in specs.kinds_help()
+    with pytest.raises(ValueError, match=r"valid specs: controller\[:PRESET\], .*cem\[:PATH\]"):
         specs.parse_policy_spec("nope")
 
 

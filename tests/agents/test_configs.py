@@ -12,8 +12,10 @@ from agents import cli
 from agents.configs import KINDS, SHIPPED, resolve
 from agents.evaluation.compare.cli import config_from_args
 from agents.evaluation.compare.config import CompareConfig
+from agents.evaluation.specs import parse_policy_spec
 from agents.extras import require
 from agents.options import command, option
+from agents.policies.mpc import read_planner_presets
 from agents.sb3.config import TrainConfig
 from agents.sb3.train import prepare
 from agents.suite import SUITE, load_presets
@@ -175,6 +177,11 @@ def test_every_shipped_config_loads_in_the_command_it_belongs_to(name):
         assert cfg.env_config() == EnvConfig()
     elif entry.kind == "presets":  # the task's law reads these very presets
         assert load_presets(entry.path, task=entry.task) == load_presets(task=entry.task)
+    elif entry.kind == "planner":  # mpc reads these very presets, on each of its tasks
+        assert read_planner_presets(entry.path) == read_planner_presets()
+        for task in entry.tasks:
+            spec = parse_policy_spec(f"mpc:{entry.path}:default", task)
+            assert spec.load().settings == read_planner_presets()["default"]
     else:
         assert entry.kind == "rl-zoo"
         assert list(yaml.safe_load(entry.path.read_text())) == list(entry.tasks)

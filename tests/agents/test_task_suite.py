@@ -194,7 +194,7 @@ def test_benchmark_checks_every_folder_first_and_notes_a_missing_model(tmp_path,
     ship(monkeypatch, "SimpleCarTour-v0", tmp_path / "none")
     data = benchmark(BenchmarkConfig(episodes=5, out=str(tmp_path / "b2"), plots=False,
                                      tasks=("SimpleCarTour-v0",)), echo_=None)  # fmt: skip
-    assert list(data["tasks"]["SimpleCarTour-v0"]["policies"]) == ["controller:tuned"]
+    assert list(data["tasks"]["SimpleCarTour-v0"]["policies"]) == ["controller:tuned", "mpc:long"]
     assert "no shipped PPO model" in data["notes"][0]
     assert data["notes"][0] in (tmp_path / "b2" / "benchmark.md").read_text()
 
@@ -230,7 +230,9 @@ def test_a_task_without_a_suite_entry_runs_with_the_defaults(tmp_path, monkeypat
     from agents.evaluation.compare import CompareConfig, compare
 
     task = "SimpleCarTour-v0"
-    monkeypatch.delitem(suite.SUITE, task)
+    # A new dict, not delitem: undoing that would put the entry back last, and a later test
+    # that lists the suite (the rl-zoo files' order) would see another order.
+    monkeypatch.setattr(suite, "SUITE", {k: v for k, v in suite.SUITE.items() if k != task})
     entry = suite.suite_entry(task)
     assert entry == suite.SuiteEntry() and entry.presets_file == "agents/data/controller.yaml"
     assert shipped_dir("ppo", task) is None and load_presets(task=task) == load_presets()

@@ -88,7 +88,7 @@ def test_inference_threads_restores_the_torch_setting():
     with inference_threads(1):
         assert torch.get_num_threads() == 1
     assert torch.get_num_threads() == before
-    assert policies.KINDS == ("controller", "ppo", "sac", "tqc")
+    assert policies.KINDS == ("controller", "ppo", "sac", "tqc", "mpc")
 
 
 def test_a_presets_file_is_a_policy_spec_as_tune_exports_it(tmp_path):

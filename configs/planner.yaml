@@ -1,0 +1,25 @@
+# Presets of the sampling model-predictive planner (agents/policies/mpc.py), one per key;
+# the policy spec mpc:NAME drives with preset NAME (mpc alone: default). Every key is
+# optional (the defaults of PlannerSettings); unknown keys are refused.
+#   horizon [steps]     how far each candidate looks ahead
+#   samples             candidate action sequences per car per iteration
+#   iterations          sample-and-update rounds per step
+#   noise               std of the candidates around the plan (normalised action)
+#   temperature [s]     MPPI's λ: a candidate weighs exp(−(cost − best) / λ)
+#   collision_cost, out_of_bounds_cost [s]   added when a candidate touches or leaves
+#   heading_weight      weight of the time to turn to the target in the cost to go
+#   control_weight [s]  cost of ‖u‖² per second
+# A candidate's cost is its predicted time to finish [s]: the steps it drives, then a
+# straight-line time to go (full force, braking where the task needs a stop) over the rest
+# of the route. Cost per decision: samples · horizon · iterations car steps per car.
+
+default:
+  horizon: 30
+  samples: 128
+  iterations: 2
+
+long:  # SimpleCarTour-v0's (agents/suite.py): a tour's turns need the longer look ahead
+  horizon: 50
+  samples: 128
+  iterations: 1
+  heading_weight: 0.3
