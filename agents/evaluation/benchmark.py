@@ -186,9 +186,7 @@ def benchmark(
                 note = f"note: {task} has no shipped PPO model; it has no PPO row"
             else:
                 model = parse_policy_spec(PPO, task).model_file
-                note = (
-                    f"note: {task} has no shipped PPO model at {model}; it has no PPO row"
-                )
+                note = f"note: {task} has no shipped PPO model at {model}; it has no PPO row"
             notes.append(note)
             say(note)
     for task, cfg in configs.items():
