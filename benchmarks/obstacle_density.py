@@ -1,10 +1,13 @@
-"""Success and time against obstacle density on SimpleCarObstacles-v0: the law and PPO.
+"""Success and time against obstacle density on SimpleCarObstacles-v0: law, PPO, planner.
 
-    python benchmarks/obstacle_density.py [--episodes 500] [--figure docs/obstacle_density.png]
+    python benchmarks/obstacle_density.py [--episodes 500] [--seed 0] [--policy SPEC ...]
+        [--figure docs/obstacle_density.png]
 
-Both policies drive the same seeded episodes (seeds 0 …) at each ``num_obstacles``; everything
-else is the task's default, and PPO is the shipped model, trained at the default 8 obstacles.
-Prints a Markdown table; ``--figure`` also draws success and mean time to goal against density.
+The tuned law, the shipped PPO and the planner (``mpc``, privileged) drive the same seeded
+episodes (seeds SEED …) at each ``num_obstacles``; everything else is the task's default.
+``--policy`` adds any other policy spec (a model of ``simplecar train``, say, trained over
+densities). Prints a Markdown table; ``--figure`` also draws success and mean time to goal
+against density.
 """
 
 from __future__ import annotations
@@ -29,12 +32,20 @@ DENSITIES = (0, 4, 8, 12, 16, 24, 32)
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=500)
+    parser.add_argument("--seed", type=int, default=0, help="the first episode's seed")
+    parser.add_argument("--policy", action="append", default=[], help="another spec, repeatable")
+    parser.add_argument("--no-planner", action="store_true", help="leave the planner out")
     parser.add_argument("--figure", default=None, help="also write this PNG")
     args = parser.parse_args()
     policies = {"law (tuned)": make_controller("tuned", TASK)}
     spec = parse_policy_spec("ppo", TASK)
     if spec.exists():
         policies["PPO (shipped)"] = spec.load()
+    for text in args.policy:
+        extra = parse_policy_spec(text, TASK)
+        policies[extra.label] = extra.load()
+    if not args.no_planner:
+        policies["MPC (privileged)"] = parse_policy_spec("mpc", TASK).load()
     rows: dict[str, list[tuple[float, float, float]]] = {name: [] for name in policies}
     print("| obstacles | " + " | ".join(f"{n}: success, time [s]" for n in policies) + " |")
     print("| --: |" + " --: |" * len(policies))
@@ -43,7 +54,7 @@ def main() -> None:
         cells = []
         for name, policy in policies.items():
             with inference_threads(1):
-                r = evaluate(policy, args.episodes, seed=0, config=cfg, task=TASK)
+                r = evaluate(policy, args.episodes, seed=args.seed, config=cfg, task=TASK)
             crashed = float(r.collision.mean()) if r.collision is not None else 0.0
             rows[name].append((r.success_rate, r.mean_time_to_goal, crashed))
             cells.append(f"{100 * r.success_rate:.1f} %, {r.mean_time_to_goal:.2f}")
@@ -65,7 +76,10 @@ def main() -> None:
         left.axvline(8, color="0.7", lw=0.8, ls=":")
         right.axvline(8, color="0.7", lw=0.8, ls=":")
         left.legend(frameon=False)
-        fig.suptitle(f"SimpleCarObstacles-v0, {args.episodes} episodes per point (default: 8)")
+        fig.suptitle(
+            f"SimpleCarObstacles-v0, {args.episodes} episodes per point from seed {args.seed} "
+            "(default: 8)"
+        )
         save_figure(fig, Path(args.figure))
 
 

@@ -74,3 +74,24 @@ def test_the_readme_results_table_is_the_benchmark_table():
     readme = "\n".join(table((ROOT / "README.md").read_text()))
     page = "\n".join(table(PAGE.read_text()))
     assert page.startswith("| task | policy |") and page in readme
+
+
+def test_the_held_out_page_is_the_benchmarks_rendering_and_the_planner_meets_its_bar():
+    """docs/results/held_out: ``simplecar benchmark --seed 500000`` (seeds no tool uses),
+    stored; its page is the benchmark's rendering of its json. There the planner reaches at
+    least 99 % of the goals on every task, at least the law's share on Obstacles, and is no
+    slower than the tuned law (the issue's bar for a reference)."""
+    import json
+
+    from agents.evaluation.benchmark import markdown
+
+    folder = RESULTS / "held_out"
+    data = json.loads((folder / "benchmark.json").read_text())
+    assert (folder / "benchmark.md").read_text() == markdown(data)
+    assert data["config"]["seed"] == 500_000 and data["config"]["episodes"] == 1000
+    for task, summary in data["tasks"].items():
+        policies = summary["policies"]
+        planner = next(spec for spec in policies if spec.startswith("mpc"))
+        law = policies["controller:tuned"]["success"]["rate"]
+        assert policies[planner]["success"]["rate"] >= max(0.99, law), task
+        assert data["time_ratio"][task][planner] <= 1.0, task

@@ -165,3 +165,19 @@ def test_writers_never_follow_a_link_planted_in_the_output_folder(tmp_path, suff
     assert all(link.is_symlink() and link.resolve() == victim for link in planted)
     leftovers = set(tmp_path.iterdir()) - {victim, out, *planted}
     assert not leftovers
+
+
+def test_the_planner_is_recorded_driving_the_evaluators_episode():
+    """record attaches the privileged planner to its env after each reset, as the evaluator
+    does to its vector env: the same episodes, step for step."""
+    from agents.suite import make_planner
+
+    planner = make_planner("default")
+    recorder = Recorder([("MPC", planner), ("law", law())], SMALL)
+    for seed in (5, 6):
+        for _ in recorder.episode(seed):
+            pass
+    recorder.close()
+    ref = evaluate(make_planner("default"), episodes=2, seed=5, config=SMALL)
+    assert [o[0].steps for o in recorder.outcomes] == ref.steps.tolist()
+    assert all(o[0].success for o in recorder.outcomes)
