@@ -57,7 +57,7 @@ def policy_colors(specs: Sequence[Any]) -> list[str]:
     PPO is red."""
     colors, n_ppo, n_other = [], 0, 0
     for spec in specs:
-        if not spec.learned and spec.target in PRESET_COLORS:  # a law preset
+        if spec.kind == "controller" and spec.target in PRESET_COLORS:  # a law preset
             colors.append(PRESET_COLORS[spec.target])
         elif spec.learned:
             colors.append(PPO_COLORS[n_ppo % len(PPO_COLORS)])

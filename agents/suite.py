@@ -96,6 +96,7 @@ SUITE: dict[str, SuiteEntry] = {
         models={"ppo": SHIPPED_MODEL_DIR},
         lower_bound=bounds.straight_line,
         train_configs=("configs/ppo.yaml",),
+        planner_preset="quick",  # as fast as default here, at a quarter of its cost
     ),
     "SimpleCarArrive-v0": SuiteEntry(
         presets=f"{PRESETS_DIR}/controller_arrive.yaml",
@@ -103,6 +104,7 @@ SUITE: dict[str, SuiteEntry] = {
         named={("ppo", "robust"): (SHIPPED_MODEL_DIR / "robust", "PPO (robust)")},
         lower_bound=bounds.straight_line_to_a_stop,
         train_configs=("configs/ppo_arrive.yaml", "configs/ppo_robust.yaml"),
+        planner_preset="quick",
     ),
     "SimpleCarTour-v0": SuiteEntry(
         presets=f"{PRESETS_DIR}/controller_tour.yaml",
@@ -199,8 +201,11 @@ def make_planner(
     task: its Box task's, driving from that observation)."""
     presets = read_planner_presets(path)
     if name not in presets:
-        raise ValueError(f"unknown planner preset {name!r}; available: {sorted(presets)}")
-    planner = Planner(presets[name], law_entry(task).planner_scene, name)
+        raise ValueError(
+            f"unknown planner preset {name!r} in {path or 'the shipped planner.yaml'}; "
+            f"available: {sorted(presets)}"
+        )
+    planner = Planner(presets[name], law_entry(task).planner_scene, name, task_of(task).env_id)
     if task_of(task).dict_observation:
         return OnGoalTask(planner)  # type: ignore[return-value]  # it drives like the planner
     return planner

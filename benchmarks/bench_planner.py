@@ -1,6 +1,6 @@
 """Benchmark (not a test): what the planner (``mpc``) costs per decision, beside the law.
 
-    python benchmarks/bench_planner.py [--episodes 200] [--seed 500000] [--task ID ...]
+    python benchmarks/bench_planner.py [--episodes 200] [--seed 0] [--task ID ...]
 
 For each Box task it drives the same seeded episodes with the task's tuned law and with the
 planner (``mpc``, the task's own preset), through :func:`agents.evaluate.evaluate` as
@@ -34,7 +34,7 @@ from simplecar_env.tasks import TASK_IDS  # noqa: E402
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=200)
-    parser.add_argument("--seed", type=int, default=500_000, help="first seed (no tool's)")
+    parser.add_argument("--seed", type=int, default=0, help="the first episode's seed")
     parser.add_argument("--task", action="append", default=None, help="repeatable")
     args = parser.parse_args()
     print(f"{platform.node()}: {os.cpu_count()} cores, numba threads {numba.get_num_threads()}")

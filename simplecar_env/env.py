@@ -197,11 +197,12 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
         """The current target (gx, gy) [cm], a copy."""
         return self._goal[0].copy()
 
-    def planner_view(self) -> tuple[np.ndarray, np.ndarray, EnvConfig]:
-        """Everything the env knows of its car, for a privileged planner: the car row (1,
-        row_dim) (state, target, the task's columns), the kernels' parameter row (1, P) (the
-        car's constants, a randomized car's own) and the config; copies."""
-        return self._cars.copy(), self._params.copy(), self.config
+    def planner_view(self) -> tuple[np.ndarray, np.ndarray, EnvConfig, np.ndarray]:
+        """What a privileged planner (``agents.policies.mpc.Planner``) reads of its car:
+        the car row (1, row_dim) (state, target, the task's columns), the kernels'
+        parameter rows (the car's constants, a randomized car's own), the config, and each
+        car's steps into its episode (0 on its first). Copies."""
+        return self._cars.copy(), self._params.copy(), self.config, np.array([self._elapsed_steps])
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()

@@ -479,11 +479,12 @@ class TaskVectorEnv(VectorEnv):
         """The current targets (N, 2) [cm], a copy: each car's goal, a tour's waypoint."""
         return self._goal.copy()
 
-    def planner_view(self) -> tuple[np.ndarray, np.ndarray, EnvConfig]:
-        """Everything the env knows of its cars, for a privileged planner: the car rows (N,
-        row_dim) (state, target, the task's columns), the kernels' parameter rows (N, P) (the
-        car's constants, a randomized car's own) and the config; copies."""
-        return self._cars.copy(), self._params.copy(), self.config
+    def planner_view(self) -> tuple[np.ndarray, np.ndarray, EnvConfig, np.ndarray]:
+        """What a privileged planner (``agents.policies.mpc.Planner``) reads of its cars:
+        the car rows (N, row_dim) (state, target, the task's columns), the kernels'
+        parameter rows (the car's constants, a randomized car's own), the config, and each
+        car's steps into its episode (0 on its first). Copies."""
+        return self._cars.copy(), self._params.copy(), self.config, self._steps.copy()
 
 
 # The native vector env class of each registered task, by env id (register_task fills it).

@@ -1,6 +1,7 @@
 # Presets of the sampling model-predictive planner (agents/policies/mpc.py), one per key;
-# the policy spec mpc:NAME drives with preset NAME (mpc alone: default). Every key is
-# optional (the defaults of PlannerSettings); unknown keys are refused.
+# the policy spec mpc:NAME drives with preset NAME; mpc alone is the task's own preset
+# (agents/suite.py: quick on SimpleCar-v0 and Arrive, long on Tour, default on Obstacles).
+# Every key is optional (the defaults of PlannerSettings); unknown keys are refused.
 #   horizon [steps]     how far each candidate looks ahead
 #   samples             candidate action sequences per car per iteration
 #   iterations          sample-and-update rounds per step
@@ -13,10 +14,15 @@
 # straight-line time to go (full force, braking where the task needs a stop) over the rest
 # of the route. Cost per decision: samples · horizon · iterations car steps per car.
 
-default:
+default:  # SimpleCarObstacles-v0's: going round an obstacle needs the second iteration
   horizon: 30
   samples: 128
   iterations: 2
+
+quick:  # SimpleCar-v0's and SimpleCarArrive-v0's: a quarter of default's cost, as fast (0.6 %)
+  horizon: 30
+  samples: 64
+  iterations: 1
 
 long:  # SimpleCarTour-v0's (agents/suite.py): a tour's turns need the longer look ahead
   horizon: 50

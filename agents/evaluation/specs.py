@@ -25,7 +25,8 @@ On a goal-conditioned task (SimpleCarGoal-v0, SimpleCarArriveGoal-v0) a preset a
 are those of its Box task (:data:`~simplecar_env.tasks.GOAL_BASE`), driving from
 ``obs["observation"]``, which is that task's observation (:class:`~agents.evaluate.OnGoalTask`).
 
-:func:`parse_policy_spec` checks a spec's syntax and preset name without touching the disk;
+:func:`parse_policy_spec` checks a spec's syntax and preset name, reading no model (only a
+presets file: a preset is looked up by name);
 :meth:`PolicySpec.check` reads a model's manifest (a missing file, a file of no model, a model of
 another kind or task are refused there, without torch); :meth:`PolicySpec.load` builds the
 policy.
@@ -87,7 +88,7 @@ TARGETS = {CONTROLLER: "PRESET", MPC: "PRESET"}
 
 def spec_forms(kinds: Sequence[str] | None = None) -> str:
     """The spec forms of ``kinds`` (default every kind), for help texts and errors:
-    ``controller[:PRESET], ppo[:PATH], sac[:PATH], tqc[:PATH]``."""
+    ``controller[:PRESET], ppo[:PATH], sac[:PATH], tqc[:PATH], mpc[:PRESET]``."""
     return ", ".join(f"{kind}[:{TARGETS.get(kind, 'PATH')}]" for kind in kinds or KINDS)
 
 
@@ -137,7 +138,7 @@ class PolicySpec:
 
     @property
     def path(self) -> Path | None:
-        """The model path (a file or folder), None for a controller."""
+        """The model path (a file or folder), None for a controller or the planner."""
         return Path(self.target) if self.learned else None
 
     @property
@@ -293,8 +294,8 @@ def shared_config(config: EnvConfig, task: Any) -> EnvConfig:
 
 def parse_policy_spec(text: str, task: str = ENV_ID) -> PolicySpec:
     """Parse a spec of one of :data:`KINDS` (:func:`spec_forms`: ``controller[:NAME]``,
-    ``ppo[:PATH]``, ``sac[:PATH]``, ``tqc[:PATH]``) for ``task``; bad specs raise
-    ``ValueError``.
+    ``ppo[:PATH]``, ``sac[:PATH]``, ``tqc[:PATH]``, ``mpc[:NAME]``) for ``task``; bad specs
+    raise ``ValueError``.
 
     The error names the valid kinds, or the valid presets for an unknown preset name. A preset
     is the task's (its own tuned gains), ``ppo`` or ``sac`` alone the task's shipped model.

@@ -15,15 +15,17 @@ waypoints and the obstacle layout from the env (:meth:`Planner.attach`). It does
 action delays or observation noise (it does not read observations at all). So it answers "how
 fast can this car do this task?", not "what can be learned from the sensors?".
 
-Everything is deterministic: the candidates' noise is a counter-based stream
-(:func:`~simplecar_env.splitmix.splitmix_uniform`) keyed by the episode's start and the step,
-so an episode plans the same whichever batch it runs in, on any number of threads.
+Everything is deterministic: the candidates' noise is one SplitMix64 stream per episode
+(:func:`~simplecar_env.splitmix.splitmix_uniform`), seeded from the episode's start row and
+drawn in the same order every time, so an episode plans the same whichever batch it runs in,
+on any number of threads.
 """
 
 from __future__ import annotations
 
 import math
 import os
+import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from importlib import resources
@@ -424,22 +426,28 @@ def _legs(targets: np.ndarray) -> np.ndarray:
 class Planner(Policy):
     """Sampling MPC (MPPI) over the env's own physics; privileged: see the module docstring.
 
-    ``Planner(settings, scene)`` plans with one :class:`PlannerSettings`; ``scene`` reads the
-    task's targets and obstacles from its car rows (:data:`SceneFn`, default a one-goal
-    task's). Before it drives, :meth:`attach` it to the env (the evaluator, ``record`` and
-    ``play`` do); :meth:`predict` then plans for the env's cars as they are, and ignores the
-    observation except for its batch size.
+    ``Planner(settings, scene, name, task)`` plans with one :class:`PlannerSettings`;
+    ``scene`` reads the task's targets and obstacles from its car rows (:data:`SceneFn`,
+    default a one-goal task's), so it is a planner for one task (``task``, an env id: an env
+    of another is refused at :meth:`attach`). Before it drives, :meth:`attach` it to the env
+    (the evaluator, ``record`` and ``play`` do, after each reset); :meth:`predict` then plans
+    for the env's cars as they are: it takes the observation only to check that it is of
+    the attached env's cars (its batch size).
+
+    A car's plan starts afresh at the first step of each of its episodes, which it reads from
+    the env's step counter (so ``episode_start`` may be left out; given, it also starts
+    those cars afresh). It does not model an action delay (``action_delay``): an env with
+    one gets a warning at :meth:`attach`.
     """
 
-    privileged = True
-
     def __init__(self, settings: PlannerSettings, scene: SceneFn = reach_scene,
-                 name: str = DEFAULT_PLANNER_PRESET) -> None:  # fmt: skip
+                 name: str = DEFAULT_PLANNER_PRESET, task: str | None = None) -> None:  # fmt: skip
         if not isinstance(settings, PlannerSettings):
             raise ValueError(f"settings must be PlannerSettings, got {settings!r}")
         self.settings = settings
         self.scene = scene
         self.name = name
+        self.task = task
         self._env: Any = None
         self._driving: np.ndarray | None = None
         self._plans = np.zeros((0, settings.horizon, 2))
@@ -451,13 +459,25 @@ class Planner(Policy):
         )  # fmt: skip
 
     def attach(self, env: Any) -> None:
-        """Drive ``env``'s cars (a task's env or vector env, unwrapped or not): read their
-        rows and parameters at every :meth:`predict`."""
+        """Drive ``env``'s cars (a task's env or vector env, wrapped or not): read their rows,
+        parameters and step counts at every :meth:`predict`. Its plans start afresh."""
         env = getattr(env, "unwrapped", env)
         if not hasattr(env, "planner_view"):
             raise ValueError(
                 f"the planner needs a simplecar env to plan in (it reads the cars' true "
                 f"state), got {type(env).__name__}"
+            )
+        own = env.task.env_id
+        if self.task is not None and own != self.task:
+            raise ValueError(
+                f"this planner plans {self.task} (its scene: targets and obstacles), not "
+                f"{own}; make one for {own}: agents.suite.make_planner(NAME, {own!r})"
+            )
+        if getattr(env.config, "action_delay", 0):
+            warnings.warn(
+                f"the planner does not model action_delay ({env.config.action_delay} steps): "
+                "it plans as if each action acted at once",
+                stacklevel=2,
             )
         self._env = env
         self._plans = np.zeros((0, self.settings.horizon, 2))
@@ -475,14 +495,28 @@ class Planner(Policy):
                 "Planner.predict before attach(env): the planner is privileged and plans "
                 "in the env itself; call planner.attach(env) after env.reset()"
             )
-        rows, params, config = self._env.planner_view()
+        rows, params, config, steps = self._env.planner_view()
         n = len(rows)
+        single = np.ndim(_flat(observation)) == 1
+        batch = 1 if single else len(_flat(observation))
+        if batch != n:
+            raise ValueError(
+                f"Planner.predict got observations of {batch} car(s), but the env it is "
+                f"attached to has {n}: attach it to the env it drives (planner.attach(env))"
+            )
         if self._plans.shape[0] != n:
             self._plans = np.zeros((n, self.settings.horizon, 2))
             self._keys = np.zeros(n, dtype=np.uint64)
-            episode_start = np.ones(n, dtype=bool)
-        fresh = np.ones(n, dtype=bool) if episode_start is None else np.asarray(episode_start)
-        fresh = np.broadcast_to(fresh, (n,)).astype(bool)
+        # A car's first step: its row is its episode's start (with next-step autoreset, the
+        # step after a done, not the done's: the env's counter tells which).
+        fresh = steps == 0
+        if episode_start is not None:
+            given = np.asarray(episode_start, dtype=bool).reshape(-1)
+            if given.shape != (n,):
+                raise ValueError(
+                    f"episode_start must hold a flag per car ({n}), got shape {given.shape}"
+                )
+            fresh = fresh | given
         if fresh.any():
             self._plans[fresh] = 0.0
             self._keys[fresh] = _episode_keys(rows[fresh])
@@ -499,19 +533,21 @@ class Planner(Policy):
             self._keys, self._numbers, s.samples, s.iterations, self._active(n), first,
         )  # fmt: skip
         action = first.astype(np.float32)
-        single = np.ndim(observation) == 1 if not isinstance(observation, dict) else False
-        return (action[0] if single and n == 1 else action), None
+        return (action[0] if single else action), None
 
     def drive_only(self, active: np.ndarray) -> None:
         """Plan from now on only for the cars where ``active`` is True (the others get a zero
-        action): the evaluator's cars that have finished their one episode cost nothing."""
-        self._driving = np.array(active, dtype=bool)
+        action): the evaluator's cars that have finished their one episode cost nothing.
+        :meth:`attach` plans for every car again."""
+        active = np.asarray(active, dtype=bool)
+        n = len(self._plans) or None  # the cars planned for so far (none yet: any count)
+        if active.ndim != 1 or (n is not None and len(active) != n):
+            raise ValueError(f"drive_only needs a flag per car ({n}), got shape {active.shape}")
+        self._driving = active.copy()
 
     def _active(self, n: int) -> np.ndarray:
         driving = self._driving
-        if driving is None or driving.shape != (n,):
-            return np.ones(n, dtype=bool)
-        return driving
+        return np.ones(n, dtype=bool) if driving is None else driving
 
     def act(self, observation: Any, deterministic: bool = True) -> np.ndarray:
         return self.predict(observation, deterministic=deterministic)[0]
@@ -522,6 +558,11 @@ class Planner(Policy):
             f"Planner({self.name}: horizon={s.horizon}, samples={s.samples}, "
             f"iterations={s.iterations})"
         )
+
+
+def _flat(observation: Any) -> Any:
+    """The array part of an observation: a goal task's dict's ``observation``."""
+    return observation["observation"] if isinstance(observation, dict) else observation
 
 
 def _episode_keys(rows: np.ndarray) -> np.ndarray:

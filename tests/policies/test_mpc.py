@@ -28,8 +28,10 @@ BOX_TASKS = ("SimpleCar-v0", "SimpleCarArrive-v0", "SimpleCarTour-v0", "SimpleCa
 
 def test_the_shipped_presets_are_valid_and_mpc_alone_is_each_tasks_own():
     presets = read_planner_presets()
-    assert {"default", "long"} <= set(presets)
-    assert parse_policy_spec("mpc", "SimpleCar-v0").spec == "mpc:default"
+    assert {"default", "quick", "long"} <= set(presets)
+    assert parse_policy_spec("mpc", "SimpleCar-v0").spec == "mpc:quick"
+    assert parse_policy_spec("mpc", "SimpleCarGoal-v0").spec == "mpc:quick"  # its Box task's
+    assert parse_policy_spec("mpc", "SimpleCarObstacles-v0").spec == "mpc:default"
     assert parse_policy_spec("mpc", "SimpleCarTour-v0").spec == "mpc:long"
     assert parse_policy_spec("mpc", "SimpleCarTour-v0").label == "MPC"
     assert parse_policy_spec("mpc:default", "SimpleCarTour-v0").label == "MPC (default)"
@@ -64,7 +66,7 @@ def test_a_presets_file_is_checked_preset_by_preset(tmp_path):
     bad.write_text("quick:\n  horizon: 10\n  samplez: 8\n")
     with pytest.raises(ValueError, match=r"planner preset 'quick'.*samplez"):
         parse_policy_spec(f"mpc:{bad}", "SimpleCar-v0")
-    with pytest.raises(ValueError, match=r"unknown planner preset 'nope'.*default, long"):
+    with pytest.raises(ValueError, match=r"unknown planner preset 'nope'.*default, quick, long"):
         parse_policy_spec("mpc:nope", "SimpleCar-v0")
     with pytest.raises(FileNotFoundError):
         parse_policy_spec(f"mpc:{tmp_path / 'missing.yaml'}", "SimpleCar-v0")
@@ -109,8 +111,8 @@ def test_the_planner_reaches_every_goal_no_slower_than_the_tuned_law(task):
     episodes = 40 if task != "SimpleCarTour-v0" else 16
     planner = parse_policy_spec("mpc", task).load()
     law = make_controller("tuned", task)
-    mine = evaluate(planner, episodes, seed=500_000, task=task)
-    theirs = evaluate(law, episodes, seed=500_000, task=task)
+    mine = evaluate(planner, episodes, seed=0, task=task)
+    theirs = evaluate(law, episodes, seed=0, task=task)
     assert mine.success_rate >= theirs.success_rate
     assert mine.success_rate == 1.0
     both = mine.success & theirs.success
@@ -136,13 +138,16 @@ def test_an_episode_plans_the_same_in_any_batch_and_on_any_number_of_threads():
 
 
 def test_it_reads_the_cars_it_drives_a_randomized_car_its_own():
-    """The planner plans with each car's true constants: a heavy car gets another plan."""
+    """The planner plans with each episode's true car: a randomized heavy car drives as the
+    same car given as the nominal one, and slower than the light one."""
     task = "SimpleCar-v0"
     planner = make_planner("default", task)
     light = evaluate(planner, 8, seed=0, task=task)
     heavy = evaluate(planner, 8, seed=0, task=task, config={"car": {"mass": 4.0}})
+    drawn = evaluate(planner, 8, seed=0, task=task, config={"randomize": {"mass": [4.0, 4.0]}})
     assert heavy.success.all()
     assert np.mean(heavy.time) > np.mean(light.time)  # a quarter of the acceleration
+    np.testing.assert_array_equal(drawn.steps, heavy.steps)
 
 
 def test_on_a_goal_task_it_drives_the_box_tasks_episodes():
@@ -178,3 +183,91 @@ def test_its_cost_per_decision_is_what_its_settings_say():
     assert PlannerSettings(horizon=30, samples=128, iterations=2).rollouts == 7680
     planner = Planner(PlannerSettings(horizon=5, samples=4, iterations=1))
     assert "horizon=5" in repr(planner)
+
+
+def _drive(env, planner, obs):
+    """Drive one episode of ``env`` (reset, ``planner`` attached) with ``act``: its steps."""
+    steps = 0
+    while True:
+        steps += 1
+        obs, _, terminated, truncated, _ = env.step(planner.act(obs))
+        if terminated or truncated:
+            return steps
+
+
+def test_episodes_start_afresh_from_the_envs_step_counter():
+    """predict without episode_start plans as the evaluator does; in a vector env with
+    next-step autoreset a car's second episode plans as a fresh single env's."""
+    task = "SimpleCarArrive-v0"
+    ref = evaluate(make_planner("quick", task), 2, seed=3, task=task)
+    env = gym.make(task)
+    planner = make_planner("quick", task)
+    for k, seed in enumerate((3, 4)):
+        obs, _ = env.reset(seed=seed)
+        planner.attach(env)
+        assert _drive(env, planner, obs) == ref.steps[k]
+    env.close()
+    vec = gym.make_vec(task, 2, vectorization_mode="vector_entry_point")
+    obs, _ = vec.reset(seed=[3, 9])
+    planner.attach(vec)
+    ends: list[list[int]] = [[], []]
+    count = np.zeros(2, dtype=int)
+    done = np.zeros(2, dtype=bool)
+    while min(len(e) for e in ends) < 2:
+        action, _ = planner.predict(obs, episode_start=done)  # SB3's habit: the last dones
+        obs, _, terminated, truncated, _ = vec.step(action)
+        count += ~done  # a next-step reset is not a step of an episode
+        done = terminated | truncated
+        for i in np.flatnonzero(done):
+            ends[i].append(int(count[i]))
+            count[i] = 0
+    vec.close()
+    for car, seed in enumerate((3, 9)):  # each car's two episodes, replayed in one env
+        single = gym.make(task)
+        obs, _ = single.reset(seed=seed)
+        for episode in range(2):
+            if episode:
+                obs, _ = single.reset()  # the car's own generator, as its autoreset
+            planner.attach(single)
+            assert _drive(single, planner, obs) == ends[car][episode], (car, episode)
+        single.close()
+
+
+def test_attach_refuses_an_env_of_another_task_and_predict_another_batch():
+    planner = make_planner("default", "SimpleCar-v0")
+    env = gym.make("SimpleCarObstacles-v0")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="plans SimpleCar-v0.*not SimpleCarObstacles-v0"):
+        planner.attach(env)
+    env.close()
+    env = gym.make("SimpleCar-v0")
+    obs, _ = env.reset(seed=0)
+    planner.attach(env)
+    with pytest.raises(ValueError, match="observations of 4 car.*has 1"):
+        planner.predict(np.stack([obs] * 4))
+    with pytest.raises(ValueError, match="a flag per car"):
+        planner.predict(obs[None], episode_start=[True, False])
+    assert planner.predict(obs)[0].shape == (2,)
+    assert planner.predict(obs[None])[0].shape == (1, 2)
+    env.close()
+
+
+def test_a_bare_planner_takes_a_goal_tasks_dict_observation():
+    from agents.policies.mpc import reach_scene
+
+    planner = Planner(read_planner_presets()["quick"], reach_scene, "quick", "SimpleCarGoal-v0")
+    env = gym.make("SimpleCarGoal-v0")
+    obs, _ = env.reset(seed=0)
+    planner.attach(env)
+    action, _ = planner.predict(obs)
+    assert action.shape == (2,)
+    env.step(action)
+    env.close()
+
+
+def test_an_env_with_an_action_delay_gets_a_warning():
+    env = gym.make("SimpleCar-v0", config={"action_delay": 2})
+    env.reset(seed=0)
+    with pytest.warns(UserWarning, match="does not model action_delay"):
+        make_planner("quick").attach(env)
+    env.close()

@@ -44,10 +44,11 @@ def _describe_bearing(deg: float) -> str:
 
 def _line_widths(runs: Sequence[PolicyRun]) -> list[float]:
     """The laws' paths often coincide: earlier ones are drawn wider so each stays visible
-    under the next; PPO paths go on top at a middle width."""
-    n_laws = sum(not pr.spec.learned for pr in runs)
+    under the next; PPO's and the planner's paths go on top at a middle width."""
+    laws = [pr.spec.kind == "controller" for pr in runs]
+    n_laws = sum(laws)
     law_widths = iter(np.linspace(2.8, 1.4, n_laws) if n_laws > 1 else [2.0])
-    return [2.0 if pr.spec.learned else float(next(law_widths)) for pr in runs]
+    return [float(next(law_widths)) if law else 2.0 for law in laws]
 
 
 def plot_trajectories(
@@ -145,7 +146,7 @@ def _draw_panel(
     _draw_layout(ax, first, k, env_config)
     for i, (pr, xy, color, lw) in enumerate(zip(runs, paths, colors, widths, strict=True)):
         r = pr.result
-        z = 3.5 if pr.spec.learned else 3.0
+        z = 3.0 if pr.spec.kind == "controller" else 3.5
         ax.plot(xy[:, 0], xy[:, 1], color=color, lw=lw, alpha=0.95, zorder=z,
                 solid_capstyle="round")  # fmt: skip
         if r.success[k]:
