@@ -128,7 +128,8 @@ def test_benchmark_writes_every_tasks_compare_summary_and_the_table(tmp_path):
         data = benchmark(BenchmarkConfig(episodes=30, out=str(out), plots=False), echo_=None)
     assert list(data["tasks"]) == list(TASK_IDS)
     saved = json.loads((out / "benchmark.json").read_text())
-    keys = ["tasks", "lower_bounds", "time_ratio", "config", "seconds", "notes", "versions"]
+    keys = ["tasks", "lower_bounds", "time_ratio", "time_vs_planner", "config", "seconds",
+            "notes", "versions"]  # fmt: skip
     assert list(saved) == keys and saved["notes"] == []
     for task in TASK_IDS:
         summary = json.loads((out / task / "summary.json").read_text())
@@ -136,11 +137,18 @@ def test_benchmark_writes_every_tasks_compare_summary_and_the_table(tmp_path):
         specs = list(summary["policies"])
         assert specs[0] == "controller:tuned"
         assert saved["time_ratio"][task]["controller:tuned"] == 1.0
+        assert specs[-1].startswith("mpc:")  # the planner, the reference of the last column
+        assert saved["time_vs_planner"][task][specs[-1]] == 1.0
         if suite_entry(task).lower_bound is not None:  # a task's entry may name none
             assert saved["lower_bounds"][task]["time_to_goal_s"]["mean"] > 0
     table = (out / "benchmark.md").read_text()
+    assert "| time vs law | time vs MPC |" in table
     for task in TASK_IDS:
         assert f"| {task} | tuned |" in table
+    bare = benchmark(BenchmarkConfig(episodes=5, out=str(tmp_path / "bare"), plots=False,
+                                     planner=False), echo_=None)  # fmt: skip
+    assert bare["time_vs_planner"] == {}
+    assert "MPC" not in (tmp_path / "bare" / "benchmark.md").read_text()
     with pytest.raises(ValueError, match="task must be one of"):
         BenchmarkConfig(tasks=("CartPole-v1",))
 
