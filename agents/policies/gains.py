@@ -13,6 +13,7 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import resources
+from typing import TypeVar
 
 from simplecar_env.configfile import ConfigFile, parse_yaml, read_yaml
 from simplecar_env.settings import setting
@@ -29,8 +30,11 @@ __all__ = [
     "UNDERDAMPED",
     "Gains",
     "pick_preset",
+    "read_preset_file",
     "read_presets",
 ]
+
+T = TypeVar("T", bound=ConfigFile)
 
 PRESETS_DIR = "agents/data"  # the shipped presets files, inside the package
 PRESETS_FILE = f"{PRESETS_DIR}/controller.yaml"  # SimpleCar-v0's, the reach law's default
@@ -87,21 +91,36 @@ def read_presets(path: str | os.PathLike[str] | None = None, shipped: str = PRES
                  ) -> dict[str, Gains]:  # fmt: skip
     """Every preset of the controller YAML file ``path`` (default: the shipped file
     ``shipped``, a path under ``agents/``), by name."""
+    return read_preset_file(path, shipped, Gains, "controller config file", "gains", "preset")
+
+
+def read_preset_file(
+    path: str | os.PathLike[str] | None,
+    shipped: str,
+    cls: type[T],
+    file_kind: str,
+    what: str,
+    label: str,
+) -> dict[str, T]:
+    """Every preset of a presets YAML file (a mapping of preset name -> ``cls``'s fields),
+    ``path`` or else the shipped file ``shipped`` (a path under ``agents/``, read through the
+    package's resources), by name: the law's gains and the planner's settings alike. A
+    preset's bad value is refused naming the file and the preset (``label`` NAME)."""
     if path is None:
         source = shipped
         text = resources.files("agents").joinpath(source.removeprefix("agents/")).read_text()
         data = parse_yaml(text, source)
     else:
         source = str(path)
-        data = read_yaml(path, "controller config file")
+        data = read_yaml(path, file_kind)
     if not isinstance(data, Mapping) or not data:
-        raise ValueError(f"{source}: expected a mapping of preset name -> gains, got {echo(data)}")
+        raise ValueError(f"{source}: expected a mapping of preset name -> {what}, got {echo(data)}")
     presets = {}
-    for name, gains in data.items():
+    for name, values in data.items():
         try:
-            presets[str(name)] = Gains.from_dict(gains)
+            presets[str(name)] = cls.from_dict(values)
         except ValueError as exc:
-            raise ValueError(f"{source}: preset {echo(name)}: {exc}") from None
+            raise ValueError(f"{source}: {label} {echo(name)}: {exc}") from None
     return presets
 
 

@@ -26,16 +26,16 @@ from __future__ import annotations
 import math
 import os
 import warnings
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass
-from importlib import resources
 from typing import Any
 
 import numba
 import numpy as np
 
 from agents.evaluate import Policy
-from simplecar_env.configfile import ConfigFile, parse_yaml, read_yaml
+from agents.policies.gains import read_preset_file
+from simplecar_env.configfile import ConfigFile
 from simplecar_env.dynamics import (
     OMEGA,
     P_DT,
@@ -54,7 +54,6 @@ from simplecar_env.dynamics import (
 from simplecar_env.settings import setting
 from simplecar_env.splitmix import splitmix_uniform
 from simplecar_env.task import GX, GY
-from simplecar_env.validate import echo
 
 __all__ = [
     "DEFAULT_PLANNER_PRESET",
@@ -120,24 +119,10 @@ class PlannerSettings(ConfigFile):
 def read_planner_presets(path: str | os.PathLike[str] | None = None) -> dict[str, PlannerSettings]:
     """Every preset of a planner YAML file (default: the shipped ``agents/data/planner.yaml``),
     by name; each preset's unknown keys and bad values are refused, naming the preset."""
-    if path is None:
-        source = PLANNER_PRESETS_FILE
-        text = resources.files("agents").joinpath(source.removeprefix("agents/")).read_text()
-        data = parse_yaml(text, source)
-    else:
-        source = str(path)
-        data = read_yaml(path, "planner presets file")
-    if not isinstance(data, Mapping) or not data:
-        raise ValueError(
-            f"{source}: expected a mapping of preset name -> planner settings, got {echo(data)}"
-        )
-    presets = {}
-    for name, values in data.items():
-        try:
-            presets[str(name)] = PlannerSettings.from_dict(values)
-        except ValueError as exc:
-            raise ValueError(f"{source}: planner preset {echo(name)}: {exc}") from None
-    return presets
+    return read_preset_file(
+        path, PLANNER_PRESETS_FILE, PlannerSettings, "planner presets file", "planner settings",
+        "planner preset",
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
