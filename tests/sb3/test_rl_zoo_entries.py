@@ -148,7 +148,14 @@ def test_rl_zoo_trains_every_entry_from_its_yaml_file(tmp_path, file, task):
     from agents.sb3.algorithms import algorithm_class
     from agents.sb3.networks import policy_class
 
-    policy = algorithm_class(algo).load(model, device="cpu").policy
+    load_env = None
+    if "replay_buffer_class" in entry.hyperparams:  # SB3 loads a HER model only with its env
+        import gymnasium as gym
+
+        import simplecar_env  # noqa: F401
+
+        load_env = gym.make(task)
+    policy = algorithm_class(algo).load(model, env=load_env, device="cpu").policy
     assert type(policy) is policy_class(entry.hyperparams["policy"])
     if entry.config.policy.mirror:  # the task's mirror, saved with the model
         perm, signs = entry.config.task_spec.mirror(entry.config.env_config())
