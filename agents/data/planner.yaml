@@ -29,3 +29,9 @@ long:  # SimpleCarTour-v0's (agents/suite.py): a tour's turns need the longer lo
   samples: 128
   iterations: 1
   heading_weight: 0.3
+
+thorough:  # the strongest search here, 17× long's cost: the tightest reference for a tour
+  horizon: 80
+  samples: 512
+  iterations: 2
+  heading_weight: 0.3

@@ -66,7 +66,7 @@ def test_a_presets_file_is_checked_preset_by_preset(tmp_path):
     bad.write_text("quick:\n  horizon: 10\n  samplez: 8\n")
     with pytest.raises(ValueError, match=r"planner preset 'quick'.*samplez"):
         parse_policy_spec(f"mpc:{bad}", "SimpleCar-v0")
-    with pytest.raises(ValueError, match=r"unknown planner preset 'nope'.*default, quick, long"):
+    with pytest.raises(ValueError, match=r"unknown planner preset 'nope'.*default, quick, long, thorough"):
         parse_policy_spec("mpc:nope", "SimpleCar-v0")
     with pytest.raises(FileNotFoundError):
         parse_policy_spec(f"mpc:{tmp_path / 'missing.yaml'}", "SimpleCar-v0")
