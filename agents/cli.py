@@ -53,7 +53,7 @@ SUBCOMMANDS: dict[str, tuple[str, str, tuple[str, ...]]] = {
     ),
     "benchmark": (
         "agents.evaluation.benchmark",
-        "every task's tuned law and shipped PPO, one table",
+        "every task's tuned law, shipped PPO and the planner, one table",
         (),
     ),
     "tune": (

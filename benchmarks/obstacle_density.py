@@ -1,7 +1,7 @@
 """Success and time against obstacle density on SimpleCarObstacles-v0: law, PPO, planner.
 
     python benchmarks/obstacle_density.py [--episodes 500] [--seed 0] [--policy SPEC ...]
-        [--figure docs/obstacle_density.png]
+        [--no-planner] [--figure docs/obstacle_density.png]
 
 The tuned law, the shipped PPO and the planner (``mpc``, privileged) drive the same seeded
 episodes (seeds SEED …) at each ``num_obstacles``; everything else is the task's default.
@@ -67,7 +67,7 @@ def main() -> None:
 
         from agents.plotting import save_figure
 
-        fig, (left, right) = plt.subplots(1, 2, figsize=(9, 3.4))
+        fig, (left, right) = plt.subplots(1, 2, figsize=(9, 3.8), layout="constrained")
         for name, values in rows.items():
             left.plot(DENSITIES, [100 * v[0] for v in values], marker="o", label=name)
             right.plot(DENSITIES, [v[1] for v in values], marker="o", label=name)

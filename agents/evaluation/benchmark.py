@@ -9,7 +9,9 @@ policy's time is given relative to the law's and to the planner's, each on the e
 reach. Then, the way rl-baselines3-zoo's ``benchmark.md`` collects its runs:
 
 - ``benchmark.json``: ``{"tasks": {"<env id>": <that task's summary.json>}, "lower_bounds":
-  {"<env id>": {...}}, "config": ..., "versions": ...}``;
+  {"<env id>": {...}}, "time_ratio": {"<env id>": {spec: time vs law}}, "time_vs_planner":
+  {"<env id>": {spec: time vs the planner}} (empty with ``--no-planner``), "config": ...,
+  "seconds": ..., "notes": ..., "versions": ...}``;
 - ``benchmark.md``: one table, a row per task and policy, with the time lower bound beside
   them where one is computable.
 
@@ -108,7 +110,8 @@ class BenchmarkConfig:
 
     def compare_config(self, task: str) -> CompareConfig:
         """The compare run of ``task``: its tuned law as the reference, then its shipped PPO
-        (left out, with a note in the results, where the task has none)."""
+        (left out, with a note in the results, where the task has none), then the planner
+        (``mpc``, the task's preset; left out with ``planner=False``)."""
         policies = [LAW]
         if shipped_dir(PPO, task) is not None and parse_policy_spec(PPO, task).exists():
             policies.append(PPO)

@@ -16,8 +16,8 @@
 | ``ppo:robust``     | the shipped PPO of SimpleCarArrive-v0 trained on randomized cars |
 |                    | (``configs/ppo_robust.yaml``), ``agents/pretrained/robust/``     |
 | ``mpc:NAME``       | the sampling planner with preset NAME of ``agents/data/planner.yaml`` |
-|                    | (``mpc`` alone: the task's preset, ``default`` but on Tour ``long``; |
-|                    | ``mpc:FILE.yaml[:NAME]`` a file's);                               |
+|                    | (``mpc`` alone: the task's preset, its :mod:`agents.suite` entry's |
+|                    | ``planner_preset``; ``mpc:FILE.yaml[:NAME]`` a file's);          |
 |                    | privileged: it reads the car, goal, waypoints and obstacles from  |
 |                    | the env (:mod:`agents.policies.mpc`)                              |
 
@@ -249,8 +249,8 @@ class PolicySpec:
             if _shapes(got) != _shapes(want):
                 raise ValueError(
                     f"{self.model_file}: this model takes observations of shape {_shapes(got)}, "
-                    f"the env config compared on gives {_shapes(want)} (a num_rays of its "
-                    "own?); compare it on the env config it was trained on"
+                    f"the env config compared on gives {_shapes(want)} (a num_rays or lookahead "
+                    "of its own?); compare it on the env config it was trained on"
                 )
 
     def __str__(self) -> str:

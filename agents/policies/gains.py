@@ -12,10 +12,9 @@ import math
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass
-from importlib import resources
-from typing import TypeVar
 
-from simplecar_env.configfile import ConfigFile, parse_yaml, read_yaml
+from agents.policies.presets import read_preset_file
+from simplecar_env.configfile import ConfigFile
 from simplecar_env.settings import setting
 from simplecar_env.validate import echo, number
 
@@ -30,11 +29,8 @@ __all__ = [
     "UNDERDAMPED",
     "Gains",
     "pick_preset",
-    "read_preset_file",
     "read_presets",
 ]
-
-T = TypeVar("T", bound=ConfigFile)
 
 PRESETS_DIR = "agents/data"  # the shipped presets files, inside the package
 PRESETS_FILE = f"{PRESETS_DIR}/controller.yaml"  # SimpleCar-v0's, the reach law's default
@@ -92,36 +88,6 @@ def read_presets(path: str | os.PathLike[str] | None = None, shipped: str = PRES
     """Every preset of the controller YAML file ``path`` (default: the shipped file
     ``shipped``, a path under ``agents/``), by name."""
     return read_preset_file(path, shipped, Gains, "controller config file", "gains", "preset")
-
-
-def read_preset_file(
-    path: str | os.PathLike[str] | None,
-    shipped: str,
-    cls: type[T],
-    file_kind: str,
-    what: str,
-    label: str,
-) -> dict[str, T]:
-    """Every preset of a presets YAML file (a mapping of preset name -> ``cls``'s fields),
-    ``path`` or else the shipped file ``shipped`` (a path under ``agents/``, read through the
-    package's resources), by name: the law's gains and the planner's settings alike. A
-    preset's bad value is refused naming the file and the preset (``label`` NAME)."""
-    if path is None:
-        source = shipped
-        text = resources.files("agents").joinpath(source.removeprefix("agents/")).read_text()
-        data = parse_yaml(text, source)
-    else:
-        source = str(path)
-        data = read_yaml(path, file_kind)
-    if not isinstance(data, Mapping) or not data:
-        raise ValueError(f"{source}: expected a mapping of preset name -> {what}, got {echo(data)}")
-    presets = {}
-    for name, values in data.items():
-        try:
-            presets[str(name)] = cls.from_dict(values)
-        except ValueError as exc:
-            raise ValueError(f"{source}: {label} {echo(name)}: {exc}") from None
-    return presets
 
 
 def pick_preset(name: str, presets: Mapping[str, Gains]) -> Gains:

@@ -11,12 +11,8 @@ import pytest
 
 from agents.evaluate import evaluate
 from agents.evaluation.specs import parse_policy_spec, spec_forms
-from agents.policies.mpc import (
-    Planner,
-    PlannerSettings,
-    read_planner_presets,
-    time_to_go,
-)
+from agents.policies.mpc import Planner, PlannerSettings, read_planner_presets
+from agents.policies.mpc_search import time_to_go
 from agents.suite import make_controller, make_planner
 from simplecar_env.obstacles import ObstaclesConfig
 
@@ -66,7 +62,9 @@ def test_a_presets_file_is_checked_preset_by_preset(tmp_path):
     bad.write_text("quick:\n  horizon: 10\n  samplez: 8\n")
     with pytest.raises(ValueError, match=r"planner preset 'quick'.*samplez"):
         parse_policy_spec(f"mpc:{bad}", "SimpleCar-v0")
-    with pytest.raises(ValueError, match=r"unknown planner preset 'nope'.*default, quick, long, thorough"):
+    with pytest.raises(
+        ValueError, match=r"unknown planner preset 'nope'.*default, quick, long, thorough"
+    ):
         parse_policy_spec("mpc:nope", "SimpleCar-v0")
     with pytest.raises(FileNotFoundError):
         parse_policy_spec(f"mpc:{tmp_path / 'missing.yaml'}", "SimpleCar-v0")
@@ -179,10 +177,23 @@ def test_in_a_single_env_it_drives_as_in_the_evaluator():
     assert steps == batch.steps[0]
 
 
-def test_its_cost_per_decision_is_what_its_settings_say():
-    assert PlannerSettings(horizon=30, samples=128, iterations=2).rollouts == 7680
-    planner = Planner(PlannerSettings(horizon=5, samples=4, iterations=1))
-    assert "horizon=5" in repr(planner)
+def test_the_search_reads_every_float_setting_and_a_costlier_search_plans_better():
+    """Each float setting reaches the compiled search (its order is SETTINGS_ORDER), and the
+    settings matter: a search of 2 samples and 1 step of horizon is worse than the preset's."""
+    from dataclasses import fields
+
+    from agents.policies.mpc_search import SETTINGS_ORDER
+
+    floats = [f.name for f in fields(PlannerSettings) if f.type in ("float", float)]
+    assert sorted(SETTINGS_ORDER) == sorted(floats)
+    task = "SimpleCarTour-v0"
+    good = evaluate(make_planner("long", task), 6, seed=0, task=task)
+    poor = Planner(PlannerSettings(horizon=1, samples=2, iterations=1), task=task)
+    from agents.suite import law_entry
+
+    poor.scene = law_entry(task).planner_scene
+    bad = evaluate(poor, 6, seed=0, task=task)
+    assert np.mean(good.time[good.success]) < np.mean(bad.time[bad.success])
 
 
 def _drive(env, planner, obs):
