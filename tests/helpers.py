@@ -246,3 +246,56 @@ def run_error(capsys, *argv):
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"simplecar {argv[0]}: error: "), err
     return lines[0]
+
+
+def steer(obs, rng=None, noise=0.6):
+    """A law-like driver for env tests: towards the target (entries 6, 7), slowing near it;
+    (N, 2) actions. With ``rng``, noisy enough to crash and leave the arena."""
+    obs = np.atleast_2d(obs).astype(np.float64)
+    dx, dy, v, w = obs[:, 6], obs[:, 7], obs[:, 4], obs[:, 5]
+    f = 2.0 * (np.hypot(dx, dy) - v) / 200.0
+    tau = (16.0 * np.arctan2(dy, dx) - 8.0 * w) / 40.0
+    action = np.stack([f, tau], axis=1)
+    if rng is not None:
+        action += rng.normal(0.0, noise, action.shape)
+    return np.clip(action, -1.0, 1.0).astype(np.float32)
+
+
+def assert_threaded_kernel_agrees(env_id, config, n, steps, drive=steer):
+    """The task's threaded kernel steps ``n`` cars of ``config`` exactly as the serial one,
+    for ``steps`` steps of ``drive(obs)`` from ``reset(seed=2)``."""
+    import gymnasium as gym
+
+    from simplecar_env.tasks import task_of
+
+    env = gym.make_vec(env_id, n, vectorization_mode="vector_entry_point", config=config)
+    threaded = gym.make_vec(env_id, n, vectorization_mode="vector_entry_point", config=config)
+    threaded.unwrapped._transition = task_of(env_id).transition_parallel
+    obs, _ = env.reset(seed=2)
+    threaded.reset(seed=2)
+    for t in range(steps):
+        actions = drive(obs)
+        got, want = threaded.step(actions), env.step(actions)
+        assert_identical(got, want, f"step {t}")
+        obs = want[0]
+
+
+def assert_checkers_silent(env_id, config, monkeypatch, frames=()):
+    """Gymnasium's and SB3's checkers pass ``config``'s env with no warning, rendering
+    included; each seed of ``frames`` resets it and draws a frame of the screen's size."""
+    import warnings
+
+    import gymnasium as gym
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env = gym.make(env_id, config=config, render_mode="rgb_array")
+        check_env(env.unwrapped, skip_render_check=False)
+        for seed in frames:
+            env.reset(seed=seed)
+            assert env.render().shape == (config.screen_size, config.screen_size, 3)
+        env.close()
+        sb3_check_env(gym.make(env_id, config=config).unwrapped, warn=True)

@@ -3,13 +3,12 @@
 
 import hashlib
 import math
-import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
-from helpers import assert_identical
+from helpers import assert_checkers_silent, assert_identical, assert_threaded_kernel_agrees, steer
 
 import simplecar_env  # noqa: F401  (registers the tasks)
 from simplecar_env import obstacle_layouts, obstacles
@@ -22,14 +21,7 @@ SMALL = dict(task_of(ENV_ID).small_config)  # a 300 cm arena, 4 obstacles: episo
 
 def law(obs, rng=None):
     """Drive to the goal (entries 6, 7); with ``rng``, noisy enough to crash and leave."""
-    obs = np.atleast_2d(obs).astype(np.float64)
-    dx, dy, v, w = obs[:, 6], obs[:, 7], obs[:, 4], obs[:, 5]
-    f = 2.0 * (np.hypot(dx, dy) - v) / 200.0
-    tau = (16.0 * np.arctan2(dy, dx) - 8.0 * w) / 40.0
-    action = np.stack([f, tau], axis=1)
-    if rng is not None:
-        action += rng.normal(0.0, 0.6, action.shape)
-    return np.clip(action, -1.0, 1.0).astype(np.float32)
+    return steer(obs, rng)
 
 
 def drawn_count(seed, config):
@@ -203,34 +195,14 @@ def test_the_threaded_kernel_and_batched_sampler_agree_with_min_obstacles():
     for s in range(40):
         one = obstacles.sample(np.random.default_rng(s), config, (None, None, None))
         assert np.array_equal(batch[s], one)
-    env = gym.make_vec(ENV_ID, 64, vectorization_mode="vector_entry_point", config=config)
-    threaded = gym.make_vec(ENV_ID, 64, vectorization_mode="vector_entry_point", config=config)
-    threaded.unwrapped._transition = task_of(ENV_ID).transition_parallel
-    obs, _ = env.reset(seed=2)
-    threaded.reset(seed=2)
     rng = np.random.default_rng(0)
-    for t in range(80):
-        actions = law(obs, rng)
-        got, want = threaded.step(actions), env.step(actions)
-        assert_identical(got, want, f"step {t}")
-        obs = want[0]
+    assert_threaded_kernel_agrees(ENV_ID, config, 64, 80, lambda obs: law(obs, rng))
 
 
 def test_both_checkers_are_silent_and_frames_draw(monkeypatch):
-    from gymnasium.utils.env_checker import check_env
-    from stable_baselines3.common.env_checker import check_env as sb3_check_env
-
-    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
     config = ObstaclesConfig(min_obstacles=0)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        env = gym.make(ENV_ID, config=config, render_mode="rgb_array")
-        check_env(env.unwrapped, skip_render_check=False)
-        for seed in range(40):  # a frame of an episode with no obstacle at all, among others
-            env.reset(seed=seed)
-            assert env.render().shape == (config.screen_size, config.screen_size, 3)
-        env.close()
-        sb3_check_env(gym.make(ENV_ID, config=config).unwrapped, warn=True)
+    # a frame of an episode with no obstacle at all, among others
+    assert_checkers_silent(ENV_ID, config, monkeypatch, frames=range(40))
     assert any(drawn_count(s, config) == 0 for s in range(40))
 
 

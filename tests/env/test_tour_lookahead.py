@@ -2,13 +2,12 @@
 
 import hashlib
 import math
-import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
-from helpers import assert_identical
+from helpers import assert_checkers_silent, assert_identical, assert_threaded_kernel_agrees, steer
 
 import simplecar_env  # noqa: F401  (registers the tasks)
 from simplecar_env import tour
@@ -23,11 +22,7 @@ SMALL = {**task_of(ENV_ID).small_config, "num_waypoints": 4}
 
 def law(obs):
     """Drive to the target (entries 6, 7) and slow down there; (N, 2) actions."""
-    obs = np.atleast_2d(obs).astype(np.float64)
-    dx, dy, v, w = obs[:, 6], obs[:, 7], obs[:, 4], obs[:, 5]
-    f = 2.0 * (np.hypot(dx, dy) - v) / 200.0
-    tau = (16.0 * np.arctan2(dy, dx) - 8.0 * w) / 40.0
-    return np.clip(np.stack([f, tau], axis=1), -1.0, 1.0).astype(np.float32)
+    return steer(obs)
 
 
 def rollout(config, seed, steps):
@@ -136,30 +131,11 @@ def test_the_vector_env_equals_single_envs_with_lookahead(mode):
 
 
 def test_the_threaded_kernel_agrees_with_lookahead():
-    config = TourConfig(**SMALL, lookahead=5)
-    env = gym.make_vec(ENV_ID, 16, vectorization_mode="vector_entry_point", config=config)
-    threaded = gym.make_vec(ENV_ID, 16, vectorization_mode="vector_entry_point", config=config)
-    threaded.unwrapped._transition = task_of(ENV_ID).transition_parallel
-    obs, _ = env.reset(seed=2)
-    threaded.reset(seed=2)
-    for t in range(150):
-        got, want = threaded.step(law(obs)), env.step(law(obs))
-        assert_identical(got, want, f"step {t}")
-        obs = want[0]
+    assert_threaded_kernel_agrees(ENV_ID, TourConfig(**SMALL, lookahead=5), 16, 150, law)
 
 
 def test_both_checkers_are_silent_with_lookahead(monkeypatch):
-    from gymnasium.utils.env_checker import check_env
-    from stable_baselines3.common.env_checker import check_env as sb3_check_env
-
-    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
-    config = TourConfig(lookahead=3)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        env = gym.make(ENV_ID, config=config, render_mode="rgb_array")
-        check_env(env.unwrapped, skip_render_check=False)
-        env.close()
-        sb3_check_env(gym.make(ENV_ID, config=config).unwrapped, warn=True)
+    assert_checkers_silent(ENV_ID, TourConfig(lookahead=3), monkeypatch)
 
 
 def test_the_bounds_hold_on_every_step():
