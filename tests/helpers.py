@@ -299,3 +299,18 @@ def assert_checkers_silent(env_id, config, monkeypatch, frames=()):
             assert env.render().shape == (config.screen_size, config.screen_size, 3)
         env.close()
         sb3_check_env(gym.make(env_id, config=config).unwrapped, warn=True)
+
+
+def native_and_sync(env_id, n, mode, **kwargs):
+    """(native vector env, Gymnasium's sync vector env) of ``n`` cars in autoreset ``mode``,
+    both made with ``kwargs`` (config, max_episode_steps): the pair every equality test
+    steps side by side."""
+    import gymnasium as gym
+
+    native = gym.make_vec(
+        env_id, n, vectorization_mode="vector_entry_point", autoreset_mode=mode, **kwargs
+    )
+    sync = gym.make_vec(
+        env_id, n, vectorization_mode="sync", vector_kwargs={"autoreset_mode": mode}, **kwargs
+    )
+    return native, sync

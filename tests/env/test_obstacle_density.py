@@ -8,7 +8,13 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
-from helpers import assert_checkers_silent, assert_identical, assert_threaded_kernel_agrees, steer
+from helpers import (
+    assert_checkers_silent,
+    assert_identical,
+    assert_threaded_kernel_agrees,
+    native_and_sync,
+    steer,
+)
 
 import simplecar_env  # noqa: F401  (registers the tasks)
 from simplecar_env import obstacle_layouts, obstacles
@@ -164,12 +170,7 @@ def test_sampled_layouts_keep_a_free_path_at_every_count():
 def test_the_vector_env_equals_single_envs_with_min_obstacles(mode):
     n, config = 4, ObstaclesConfig(**SMALL, min_obstacles=1)
     kwargs = {"config": config, "max_episode_steps": 120}
-    native = gym.make_vec(
-        ENV_ID, n, vectorization_mode="vector_entry_point", autoreset_mode=mode, **kwargs
-    )
-    sync = gym.make_vec(
-        ENV_ID, n, vectorization_mode="sync", vector_kwargs={"autoreset_mode": mode}, **kwargs
-    )
+    native, sync = native_and_sync(ENV_ID, n, mode, **kwargs)
     got, want = native.reset(seed=5), sync.reset(seed=5)
     assert_identical(got, want, "reset")
     rng, obs, counts = np.random.default_rng(1), want[0], set()

@@ -7,7 +7,13 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
-from helpers import assert_checkers_silent, assert_identical, assert_threaded_kernel_agrees, steer
+from helpers import (
+    assert_checkers_silent,
+    assert_identical,
+    assert_threaded_kernel_agrees,
+    native_and_sync,
+    steer,
+)
 
 import simplecar_env  # noqa: F401  (registers the tasks)
 from simplecar_env import tour
@@ -107,12 +113,7 @@ def test_lookahead_entries_match_a_numpy_reference_to_the_end_of_the_tour():
 def test_the_vector_env_equals_single_envs_with_lookahead(mode):
     n, config = 4, TourConfig(**SMALL, lookahead=3)
     kwargs = {"config": config, "max_episode_steps": 120}
-    native = gym.make_vec(
-        ENV_ID, n, vectorization_mode="vector_entry_point", autoreset_mode=mode, **kwargs
-    )
-    sync = gym.make_vec(
-        ENV_ID, n, vectorization_mode="sync", vector_kwargs={"autoreset_mode": mode}, **kwargs
-    )
+    native, sync = native_and_sync(ENV_ID, n, mode, **kwargs)
     got, want = native.reset(seed=7), sync.reset(seed=7)
     assert_identical(got, want, "reset")
     assert want[0].shape == (n, 15)
