@@ -30,7 +30,7 @@ long:  # SimpleCarTour-v0's (agents/suite.py): a tour's turns need the longer lo
   iterations: 1
   heading_weight: 0.3
 
-thorough:  # the strongest search here, 17× long's cost: the tightest reference for a tour
+thorough:  # the strongest search here, 13× long's car steps (8× its wall time): the tightest reference for a tour
   horizon: 80
   samples: 512
   iterations: 2
