@@ -40,6 +40,7 @@ import zipfile
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -314,27 +315,10 @@ def parse_policy_spec(text: str, task: str = ENV_ID) -> PolicySpec:
     if kind == MPC:
         return _planner_spec(text, target, task)
     if kind == CONTROLLER:
-        file, name = _preset_file(target)
+        read = partial(load_presets, task=task)
+        file, name = _preset_target(kind, text, target, read, DEFAULT_PRESET)
         if file is not None:
-            presets = list(load_presets(file, task))  # a missing or bad file: named here
-            if name is None and len(presets) != 1:
-                raise ValueError(
-                    f"{echo(text)}: {file} holds {len(presets)} presets; name one, "
-                    f"controller:{file}:NAME, NAME one of {', '.join(presets)}"
-                )
-            name = presets[0] if name is None else name
-            if name not in presets:
-                raise ValueError(
-                    f"no preset {echo(name)} in {file}; its presets: {', '.join(presets)}"
-                )
             return PolicySpec(CONTROLLER, f"{file}:{name}", f"{name} ({Path(file).name})", task)
-        name = target or DEFAULT_PRESET
-        presets = list(load_presets(task=task))
-        if name not in presets:
-            raise ValueError(
-                f"unknown controller preset {echo(name)} in {echo(text)}; "
-                f"presets: {', '.join(presets)}"
-            )
         return PolicySpec(CONTROLLER, name, name, task)
     shipped = shipped_dir(kind, task)
     if not target and shipped is None:
@@ -363,28 +347,40 @@ def parse_policy_spec(text: str, task: str = ENV_ID) -> PolicySpec:
 
 def _planner_spec(text: str, target: str, task: str) -> PolicySpec:
     """``mpc[:NAME]`` or ``mpc:FILE.yaml[:NAME]``: a planner preset, checked by name."""
-    file, name = _preset_file(target)
-    presets = list(read_planner_presets(file))  # a missing or bad file: named here
-    if file is not None and name is None and len(presets) != 1:
-        raise ValueError(
-            f"{echo(text)}: {file} holds {len(presets)} planner presets; name one, "
-            f"mpc:{file}:NAME, NAME one of {', '.join(presets)}"
-        )
     own = suite.law_entry(task).planner_preset  # what ``mpc`` alone means on this task
-    if file is None:
-        name = target or own
-    elif name is None:
-        name = presets[0]
-    if name not in presets:
-        where = file or "the shipped planner presets"
-        raise ValueError(
-            f"unknown planner preset {echo(name)} in {echo(text)} ({where}); "
-            f"presets: {', '.join(presets)}"
-        )
+    file, name = _preset_target(MPC, text, target, read_planner_presets, own)
     if file is not None:
         return PolicySpec(MPC, f"{file}:{name}", f"MPC {name} ({Path(file).name})", task)
     label = LABELS[MPC] if name == own else f"MPC ({name})"
     return PolicySpec(MPC, name, label, task)
+
+
+def _preset_target(
+    kind: str, text: str, target: str, read: Any, default: str
+) -> tuple[str | None, str]:
+    """(file or None, preset name) of a preset kind's target (``NAME``, ``FILE.yaml[:NAME]``,
+    nothing: ``default``), checked against what ``read(file)`` (None: the shipped presets)
+    holds; a missing or bad file is named by ``read``. The law's and the planner's alike."""
+    noun = "planner preset" if kind == MPC else "preset"
+    file, name = _preset_file(target)
+    presets = list(read(file))
+    if file is None:
+        name = target or default
+        if name not in presets:
+            raise ValueError(
+                f"unknown {'planner' if kind == MPC else 'controller'} preset {echo(name)} in "
+                f"{echo(text)}; presets: {', '.join(presets)}"
+            )
+        return None, name
+    if name is None and len(presets) != 1:
+        raise ValueError(
+            f"{echo(text)}: {file} holds {len(presets)} {noun}s; name one, "
+            f"{kind}:{file}:NAME, NAME one of {', '.join(presets)}"
+        )
+    name = presets[0] if name is None else name
+    if name not in presets:
+        raise ValueError(f"no {noun} {echo(name)} in {file}; its presets: {', '.join(presets)}")
+    return file, name
 
 
 PRESET_SUFFIXES = (".yaml", ".yml")
