@@ -1,7 +1,9 @@
 # simplecar train --config sac_her: SAC + Hindsight Experience Replay on SimpleCarGoal-v0,
 # sparse reward (-1 a step until the goal). What trained the shipped model in
-# agents/pretrained/goal/: one car (one gradient step per env step), a buffer that holds the whole
-# run, a 256 × 256 relu network whose GoalFeatures recompute (dx, dy) from the relabelled goals.
+# agents/pretrained/goal/: 32 cars with 3 gradient steps of 512 after each of their steps (an
+# update per ~11 transitions: ~7x plain SB3's one-car schedule, benchmarks/bench_sac.py), a buffer
+# that holds the whole run, a 256 × 256 relu network whose GoalFeatures recompute (dx, dy) from
+# the relabelled goals.
 # Every key is a TrainConfig field (agents/sb3/config.py: sac_her_config()); unknown keys are
 # refused. Flags override: --seed, --total-timesteps, --algo tqc, --set KEY=VALUE (--set
 # her.enabled=false is the ablation's SAC without HER).
@@ -14,7 +16,7 @@ seed: 0
 task: SimpleCarGoal-v0
 algo: sac                   # the algorithm: ppo, sac, or tqc (sb3-contrib's); ppo | sac | tqc
 total_timesteps: 100000     # env steps to train for, summed over the cars [timesteps]; >= 1
-n_envs: 1                   # cars stepped together by the native vector env [cars]; [1, 65536]
+n_envs: 32                  # cars stepped together by the native vector env [cars]; [1, 65536]
 env: null                   # EnvConfig: null (the task's defaults), a YAML path, or a mapping
 ppo:                        # stable_baselines3.PPO arguments (algo: ppo)
   learning_rate: 0.0003     # Adam step size (the initial one for a linear schedule); > 0
@@ -32,12 +34,12 @@ ppo:                        # stable_baselines3.PPO arguments (algo: ppo)
 sac:                        # SAC's and TQC's arguments (algo: sac, tqc)
   learning_rate: 0.001      # Adam step size, constant; > 0
   buffer_size: 200000       # replay buffer capacity [transitions]; [1, 16777216]
-  learning_starts: 1000     # random actions before the first update [timesteps]; >= 0
-  batch_size: 256           # transitions per gradient step; >= 1
+  learning_starts: 12800    # random actions before the first update [timesteps]; >= 0
+  batch_size: 512           # transitions per gradient step; >= 1
   tau: 0.05                 # soft target update rate; (0, 1]
   gamma: 0.98               # discount factor; [0, 1]
   train_freq: 1             # between updates [steps per car]; >= 1
-  gradient_steps: 1         # updates each time (-1: as many as steps collected); >= 1, or -1
+  gradient_steps: 3         # updates each time (-1: as many as steps collected); >= 1, or -1
   ent_coef: auto            # entropy weight: a number, "auto" or "auto_<initial>"; > 0
   n_critics: 2              # Q networks; [1, 8]
   n_quantiles: 25           # TQC: quantiles per critic; [1, 1024]

@@ -12,7 +12,7 @@ seed: 0
 task: SimpleCarGoal-v0
 algo: tqc                   # the algorithm: ppo, sac, or tqc (sb3-contrib's); ppo | sac | tqc
 total_timesteps: 100000     # env steps to train for, summed over the cars [timesteps]; >= 1
-n_envs: 1                   # cars stepped together by the native vector env [cars]; [1, 65536]
+n_envs: 32                  # cars stepped together by the native vector env [cars]; [1, 65536]
 env: null                   # EnvConfig: null (the task's defaults), a YAML path, or a mapping
 ppo:                        # stable_baselines3.PPO arguments (algo: ppo)
   learning_rate: 0.0003     # Adam step size (the initial one for a linear schedule); > 0
@@ -30,12 +30,12 @@ ppo:                        # stable_baselines3.PPO arguments (algo: ppo)
 sac:                        # SAC's and TQC's arguments (algo: sac, tqc)
   learning_rate: 0.001      # Adam step size, constant; > 0
   buffer_size: 200000       # replay buffer capacity [transitions]; [1, 16777216]
-  learning_starts: 1000     # random actions before the first update [timesteps]; >= 0
-  batch_size: 256           # transitions per gradient step; >= 1
+  learning_starts: 12800    # random actions before the first update [timesteps]; >= 0
+  batch_size: 512           # transitions per gradient step; >= 1
   tau: 0.05                 # soft target update rate; (0, 1]
   gamma: 0.98               # discount factor; [0, 1]
   train_freq: 1             # between updates [steps per car]; >= 1
-  gradient_steps: 1         # updates each time (-1: as many as steps collected); >= 1, or -1
+  gradient_steps: 3         # updates each time (-1: as many as steps collected); >= 1, or -1
   ent_coef: auto            # entropy weight: a number, "auto" or "auto_<initial>"; > 0
   n_critics: 2              # Q networks; [1, 8]
   n_quantiles: 25           # TQC: quantiles per critic; [1, 1024]

@@ -151,8 +151,9 @@ class PPOConfig(ConfigFile):
 class SACConfig(ConfigFile):
     """SAC and TQC hyperparameters: ``SAC(...)`` / ``TQC(...)`` arguments of the same name.
 
-    The defaults are ``configs/sac_her.yaml``'s, measured on SimpleCarGoal-v0 with HER (the
-    docs' HER ablation); ``n_quantiles``, ``top_quantiles_to_drop_per_net`` and ``n_critics``
+    The defaults are SB3's one-car schedule (an update of 256 transitions per env step) with
+    the learning rate, ``tau`` and ``gamma`` measured on SimpleCarGoal-v0 with HER (the docs'
+    HER ablation); :func:`sac_her_config` batches 32 cars on top of them. ``n_quantiles``, ``top_quantiles_to_drop_per_net`` and ``n_critics``
     are TQC's (``n_critics`` is SAC's too).
     """
 
@@ -498,12 +499,21 @@ def her_rows_per_car(max_episode_steps: int) -> int:
 
 
 def sac_her_config() -> TrainConfig:
-    """SAC + HER on SimpleCarGoal-v0, what ``configs/sac_her.yaml`` is written from."""
+    """SAC + HER on SimpleCarGoal-v0, what ``configs/sac_her.yaml`` is written from.
+
+    32 cars and 3 gradient steps of 512 after each of their steps: an update per ~11
+    transitions where SB3's one-car schedule makes one per transition, which is where the
+    time goes (``benchmarks/bench_sac.py``: about 7× plain SB3's steps/s). It reaches the
+    same 100 % of the test goals within the 100k steps (docs/guide/tasks.md). HER samples
+    only finished episodes, so the random steps before the first update are 32 cars ×
+    400 steps, one whole episode each.
+    """
     return TrainConfig(
         task="SimpleCarGoal-v0",
         algo="sac",
         total_timesteps=100_000,
-        n_envs=1,
+        n_envs=32,
+        sac=SACConfig(learning_starts=12_800, batch_size=512, gradient_steps=3),
         her=HerConfig(enabled=True),
         policy=PolicyConfig(net_arch=(256, 256), activation="relu", mirror=False),
         eval_freq=5_000,

@@ -12,17 +12,17 @@
 # project's GoalSACPolicy (GoalFeatures: the goal offset recomputed from the relabelled goals). The
 # strings are evaluated by rl-zoo.
 SimpleCarGoal-v0:
-  n_envs: 1
+  n_envs: 32
   n_timesteps: 100000.0
   policy: agents.sb3.networks.GoalSACPolicy
   learning_rate: 0.001
   buffer_size: 200000
-  learning_starts: 1000
-  batch_size: 256
+  learning_starts: 12800
+  batch_size: 512
   tau: 0.05
   gamma: 0.98
   train_freq: 1
-  gradient_steps: 1
+  gradient_steps: 3
   ent_coef: auto
   replay_buffer_class: HerReplayBuffer
   replay_buffer_kwargs: dict(goal_selection_strategy='future', n_sampled_goal=4)

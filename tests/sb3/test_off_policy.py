@@ -44,8 +44,10 @@ GOAL = "SimpleCarGoal-v0"
 # samples finished episodes only) on a small network.
 TINY = {
     "total_timesteps": 1200,
-    "sac.learning_starts": 400,
+    "n_envs": 1,  # and SB3's update per step: the shipped 32 cars need 12,800 steps to start
+    "sac.gradient_steps": 1,
     "sac.batch_size": 64,
+    "sac.learning_starts": 400,
     "sac.buffer_size": 5000,
     "policy.net_arch": [32, 32],
     "eval_freq": 400,
@@ -88,7 +90,7 @@ def her_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
         ({"sac.buffer_size": 300, "sac.batch_size": 64}, "needs sac.buffer_size >= n_envs"),
         ({"policy.obs_scale": [1.0] * 12}, "observation\\['observation'\\] has 8"),
         ({"sac.batch_size": 500, "sac.buffer_size": 450}, "must not exceed sac.buffer_size"),
-        ({"n_envs": 4}, "needs sac.learning_starts >= n_envs · max_episode_steps \\(4 · 400"),
+        ({"n_envs": 64}, "needs sac.learning_starts >= n_envs · max_episode_steps \\(64 · 400"),
         ({"sac.n_quantiles": 2}, "top_quantiles_to_drop_per_net \\(2\\) must be below"),
         ({"her.goal_selection_strategy": "past"}, "her.goal_selection_strategy"),
         ({"algo": "ddpg"}, "algo must be one of"),
@@ -526,7 +528,7 @@ def test_rl_zoo_trains_the_her_entries(tmp_path, algo):
         sys.executable, "-m", "rl_zoo3.train", "--algo", algo, "--env", GOAL,
         "--gym-packages", "simplecar_env", "--conf-file", f"agents.rl_zoo.{algo}",
         "-n", "1200", "--seed", "0", "--eval-freq", "-1",
-        "--hyperparams", "learning_starts:400", "batch_size:32",
+        "--hyperparams", "learning_starts:400", "batch_size:32", "n_envs:1",
     ]  # fmt: skip
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     done = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True,
@@ -555,4 +557,4 @@ def test_the_shipped_sac_her_model_reaches_95_percent_of_unseen_goals():
     # 99 %: a torch or numba drift may flip an episode near the goal's edge, not ten.
     assert result.success_rate >= 0.99
     law = evaluate(parse_policy_spec("controller:tuned", GOAL).load(), episodes=1000, task=GOAL)
-    assert result.mean_time_to_goal < law.mean_time_to_goal  # 2.74 s against 2.94 s
+    assert result.mean_time_to_goal < law.mean_time_to_goal  # 2.83 s against 2.94 s

@@ -117,11 +117,13 @@ def test_an_entry_builds_what_simplecar_train_builds(file, task):
     env.close()
 
 
-# A rollout or so each: PPO one of 8 × 64; SAC/TQC past HER's first finished episode.
+# A rollout or so each: PPO one of 8 × 64; SAC/TQC past HER's first finished episode, on one
+# car (32 would take 12,800 random steps to finish one episode each).
 TINY = {
     "ppo": ["-n", "512", "--hyperparams", "n_steps:64"],
-    "off-policy": ["-n", "500", "--hyperparams", "learning_starts:400", "batch_size:32"],
-}
+    "off-policy": ["-n", "500", "--hyperparams", "learning_starts:400", "batch_size:32",
+                   "n_envs:1"],
+}  # fmt: skip
 
 
 @pytest.mark.slow
@@ -140,7 +142,8 @@ def test_rl_zoo_trains_every_entry_from_its_yaml_file(tmp_path, file, task):
     done = subprocess.run([sys.executable, *command[1:]], cwd=tmp_path, env=env,
                           capture_output=True, text=True, timeout=300)  # fmt: skip
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
-    assert f"Using {conf_files()[file][task].hyperparams['n_envs']} environments" in done.stdout
+    n_envs = 1 if algo != "ppo" else conf_files()[file][task].hyperparams["n_envs"]
+    assert f"Using {n_envs} environments" in done.stdout
     (model,) = tmp_path.glob(f"logs/{algo}/{task}_*/{task}.zip")
     assert zipfile.is_zipfile(model)
     entry = conf_files()[file][task]
