@@ -1,7 +1,7 @@
 # simplecar train --config sac_her: SAC + Hindsight Experience Replay on SimpleCarGoal-v0,
 # sparse reward (-1 a step until the goal). What trained the shipped model in
 # agents/pretrained/goal/: 32 cars with 3 gradient steps of 512 after each of their steps (an
-# update per ~11 transitions: ~7x plain SB3's one-car schedule, benchmarks/bench_sac.py), a buffer
+# update per ~11 transitions: ~6x plain SB3's one-car schedule, benchmarks/bench_sac.py), a buffer
 # that holds the whole run, a 256 × 256 relu network whose GoalFeatures recompute (dx, dy) from
 # the relabelled goals.
 # Every key is a TrainConfig field (agents/sb3/config.py: sac_her_config()); unknown keys are

@@ -503,7 +503,7 @@ def sac_her_config() -> TrainConfig:
 
     32 cars and 3 gradient steps of 512 after each of their steps: an update per ~11
     transitions where SB3's one-car schedule makes one per transition, which is where the
-    time goes (``benchmarks/bench_sac.py``: about 7× plain SB3's steps/s). It reaches the
+    time goes (``benchmarks/bench_sac.py``: about 6× plain SB3's steps/s). It reaches the
     same 100 % of the test goals within the 100k steps (docs/guide/tasks.md). HER samples
     only finished episodes, so the random steps before the first update are 32 cars ×
     400 steps, one whole episode each.

@@ -2,7 +2,7 @@ seed: 0
 task: SimpleCarGoal-v0
 algo: sac
 total_timesteps: 100000
-n_envs: 1
+n_envs: 32
 env:
   car:
     mass: 1.0
@@ -23,6 +23,21 @@ env:
   success_bonus: 10.0
   out_of_bounds_penalty: 100.0
   screen_size: 512
+  randomize:
+    mass:
+    - 1.0
+    - 1.0
+    inertia:
+    - 1.0
+    - 1.0
+    max_force:
+    - 1.0
+    - 1.0
+    max_torque:
+    - 1.0
+    - 1.0
+  observation_noise: {}
+  action_delay: 0
   reward_type: sparse
 ppo:
   learning_rate: 0.0003
@@ -40,12 +55,12 @@ ppo:
 sac:
   learning_rate: 0.001
   buffer_size: 200000
-  learning_starts: 1000
-  batch_size: 256
+  learning_starts: 12800
+  batch_size: 512
   tau: 0.05
   gamma: 0.98
   train_freq: 1
-  gradient_steps: 1
+  gradient_steps: 3
   ent_coef: auto
   n_critics: 2
   n_quantiles: 25
