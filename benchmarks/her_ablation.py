@@ -14,8 +14,8 @@ the test seeds 0-999). The three configs:
   of :class:`~agents.sb3.networks.GoalFeatures`), 100k steps and an evaluation every 5k.
 
 On this 2-core machine the SAC runs take about 8 minutes each, two at once (run them with
-``--only``; 38 minutes each before ``sac_her`` batched 32 cars), PPO about two. One training seed each: ``simplecar sweep`` (issue 13) is the
-tool for several.
+``--only``; 38 minutes each before ``sac_her`` batched 32 cars), PPO about one. One training
+seed each: ``simplecar sweep`` (issue 13) is the tool for several.
 """
 
 from __future__ import annotations

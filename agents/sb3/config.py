@@ -153,8 +153,9 @@ class SACConfig(ConfigFile):
 
     The defaults are SB3's one-car schedule (an update of 256 transitions per env step) with
     the learning rate, ``tau`` and ``gamma`` measured on SimpleCarGoal-v0 with HER (the docs'
-    HER ablation); :func:`sac_her_config` batches 32 cars on top of them. ``n_quantiles``, ``top_quantiles_to_drop_per_net`` and ``n_critics``
-    are TQC's (``n_critics`` is SAC's too).
+    HER ablation); :func:`sac_her_config` batches 32 cars on top of them. ``n_quantiles``,
+    ``top_quantiles_to_drop_per_net`` and ``n_critics`` are TQC's (``n_critics`` is SAC's
+    too).
     """
 
     learning_rate: float = setting(1.0e-3, "Adam step size, constant", gt=0.0)
