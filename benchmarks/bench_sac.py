@@ -1,5 +1,4 @@
-"""Benchmark (not a test): off-policy (SAC or TQC + HER) training speed, ``simplecar train``
-beside plain SB3.
+"""Benchmark (not a test): SAC / TQC + HER training speed, simplecar train beside plain SB3.
 
     python benchmarks/bench_sac.py [--config sac_her] [--timesteps 100000] [--rounds 3]
         [--plain-timesteps N] [--same-settings]
@@ -8,12 +7,12 @@ Each round runs, alternately in fresh processes so neither warms the other's cac
 
 - **simplecar**: ``simplecar train --config CONFIG`` (the shipped ``sac_her`` by default: 32
   cars, 3 gradient steps of 512 transitions after each of their steps, HER), as a user runs it,
-  start-up included, with its one evaluation (at the end) cut to 4 episodes;
+  start-up included, with its evaluations (before training and at the end) cut to 4 episodes;
 - **plain SB3**: ``SAC("MultiInputPolicy", gym.make(task), replay_buffer_class=HerReplayBuffer)``
   (sb3-contrib's ``TQC`` for a TQC config) with the config's network, features extractor and
   hyperparameters but SB3's own one-car schedule: one env, one gradient step of 256 per env
   step (``train_freq=1, gradient_steps=1, batch_size=256``, ``learning_starts=1000``), which
-  is how SB3's documentation and this project's tutorial write it and what ``sac_her`` was
+  is how SB3's documentation and this project's tutorials write it and what ``sac_her`` was
   before 0.6.0. ``learn(TIMESTEPS)`` in-process, start-up (imports, env, model) included.
   ``--same-settings`` gives plain SB3 the config's schedule too (its ``n_envs`` cars as a
   ``DummyVecEnv`` of ``gym.make`` envs): what is left is the vector env's share.
@@ -68,8 +67,9 @@ if cfg.algo == "tqc":
     from sb3_contrib import TQC as Algorithm
 else:
     Algorithm = SAC
-env = gym.make(cfg.task) if cfg.n_envs == 1 else DummyVecEnv(
-    [lambda: gym.make(cfg.task)] * cfg.n_envs)
+def make():  # the config's env, as simplecar train makes it
+    return gym.make(cfg.task, config=cfg.env_config())
+env = make() if cfg.n_envs == 1 else DummyVecEnv([make] * cfg.n_envs)
 model = Algorithm(env=env, seed=cfg.seed, **kwargs)
 model.learn(int(sys.argv[2]))
 print(time.perf_counter() - t0)
@@ -81,7 +81,7 @@ def run_simplecar(config: str, timesteps: int, folder: Path) -> float:
     subprocess.run(
         [sys.executable, "-m", "agents.cli", "train", "--config", config,
          "--total-timesteps", str(timesteps), "--eval-freq", str(10 * timesteps),
-         "--n-eval-episodes", "4",  # the one evaluation at the end: as small as allowed
+         "--n-eval-episodes", "4",  # before training and at the end: as small as allowed
          "--checkpoint-freq", str(10 * timesteps), "--torch-threads", "1",
          "--no-progress-bar", "--run-dir", str(folder)],
         check=True, capture_output=True, text=True, cwd=folder.parent,
@@ -119,7 +119,20 @@ def main() -> None:
     args = parser.parse_args()
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
     anchor = "the same settings" if args.same_settings else "its one-car schedule"
-    plain_steps = args.plain_timesteps or (args.timesteps if args.same_settings else 5000)
+    plain_steps = args.plain_timesteps
+    if plain_steps is None:
+        plain_steps = args.timesteps if args.same_settings else 5000
+    from agents.configs import resolve
+    from agents.sb3.config import TrainConfig
+
+    starts = TrainConfig.from_yaml(resolve(args.config, "train")).sac.learning_starts
+    if args.timesteps <= starts:
+        parser.error(
+            f"--timesteps must exceed {args.config}'s sac.learning_starts ({starts}), got "
+            f"{args.timesteps}: before that simplecar makes no update to compare"
+        )
+    if plain_steps < 1:
+        parser.error(f"--plain-timesteps must be >= 1, got {plain_steps}")
     print(f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
           f"python {platform.python_version()}; {args.config}, {args.timesteps} steps; "
           f"plain SB3 with {anchor}, {plain_steps} steps")  # fmt: skip

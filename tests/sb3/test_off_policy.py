@@ -547,7 +547,7 @@ def test_the_shipped_sac_her_model_reaches_95_percent_of_unseen_goals():
     assert (SHIPPED_GOAL / "model.zip").is_file() and (SHIPPED_GOAL / "config.yaml").is_file()
     policy = parse_policy_spec("sac", GOAL).load()
     assert policy.algo == "sac" and policy.num_timesteps == 100_000
-    # configs/sac_her.yaml as it is (what the README says trained it), sparse reward
+    # configs/sac_her.yaml as it is (what its header says trained it), sparse reward
     # resolved: the env keys added since (model mismatch, 0.3) take their defaults, as on load
     got = policy.train_config.override({"progress_bar": True}).resolved()
     assert got == sac_her_config().resolved()
@@ -557,4 +557,4 @@ def test_the_shipped_sac_her_model_reaches_95_percent_of_unseen_goals():
     # 99 %: a torch or numba drift may flip an episode near the goal's edge, not ten.
     assert result.success_rate >= 0.99
     law = evaluate(parse_policy_spec("controller:tuned", GOAL).load(), episodes=1000, task=GOAL)
-    assert result.mean_time_to_goal < law.mean_time_to_goal  # 2.83 s against 2.94 s
+    assert result.mean_time_to_goal < law.mean_time_to_goal  # 2.81 s against 2.94 s
