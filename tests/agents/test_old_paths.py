@@ -122,7 +122,10 @@ def test_every_shipped_model_names_old_classes_and_loads_as_data(folder):
 
     with zipfile.ZipFile(folder / "model.zip") as archive:
         named = json.loads(archive.read(MANIFEST))["policy"]
-    assert named.startswith("agents.ppo.networks.")  # saved by 0.3
+    # saved by 0.3, but for the goal model, retrained by 0.6 with the new spelling
+    assert named.startswith(
+        "agents.sb3.networks." if folder.name == "goal" else "agents.ppo.networks."
+    )
     manifest = load_manifest(folder / "model.zip")
     assert manifest.policy == current_path(named)  # the same class, spelt the new way
     policy = PPOPolicy.load(folder)
