@@ -13,8 +13,8 @@ from helpers import (
     assert_identical,
     assert_threaded_kernel_agrees,
     native_and_sync,
-    steer,
 )
+from helpers import steer as law  # drives to entries 6, 7; with an rng, noisy enough to crash
 
 import simplecar_env  # noqa: F401  (registers the tasks)
 from simplecar_env import obstacle_layouts, obstacles
@@ -23,11 +23,6 @@ from simplecar_env.tasks import task_of
 
 ENV_ID = "SimpleCarObstacles-v0"
 SMALL = dict(task_of(ENV_ID).small_config)  # a 300 cm arena, 4 obstacles: episodes end soon
-
-
-def law(obs, rng=None):
-    """Drive to the goal (entries 6, 7); with ``rng``, noisy enough to crash and leave."""
-    return steer(obs, rng)
 
 
 def drawn_count(seed, config):

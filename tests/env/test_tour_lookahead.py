@@ -12,8 +12,8 @@ from helpers import (
     assert_identical,
     assert_threaded_kernel_agrees,
     native_and_sync,
-    steer,
 )
+from helpers import steer as law  # drives to entries 6, 7; with an rng, noisy enough to crash
 
 import simplecar_env  # noqa: F401  (registers the tasks)
 from simplecar_env import tour
@@ -24,11 +24,6 @@ ENV_ID = "SimpleCarTour-v0"
 # The small arena of the per-task tests, four waypoints: with lookahead 3 the pairs run past
 # the last waypoint from the second one on, and the law finishes a tour in ~100 steps.
 SMALL = {**task_of(ENV_ID).small_config, "num_waypoints": 4}
-
-
-def law(obs):
-    """Drive to the target (entries 6, 7) and slow down there; (N, 2) actions."""
-    return steer(obs)
 
 
 def rollout(config, seed, steps):
